@@ -1,0 +1,58 @@
+"""Small input checks shared by the parameter dataclasses and plant objects."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from prolong.errors import ConfigError, ShapeError
+
+FloatArray = NDArray[np.float64]
+
+
+def as_matrix(name: str, value: ArrayLike, shape: tuple[int, int] | None = None) -> FloatArray:
+    """Return ``value`` as a finite, C-contiguous float64 2-D array.
+
+    Raises
+    ------
+    ShapeError
+        If the array is not 2-D or (when ``shape`` is given) has another shape.
+    ConfigError
+        If it holds NaN or infinite entries.
+    """
+    arr = np.array(value, dtype=np.float64, order="C", copy=True)
+    if arr.ndim != 2:
+        raise ShapeError(f"{name} must be a 2-D array; got {arr.ndim}-D with shape {arr.shape}")
+    if shape is not None and arr.shape != shape:
+        raise ShapeError(f"{name} has shape {arr.shape}; expected {shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{name} contains NaN or infinite entries")
+    arr.setflags(write=False)
+    return arr
+
+
+def check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
+    """Return ``float(value)`` after checking it is finite and positive."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a number; got {value!r}") from None
+    if not math.isfinite(v):
+        raise ConfigError(f"{name} must be finite; got {value!r}")
+    if v < 0 or (v == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ConfigError(f"{name} must be {bound}; got {value!r}")
+    return v
+
+
+def check_names(what: str, names: Sequence[str], count: int) -> tuple[str, ...]:
+    """Return ``names`` as a tuple after checking there are ``count`` distinct ones."""
+    out = tuple(str(n) for n in names)
+    if len(out) != count:
+        raise ShapeError(f"{what} has {len(out)} names; expected {count}")
+    if len(set(out)) != len(out):
+        raise ConfigError(f"{what} must be distinct; got {out}")
+    return out

@@ -1,0 +1,1 @@
+"""analysis: see STYLE.md (filled by later issues)."""

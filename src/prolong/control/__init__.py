@@ -1,0 +1,1 @@
+"""control: see STYLE.md (filled by later issues)."""

@@ -1,0 +1,1 @@
+"""experiments: see STYLE.md (filled by later issues)."""

@@ -1,0 +1,241 @@
+"""The X-38 rudder electro-mechanical actuator (EMA), Appendix D.
+
+Units follow the dissertation and are used nowhere else in prolong: lengths in
+inches, torques in in*lbf, inertias in in*lbf*s^2, angles in radians, currents in
+amperes, voltages in volts. The plant is the motor with its production
+controller (current, speed and position loops with gains k1..k5) already closed;
+its input is the position set-point ``theta_ref`` [rad] and its disturbance the
+load torque ``T_load`` [in*lbf].
+
+State vector (Appendix D.1): ``x = [i_m, theta_m, omega_m, theta_l, omega_l]``
+(motor current [A], motor position [rad], motor speed [rad/s], load position [rad],
+load speed [rad/s]).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from typing import Literal
+
+import numpy as np
+
+from prolong._validation import FloatArray, check_positive
+from prolong.errors import ConfigError
+from prolong.systems.linear import LinearPlant
+
+__all__ = [
+    "EMA_STATE_NAMES",
+    "EMAParameterBatch",
+    "EMAParameters",
+    "ema_matrices",
+    "ema_plant",
+    "sample_parameters",
+]
+
+EMA_STATE_NAMES = ("i_m", "theta_m", "omega_m", "theta_l", "omega_l")
+EMA_STATE_UNITS = ("A", "rad", "rad/s", "rad", "rad/s")
+
+
+def _p(value: float, unit: str, description: str, uncertainty: float = 0.0) -> float:
+    return field(
+        default=value,
+        metadata={"unit": unit, "description": description, "uncertainty": uncertainty},
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class EMAParameters:
+    """Table D.1: modeling parameters of the X-38 rudder EMA.
+
+    Every field carries, in its metadata, its ``unit``, a ``description`` and its
+    relative 95% ``uncertainty`` (0.10 for +-10%; 0 where Table D.1 gives none).
+    """
+
+    b_l: float = _p(1.00, "in*lbf/(rad/s)", "load damping", 0.10)
+    b_m: float = _p(4.60e-2, "in*lbf/(rad/s)", "motor damping", 0.10)
+    k_cs: float = _p(4.00e5, "in*lbf/rad", "coupling stiffness")
+    k_e: float = _p(1.25e-1, "V/(rad/s)", "back-emf coefficient", 0.05)
+    k_l: float = _p(0.00, "in*lbf/rad", "load stiffness")
+    k1: float = _p(1.23e3, "V/V", "controller gain 1")
+    k2: float = _p(7.54e-2, "V/A", "controller gain 2 (current feedback)")
+    k3: float = _p(1.53e-1, "V/(rad/s)", "controller gain 3 (speed feedback)")
+    k4: float = _p(6.87e1, "1/s", "controller gain 4 (position loop)")
+    k5: float = _p(8.00, "rad/rad", "controller gain 5 (gear-ratio feed-forward)")
+    k_t: float = _p(8.27e-1, "in*lbf/A", "motor torque coefficient", 0.05)
+    J_l: float = _p(2.00e-2, "in*lbf*s^2", "load inertia", 0.20)
+    J_m: float = _p(1.60e-3, "in*lbf*s^2", "motor inertia", 0.20)
+    L_tt: float = _p(3.97e-4, "H", "turn-to-turn inductance", 0.05)
+    N_cl: float = _p(1.00, "-", "load coupling")
+    N_cm: float = _p(8.00, "-", "motor coupling (gear ratio)")
+    R_tt: float = _p(3.78e-1, "ohm", "turn-to-turn resistance", 0.05)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            check_positive(f"EMAParameters.{f.name}", value, allow_zero=(f.name == "k_l"))
+
+    @staticmethod
+    def uncertain_fields() -> tuple[str, ...]:
+        """Names of the parameters with a 95% uncertainty in Table D.1."""
+        return tuple(f.name for f in fields(EMAParameters) if f.metadata["uncertainty"] > 0)
+
+    @staticmethod
+    def unit(name: str) -> str:
+        """Unit of parameter ``name``."""
+        return str(_field(name).metadata["unit"])
+
+    @staticmethod
+    def uncertainty(name: str) -> float:
+        """Relative 95% uncertainty of parameter ``name`` (0 when none is given)."""
+        return float(_field(name).metadata["uncertainty"])
+
+
+def _field(name: str):  # type: ignore[no-untyped-def]
+    for f in fields(EMAParameters):
+        if f.name == name:
+            return f
+    raise ConfigError(f"EMAParameters has no parameter {name!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class EMAParameterBatch:
+    """S parameter sets of the EMA, one row each (drawn by :func:`sample_parameters`).
+
+    ``values[s, j]`` is parameter ``names[j]`` of set ``s``.
+    """
+
+    names: tuple[str, ...]
+    values: FloatArray  # shape (S, n_params)
+
+    @property
+    def size(self) -> int:
+        """Number of parameter sets S."""
+        return int(self.values.shape[0])
+
+    def column(self, name: str) -> FloatArray:
+        """Values of parameter ``name`` over the batch, shape (S,)."""
+        try:
+            return np.asarray(self.values[:, self.names.index(name)])
+        except ValueError:
+            raise ConfigError(f"EMAParameters has no parameter {name!r}") from None
+
+    def at(self, index: int) -> EMAParameters:
+        """Parameter set ``index`` as an :class:`EMAParameters`."""
+        return EMAParameters(**{n: float(v) for n, v in zip(self.names, self.values[index])})
+
+
+def ema_matrices(
+    p: EMAParameters | EMAParameterBatch,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Matrices ``(A_m, B_m,r, B_m,v)`` of Eq. (D.1) with coefficients (D.2).
+
+    Parameters
+    ----------
+    p : EMAParameters or EMAParameterBatch
+        One parameter set, or S sets drawn by :func:`sample_parameters` (then the
+        result has a leading axis S: ``(S, 5, 5)``, ``(S, 5, 1)``, ``(S, 5, 1)``).
+    """
+    g = (lambda n: getattr(p, n)) if isinstance(p, EMAParameters) else p.column
+    L, k1, k3, k4 = g("L_tt"), g("k1"), g("k3"), g("k4")
+    J_m, J_l, k_cs, N_cl, N_cm = g("J_m"), g("J_l"), g("k_cs"), g("N_cl"), g("N_cm")
+    a11 = -(g("R_tt") + k1 * g("k2")) / L
+    a12 = -k1 * k3 * k4 / L
+    a13 = -(g("k_e") + k1 * k3) / L
+    a31 = g("k_t") / J_m
+    a32 = -k_cs / N_cm**2 / J_m
+    a33 = -g("b_m") / J_m
+    a34 = k_cs * N_cl / N_cm / J_m
+    a52 = k_cs * N_cl / N_cm / J_l
+    a54 = -(g("k_l") + k_cs * N_cl**2) / J_l
+    a55 = -g("b_l") / J_l
+    b_r1 = k1 * k3 * k4 * g("k5") / L
+    b_v5 = -1.0 / J_l
+    shape = np.shape(a11)
+    A = np.zeros((*shape, 5, 5))
+    A[..., 0, 0], A[..., 0, 1], A[..., 0, 2] = a11, a12, a13
+    A[..., 1, 2] = 1.0
+    A[..., 2, 0], A[..., 2, 1], A[..., 2, 2], A[..., 2, 3] = a31, a32, a33, a34
+    A[..., 3, 4] = 1.0
+    A[..., 4, 1], A[..., 4, 3], A[..., 4, 4] = a52, a54, a55
+    B_r = np.zeros((*shape, 5, 1))
+    B_r[..., 0, 0] = b_r1
+    B_v = np.zeros((*shape, 5, 1))
+    B_v[..., 4, 0] = b_v5
+    return A, B_r, B_v
+
+
+def ema_plant(p: EMAParameters | None = None) -> LinearPlant:
+    """The EMA as a :class:`LinearPlant` (Eq. D.1): C_m = I_5, D_m,v = 0.
+
+    Inputs: ``theta_ref`` [rad] (reference) and ``T_load`` [in*lbf] (disturbance);
+    outputs: the five states (every state is measured, as §7.5 assumes).
+    """
+    A, B_r, B_v = ema_matrices(p or EMAParameters())
+    return LinearPlant(
+        A=A,
+        B_r=B_r,
+        B_v=B_v,
+        C=np.eye(5),
+        D_v=np.zeros((5, 1)),
+        state_names=EMA_STATE_NAMES,
+        reference_names=("theta_ref",),
+        disturbance_names=("T_load",),
+        output_names=EMA_STATE_NAMES,
+    )
+
+
+def sample_parameters(
+    rng: np.random.Generator,
+    size: int,
+    *,
+    distribution: Literal["gaussian", "uniform"] = "gaussian",
+    truncate: bool = True,
+    nominal: EMAParameters | None = None,
+) -> EMAParameterBatch:
+    """Draw ``size`` perturbed parameter sets within Table D.1's 95% uncertainty.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Source of randomness (no global state is used).
+    size : int
+        Number of parameter sets S.
+    distribution : {"gaussian", "uniform"}
+        ``gaussian``: each uncertain parameter is normal around its nominal value
+        with the 95% band as 1.96 standard deviations. ``uniform``: uniform over the band.
+    truncate : bool
+        For ``gaussian``, redraw the ~5% of values that fall outside the band, so every
+        set lies inside it (default). ``False`` keeps the untruncated normal.
+    nominal : EMAParameters, optional
+        Centre of the draws (Table D.1 by default).
+
+    Returns
+    -------
+    EMAParameterBatch
+        S parameter sets (certain parameters repeat their nominal value); pass it to
+        :func:`ema_matrices` for a batch of matrices.
+    """
+    if int(size) != size or size < 1:
+        raise ConfigError(f"size must be a positive integer; got {size!r}")
+    if distribution not in ("gaussian", "uniform"):
+        raise ConfigError(f"distribution must be 'gaussian' or 'uniform'; got {distribution!r}")
+    base = nominal or EMAParameters()
+    names = tuple(f.name for f in fields(base))
+    values = np.empty((int(size), len(names)))
+    for j, f in enumerate(fields(base)):
+        value = float(getattr(base, f.name))
+        band = float(f.metadata["uncertainty"])
+        if band == 0.0:
+            values[:, j] = value
+            continue
+        if distribution == "uniform":
+            z = rng.uniform(-1.0, 1.0, size)
+        else:
+            z = rng.standard_normal(size) / 1.96
+            if truncate:
+                bad = np.abs(z) > 1.0
+                while np.any(bad):
+                    z[bad] = rng.standard_normal(int(bad.sum())) / 1.96
+                    bad = np.abs(z) > 1.0
+        values[:, j] = value * (1.0 + band * z)
+    return EMAParameterBatch(names=names, values=values)

@@ -1,0 +1,1 @@
+"""plotting: see STYLE.md (filled by later issues)."""

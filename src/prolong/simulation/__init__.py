@@ -1,0 +1,1 @@
+"""simulation: see STYLE.md (filled by later issues)."""

@@ -1,0 +1,1 @@
+"""supervision: see STYLE.md (filled by later issues)."""

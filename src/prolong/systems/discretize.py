@@ -1,0 +1,229 @@
+"""Exact discretization of the linear plant by the matrix exponential.
+
+Two holds describe how an input behaves between the samples ``k Ts`` and ``(k+1) Ts``:
+
+``zoh``
+    zero-order hold, the input is constant (Appendix A.1.3). Exact for a digital
+    controller's staircase output.
+``foh``
+    first-order (triangle) hold, the input is the straight line through its samples.
+    Exact for piecewise-linear signals and second-order accurate for signals that are
+    continuous in time (a reference, a load).
+
+Both give the update
+
+.. math::
+
+    x_{k+1} = A_d x_k + B_{r0} r_k + B_{r1} r_{k+1} + B_{v0} v_k + B_{v1} v_{k+1},
+
+with :math:`B_{\\cdot 1} = 0` for ``zoh``. The matrices come from one matrix
+exponential of an augmented matrix (Van Loan's method), so they are exact up to
+rounding for any step and for stiff plants; no Euler step is ever taken.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike
+
+from prolong._validation import FloatArray, check_positive
+from prolong.errors import ConfigError, ShapeError
+from prolong.systems.linear import LinearPlant
+
+__all__ = ["DiscreteLinearPlant", "Hold", "discretize", "hold_matrices", "simulate"]
+
+
+class Hold(StrEnum):
+    """How an input is held between samples."""
+
+    ZOH = "zoh"
+    FOH = "foh"
+
+
+def parse_hold(value: str | Hold) -> Hold:
+    """Return ``value`` as a :class:`Hold`, with an error that names the accepted values."""
+    try:
+        return Hold(value)
+    except ValueError:
+        options = ", ".join(repr(h.value) for h in Hold)
+        raise ConfigError(f"hold must be one of {options}; got {value!r}") from None
+
+
+def hold_matrices(
+    A: ArrayLike, B: ArrayLike, Ts: float, hold: str | Hold = Hold.ZOH
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Exact sampled-data matrices ``(A_d, B_0, B_1)`` of ``x' = A x + B u``.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+    Ts : float
+        Sample time, > 0.
+    hold : {"zoh", "foh"}
+
+    Returns
+    -------
+    A_d, B_0, B_1 : ndarray
+        ``x[k+1] = A_d x[k] + B_0 u[k] + B_1 u[k+1]``; ``B_1`` is zero for ZOH.
+
+    Notes
+    -----
+    With :math:`M = [[A T, B T, 0], [0, 0, I], [0, 0, 0]]`, :math:`e^M` holds
+    :math:`\\Phi = e^{AT}`, :math:`\\Gamma = \\int_0^T e^{A s} ds\\, B` and
+    :math:`\\Lambda = T^{-1} \\int_0^T e^{A (T-\\tau)} \\tau\\, d\\tau\\, B`; then
+    ZOH gives :math:`(\\Phi, \\Gamma, 0)` and FOH :math:`(\\Phi, \\Gamma - \\Lambda, \\Lambda)`.
+    """
+    hold = parse_hold(hold)
+    Ts = check_positive("Ts", Ts)
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise ShapeError(f"A has shape {A.shape}; expected a square matrix")
+    if B.ndim != 2 or B.shape[0] != n:
+        raise ShapeError(f"B has shape {B.shape}; expected ({n}, m)")
+    m = B.shape[1]
+    M = np.zeros((n + 2 * m, n + 2 * m))
+    M[:n, :n] = A * Ts
+    M[:n, n : n + m] = B * Ts
+    M[n : n + m, n + m :] = np.eye(m)
+    E = scipy.linalg.expm(M)
+    Phi = np.ascontiguousarray(E[:n, :n])
+    Gamma = E[:n, n : n + m]
+    Lam = E[:n, n + m :]
+    if hold is Hold.ZOH:
+        return Phi, np.ascontiguousarray(Gamma), np.zeros((n, m))
+    return Phi, np.ascontiguousarray(Gamma - Lam), np.ascontiguousarray(Lam)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class DiscreteLinearPlant:
+    """Sampled-data form of a :class:`LinearPlant` at sample time ``Ts``.
+
+    ``x[k+1] = Ad x[k] + Br0 r[k] + Br1 r[k+1] + Bv0 v[k] + Bv1 v[k+1]``,
+    ``y[k] = C x[k] + D_v v[k]``.
+    """
+
+    plant: LinearPlant
+    Ts: float  # sample time [s]
+    hold: Hold
+    Ad: FloatArray
+    Br0: FloatArray
+    Br1: FloatArray
+    Bv0: FloatArray
+    Bv1: FloatArray
+
+    @property
+    def C(self) -> FloatArray:
+        """Output matrix (unchanged by sampling)."""
+        return self.plant.C
+
+    @property
+    def D_v(self) -> FloatArray:
+        """Disturbance feed-through (unchanged by sampling)."""
+        return self.plant.D_v
+
+    @property
+    def B_r(self) -> FloatArray:
+        """Total reference gain per step ``Br0 + Br1`` (the ZOH matrix when hold is ZOH)."""
+        return np.asarray(self.Br0 + self.Br1)
+
+    @property
+    def B_v(self) -> FloatArray:
+        """Total disturbance gain per step ``Bv0 + Bv1``."""
+        return np.asarray(self.Bv0 + self.Bv1)
+
+
+def discretize(plant: LinearPlant, Ts: float, hold: str | Hold = Hold.ZOH) -> DiscreteLinearPlant:
+    """Discretize ``plant`` exactly at sample time ``Ts`` with the given hold.
+
+    Reference and disturbance inputs are discretized together, from one matrix exponential.
+    """
+    hold = parse_hold(hold)
+    B = np.hstack([plant.B_r, plant.B_v])
+    Ad, B0, B1 = hold_matrices(plant.A, B, Ts, hold)
+    n_r = plant.n_r
+    return DiscreteLinearPlant(
+        plant=plant,
+        Ts=float(Ts),
+        hold=hold,
+        Ad=Ad,
+        Br0=np.ascontiguousarray(B0[:, :n_r]),
+        Br1=np.ascontiguousarray(B1[:, :n_r]),
+        Bv0=np.ascontiguousarray(B0[:, n_r:]),
+        Bv1=np.ascontiguousarray(B1[:, n_r:]),
+    )
+
+
+def _signal(name: str, value: ArrayLike | None, N: int, width: int) -> FloatArray:
+    if value is None or width == 0:
+        if value is not None and np.size(value) not in (0, N * width):
+            raise ShapeError(f"{name} given but the plant has no such input")
+        return np.zeros((N, width))
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 1 and width == 1:
+        arr = arr[:, None]
+    if arr.shape != (N, width):
+        raise ShapeError(f"{name} has shape {arr.shape}; expected ({N}, {width})")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{name} contains NaN or infinite samples")
+    return arr
+
+
+def simulate(
+    plant: LinearPlant,
+    t: ArrayLike,
+    r: ArrayLike,
+    v: ArrayLike | None = None,
+    x0: ArrayLike | None = None,
+    hold: str | Hold = Hold.FOH,
+) -> FloatArray:
+    """Exact response of ``plant`` on a uniform time grid.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Uniformly spaced, increasing sample times.
+    r : array_like, shape (N,) or (N, n_r)
+        Reference samples; ``v`` likewise for the disturbance (zero when omitted).
+    x0 : array_like, shape (n_x,), optional
+        Initial state (zero when omitted).
+    hold : {"foh", "zoh"}
+        How inputs behave between grid points; ``foh`` (the default) is exact for
+        piecewise-linear inputs, like ``scipy.signal.lsim(..., interp=True)``.
+
+    Returns
+    -------
+    ndarray, shape (N, n_x)
+        State trajectory, time-major.
+    """
+    t_arr = np.asarray(t, dtype=float)
+    if t_arr.ndim != 1 or t_arr.size < 2:
+        raise ShapeError(f"t has shape {t_arr.shape}; expected (N,) with N >= 2")
+    dt = np.diff(t_arr)
+    Ts = float(dt[0])
+    if Ts <= 0 or not np.allclose(dt, Ts, rtol=1e-9, atol=0.0):
+        raise ConfigError("t must be uniformly spaced and increasing")
+    N = t_arr.size
+    r_arr = _signal("r", r, N, plant.n_r)
+    v_arr = _signal("v", v, N, plant.n_v)
+    x = np.zeros(plant.n_x) if x0 is None else np.asarray(x0, dtype=float).copy()
+    if x.shape != (plant.n_x,):
+        raise ShapeError(f"x0 has shape {x.shape}; expected ({plant.n_x},)")
+    d = discretize(plant, Ts, hold)
+    u = np.hstack([r_arr, v_arr])
+    B0 = np.hstack([d.Br0, d.Bv0])
+    B1 = np.hstack([d.Br1, d.Bv1])
+    drive = u[:-1] @ B0.T + u[1:] @ B1.T  # (N-1, n_x): input contribution of each step
+    out = np.empty((N, plant.n_x))
+    out[0] = x
+    AdT = d.Ad.T
+    for k in range(N - 1):
+        x = x @ AdT + drive[k]
+        out[k + 1] = x
+    return out
