@@ -51,8 +51,10 @@ def _model_report() -> dict[str, Any]:
         "model": "X-38 rudder EMA (Appendix D, Table D.1)",
         "states": list(plant.state_names),
         "state_units": list(EMA_STATE_UNITS),
-        "inputs": {"reference": list(plant.reference_names),
-                   "disturbance": list(plant.disturbance_names)},
+        "inputs": {
+            "reference": list(plant.reference_names),
+            "disturbance": list(plant.disturbance_names),
+        },
         "A": plant.A.tolist(),
         "B_r": plant.B_r.tolist(),
         "B_v": plant.B_v.tolist(),
@@ -71,7 +73,7 @@ def _matrix_table(title: str, M: np.ndarray, rows: list[str], cols: list[str]) -
     table.add_column("")
     for c in cols:
         table.add_column(c, justify="right")
-    for name, row in zip(rows, M):
+    for name, row in zip(rows, M, strict=True):
         table.add_row(name, *(f"{v: .4g}" if v != 0 else "0" for v in row))
     return table
 
@@ -84,7 +86,7 @@ def model(as_json: JsonFlag = False) -> None:
         typer.echo(json.dumps(rep, indent=2))
         return
     con = Console() if sys.stdout.isatty() else Console(width=120)
-    states = [f"{s} \\[{u}]" for s, u in zip(rep["states"], rep["state_units"])]
+    states = [f"{s} \\[{u}]" for s, u in zip(rep["states"], rep["state_units"], strict=True)]
     con.print(f"[bold]{rep['model']}[/bold]", f"x = \\[{', '.join(rep['states'])}]")
     con.print(_matrix_table("A_m (D.1)", np.array(rep["A"]), states, rep["states"]))
     B = np.hstack([np.array(rep["B_r"]), np.array(rep["B_v"])])
@@ -97,10 +99,18 @@ def model(as_json: JsonFlag = False) -> None:
     con.print(eig)
     G = np.column_stack([rep["steady_state_per_rad"], rep["steady_state_per_inlbf"]])
     G[np.abs(G) < 1e-12] = 0.0
-    con.print(_matrix_table("Steady state (7.18): x per unit input", G, states,
-                            ["per rad of theta_ref", "per in*lbf of T_load"]))
-    con.print(f"stable: {rep['stable']}   controllable (B.1): {rep['controllable']}   "
-              f"observable (B.2): {rep['observable']}")
+    con.print(
+        _matrix_table(
+            "Steady state (7.18): x per unit input",
+            G,
+            states,
+            ["per rad of theta_ref", "per in*lbf of T_load"],
+        )
+    )
+    con.print(
+        f"stable: {rep['stable']}   controllable (B.1): {rep['controllable']}   "
+        f"observable (B.2): {rep['observable']}"
+    )
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -121,7 +121,8 @@ class EMAParameterBatch:
 
     def at(self, index: int) -> EMAParameters:
         """Parameter set ``index`` as an :class:`EMAParameters`."""
-        return EMAParameters(**{n: float(v) for n, v in zip(self.names, self.values[index])})
+        row = self.values[index]
+        return EMAParameters(**{n: float(v) for n, v in zip(self.names, row, strict=True)})
 
 
 def ema_matrices(

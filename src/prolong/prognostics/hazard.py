@@ -62,7 +62,9 @@ class HazardZone:
     def __post_init__(self) -> None:
         lo, hi = float(self.lower), float(self.upper)
         if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise ConfigError(f"hazard zone bounds must be finite; got [{self.lower}, {self.upper}]")
+            raise ConfigError(
+                f"hazard zone bounds must be finite; got [{self.lower}, {self.upper}]"
+            )
         if hi < lo:
             raise ConfigError(f"hazard zone needs H_lb <= H_ub; got [{self.lower}, {self.upper}]")
 

@@ -18,7 +18,7 @@ from prolong.errors import ShapeError
 from prolong.prognostics.winding import HOUR, WindingInsulationModel, WindingState
 from prolong.systems.discretize import Hold
 
-__all__ = ["periodic_damage_rate", "periodic_thermal_orbit", "life_under_periodic_duty_h"]
+__all__ = ["life_under_periodic_duty_h", "periodic_damage_rate", "periodic_thermal_orbit"]
 
 
 def _period_samples(i_m2_period: ArrayLike) -> FloatArray:
@@ -55,8 +55,9 @@ def periodic_damage_rate(
     """Mean damage rate :math:`\\bar{\\dot L}` [1/s] on the periodic orbit."""
     i2 = _period_samples(i_m2_period)
     T = periodic_thermal_orbit(model, i_m2_period, dt, hold)
-    new, _ = model.step(WindingState(T[:-1], np.zeros(T.size - 1)), i2[:-1], i2[1:], dt, T_a,
-                        hold=hold)
+    new, _ = model.step(
+        WindingState(T[:-1], np.zeros(T.size - 1)), i2[:-1], i2[1:], dt, T_a, hold=hold
+    )
     return float(np.sum(new.L) / ((i2.size - 1) * dt))
 
 

@@ -34,8 +34,8 @@ from prolong.errors import ConfigError, ShapeError
 from prolong.systems.discretize import Hold, parse_hold
 
 __all__ = [
-    "PRESETS",
     "HOUR",
+    "PRESETS",
     "MeasurementNoise",
     "WindingInsulationModel",
     "WindingParameters",
@@ -182,7 +182,7 @@ class WindingInsulationModel:
         p = self.params
         x = dt / p.tau_s
         one_minus_a = -math.expm1(-x)
-        a = 1.0 - one_minus_a
+        a = math.exp(-x)
         K = p.thermal_gain
         if hold is Hold.ZOH:
             return a, K * one_minus_a, 0.0
@@ -308,9 +308,7 @@ class WindingInsulationModel:
         T, L, f = np.empty(N), np.empty(N), np.empty(N)
         T[0], L[0], f[0] = float(state.T_wa), float(state.L), float(state.T_wa)
         for k in range(N - 1):
-            state, fk = self.step(
-                state, i2[k], i2[k + 1], dt, T_a, hold=hold, noise=noise, rng=rng
-            )
+            state, fk = self.step(state, i2[k], i2[k + 1], dt, T_a, hold=hold, noise=noise, rng=rng)
             T[k + 1], L[k + 1], f[k + 1] = float(state.T_wa), float(state.L), float(fk)
         return T, L, f
 

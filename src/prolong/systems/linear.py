@@ -99,8 +99,10 @@ class LinearPlant:
             raise ShapeError("B_r has no columns; the plant needs at least one reference input")
         names = {
             "state_names": (self.state_names or _default_names("x", n_x), n_x),
-            "reference_names": (self.reference_names or _default_names("r", B_r.shape[1]),
-                                B_r.shape[1]),
+            "reference_names": (
+                self.reference_names or _default_names("r", B_r.shape[1]),
+                B_r.shape[1],
+            ),
             "disturbance_names": (self.disturbance_names or _default_names("v", n_v), n_v),
             "output_names": (self.output_names or _default_names("y", n_y), n_y),
         }
@@ -228,9 +230,12 @@ class LinearPlant:
             raise NumericalError("A is singular: the plant has no unique steady state") from exc
 
     def steady_state_gains(self) -> tuple[FloatArray, FloatArray]:
-        """Steady state per unit reference and per unit disturbance, shapes (n_x, n_r), (n_x, n_v)."""
+        """Steady state per unit reference and per unit disturbance (7.18).
+
+        Returns arrays of shape (n_x, n_r) and (n_x, n_v).
+        """
         try:
-            G = -np.linalg.solve(self.A, np.hstack([self.B_r, self.B_v]))
+            G = np.asarray(-np.linalg.solve(self.A, np.hstack([self.B_r, self.B_v])), dtype=float)
         except np.linalg.LinAlgError as exc:
             raise NumericalError("A is singular: the plant has no unique steady state") from exc
         return G[:, : self.n_r], G[:, self.n_r :]
