@@ -15,7 +15,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/prolong model
+	$(BIN)/prolong run
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

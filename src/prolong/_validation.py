@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from prolong.errors import ConfigError, ShapeError
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
 
 
 def as_matrix(name: str, value: ArrayLike, shape: tuple[int, int] | None = None) -> FloatArray:

@@ -113,6 +113,110 @@ def model(as_json: JsonFlag = False) -> None:
     )
 
 
+def _print_run(outcome: Any, files: list[str]) -> None:
+    m = outcome.metrics
+    con = Console() if sys.stdout.isatty() else Console(width=120)
+    s = outcome.scenario
+    ref = s["reference"]
+    what = (
+        f"{ref['kind']} {ref['frequency_hz']:g} Hz, {ref['amplitude_deg']:g} deg"
+        if ref["kind"] == "sine"
+        else ref["kind"]
+    )
+    con.print(
+        f"[bold]Scenario[/bold] {s.source}: {what}, load {s['load']['torque_inlbf']:g} "
+        f"in*lbf, p = {s['mpc']['horizon']}, Ts = {s['mpc']['Ts']:g} s, "
+        f"rho = {s['mpc']['rho']:g}, {outcome.reconfigured.mode.value} plant, "
+        f"hold {outcome.reconfigured.hold.value}, cost {s['mpc']['cost']}"
+    )
+    table = Table(title_justify="left")
+    table.add_column("quantity", overflow="fold")
+    table.add_column("nominal (Δu = 0)", justify="right")
+    table.add_column("reconfigured", justify="right")
+    table.add_column("limit", justify="right")
+    lim = s["constraints"]
+    table.add_row(
+        "RMS motor current \\[A]",
+        f"{m.rms_current_nominal_A:.3f}",
+        f"{m.rms_current_reconfigured_A:.3f}",
+        "",
+    )
+    table.add_row(
+        "max |motor current| \\[A]",
+        f"{m.max_abs_current_nominal_A:.2f}",
+        f"{m.max_abs_current_reconfigured_A:.2f}",
+        f"{lim['i_max_A']:g}",
+    )
+    table.add_row(
+        "max |tracking error| \\[deg]",
+        f"{m.tracking_error_max_nominal_deg:.2f}",
+        f"{m.tracking_error_max_deg:.2f}",
+        "",
+    )
+    table.add_row("max |u| \\[deg]", "", f"{m.max_abs_u_deg:.2f}", f"{lim['u_max_deg']:g}")
+    table.add_row("max |Δu| \\[deg]", "0", f"{m.max_abs_delta_u_deg:.2f}", f"{lim['du_max_deg']:g}")
+    table.add_row(
+        "max |Δu change per sample| \\[deg]",
+        "0",
+        f"{m.max_abs_delta_u_step_deg:.2f}",
+        f"{lim['rate_max_deg']:g}",
+    )
+    con.print(table)
+    counts = ", ".join(f"{k} {v}" for k, v in outcome.reconfigured.status_counts().items())
+    con.print(
+        f"reconfiguration efficiency eta (7.4) = [bold]{m.eta:.3f}[/bold]   MPC steps: {counts}"
+    )
+    con.print(
+        "limits of Table 7.1 held at every step"
+        if outcome.constraints.ok
+        else f"[red]a limit was exceeded by {outcome.constraints.violation:.3g}[/red]"
+    )
+    for f in files:
+        con.print(f"wrote {f}")
+
+
+@app.command()
+def run(
+    scenario: Annotated[
+        str | None, typer.Argument(help="Scenario TOML file (default: the X-38 EMA case).")
+    ] = None,
+    as_json: JsonFlag = False,
+    out: Annotated[
+        str, typer.Option("--out", help="Folder for plots and results.")
+    ] = "prolong-out",
+    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
+) -> None:
+    """Run a scenario: the nominal and the reconfigured loop side by side."""
+    from pathlib import Path
+
+    from prolong._io import write_json
+    from prolong.runner import run_scenario
+    from prolong.scenario import default_scenario, load_scenario
+
+    sc = load_scenario(scenario) if scenario else default_scenario()
+    outcome = run_scenario(sc)
+    for w in outcome.warnings:
+        typer.echo(f"prolong: warning: {w}", err=True)
+    outdir = Path(out)
+    files = [str(write_json(outdir / "results.json", outcome.to_json()))]
+    if plots:
+        from prolong.plotting import plot_reconfiguration, save_figure
+
+        lim = sc["constraints"]
+        fig = plot_reconfiguration(
+            outcome.nominal,
+            outcome.reconfigured,
+            title=f"{sc.source}: eta = {outcome.metrics.eta:.3f}",
+            u_limit_deg=lim["u_max_deg"],
+            du_limit_deg=lim["du_max_deg"],
+        )
+        files.append(str(save_figure(fig, outdir / "reconfiguration.png")))
+    if as_json:
+        typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
+        return
+    _print_run(outcome, files)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI; prolong's own errors become one line on stderr and exit 2."""
     try:

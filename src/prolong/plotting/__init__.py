@@ -1,1 +1,5 @@
-"""plotting: see STYLE.md (filled by later issues)."""
+"""Figures (the only package that imports matplotlib)."""
+
+from prolong.plotting.closed_loop import plot_reconfiguration, save_figure
+
+__all__ = ["plot_reconfiguration", "save_figure"]

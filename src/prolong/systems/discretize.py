@@ -34,7 +34,7 @@ from prolong._validation import FloatArray, check_positive
 from prolong.errors import ConfigError, ShapeError
 from prolong.systems.linear import LinearPlant
 
-__all__ = ["DiscreteLinearPlant", "Hold", "discretize", "hold_matrices", "simulate"]
+__all__ = ["DiscreteLinearPlant", "Hold", "discretize", "hold_matrices", "lift", "simulate"]
 
 
 class Hold(StrEnum):
@@ -158,6 +158,27 @@ def discretize(plant: LinearPlant, Ts: float, hold: str | Hold = Hold.ZOH) -> Di
         Bv0=np.ascontiguousarray(B0[:, n_r:]),
         Bv1=np.ascontiguousarray(B1[:, n_r:]),
     )
+
+
+def lift(Ad: FloatArray, B0: FloatArray, B1: FloatArray, p: int) -> tuple[FloatArray, FloatArray]:
+    """Lift ``x[j+1] = Ad x[j] + B0 w[j] + B1 w[j+1]`` over ``p`` steps.
+
+    Returns ``(S_x, Γ)`` with ``x[1..p] = S_x x[0] + Γ [w[0]; ...; w[p]]``, both stacked
+    time-major: ``S_x`` has shape ``(p n, n)`` and ``Γ`` ``(p n, (p+1) m)``.
+    """
+    n, m = B0.shape
+    Sx = np.zeros((p * n, n))
+    G = np.zeros((p * n, (p + 1) * m))
+    X = np.eye(n)
+    row = np.zeros((n, (p + 1) * m))
+    for j in range(p):
+        X = Ad @ X
+        row = Ad @ row
+        row[:, j * m : (j + 1) * m] += B0
+        row[:, (j + 1) * m : (j + 2) * m] += B1
+        Sx[j * n : (j + 1) * n] = X
+        G[j * n : (j + 1) * n] = row
+    return Sx, G
 
 
 def _signal(name: str, value: ArrayLike | None, N: int, width: int) -> FloatArray:

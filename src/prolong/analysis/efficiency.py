@@ -1,0 +1,82 @@
+"""Reconfiguration efficiency η (7.4) and the figures of merit of a closed-loop run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from prolong.control.constraints import SetpointLimits
+from prolong.simulation.closed_loop import ClosedLoopResult
+
+__all__ = ["ConstraintReport", "check_constraints", "efficiency"]
+
+
+def efficiency(
+    nominal: ClosedLoopResult, reconfigured: ClosedLoopResult, *, state: int, t_from: float
+) -> float:
+    """η of (7.4): the relative reduction of the state cost, nominal vs reconfigured.
+
+    With ``Q`` selecting one state (the motor current for the EMA), ``ρ`` cancels in
+    (7.4) and ``η = 1 - mean(x_s²)_reconf / mean(x_s²)_nominal`` over ``t >= t_from``
+    (the steady part of the run). ``η > 0`` means less fault-driving cost, hence more life.
+    """
+    j0 = nominal.mean_square(state, t_from)
+    j1 = reconfigured.mean_square(state, t_from)
+    return float((j0 - j1) / j0) if j0 > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class ConstraintReport:
+    """Largest use of each limit over a run (every grid point), and the worst violation.
+
+    Angles in the plant's units; ``violation`` is the largest excess over any limit
+    (0 when every limit holds, up to ``tol``).
+    """
+
+    max_abs_u: float
+    max_abs_delta_u: float
+    max_abs_delta_u_step: float
+    max_abs_state: float
+    violation: float
+
+    @property
+    def ok(self) -> bool:
+        """True when no limit is exceeded."""
+        return self.violation == 0.0
+
+
+def check_constraints(
+    result: ClosedLoopResult,
+    limits: SetpointLimits,
+    *,
+    state: int | None = None,
+    state_limit: float = np.inf,
+    tol: float = 1e-9,
+) -> ConstraintReport:
+    """Check Table 7.1's limits at every grid point of ``result``.
+
+    ``u = r + Δu`` in ``[u_min, u_max]``, ``Δu`` in ``[du_min, du_max]``, the change of
+    ``Δu`` between samples in ``[delta_min, delta_max]`` and, if ``state`` is given,
+    ``|x_state| <= state_limit`` (the motor current). Excesses up to ``tol`` (rounding)
+    are not counted.
+    """
+    steps = np.diff(np.concatenate([[0.0], result.delta_u_k]))
+    excess = [
+        result.u.max() - limits.u_max,
+        limits.u_min - result.u.min(),
+        result.delta_u.max() - limits.du_max,
+        limits.du_min - result.delta_u.min(),
+        steps.max() - limits.delta_max,
+        limits.delta_min - steps.min(),
+    ]
+    max_state = float(np.abs(result.x[:, state]).max()) if state is not None else 0.0
+    excess.append(max_state - state_limit)
+    worst = max(excess)
+    return ConstraintReport(
+        max_abs_u=float(np.abs(result.u).max()),
+        max_abs_delta_u=float(np.abs(result.delta_u).max()),
+        max_abs_delta_u_step=float(np.abs(steps).max()),
+        max_abs_state=max_state,
+        violation=float(worst) if worst > tol else 0.0,
+    )

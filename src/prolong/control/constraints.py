@@ -1,0 +1,135 @@
+"""Constraints of the set-point MPC, Appendix C.3 and Table 7.1.
+
+The decision vector is ``z = [Δu_1 .. Δu_p]``: the set-point adjustments at the
+knots ``t_k + j Ts`` that the hold connects (see :mod:`prolong.control.mpc`). Three
+kinds of limit apply:
+
+* box on the set-point ``u = r + Δu`` and on ``Δu`` itself (C.9)-(C.12);
+* rate of adjustment, relative to the last applied ``Δu`` (C.13), (C.3)-(C.4);
+* optionally, limits on predicted states (Table 7.1's motor current).
+
+They are kept as bounds and as double-sided rows for the dual active-set solver
+(daqp), and can be stacked into the one-sided ``M z <= c`` of (C.14)-(C.15).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from prolong._validation import FloatArray
+from prolong.errors import ConfigError
+
+__all__ = ["SetpointLimits", "rate_matrix", "stack_constraints"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SetpointLimits:
+    """Limits on the set-point and its adjustment (Table 7.1), single reference input.
+
+    Angles in the plant's units (radians for the EMA).
+    """
+
+    u_min: float  # lowest set-point u = r + Δu
+    u_max: float  # highest set-point
+    du_min: float  # lowest adjustment Δu (<= 0)
+    du_max: float  # highest adjustment Δu (>= 0)
+    delta_min: float  # lowest change of Δu between samples (< 0)
+    delta_max: float  # highest change of Δu between samples (> 0)
+
+    def __post_init__(self) -> None:
+        for name in ("u_min", "u_max", "du_min", "du_max", "delta_min", "delta_max"):
+            v = getattr(self, name)
+            if not isinstance(v, int | float) or not math.isfinite(v):
+                raise ConfigError(f"SetpointLimits.{name} must be a finite number; got {v!r}")
+        if not self.u_min < self.u_max:
+            raise ConfigError(f"need u_min < u_max; got {self.u_min} and {self.u_max}")
+        if not self.du_min <= 0.0 <= self.du_max:
+            raise ConfigError(
+                f"need du_min <= 0 <= du_max (no adjustment must be allowed); got "
+                f"{self.du_min} and {self.du_max}"
+            )
+        if not self.delta_min < 0.0 < self.delta_max:
+            raise ConfigError(
+                f"need delta_min < 0 < delta_max; got {self.delta_min} and {self.delta_max}"
+            )
+
+    @classmethod
+    def symmetric(cls, u_max: float, du_max: float, delta_max: float) -> SetpointLimits:
+        """Limits symmetric about zero, as in Table 7.1."""
+        return cls(
+            u_min=-u_max,
+            u_max=u_max,
+            du_min=-du_max,
+            du_max=du_max,
+            delta_min=-delta_max,
+            delta_max=delta_max,
+        )
+
+    def box(self, r_hi: ArrayLike, r_lo: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
+        """Bounds (C.11)-(C.12) on the adjustments given the reference they add to.
+
+        ``r_hi`` (and ``r_lo``, default ``r_hi``) are the highest and lowest reference
+        values the adjustment at each knot is added to; when the hold connects knots
+        by straight lines, they are the reference's extremes over the adjacent intervals,
+        which keeps ``u`` inside its box between samples too.
+        """
+        hi = np.asarray(r_hi, dtype=float)
+        lo = hi if r_lo is None else np.asarray(r_lo, dtype=float)
+        lb = np.maximum(self.u_min - lo, self.du_min)
+        ub = np.minimum(self.u_max - hi, self.du_max)
+        return lb, ub
+
+    def rate(self, du_prev: float, horizon: int) -> tuple[FloatArray, FloatArray]:
+        """Bounds (C.3)-(C.4) on ``A_δu z`` given the last applied adjustment."""
+        lb = np.full(horizon, self.delta_min)
+        ub = np.full(horizon, self.delta_max)
+        lb[0] += du_prev
+        ub[0] += du_prev
+        return lb, ub
+
+    def project(self, value: float, du_prev: float, r_hi: float, r_lo: float) -> float:
+        """Closest admissible adjustment to ``value``: rate limit first, then the box.
+
+        If the two conflict (the box moved faster than the rate limit allows), the box
+        wins: the set-point limit protects the actuator, the rate limit only smooths.
+        """
+        lb, ub = self.box(np.array([r_hi]), np.array([r_lo]))
+        v = min(max(value, du_prev + self.delta_min), du_prev + self.delta_max)
+        lo, hi = float(lb[0]), float(ub[0])
+        if lo > hi:  # reference outside the set-point limits: stay as close to it as allowed
+            return float(np.clip(0.0, self.du_min, self.du_max))
+        return float(min(max(v, lo), hi))
+
+
+def rate_matrix(horizon: int) -> FloatArray:
+    """``A_δu`` of (C.2): first differences, ``(A_δu z)_j = z_j - z_{j-1}``."""
+    return np.ascontiguousarray(np.eye(horizon) - np.eye(horizon, k=-1))
+
+
+def stack_constraints(
+    box_lb: FloatArray,
+    box_ub: FloatArray,
+    rate_lb: FloatArray,
+    rate_ub: FloatArray,
+    G: FloatArray | None = None,
+    g_lb: FloatArray | None = None,
+    g_ub: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """One-sided form ``M z <= c`` of (C.14)-(C.15), with optional rows ``g_lb <= G z <= g_ub``.
+
+    Rows with an infinite bound are dropped.
+    """
+    p = box_lb.size
+    A_du = rate_matrix(p)
+    eye = np.eye(p)
+    blocks = [(A_du, rate_ub), (-A_du, -rate_lb), (eye, box_ub), (-eye, -box_lb)]
+    if G is not None and g_lb is not None and g_ub is not None:
+        blocks += [(G, g_ub), (-G, -g_lb)]
+    M = np.vstack([b[0] for b in blocks])
+    c = np.concatenate([b[1] for b in blocks])
+    keep = np.isfinite(c)
+    return np.ascontiguousarray(M[keep]), np.ascontiguousarray(c[keep])

@@ -1,0 +1,304 @@
+"""The set-point reconfiguration MPC, Chapter 6 and Appendix C.
+
+Placed in front of a closed production loop, it adjusts only the set-point:
+``u = r + Δu`` (5.4). Each sample it minimizes (6.6), (C.7)
+
+.. math:: J = \\rho\\, x_p' Q_p x_p + Δu_p' R_p Δu_p
+
+subject to the box, rate and (optional) state limits of Appendix C.3, and applies
+the first move (receding horizon). Everything that does not change with ``k`` is
+built once; each step forms the linear term and the bounds and calls daqp.
+
+Two holds (see :mod:`prolong.control.prediction`):
+
+``zoh``
+    the dissertation's form: ``Δu`` is a staircase, the prediction is the ZOH model.
+``foh``
+    ``Δu`` is a ramp between samples that reaches the computed value at the next
+    sample; the prediction is the FOH model. On a continuous plant this avoids the
+    kick that every ZOH step gives the fast current loop.
+
+Two state costs: ``samples`` (the sum over predicted samples, (6.6)) and
+``integrated`` (the exact integral of ``x' Q x`` over the horizon, divided by ``Ts``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from prolong._validation import FloatArray, check_positive
+from prolong.control.constraints import SetpointLimits, rate_matrix
+from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
+from prolong.control.qp import DaqpSolver, QPStatus
+from prolong.errors import ConfigError, ShapeError
+from prolong.systems.discretize import DiscreteLinearPlant, Hold
+
+__all__ = ["MPCStep", "SetpointMPC", "StateCost", "StepStatus"]
+
+
+class StateCost(StrEnum):
+    """How the state cost is measured over the horizon."""
+
+    SAMPLES = "samples"
+    INTEGRATED = "integrated"
+
+
+class StepStatus(StrEnum):
+    """Outcome of one controller step."""
+
+    OK = "ok"
+    NOMINAL = "nominal"  # rho = 0: no reconfiguration requested (Δu driven back to 0)
+    FALLBACK_INFEASIBLE = "fallback_infeasible"
+    FALLBACK_SOLVER = "fallback_solver"
+    FALLBACK_INPUT = "fallback_input"  # non-finite measurement or preview
+
+
+@dataclass(frozen=True)
+class MPCStep:
+    """One step of the controller.
+
+    Attributes
+    ----------
+    delta_u : float
+        The move to apply: for ``zoh`` the adjustment held from now to the next sample,
+        for ``foh`` the adjustment reached (by a ramp) at the next sample.
+    plan : ndarray, shape (p,)
+        The whole optimal sequence ``Δu_p`` (zeros on fallback).
+    status : StepStatus
+    iterations : int
+        Active-set iterations of the QP.
+    """
+
+    delta_u: float
+    plan: FloatArray
+    status: StepStatus
+    iterations: int
+
+
+class SetpointMPC:
+    """Set-point reconfiguration MPC for a single reference input.
+
+    Parameters
+    ----------
+    model : DiscreteLinearPlant
+        The sampled reference model; its hold (ZOH or FOH) is the hold of ``Δu``.
+    horizon : int
+        Prediction horizon ``p``.
+    Q : array_like, shape (n_x, n_x)
+        State weight (normalized by (7.7), see :func:`prolong.control.weights.normalized_weights`).
+    R : float
+        Adjustment weight.
+    limits : SetpointLimits
+        Table 7.1's box and rate limits.
+    state_limits : (array_like, array_like), optional
+        Lower and upper limits of the predicted states at the knots (``±inf`` where
+        free), e.g. Table 7.1's motor current.
+    cost : {"samples", "integrated"}
+    """
+
+    def __init__(
+        self,
+        model: DiscreteLinearPlant,
+        horizon: int,
+        Q: ArrayLike,
+        R: float,
+        limits: SetpointLimits,
+        *,
+        state_limits: tuple[ArrayLike, ArrayLike] | None = None,
+        cost: str | StateCost = StateCost.SAMPLES,
+    ) -> None:
+        try:
+            self.cost = StateCost(cost)
+        except ValueError:
+            raise ConfigError(f"cost must be 'samples' or 'integrated'; got {cost!r}") from None
+        self.model = model
+        self.limits = limits
+        self.pred: Prediction = build_prediction(model, horizon)
+        p, n = self.pred.horizon, model.plant.n_x
+        Qm = np.atleast_2d(np.asarray(Q, dtype=float))
+        if Qm.shape != (n, n):
+            raise ShapeError(f"Q has shape {Qm.shape}; expected ({n}, {n})")
+        self.Q = Qm
+        self.R = check_positive("R", float(R))
+        self.Hq, self.F = self._state_cost_terms()
+        self.Rp = self.R * np.eye(p)
+        self._rows, self._x_lo, self._x_hi = self._state_rows(state_limits)
+        G = self.pred.Su[self._rows] if self._rows.size else np.zeros((0, p))
+        self._A = np.ascontiguousarray(np.vstack([rate_matrix(p), G]))
+        self._rho = 0.0
+        self._solver = DaqpSolver(self.hessian(0.0), self._A)
+
+    # ---------------------------------------------------------------- setup
+    @property
+    def horizon(self) -> int:
+        """Prediction horizon ``p``."""
+        return self.pred.horizon
+
+    @property
+    def hold(self) -> Hold:
+        """How ``Δu`` is held between samples."""
+        return self.model.hold
+
+    def hessian(self, rho: float) -> FloatArray:
+        """``H_0 = 2 (ρ S_u' Q_p S_u + R_p)`` of (C.8) (or its integrated-cost analogue)."""
+        return np.ascontiguousarray(2.0 * (rho * self.Hq + self.Rp))
+
+    def linear_term(self, rho: float, theta: FloatArray) -> FloatArray:
+        """``b_0 = 2 ρ S_u' Q_p k_x`` of (C.8), with ``k_x`` (C.6) from the parameters θ."""
+        return np.asarray(2.0 * rho * (self.F @ theta))
+
+    def _state_cost_terms(self) -> tuple[FloatArray, FloatArray]:
+        pr, p, n = self.pred, self.pred.horizon, self.pred.n_x
+        if self.cost is StateCost.SAMPLES:
+            Qp = np.kron(np.eye(p), self.Q)
+            return pr.Su.T @ Qp @ pr.Su, pr.Su.T @ Qp @ pr.K
+        # integrated: sum over intervals of xi_j' W xi_j / Ts, xi_j = [x_j, w_j, w_{j+1}]
+        plant = self.model.plant
+        B = np.hstack([plant.B_r, plant.B_v])
+        W = interval_cost_matrix(plant.A, B, self.model.Ts, self.Q) / self.model.Ts
+        n_v, nth = plant.n_v, pr.n_theta
+        m = 1 + n_v
+        x_theta = np.vstack([np.hstack([np.eye(n), np.zeros((n, nth - n))]), pr.K])
+        x_z = np.vstack([np.zeros((n, p)), pr.Su])
+        r0, v0 = n, n + p + 1
+
+        def knot(j: int) -> tuple[FloatArray, FloatArray]:
+            """[u_j; v_j] as (E θ, D z)."""
+            E = np.zeros((m, nth))
+            D = np.zeros((m, p))
+            E[0, r0 + j] = 1.0
+            E[0, -1] = pr.z_prev[j]
+            D[0] = pr.Z[j]
+            for i in range(n_v):
+                E[1 + i, v0 + j * n_v + i] = 1.0
+            return E, D
+
+        Hq = np.zeros((p, p))
+        F = np.zeros((p, nth))
+        for j in range(p):
+            Ea, Da = knot(j)
+            Eb, Db = knot(j + 1) if self.hold is Hold.FOH else (Ea, Da)
+            E = np.vstack([x_theta[j * n : (j + 1) * n], Ea, Eb])
+            D = np.vstack([x_z[j * n : (j + 1) * n], Da, Db])
+            Hq += D.T @ W @ D
+            F += D.T @ W @ E
+        return 0.5 * (Hq + Hq.T), F
+
+    def _state_rows(
+        self, state_limits: tuple[ArrayLike, ArrayLike] | None
+    ) -> tuple[np.ndarray, FloatArray, FloatArray]:
+        n, p = self.pred.n_x, self.pred.horizon
+        if state_limits is None:
+            return np.zeros(0, dtype=int), np.zeros(0), np.zeros(0)
+        lo = np.broadcast_to(np.asarray(state_limits[0], dtype=float), (n,))
+        hi = np.broadcast_to(np.asarray(state_limits[1], dtype=float), (n,))
+        if np.any(lo >= hi) or np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
+            raise ConfigError("state limits need lower < upper for every state")
+        idx = np.flatnonzero(np.isfinite(lo) | np.isfinite(hi))
+        rows = (np.arange(p)[:, None] * n + idx[None, :]).ravel()
+        return rows, np.tile(lo[idx], p), np.tile(hi[idx], p)
+
+    # ----------------------------------------------------------------- step
+    def _reference_extremes(
+        self, r_knots: FloatArray, r_hi: FloatArray | None, r_lo: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Highest / lowest reference each decision is added to (for the box)."""
+        p = self.horizon
+        if self.hold is Hold.ZOH:
+            hi = r_knots[:p] if r_hi is None else r_hi
+            lo = r_knots[:p] if r_lo is None else r_lo
+            return hi, lo
+        hi_int = np.maximum(r_knots[:-1], r_knots[1:]) if r_hi is None else r_hi
+        lo_int = np.minimum(r_knots[:-1], r_knots[1:]) if r_lo is None else r_lo
+        # decision j (knot j+1) ramps over interval j and, after it, interval j+1
+        hi = np.maximum(hi_int, np.append(hi_int[1:], r_knots[-1]))
+        lo = np.minimum(lo_int, np.append(lo_int[1:], r_knots[-1]))
+        return hi, lo
+
+    def step(
+        self,
+        x0: ArrayLike,
+        r_knots: ArrayLike,
+        v_knots: ArrayLike | None = None,
+        *,
+        du_prev: float = 0.0,
+        rho: float,
+        r_interval_max: ArrayLike | None = None,
+        r_interval_min: ArrayLike | None = None,
+    ) -> MPCStep:
+        """Solve the MPC problem at one sample.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n_x,)
+            State estimate at this sample.
+        r_knots : array_like, shape (p+1,)
+            Reference preview ``r(t_k + j Ts)``, ``j = 0..p``.
+        v_knots : array_like, shape (p+1,) or (p+1, n_v), optional
+            Measured-disturbance preview (zero when omitted).
+        du_prev : float
+            The adjustment applied at the last sample (the rate limit is relative to it).
+        rho : float
+            Adaptation parameter ρ >= 0 (0: no reconfiguration).
+        r_interval_max, r_interval_min : array_like, shape (p,), optional
+            The reference's extremes on each interval, to keep ``u`` inside its box
+            between samples; default: from the knots.
+        """
+        p, n_v = self.horizon, self.model.plant.n_v
+        x = np.asarray(x0, dtype=float)
+        r = np.asarray(r_knots, dtype=float)
+        v = np.zeros((p + 1, n_v)) if v_knots is None else np.asarray(v_knots, dtype=float)
+        v = v.reshape(p + 1, n_v) if v.size == (p + 1) * n_v else v
+        if x.shape != (self.pred.n_x,) or r.shape != (p + 1,) or v.shape != (p + 1, n_v):
+            raise ShapeError(
+                f"step needs x0 ({self.pred.n_x},), r_knots ({p + 1},), v_knots ({p + 1}, "
+                f"{n_v}); got {x.shape}, {r.shape}, {v.shape}"
+            )
+        r_hi = None if r_interval_max is None else np.asarray(r_interval_max, dtype=float)
+        r_lo = None if r_interval_min is None else np.asarray(r_interval_min, dtype=float)
+        hi, lo = self._reference_extremes(r, r_hi, r_lo)
+        if not (
+            np.all(np.isfinite(x))
+            and np.all(np.isfinite(r))
+            and np.all(np.isfinite(v))
+            and np.isfinite(du_prev)
+            and np.isfinite(rho)
+            and rho >= 0
+        ):
+            return self._fallback(du_prev, hi, lo, StepStatus.FALLBACK_INPUT)
+        if rho != self._rho:
+            self._solver.set_hessian(self.hessian(rho))
+            self._rho = float(rho)
+        theta = self.pred.theta(x, r, v, du_prev)
+        box_lb, box_ub = self.limits.box(hi, lo)
+        rate_lb, rate_ub = self.limits.rate(du_prev, p)
+        if self._rows.size:
+            free = (self.pred.K @ theta)[self._rows]
+            A_lb = np.concatenate([rate_lb, self._x_lo - free])
+            A_ub = np.concatenate([rate_ub, self._x_hi - free])
+        else:
+            A_lb, A_ub = rate_lb, rate_ub
+        sol = self._solver.solve(self.linear_term(rho, theta), box_lb, box_ub, A_lb, A_ub)
+        if sol.status is not QPStatus.OPTIMAL:
+            status = (
+                StepStatus.FALLBACK_INFEASIBLE
+                if sol.status is QPStatus.INFEASIBLE
+                else StepStatus.FALLBACK_SOLVER
+            )
+            return self._fallback(du_prev, hi, lo, status)
+        ok = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
+        return MPCStep(float(sol.z[0]), sol.z, ok, sol.iterations)
+
+    def _fallback(
+        self, du_prev: float, hi: FloatArray, lo: FloatArray, status: StepStatus
+    ) -> MPCStep:
+        """Back toward Δu = 0 (the production controller alone) within the limits."""
+        prev = float(du_prev) if np.isfinite(du_prev) else 0.0
+        h = float(hi[0]) if np.isfinite(hi[0]) else 0.0
+        lw = float(lo[0]) if np.isfinite(lo[0]) else 0.0
+        du = self.limits.project(0.0, prev, h, lw)
+        return MPCStep(du, np.zeros(self.horizon), status, 0)

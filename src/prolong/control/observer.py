@@ -1,0 +1,89 @@
+"""State observers for the MPC, Eq. (5.12).
+
+* :class:`MeasuredState`: every state is measured (``C_m = I``, as §7.5 assumes);
+  the estimate is the measurement.
+* :class:`LuenbergerObserver`: the sampled form of (5.12),
+  ``x̂[k+1] = A_d x̂[k] + B_0 w[k] + B_1 w[k+1] + L (y[k] - C x̂[k] - D_v v[k])``,
+  with ``L`` placed by python-control so that ``A_d - L C`` has the eigenvalues
+  ``exp(s_i Ts)`` of chosen continuous poles ``s_i`` (Hurwitz ``s_i``: the sampled
+  counterpart of ``A_m - L C_m`` Hurwitz).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+
+from prolong._validation import FloatArray
+from prolong.errors import ConfigError, ShapeError
+from prolong.systems.discretize import DiscreteLinearPlant
+
+__all__ = ["LuenbergerObserver", "MeasuredState", "observer_gain"]
+
+
+def observer_gain(model: DiscreteLinearPlant, poles_s: ArrayLike) -> FloatArray:
+    """Gain ``L`` placing ``eig(A_d - L C)`` at ``exp(poles_s * Ts)``.
+
+    Raises
+    ------
+    ConfigError
+        If a pole is not in the open left half plane or their number is not ``n_x``.
+    """
+    s = np.atleast_1d(np.asarray(poles_s, dtype=complex))
+    n = model.plant.n_x
+    if s.shape != (n,):
+        raise ConfigError(f"need {n} observer poles; got {s.size}")
+    if np.any(s.real >= 0):
+        raise ConfigError(f"observer poles must be in the open left half plane; got {s}")
+    z = np.exp(s * model.Ts)
+    L = control.place(model.Ad.T, model.C.T, z).T
+    return np.ascontiguousarray(np.real_if_close(L), dtype=float)
+
+
+@dataclass
+class MeasuredState:
+    """Every state is measured: ``x̂ = y`` (requires ``C = I``)."""
+
+    def estimate(self, y: ArrayLike) -> FloatArray:
+        """The current state estimate given the measurement."""
+        return np.asarray(y, dtype=float)
+
+    def advance(self, y: ArrayLike, w_now: ArrayLike, w_next: ArrayLike) -> None:
+        """Nothing to propagate."""
+
+
+@dataclass
+class LuenbergerObserver:
+    """Sampled Luenberger observer (5.12) on the MPC's own model.
+
+    ``w`` is the model's input vector ``[u, v]`` (set-point and disturbance).
+    """
+
+    model: DiscreteLinearPlant
+    L: FloatArray
+    x_hat: FloatArray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        n, ny = self.model.plant.n_x, self.model.plant.n_y
+        if self.L.shape != (n, ny):
+            raise ShapeError(f"L has shape {self.L.shape}; expected ({n}, {ny})")
+        if self.x_hat.size == 0:
+            self.x_hat = np.zeros(n)
+        self._B0 = np.hstack([self.model.Br0, self.model.Bv0])
+        self._B1 = np.hstack([self.model.Br1, self.model.Bv1])
+
+    def estimate(self, y: ArrayLike) -> FloatArray:
+        """The current estimate (the prediction made at the last sample)."""
+        return self.x_hat.copy()
+
+    def advance(self, y: ArrayLike, w_now: ArrayLike, w_next: ArrayLike) -> None:
+        """Correct with ``y[k]`` and predict ``x̂[k+1]`` given the inputs at both knots."""
+        y_arr = np.asarray(y, dtype=float)
+        w0 = np.asarray(w_now, dtype=float)
+        w1 = np.asarray(w_next, dtype=float)
+        m = self.model
+        innovation = y_arr - m.C @ self.x_hat - m.D_v @ w0[1:]
+        self.x_hat = m.Ad @ self.x_hat + self._B0 @ w0 + self._B1 @ w1 + self.L @ innovation

@@ -1,0 +1,157 @@
+"""Prediction matrices of the set-point MPC, Eq. (6.1)-(6.3) and Appendix C.1.
+
+The sampled model (any hold) is written over the *knots* ``t_k + j Ts``,
+``j = 0..p``, of its inputs ``w`` (reference, adjustment, disturbance):
+
+.. math:: x_{j+1} = A_d x_j + B_0 w_j + B_1 w_{j+1},
+
+with ``B_1 = 0`` for ZOH. Lifting over the horizon gives
+
+.. math:: x_p = S_x x_0 + \\Gamma\\, [w_0; \\dots; w_p],
+
+of which ``S_u`` (C.1) is the part driven by the decisions and ``H_vx`` the part
+driven by the measured disturbance. For ZOH the decision ``j`` is the adjustment
+held on interval ``j`` (the dissertation's form); for FOH it is the adjustment at
+knot ``j + 1``, reached by a ramp from the previous knot, so that the applied
+adjustment is continuous in time and the knot ``0`` is the last applied value.
+
+:func:`interval_cost_matrix` gives the exact integral of a quadratic state cost
+over one sample interval, for the cost "integrated" between samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from prolong._validation import FloatArray
+from prolong.errors import ConfigError
+from prolong.systems.discretize import DiscreteLinearPlant, Hold, lift
+
+__all__ = ["Prediction", "build_prediction", "interval_cost_matrix"]
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """Lifted prediction ``x_{1..p} = K θ + S_u z``.
+
+    The parameters are ``θ = [x_0, r_{0..p}, v_{0..p}, Δu_prev]``.
+
+    Attributes
+    ----------
+    Sx, Su, Gr, Gv, g_prev : ndarray
+        Blocks of (6.3): ``x_p = Sx x0 + Gr r_knots + Gv v_knots + g_prev Δu_prev + Su z``.
+    K : ndarray, shape (p n_x, n_θ)
+        ``[Sx, Gr, Gv, g_prev]``: the free response as one matrix.
+    Z : ndarray, shape ((p+1), p)
+        Adjustment at each knot as a function of the decisions (plus ``z_prev`` times Δu_prev).
+    """
+
+    hold: Hold
+    horizon: int
+    n_x: int
+    Sx: FloatArray
+    Su: FloatArray
+    Gr: FloatArray
+    Gv: FloatArray
+    g_prev: FloatArray
+    K: FloatArray
+    Z: FloatArray
+    z_prev: FloatArray
+
+    @property
+    def n_theta(self) -> int:
+        """Length of the parameter vector θ."""
+        return int(self.K.shape[1])
+
+    def theta(
+        self, x0: FloatArray, r_knots: FloatArray, v_knots: FloatArray, du_prev: float
+    ) -> FloatArray:
+        """Stack the parameter vector ``θ``."""
+        return np.concatenate([x0, r_knots, v_knots.reshape(-1), [du_prev]])
+
+
+def build_prediction(model: DiscreteLinearPlant, horizon: int) -> Prediction:
+    """Prediction matrices of (C.1) for ``model`` (single reference input).
+
+    Raises
+    ------
+    ConfigError
+        If the horizon is not a positive integer or the model has several references.
+    """
+    if int(horizon) != horizon or horizon < 1:
+        raise ConfigError(f"horizon must be a positive integer; got {horizon!r}")
+    p = int(horizon)
+    if model.plant.n_r != 1:
+        raise ConfigError(f"the set-point MPC supports one reference input; got {model.plant.n_r}")
+    n, n_v = model.plant.n_x, model.plant.n_v
+    Sx, Gr = lift(model.Ad, model.Br0, model.Br1, p)
+    if n_v:
+        _, Gv = lift(model.Ad, model.Bv0, model.Bv1, p)
+    else:
+        Gv = np.zeros((p * n, 0))
+    # adjustment at the knots: ZOH knot j = decision j (j < p); FOH knot 0 = Δu_prev, j = z_j
+    Z = np.zeros((p + 1, p))
+    z_prev = np.zeros(p + 1)
+    if model.hold is Hold.ZOH:
+        Z[:p] = np.eye(p)
+    else:
+        Z[1:] = np.eye(p)
+        z_prev[0] = 1.0
+    Su = Gr @ Z
+    g_prev = Gr @ z_prev
+    K = np.hstack([Sx, Gr, Gv, g_prev[:, None]])
+    return Prediction(
+        hold=model.hold,
+        horizon=p,
+        n_x=n,
+        Sx=Sx,
+        Su=np.ascontiguousarray(Su),
+        Gr=Gr,
+        Gv=Gv,
+        g_prev=g_prev,
+        K=np.ascontiguousarray(K),
+        Z=Z,
+        z_prev=z_prev,
+    )
+
+
+def interval_cost_matrix(A: FloatArray, B: FloatArray, Ts: float, Q: FloatArray) -> FloatArray:
+    """``W`` with ``∫_0^Ts x(t)' Q x(t) dt = ξ' W ξ``, ``ξ = [x(0); w(0); w(Ts)]``.
+
+    The input ``w`` is linear between its two samples (FOH). Van Loan's block
+    exponential overflows for stiff plants (it contains ``exp(-A' Ts)``), so it is
+    evaluated on ``Ts / 2^k`` with ``k`` chosen to keep ``|λ| Ts / 2^k <= 1/4`` and
+    then doubled exactly: ``W(2h) = W(h) + Φ(h)' W(h) Φ(h)``.
+    """
+    n, m = B.shape
+    N = n + 2 * m
+    Ab = np.zeros((N, N))
+    Ab[:n, :n] = A
+    Ab[:n, n : n + m] = B
+    Ab[n : n + m, n + m :] = np.eye(m)  # state [x, w, dw/dt]
+    Qb = np.zeros((N, N))
+    Qb[:n, :n] = Q
+    radius = float(np.max(np.abs(np.linalg.eigvals(A)))) if n else 0.0
+    k = max(0, int(np.ceil(np.log2(max(radius * Ts / 0.25, 1.0)))))
+    h = Ts / 2**k
+    M = np.zeros((2 * N, 2 * N))
+    M[:N, :N] = -Ab.T
+    M[:N, N:] = Qb
+    M[N:, N:] = Ab
+    E = scipy.linalg.expm(M * h)
+    Phi = E[N:, N:]
+    W = Phi.T @ E[:N, N:]
+    for _ in range(k):
+        W = W + Phi.T @ W @ Phi
+        Phi = Phi @ Phi
+    # [x0, w0, w1] -> [x0, w0, (w1 - w0) / Ts]
+    T = np.zeros((N, N))
+    T[:n, :n] = np.eye(n)
+    T[n : n + m, n : n + m] = np.eye(m)
+    T[n + m :, n : n + m] = -np.eye(m) / Ts
+    T[n + m :, n + m :] = np.eye(m) / Ts
+    W = T.T @ W @ T
+    return np.asarray(0.5 * (W + W.T))

@@ -1,0 +1,98 @@
+"""Dense QP for the MPC: daqp, set up once, updated and solved every step.
+
+Problem: ``min 0.5 z' H z + f' z`` s.t. ``lb <= z <= ub`` and ``A_lb <= A z <= A_ub``.
+daqp is a dual active-set solver, the modern form of the Dantzig-Wolfe active-set
+method of §6.3.2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import daqp
+import numpy as np
+
+from prolong._validation import FloatArray
+
+__all__ = ["DaqpSolver", "QPSolution", "QPStatus"]
+
+
+class QPStatus(StrEnum):
+    """Outcome of one QP solve."""
+
+    OPTIMAL = "optimal"
+    INFEASIBLE = "infeasible"
+    FAILED = "failed"  # iteration limit, cycling, non-finite data, ...
+
+
+@dataclass(frozen=True)
+class QPSolution:
+    """Result of one solve; ``z`` is meaningful only when ``status`` is OPTIMAL."""
+
+    z: FloatArray
+    status: QPStatus
+    iterations: int
+    exitflag: int
+
+
+_INFEASIBLE_FLAGS = (-1,)
+
+
+def _c(a: FloatArray) -> FloatArray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+class DaqpSolver:
+    """A daqp workspace for a QP whose constraint matrix never changes.
+
+    Parameters
+    ----------
+    H : ndarray, shape (n, n)
+        Positive-definite Hessian (may be replaced with :meth:`set_hessian`).
+    A : ndarray, shape (m, n)
+        General constraint rows (the rate and state constraints); ``m`` may be 0.
+    """
+
+    def __init__(self, H: FloatArray, A: FloatArray) -> None:
+        self._n = H.shape[0]
+        self._m = A.shape[0]
+        self._H = _c(H)
+        self._A = _c(A) if self._m else np.zeros((0, self._n))
+        self._model = daqp.Model()
+        self._ready = False
+
+    def set_hessian(self, H: FloatArray) -> None:
+        """Replace the Hessian (e.g. when the supervisor changes ρ)."""
+        self._H = _c(H)
+        if self._ready:
+            self._model.update(H=self._H)
+
+    def solve(
+        self, f: FloatArray, lb: FloatArray, ub: FloatArray, A_lb: FloatArray, A_ub: FloatArray
+    ) -> QPSolution:
+        """Solve with new linear term and bounds."""
+        f = _c(f)
+        bupper = _c(np.concatenate([ub, A_ub]))
+        blower = _c(np.concatenate([lb, A_lb]))
+        if not (
+            np.all(np.isfinite(f)) and not np.any(np.isnan(bupper)) and not np.any(np.isnan(blower))
+        ):
+            return QPSolution(np.zeros(self._n), QPStatus.FAILED, 0, -100)
+        if np.any(blower > bupper):
+            return QPSolution(np.zeros(self._n), QPStatus.INFEASIBLE, 0, -1)
+        if not self._ready:
+            flag, _ = self._model.setup(self._H, f, self._A, bupper, blower)
+            if flag < 0:
+                return QPSolution(np.zeros(self._n), QPStatus.FAILED, 0, int(flag))
+            self._ready = True
+        else:
+            flag = self._model.update(f=f, bupper=bupper, blower=blower)
+            if flag < 0:
+                return QPSolution(np.zeros(self._n), QPStatus.FAILED, 0, int(flag))
+        z, _, exitflag, info = self._model.solve()
+        iters = int(info.get("iterations", 0))
+        if exitflag > 0 and np.all(np.isfinite(z)):
+            return QPSolution(np.array(z, dtype=float), QPStatus.OPTIMAL, iters, int(exitflag))
+        status = QPStatus.INFEASIBLE if exitflag in _INFEASIBLE_FLAGS else QPStatus.FAILED
+        return QPSolution(np.zeros(self._n), status, iters, int(exitflag))

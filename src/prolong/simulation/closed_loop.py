@@ -1,0 +1,292 @@
+"""The sampled-data closed loop: plant (with its production controller) and the MPC.
+
+The plant is driven by ``u = r + Δu`` (5.4); the MPC samples it every ``Ts``.
+
+``discrete`` plant mode
+    the plant is the MPC's own sampled model at ``Ts`` (the dissertation's matched
+    case): the reference is sampled and held like the adjustment.
+``continuous`` plant mode
+    the continuous-time plant with the continuous reference and load, simulated
+    exactly (matrix exponential, inputs linear between the points of a fine grid of
+    ``Ts / substeps``): what a real actuator sees. ``Δu`` is applied as the MPC's hold
+    says: a staircase (``zoh``) or a ramp reaching each new value at the next sample
+    (``foh``).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+from prolong._validation import FloatArray, check_positive
+from prolong.control.mpc import MPCStep, SetpointMPC, StepStatus
+from prolong.control.observer import MeasuredState
+from prolong.errors import ConfigError
+from prolong.simulation.references import Reference
+from prolong.systems.discretize import Hold, discretize, hold_matrices, lift
+from prolong.systems.linear import LinearPlant
+
+__all__ = ["ClosedLoopResult", "PlantMode", "run_closed_loop"]
+
+Load = Callable[[FloatArray], FloatArray]
+
+
+class PlantMode(StrEnum):
+    """How the plant is simulated."""
+
+    DISCRETE = "discrete"
+    CONTINUOUS = "continuous"
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoopResult:
+    """Trajectories of one closed-loop run (time-major).
+
+    ``t, x, r, delta_u, u, v`` are on the simulation grid (the samples in ``discrete``
+    mode, the fine grid in ``continuous`` mode); ``t_k, delta_u_k, status`` are per
+    MPC sample.
+    """
+
+    mode: PlantMode
+    hold: Hold
+    Ts: float
+    t: FloatArray
+    x: FloatArray
+    r: FloatArray
+    delta_u: FloatArray
+    u: FloatArray
+    v: FloatArray
+    t_k: FloatArray
+    delta_u_k: FloatArray
+    status: tuple[StepStatus, ...]
+    iterations: np.ndarray
+
+    def status_counts(self) -> dict[str, int]:
+        """How many MPC steps ended in each status."""
+        return dict(Counter(s.value for s in self.status))
+
+    def mean_square(self, state: int, t_from: float = 0.0) -> float:
+        """Time average of ``x[:, state]²`` from ``t_from`` on.
+
+        Continuous mode: the trapezoidal integral over the fine grid divided by the time
+        span; discrete mode: the mean over the samples (the sampled cost of (7.2)).
+        """
+        keep = self.t >= t_from - 1e-12
+        if np.count_nonzero(keep) < 2:
+            raise ConfigError(f"no samples after t = {t_from} s; run longer")
+        sq = self.x[keep, state] ** 2
+        if self.mode is PlantMode.DISCRETE:
+            return float(np.mean(sq))
+        tt = self.t[keep]
+        return float(np.trapezoid(sq, tt) / (tt[-1] - tt[0]))
+
+
+def _knots(Ts: float, p: int, t_k: float) -> FloatArray:
+    return t_k + Ts * np.arange(p + 1)
+
+
+@dataclass(frozen=True, eq=False)
+class _Segment:
+    """One sample interval: inputs at its first ``ns`` grid points, states at the last ``ns``."""
+
+    r: FloatArray
+    du: FloatArray
+    v: FloatArray
+    x: FloatArray  # (ns, n): states at t_k + dt, ..., t_k + Ts
+
+
+class _DiscretePlant:
+    """The sampled model at Ts: one grid point per sample; r and v held for ZOH."""
+
+    substeps = 1
+
+    def __init__(
+        self, plant: LinearPlant, Ts: float, hold: Hold, reference: Reference, load: Load
+    ) -> None:
+        self.m = discretize(plant, Ts, hold)
+        self.Ts, self.hold, self.ref, self.load, self.n_v = Ts, hold, reference, load, plant.n_v
+
+    def advance(self, x: FloatArray, tk: float, d0: float, d1: float) -> _Segment:
+        times = np.array([tk, tk + self.Ts])
+        r = self.ref(times)
+        v = np.asarray(self.load(times), dtype=float).reshape(2, self.n_v)
+        if self.hold is Hold.ZOH:
+            r, v = np.full(2, r[0]), np.repeat(v[:1], 2, axis=0)
+        m = self.m
+        x1 = (
+            m.Ad @ x
+            + m.Br0[:, 0] * (r[0] + d0)
+            + m.Br1[:, 0] * (r[1] + d1)
+            + m.Bv0 @ v[0]
+            + m.Bv1 @ v[1]
+        )
+        return _Segment(r=r[:1], du=np.array([d0]), v=v[:1], x=x1[None, :])
+
+
+class _ContinuousPlant:
+    """The continuous plant on a fine grid, exact for inputs linear between grid points."""
+
+    def __init__(
+        self, plant: LinearPlant, Ts: float, substeps: int, reference: Reference, load: Load
+    ) -> None:
+        self.substeps = ns = int(substeps)
+        self.dt = Ts / ns
+        Ad, B0, B1 = hold_matrices(plant.A, np.hstack([plant.B_r, plant.B_v]), self.dt, Hold.FOH)
+        self.Sx, self.G = lift(Ad, B0, B1, ns)
+        self.ref, self.load, self.n_v, self.n = reference, load, plant.n_v, plant.n_x
+        self.frac = np.arange(ns + 1) / ns
+
+    def advance(self, x: FloatArray, tk: float, d0: float, d1: float) -> _Segment:
+        tf = tk + self.dt * np.arange(self.substeps + 1)
+        r = self.ref(tf)
+        v = np.asarray(self.load(tf), dtype=float).reshape(-1, self.n_v)
+        d = d0 + (d1 - d0) * self.frac
+        w = np.hstack([(r + d)[:, None], v]).reshape(-1)
+        X = (self.Sx @ x + self.G @ w).reshape(self.substeps, self.n)
+        return _Segment(r=r[:-1], du=d[:-1], v=v[:-1], x=X)
+
+
+def _zero_load(t: FloatArray) -> FloatArray:
+    return np.zeros_like(np.asarray(t, dtype=float))
+
+
+def run_closed_loop(
+    plant: LinearPlant,
+    reference: Reference,
+    *,
+    duration: float,
+    Ts: float,
+    mode: str | PlantMode = PlantMode.CONTINUOUS,
+    controller: SetpointMPC | None = None,
+    rho: float = 0.0,
+    load: Load | None = None,
+    substeps: int = 100,
+    hold: str | Hold | None = None,
+) -> ClosedLoopResult:
+    """Simulate the plant with (or, with ``controller=None``, without) the MPC.
+
+    Parameters
+    ----------
+    plant : LinearPlant
+        The plant with its production controller, continuous time.
+    reference : Reference
+        Set-point ``r(t)``.
+    duration, Ts : float
+        Length of the run and MPC sample time [s].
+    mode : {"continuous", "discrete"}
+    controller : SetpointMPC, optional
+        ``None`` runs the nominal loop (``Δu ≡ 0``).
+    rho : float
+        Adaptation parameter passed to every MPC step.
+    load : callable, optional
+        Measured disturbance ``v(t)`` (for the EMA the load torque [in*lbf]).
+    substeps : int
+        Fine steps per sample in continuous mode.
+    hold : {"zoh", "foh"}, optional
+        Hold of the nominal run (default: the controller's, else ZOH).
+    """
+    try:
+        mode = PlantMode(mode)
+    except ValueError:
+        raise ConfigError(f"plant mode must be 'continuous' or 'discrete'; got {mode!r}") from None
+    Ts = check_positive("Ts", Ts)
+    K = round(check_positive("duration", duration) / Ts)
+    if K < 1:
+        raise ConfigError(f"duration {duration} s is shorter than one sample Ts = {Ts} s")
+    if int(substeps) != substeps or substeps < 1:
+        raise ConfigError(f"substeps must be a positive integer; got {substeps!r}")
+    if controller is not None and abs(controller.model.Ts - Ts) > 1e-12 * Ts:
+        raise ConfigError(f"controller Ts = {controller.model.Ts} differs from Ts = {Ts}")
+    h = controller.hold if controller is not None else Hold(hold or Hold.ZOH)
+    v_of: Load = load or _zero_load
+    sim: _DiscretePlant | _ContinuousPlant = (
+        _DiscretePlant(plant, Ts, h, reference, v_of)
+        if mode is PlantMode.DISCRETE
+        else _ContinuousPlant(plant, Ts, int(substeps), reference, v_of)
+    )
+    ns = sim.substeps
+    n, N = plant.n_x, K * ns + 1
+    x_out, r_out, du_out, v_out = np.zeros((N, n)), np.zeros(N), np.zeros(N), np.zeros(N)
+    du_k, iters = np.zeros(K), np.zeros(K, dtype=int)
+    status: list[StepStatus] = []
+    observer, x, du_prev = MeasuredState(), np.zeros(n), 0.0
+    for k in range(K):
+        tk = k * Ts
+        if controller is None:
+            du, st, it = 0.0, StepStatus.NOMINAL, 0
+        else:
+            res = _control_step(
+                controller,
+                observer.estimate(x),
+                reference,
+                v_of,
+                tk,
+                du_prev,
+                rho,
+                ns if mode is PlantMode.CONTINUOUS else 0,
+                plant.n_v,
+            )
+            du, st, it = res.delta_u, res.status, res.iterations
+        du_k[k], iters[k] = du, it
+        status.append(st)
+        d0 = du if h is Hold.ZOH else du_prev
+        seg = sim.advance(x, tk, d0, du)
+        sl = slice(k * ns, (k + 1) * ns)
+        r_out[sl], du_out[sl] = seg.r, seg.du
+        v_out[sl] = seg.v[:, 0] if plant.n_v else 0.0
+        x_out[k * ns + 1 : (k + 1) * ns + 1] = seg.x
+        x, du_prev = seg.x[-1], du
+    t = np.arange(N) * (Ts / ns)
+    r_out[-1] = reference(t[-1:])[0]
+    du_out[-1] = du_prev
+    v_out[-1] = float(np.asarray(v_of(t[-1:]), dtype=float).reshape(-1)[0]) if plant.n_v else 0.0
+    return ClosedLoopResult(
+        mode=mode,
+        hold=h,
+        Ts=Ts,
+        t=t,
+        x=x_out,
+        r=r_out,
+        delta_u=du_out,
+        u=r_out + du_out,
+        v=v_out,
+        t_k=Ts * np.arange(K),
+        delta_u_k=du_k,
+        status=tuple(status),
+        iterations=iters,
+    )
+
+
+def _control_step(
+    controller: SetpointMPC,
+    x_hat: FloatArray,
+    reference: Reference,
+    load: Load,
+    tk: float,
+    du_prev: float,
+    rho: float,
+    substeps: int,
+    n_v: int,
+) -> MPCStep:
+    """One MPC step with the reference preview (and its extremes between samples)."""
+    p, Ts = controller.horizon, controller.model.Ts
+    tkn = _knots(Ts, p, tk)
+    v_knots = np.asarray(load(tkn), dtype=float).reshape(p + 1, n_v)
+    r_hi = r_lo = None
+    if substeps:
+        fine = reference(tk + (Ts / substeps) * np.arange(p * substeps + 1))
+        seg = np.lib.stride_tricks.sliding_window_view(fine, substeps + 1)[::substeps]
+        r_hi, r_lo = seg.max(axis=1), seg.min(axis=1)
+    return controller.step(
+        x_hat,
+        reference(tkn),
+        v_knots,
+        du_prev=du_prev,
+        rho=rho,
+        r_interval_max=r_hi,
+        r_interval_min=r_lo,
+    )

@@ -1,0 +1,198 @@
+"""Reference (set-point) signals: sine, ramp, a band-limited aperiodic profile, and tables.
+
+Every reference is a frozen object called on an array of times [s] and returning
+the reference there, in the plant's units (radians for the EMA). ``max_frequency_hz``
+is the highest frequency it contains, for the aliasing bound (6.8).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from prolong._validation import FloatArray, check_positive
+from prolong.errors import ConfigError
+
+__all__ = ["Aperiodic", "Ramp", "Reference", "Sine", "Tabulated", "nyquist_bound_hz"]
+
+
+class Reference(Protocol):
+    """A set-point signal ``r(t)``."""
+
+    @property
+    def max_frequency_hz(self) -> float:
+        """Highest frequency in the signal [Hz] (``inf`` if not band-limited)."""
+        ...
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        """The reference at times ``t`` [s]."""
+        ...
+
+
+def nyquist_bound_hz(Ts: float) -> float:
+    """Highest reference frequency that can be reconfigured, ``f_ub = 1/(2 Ts)`` (6.8)."""
+    return 0.5 / check_positive("Ts", Ts)
+
+
+@dataclass(frozen=True)
+class Sine:
+    """``offset + amplitude sin(2π f t + phase)``."""
+
+    amplitude: float
+    frequency_hz: float
+    phase: float = 0.0
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_positive("reference.frequency_hz", self.frequency_hz)
+        check_positive("reference.amplitude", self.amplitude, allow_zero=True)
+
+    @property
+    def max_frequency_hz(self) -> float:
+        """The sine's frequency."""
+        return float(self.frequency_hz)
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        """Evaluate at ``t``."""
+        tt = np.asarray(t, dtype=float)
+        return self.offset + self.amplitude * np.sin(
+            2 * np.pi * self.frequency_hz * tt + self.phase
+        )
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """``offset + slope (t - start)`` after ``start``, ``offset`` before (Fig. 7.3)."""
+
+    slope: float
+    start: float = 0.0
+    offset: float = 0.0
+
+    @property
+    def max_frequency_hz(self) -> float:
+        """A ramp has a kink: not band-limited, but it is piecewise linear (FOH-exact)."""
+        return 0.0
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        """Evaluate at ``t``."""
+        tt = np.asarray(t, dtype=float)
+        return self.offset + self.slope * np.maximum(tt - self.start, 0.0)
+
+
+@dataclass(frozen=True)
+class Aperiodic:
+    """A seeded band-limited profile in the spirit of Fig. 7.12a.
+
+    A sum of ``components`` sinusoids with frequencies drawn uniformly in
+    ``[low_hz, bandwidth_hz]``, random phases, and amplitudes falling as ``1/f``,
+    scaled so that their sum of amplitudes is ``amplitude``: ``|r(t)| <= amplitude``
+    always holds.
+    """
+
+    amplitude: float
+    bandwidth_hz: float
+    seed: int = 0
+    components: int = 6
+    low_hz: float = 0.1
+    _freq: FloatArray = field(init=False, repr=False, compare=False)
+    _amp: FloatArray = field(init=False, repr=False, compare=False)
+    _phase: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        check_positive("reference.amplitude", self.amplitude, allow_zero=True)
+        check_positive("reference.bandwidth_hz", self.bandwidth_hz)
+        if not 0 < self.low_hz < self.bandwidth_hz:
+            raise ConfigError(
+                f"reference.low_hz must lie in (0, bandwidth_hz={self.bandwidth_hz}); "
+                f"got {self.low_hz}"
+            )
+        if int(self.components) != self.components or self.components < 1:
+            raise ConfigError(
+                f"reference.components must be a positive integer; got {self.components!r}"
+            )
+        rng = np.random.default_rng(self.seed)
+        f = np.sort(rng.uniform(self.low_hz, self.bandwidth_hz, int(self.components)))
+        a = 1.0 / f
+        object.__setattr__(self, "_freq", f)
+        object.__setattr__(self, "_amp", self.amplitude * a / a.sum())
+        object.__setattr__(self, "_phase", rng.uniform(0, 2 * np.pi, int(self.components)))
+
+    @property
+    def max_frequency_hz(self) -> float:
+        """The highest component frequency."""
+        return float(self._freq.max())
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        """Evaluate at ``t``."""
+        tt = np.asarray(t, dtype=float)
+        arg = 2 * np.pi * tt[..., None] * self._freq + self._phase
+        return np.asarray(np.sum(self._amp * np.sin(arg), axis=-1))
+
+
+@dataclass(frozen=True)
+class Tabulated:
+    """A reference given as samples ``(t_i, r_i)``, linear in between, held at the ends."""
+
+    t: FloatArray
+    values: FloatArray
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, dtype=float)
+        v = np.asarray(self.values, dtype=float)
+        if t.ndim != 1 or t.shape != v.shape or t.size < 2:
+            raise ConfigError("a tabulated reference needs at least two (t, value) pairs")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+            raise ConfigError("a tabulated reference contains NaN or infinite values")
+        if np.any(np.diff(t) <= 0):
+            raise ConfigError("a tabulated reference needs strictly increasing times")
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "values", v)
+
+    @property
+    def max_frequency_hz(self) -> float:
+        """Half the table's sampling rate (its own Nyquist frequency)."""
+        return 0.5 / float(np.min(np.diff(self.t)))
+
+    @property
+    def end_s(self) -> float:
+        """Last time in the table."""
+        return float(self.t[-1])
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        """Evaluate at ``t``."""
+        return np.interp(np.asarray(t, dtype=float), self.t, self.values)
+
+    @classmethod
+    def from_csv(cls, path: str | Path, *, scale: float = 1.0) -> Tabulated:
+        """Read a two-column CSV ``t [s], value`` (a header line is allowed).
+
+        ``scale`` multiplies the values (``pi/180`` for a file in degrees).
+        """
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"reference file {str(p)!r} does not exist")
+        rows: list[tuple[float, float]] = []
+        with p.open(newline="") as fh:
+            for lineno, row in enumerate(csv.reader(fh), start=1):
+                if not row or row[0].strip().startswith("#"):
+                    continue
+                try:
+                    t_i, v_i = float(row[0]), float(row[1])
+                except (ValueError, IndexError):
+                    if lineno == 1 and not rows:
+                        continue  # header
+                    raise ConfigError(
+                        f"reference file {str(p)!r} line {lineno}: expected two numbers, "
+                        f"got {row!r}"
+                    ) from None
+                if not (math.isfinite(t_i) and math.isfinite(v_i)):
+                    raise ConfigError(f"reference file {str(p)!r} line {lineno}: non-finite value")
+                rows.append((t_i, v_i * scale))
+        arr = np.array(rows, dtype=float).reshape(-1, 2)
+        return cls(t=arr[:, 0], values=arr[:, 1])
