@@ -50,3 +50,45 @@ def test_help_and_unknown_command_exit_non_zero_without_traceback():
     bad = _run("no-such-command")
     assert bad.returncode != 0
     assert "Traceback" not in bad.stderr and "No such command" in bad.stderr
+
+
+def test_run_default_json_and_files(tmp_path):
+    out = _run("run", "--json", "--out", str(tmp_path / "o"))
+    assert out.returncode == 0, out.stderr
+    rep = json.loads(out.stdout)
+    for key in (
+        "eta",
+        "rms_current_nominal_A",
+        "rms_current_reconfigured_A",
+        "max_abs_delta_u_deg",
+        "max_abs_delta_u_step_deg",
+        "max_abs_u_deg",
+        "tracking_error_max_deg",
+        "status_counts",
+    ):
+        assert key in rep
+    assert rep["eta"] >= 0.15
+    assert rep["max_abs_delta_u_deg"] <= 5.0 + 1e-9
+    assert rep["max_abs_delta_u_step_deg"] <= 2.5 + 1e-9
+    assert rep["max_abs_u_deg"] <= 60.0 + 1e-9
+    assert rep["rms_current_reconfigured_A"] < rep["rms_current_nominal_A"]
+    assert (tmp_path / "o" / "reconfiguration.png").stat().st_size > 10_000
+    assert json.loads((tmp_path / "o" / "results.json").read_text())["eta"] == rep["eta"]
+
+
+def test_run_readable_table_names_the_plot(tmp_path):
+    out = _run("run", "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    assert "reconfiguration efficiency eta" in out.stdout
+    assert "reconfiguration.png" in out.stdout
+
+
+def test_run_bad_scenario_is_one_clear_line(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[mpc]\nhorizon = -1\n")
+    out = _run("run", str(bad), "--out", str(tmp_path))
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr
+    assert "[mpc] horizon = -1" in out.stderr
+    missing = _run("run", str(tmp_path / "nope.toml"))
+    assert missing.returncode == 2 and "does not exist" in missing.stderr

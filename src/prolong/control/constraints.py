@@ -111,25 +111,15 @@ def rate_matrix(horizon: int) -> FloatArray:
 
 
 def stack_constraints(
-    box_lb: FloatArray,
-    box_ub: FloatArray,
-    rate_lb: FloatArray,
-    rate_ub: FloatArray,
-    G: FloatArray | None = None,
-    g_lb: FloatArray | None = None,
-    g_ub: FloatArray | None = None,
+    lb: FloatArray, ub: FloatArray, A: FloatArray, A_lb: FloatArray, A_ub: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
-    """One-sided form ``M z <= c`` of (C.14)-(C.15), with optional rows ``g_lb <= G z <= g_ub``.
+    """One-sided form ``M z <= c`` of (C.14)-(C.15).
 
-    Rows with an infinite bound are dropped.
+    From the bounds ``lb <= z <= ub`` and the rows ``A_lb <= A z <= A_ub`` (for the MPC:
+    ``A = A_δu`` of (C.2), plus any state rows). Rows with an infinite bound are dropped.
     """
-    p = box_lb.size
-    A_du = rate_matrix(p)
-    eye = np.eye(p)
-    blocks = [(A_du, rate_ub), (-A_du, -rate_lb), (eye, box_ub), (-eye, -box_lb)]
-    if G is not None and g_lb is not None and g_ub is not None:
-        blocks += [(G, g_ub), (-G, -g_lb)]
-    M = np.vstack([b[0] for b in blocks])
-    c = np.concatenate([b[1] for b in blocks])
+    eye = np.eye(lb.size)
+    M = np.vstack([A, -A, eye, -eye])
+    c = np.concatenate([A_ub, -A_lb, ub, -lb])
     keep = np.isfinite(c)
     return np.ascontiguousarray(M[keep]), np.ascontiguousarray(c[keep])

@@ -31,13 +31,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray, check_positive
-from prolong.control.constraints import SetpointLimits, rate_matrix
+from prolong.control.constraints import SetpointLimits, rate_matrix, stack_constraints
 from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
 from prolong.control.qp import DaqpSolver, QPStatus
 from prolong.errors import ConfigError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant, Hold
 
-__all__ = ["MPCStep", "SetpointMPC", "StateCost", "StepStatus"]
+__all__ = ["MPCStep", "QPProblem", "SetpointMPC", "StateCost", "StepStatus"]
 
 
 class StateCost(StrEnum):
@@ -51,10 +51,33 @@ class StepStatus(StrEnum):
     """Outcome of one controller step."""
 
     OK = "ok"
+    STATE_LIMIT_RELAXED = "state_limit_relaxed"  # the predicted states could not all stay inside
     NOMINAL = "nominal"  # rho = 0: no reconfiguration requested (Δu driven back to 0)
     FALLBACK_INFEASIBLE = "fallback_infeasible"
     FALLBACK_SOLVER = "fallback_solver"
     FALLBACK_INPUT = "fallback_input"  # non-finite measurement or preview
+
+
+@dataclass(frozen=True, eq=False)
+class QPProblem:
+    """The QP of one step: ``min ½ z'Hz + f'z``, ``lb <= z <= ub``, ``A_lb <= A z <= A_ub``.
+
+    ``r_hi``/``r_lo`` are the reference extremes each decision is added to.
+    """
+
+    H: FloatArray
+    f: FloatArray
+    lb: FloatArray
+    ub: FloatArray
+    A: FloatArray
+    A_lb: FloatArray
+    A_ub: FloatArray
+    r_hi: FloatArray
+    r_lo: FloatArray
+
+    def stacked(self) -> tuple[FloatArray, FloatArray]:
+        """One-sided ``M z <= c`` (C.14)-(C.15), rows with infinite bounds dropped."""
+        return stack_constraints(self.lb, self.ub, self.A, self.A_lb, self.A_ub)
 
 
 @dataclass(frozen=True)
@@ -96,7 +119,13 @@ class SetpointMPC:
         Table 7.1's box and rate limits.
     state_limits : (array_like, array_like), optional
         Lower and upper limits of the predicted states at the knots (``±inf`` where
-        free), e.g. Table 7.1's motor current.
+        free), e.g. Table 7.1's motor current. They are soft: when the plant would exceed
+        them whatever the adjustment (a reference too fast for the actuator), the MPC
+        still reduces the excess as far as it can, and the step says so
+        (``state_limit_relaxed``); the set-point limits are always hard.
+    intersample : int
+        State limits apply at this many evenly spaced points of every sample interval
+        (its end included), from the exact response between samples.
     cost : {"samples", "integrated"}
     """
 
@@ -110,6 +139,7 @@ class SetpointMPC:
         *,
         state_limits: tuple[ArrayLike, ArrayLike] | None = None,
         cost: str | StateCost = StateCost.SAMPLES,
+        intersample: int = 4,
     ) -> None:
         try:
             self.cost = StateCost(cost)
@@ -126,11 +156,11 @@ class SetpointMPC:
         self.R = check_positive("R", float(R))
         self.Hq, self.F = self._state_cost_terms()
         self.Rp = self.R * np.eye(p)
-        self._rows, self._x_lo, self._x_hi = self._state_rows(state_limits)
-        G = self.pred.Su[self._rows] if self._rows.size else np.zeros((0, p))
+        self._E_x, G, self._x_lo, self._x_hi = self._state_rows(state_limits, intersample)
         self._A = np.ascontiguousarray(np.vstack([rate_matrix(p), G]))
         self._rho = 0.0
-        self._solver = DaqpSolver(self.hessian(0.0), self._A)
+        soft = np.concatenate([np.zeros(p, dtype=bool), np.ones(G.shape[0], dtype=bool)])
+        self._solver = DaqpSolver(self.hessian(0.0), self._A, soft=soft)
 
     # ---------------------------------------------------------------- setup
     @property
@@ -152,7 +182,7 @@ class SetpointMPC:
         return np.asarray(2.0 * rho * (self.F @ theta))
 
     def _state_cost_terms(self) -> tuple[FloatArray, FloatArray]:
-        pr, p, n = self.pred, self.pred.horizon, self.pred.n_x
+        pr, p, _n = self.pred, self.pred.horizon, self.pred.n_x
         if self.cost is StateCost.SAMPLES:
             Qp = np.kron(np.eye(p), self.Q)
             return pr.Su.T @ Qp @ pr.Su, pr.Su.T @ Qp @ pr.K
@@ -160,47 +190,33 @@ class SetpointMPC:
         plant = self.model.plant
         B = np.hstack([plant.B_r, plant.B_v])
         W = interval_cost_matrix(plant.A, B, self.model.Ts, self.Q) / self.model.Ts
-        n_v, nth = plant.n_v, pr.n_theta
-        m = 1 + n_v
-        x_theta = np.vstack([np.hstack([np.eye(n), np.zeros((n, nth - n))]), pr.K])
-        x_z = np.vstack([np.zeros((n, p)), pr.Su])
-        r0, v0 = n, n + p + 1
-
-        def knot(j: int) -> tuple[FloatArray, FloatArray]:
-            """[u_j; v_j] as (E θ, D z)."""
-            E = np.zeros((m, nth))
-            D = np.zeros((m, p))
-            E[0, r0 + j] = 1.0
-            E[0, -1] = pr.z_prev[j]
-            D[0] = pr.Z[j]
-            for i in range(n_v):
-                E[1 + i, v0 + j * n_v + i] = 1.0
-            return E, D
-
         Hq = np.zeros((p, p))
-        F = np.zeros((p, nth))
+        F = np.zeros((p, pr.n_theta))
         for j in range(p):
-            Ea, Da = knot(j)
-            Eb, Db = knot(j + 1) if self.hold is Hold.FOH else (Ea, Da)
-            E = np.vstack([x_theta[j * n : (j + 1) * n], Ea, Eb])
-            D = np.vstack([x_z[j * n : (j + 1) * n], Da, Db])
+            E, D = pr.interval_signals(j)
             Hq += D.T @ W @ D
             F += D.T @ W @ E
         return 0.5 * (Hq + Hq.T), F
 
     def _state_rows(
-        self, state_limits: tuple[ArrayLike, ArrayLike] | None
-    ) -> tuple[np.ndarray, FloatArray, FloatArray]:
+        self, state_limits: tuple[ArrayLike, ArrayLike] | None, points: int
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Rows ``lo <= E θ + D z <= hi`` for the limited states at ``points`` per interval."""
         n, p = self.pred.n_x, self.pred.horizon
         if state_limits is None:
-            return np.zeros(0, dtype=int), np.zeros(0), np.zeros(0)
+            return np.zeros((0, self.pred.n_theta)), np.zeros((0, p)), np.zeros(0), np.zeros(0)
         lo = np.broadcast_to(np.asarray(state_limits[0], dtype=float), (n,))
         hi = np.broadcast_to(np.asarray(state_limits[1], dtype=float), (n,))
         if np.any(lo >= hi) or np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
             raise ConfigError("state limits need lower < upper for every state")
+        if int(points) != points or points < 1:
+            raise ConfigError(f"intersample must be a positive integer; got {points!r}")
         idx = np.flatnonzero(np.isfinite(lo) | np.isfinite(hi))
-        rows = (np.arange(p)[:, None] * n + idx[None, :]).ravel()
-        return rows, np.tile(lo[idx], p), np.tile(hi[idx], p)
+        fractions = np.arange(1, int(points) + 1) / int(points)
+        E, D = self.pred.states_between_samples(self.model, fractions)
+        blocks = E.shape[0] // n
+        rows = (np.arange(blocks)[:, None] * n + idx[None, :]).ravel()
+        return E[rows], D[rows], np.tile(lo[idx], blocks), np.tile(hi[idx], blocks)
 
     # ----------------------------------------------------------------- step
     def _reference_extremes(
@@ -219,6 +235,61 @@ class SetpointMPC:
         lo = np.minimum(lo_int, np.append(lo_int[1:], r_knots[-1]))
         return hi, lo
 
+    def _inputs(
+        self, x0: ArrayLike, r_knots: ArrayLike, v_knots: ArrayLike | None
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        p, n_v = self.horizon, self.model.plant.n_v
+        x = np.asarray(x0, dtype=float)
+        r = np.asarray(r_knots, dtype=float)
+        v = np.zeros((p + 1, n_v)) if v_knots is None else np.asarray(v_knots, dtype=float)
+        if v.size == (p + 1) * n_v:
+            v = v.reshape(p + 1, n_v)
+        if x.shape != (self.pred.n_x,) or r.shape != (p + 1,) or v.shape != (p + 1, n_v):
+            raise ShapeError(
+                f"step needs x0 ({self.pred.n_x},), r_knots ({p + 1},), v_knots ({p + 1}, "
+                f"{n_v}); got {x.shape}, {r.shape}, {v.shape}"
+            )
+        return x, r, v
+
+    def problem(
+        self,
+        x0: ArrayLike,
+        r_knots: ArrayLike,
+        v_knots: ArrayLike | None = None,
+        *,
+        du_prev: float = 0.0,
+        rho: float,
+        r_interval_max: ArrayLike | None = None,
+        r_interval_min: ArrayLike | None = None,
+    ) -> QPProblem:
+        """The QP (6.7) with constraints (C.14) of one step; see :meth:`step` for the arguments."""
+        x, r, v = self._inputs(x0, r_knots, v_knots)
+        hi, lo = self._reference_extremes(
+            r,
+            None if r_interval_max is None else np.asarray(r_interval_max, dtype=float),
+            None if r_interval_min is None else np.asarray(r_interval_min, dtype=float),
+        )
+        theta = self.pred.theta(x, r, v, du_prev)
+        box_lb, box_ub = self.limits.box(hi, lo)
+        rate_lb, rate_ub = self.limits.rate(du_prev, self.horizon)
+        if self._x_lo.size:
+            free = self._E_x @ theta
+            A_lb = np.concatenate([rate_lb, self._x_lo - free])
+            A_ub = np.concatenate([rate_ub, self._x_hi - free])
+        else:
+            A_lb, A_ub = rate_lb, rate_ub
+        return QPProblem(
+            H=self.hessian(rho),
+            f=self.linear_term(rho, theta),
+            lb=box_lb,
+            ub=box_ub,
+            A=self._A,
+            A_lb=A_lb,
+            A_ub=A_ub,
+            r_hi=hi,
+            r_lo=lo,
+        )
+
     def step(
         self,
         x0: ArrayLike,
@@ -230,7 +301,7 @@ class SetpointMPC:
         r_interval_max: ArrayLike | None = None,
         r_interval_min: ArrayLike | None = None,
     ) -> MPCStep:
-        """Solve the MPC problem at one sample.
+        """Solve the MPC problem at one sample and return the move to apply.
 
         Parameters
         ----------
@@ -248,50 +319,44 @@ class SetpointMPC:
             The reference's extremes on each interval, to keep ``u`` inside its box
             between samples; default: from the knots.
         """
-        p, n_v = self.horizon, self.model.plant.n_v
-        x = np.asarray(x0, dtype=float)
-        r = np.asarray(r_knots, dtype=float)
-        v = np.zeros((p + 1, n_v)) if v_knots is None else np.asarray(v_knots, dtype=float)
-        v = v.reshape(p + 1, n_v) if v.size == (p + 1) * n_v else v
-        if x.shape != (self.pred.n_x,) or r.shape != (p + 1,) or v.shape != (p + 1, n_v):
-            raise ShapeError(
-                f"step needs x0 ({self.pred.n_x},), r_knots ({p + 1},), v_knots ({p + 1}, "
-                f"{n_v}); got {x.shape}, {r.shape}, {v.shape}"
-            )
-        r_hi = None if r_interval_max is None else np.asarray(r_interval_max, dtype=float)
-        r_lo = None if r_interval_min is None else np.asarray(r_interval_min, dtype=float)
-        hi, lo = self._reference_extremes(r, r_hi, r_lo)
-        if not (
+        x, r, v = self._inputs(x0, r_knots, v_knots)
+        finite = (
             np.all(np.isfinite(x))
             and np.all(np.isfinite(r))
             and np.all(np.isfinite(v))
             and np.isfinite(du_prev)
             and np.isfinite(rho)
             and rho >= 0
-        ):
+        )
+        if not finite:
+            hi, lo = self._reference_extremes(np.nan_to_num(r), None, None)
             return self._fallback(du_prev, hi, lo, StepStatus.FALLBACK_INPUT)
+        qp = self.problem(
+            x,
+            r,
+            v,
+            du_prev=du_prev,
+            rho=rho,
+            r_interval_max=r_interval_max,
+            r_interval_min=r_interval_min,
+        )
         if rho != self._rho:
-            self._solver.set_hessian(self.hessian(rho))
+            self._solver.set_hessian(qp.H)
             self._rho = float(rho)
-        theta = self.pred.theta(x, r, v, du_prev)
-        box_lb, box_ub = self.limits.box(hi, lo)
-        rate_lb, rate_ub = self.limits.rate(du_prev, p)
-        if self._rows.size:
-            free = (self.pred.K @ theta)[self._rows]
-            A_lb = np.concatenate([rate_lb, self._x_lo - free])
-            A_ub = np.concatenate([rate_ub, self._x_hi - free])
-        else:
-            A_lb, A_ub = rate_lb, rate_ub
-        sol = self._solver.solve(self.linear_term(rho, theta), box_lb, box_ub, A_lb, A_ub)
-        if sol.status is not QPStatus.OPTIMAL:
+        sol = self._solver.solve(qp.f, qp.lb, qp.ub, qp.A_lb, qp.A_ub)
+        if sol.status not in (QPStatus.OPTIMAL, QPStatus.SOFT_OPTIMAL):
             status = (
                 StepStatus.FALLBACK_INFEASIBLE
                 if sol.status is QPStatus.INFEASIBLE
                 else StepStatus.FALLBACK_SOLVER
             )
-            return self._fallback(du_prev, hi, lo, status)
+            return self._fallback(du_prev, qp.r_hi, qp.r_lo, status)
+        # the solver's tolerance aside, the applied move is exactly inside the limits
+        du = self.limits.project(float(sol.z[0]), du_prev, float(qp.r_hi[0]), float(qp.r_lo[0]))
         ok = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
-        return MPCStep(float(sol.z[0]), sol.z, ok, sol.iterations)
+        if sol.status is QPStatus.SOFT_OPTIMAL:
+            ok = StepStatus.STATE_LIMIT_RELAXED
+        return MPCStep(du, sol.z, ok, sol.iterations)
 
     def _fallback(
         self, du_prev: float, hi: FloatArray, lo: FloatArray, status: StepStatus

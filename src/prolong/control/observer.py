@@ -13,10 +13,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
+import scipy.linalg
 from numpy.typing import ArrayLike
 
+import control
 from prolong._validation import FloatArray
 from prolong.errors import ConfigError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant
@@ -26,6 +27,11 @@ __all__ = ["LuenbergerObserver", "MeasuredState", "observer_gain"]
 
 def observer_gain(model: DiscreteLinearPlant, poles_s: ArrayLike) -> FloatArray:
     """Gain ``L`` placing ``eig(A_d - L C)`` at ``exp(poles_s * Ts)``.
+
+    Modes that die out within one sample (for the EMA the current loop at -2.3e5 rad/s
+    and the motor mode at -843 rad/s, with ``Ts`` = 20 ms) are nearly invisible from a
+    position sensor; asking to slow them down needs enormous gains and fails
+    numerically. Keep such poles fast and move the slow ones.
 
     Raises
     ------
@@ -39,8 +45,12 @@ def observer_gain(model: DiscreteLinearPlant, poles_s: ArrayLike) -> FloatArray:
     if np.any(s.real >= 0):
         raise ConfigError(f"observer poles must be in the open left half plane; got {s}")
     z = np.exp(s * model.Ts)
-    L = control.place(model.Ad.T, model.C.T, z).T
-    return np.ascontiguousarray(np.real_if_close(L), dtype=float)
+    # place in diagonally balanced coordinates x = T ξ (the EMA's states span 7 decades)
+    _, (scale, _) = scipy.linalg.matrix_balance(model.Ad, permute=False, separate=True)
+    Ad_s = model.Ad * scale[None, :] / scale[:, None]
+    C_s = model.C * scale[None, :]
+    L_s = control.place(Ad_s.T, C_s.T, z).T
+    return np.ascontiguousarray(np.real_if_close(scale[:, None] * L_s), dtype=float)
 
 
 @dataclass

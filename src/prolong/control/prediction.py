@@ -28,7 +28,7 @@ import scipy.linalg
 
 from prolong._validation import FloatArray
 from prolong.errors import ConfigError
-from prolong.systems.discretize import DiscreteLinearPlant, Hold, lift
+from prolong.systems.discretize import DiscreteLinearPlant, Hold, hold_matrices, lift
 
 __all__ = ["Prediction", "build_prediction", "interval_cost_matrix"]
 
@@ -66,11 +66,70 @@ class Prediction:
         """Length of the parameter vector θ."""
         return int(self.K.shape[1])
 
+    @property
+    def n_v(self) -> int:
+        """Number of measured disturbances."""
+        return int(self.Gv.shape[1] // (self.horizon + 1))
+
     def theta(
         self, x0: FloatArray, r_knots: FloatArray, v_knots: FloatArray, du_prev: float
     ) -> FloatArray:
         """Stack the parameter vector ``θ``."""
         return np.concatenate([x0, r_knots, v_knots.reshape(-1), [du_prev]])
+
+    def state_at_knot(self, j: int) -> tuple[FloatArray, FloatArray]:
+        """``x_j = E θ + D z`` for ``j = 0..p``, as ``(E, D)``."""
+        n, p = self.n_x, self.horizon
+        if j == 0:
+            return np.eye(n, self.n_theta), np.zeros((n, p))
+        rows = slice((j - 1) * n, j * n)
+        return self.K[rows], self.Su[rows]
+
+    def input_at_knot(self, j: int) -> tuple[FloatArray, FloatArray]:
+        """``[u_j; v_j] = E θ + D z`` (set-point ``u = r + Δu`` and disturbance), as ``(E, D)``."""
+        n, p, n_v = self.n_x, self.horizon, self.n_v
+        E = np.zeros((1 + n_v, self.n_theta))
+        D = np.zeros((1 + n_v, p))
+        E[0, n + j] = 1.0  # r_j
+        E[0, -1] = self.z_prev[j]  # Δu_prev where it is knot j's adjustment
+        D[0] = self.Z[j]
+        for i in range(n_v):
+            E[1 + i, n + p + 1 + j * n_v + i] = 1.0
+        return E, D
+
+    def interval_signals(self, j: int) -> tuple[FloatArray, FloatArray]:
+        """``ξ_j = [x_j; w_j; w_{j+1}] = E θ + D z`` on interval ``j`` (``w = [u; v]``).
+
+        For ZOH the input is held, so its end value is its start value.
+        """
+        Ex, Dx = self.state_at_knot(j)
+        Ea, Da = self.input_at_knot(j)
+        Eb, Db = self.input_at_knot(j + 1) if self.hold is Hold.FOH else (Ea, Da)
+        return np.vstack([Ex, Ea, Eb]), np.vstack([Dx, Da, Db])
+
+    def states_between_samples(
+        self, model: DiscreteLinearPlant, fractions: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """States at ``t_j + f Ts`` for every interval ``j`` and fraction ``f`` in (0, 1].
+
+        Returns ``(E, D)`` stacked time-major (interval, then fraction), each block ``n_x``
+        rows, from the exact response of the continuous plant to the hold's input.
+        """
+        plant = model.plant
+        B = np.hstack([plant.B_r, plant.B_v])
+        blocks_E, blocks_D = [], []
+        for j in range(self.horizon):
+            E, D = self.interval_signals(j)
+            for f in fractions:
+                Phi, B0, B1 = hold_matrices(plant.A, B, f * model.Ts, Hold.FOH)
+                # the input on [t_j, t_j + f Ts] is the part of the interval's ramp up to f
+                n, m = self.n_x, B.shape[1]
+                T = np.hstack([Phi, B0 + (1 - f) * B1, f * B1])
+                if self.hold is Hold.ZOH:
+                    T = np.hstack([Phi, B0 + B1, np.zeros((n, m))])
+                blocks_E.append(T @ E)
+                blocks_D.append(T @ D)
+        return np.vstack(blocks_E), np.vstack(blocks_D)
 
 
 def build_prediction(model: DiscreteLinearPlant, horizon: int) -> Prediction:

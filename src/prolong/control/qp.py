@@ -22,13 +22,14 @@ class QPStatus(StrEnum):
     """Outcome of one QP solve."""
 
     OPTIMAL = "optimal"
+    SOFT_OPTIMAL = "soft_optimal"  # optimal, with some soft rows violated
     INFEASIBLE = "infeasible"
     FAILED = "failed"  # iteration limit, cycling, non-finite data, ...
 
 
 @dataclass(frozen=True)
 class QPSolution:
-    """Result of one solve; ``z`` is meaningful only when ``status`` is OPTIMAL."""
+    """Result of one solve; ``z`` is meaningful only when ``status`` is (SOFT_)OPTIMAL."""
 
     z: FloatArray
     status: QPStatus
@@ -52,13 +53,20 @@ class DaqpSolver:
         Positive-definite Hessian (may be replaced with :meth:`set_hessian`).
     A : ndarray, shape (m, n)
         General constraint rows (the rate and state constraints); ``m`` may be 0.
+    soft : ndarray of bool, shape (m,), optional
+        Rows that may be violated, at a high cost, when they cannot all hold (daqp's
+        soft constraints); the bounds on ``z`` and the other rows are always hard.
     """
 
-    def __init__(self, H: FloatArray, A: FloatArray) -> None:
+    def __init__(self, H: FloatArray, A: FloatArray, soft: np.ndarray | None = None) -> None:
         self._n = H.shape[0]
         self._m = A.shape[0]
         self._H = _c(H)
         self._A = _c(A) if self._m else np.zeros((0, self._n))
+        sense = np.zeros(self._n + self._m, dtype=np.int32)
+        if soft is not None:
+            sense[self._n :][np.asarray(soft, dtype=bool)] = 8
+        self._sense = sense
         self._model = daqp.Model()
         self._ready = False
 
@@ -82,7 +90,7 @@ class DaqpSolver:
         if np.any(blower > bupper):
             return QPSolution(np.zeros(self._n), QPStatus.INFEASIBLE, 0, -1)
         if not self._ready:
-            flag, _ = self._model.setup(self._H, f, self._A, bupper, blower)
+            flag, _ = self._model.setup(self._H, f, self._A, bupper, blower, self._sense)
             if flag < 0:
                 return QPSolution(np.zeros(self._n), QPStatus.FAILED, 0, int(flag))
             self._ready = True
@@ -93,6 +101,7 @@ class DaqpSolver:
         z, _, exitflag, info = self._model.solve()
         iters = int(info.get("iterations", 0))
         if exitflag > 0 and np.all(np.isfinite(z)):
-            return QPSolution(np.array(z, dtype=float), QPStatus.OPTIMAL, iters, int(exitflag))
+            status = QPStatus.OPTIMAL if exitflag == 1 else QPStatus.SOFT_OPTIMAL
+            return QPSolution(np.array(z, dtype=float), status, iters, int(exitflag))
         status = QPStatus.INFEASIBLE if exitflag in _INFEASIBLE_FLAGS else QPStatus.FAILED
         return QPSolution(np.zeros(self._n), status, iters, int(exitflag))

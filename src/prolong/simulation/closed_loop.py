@@ -166,6 +166,7 @@ def run_closed_loop(
     load: Load | None = None,
     substeps: int = 100,
     hold: str | Hold | None = None,
+    x0: FloatArray | None = None,
 ) -> ClosedLoopResult:
     """Simulate the plant with (or, with ``controller=None``, without) the MPC.
 
@@ -188,6 +189,9 @@ def run_closed_loop(
         Fine steps per sample in continuous mode.
     hold : {"zoh", "foh"}, optional
         Hold of the nominal run (default: the controller's, else ZOH).
+    x0 : array_like, optional
+        Initial state; default: the equilibrium (7.18) for ``r(0)`` and ``v(0)``, so that
+        a run starts at rest where the reference starts.
     """
     try:
         mode = PlantMode(mode)
@@ -213,7 +217,13 @@ def run_closed_loop(
     x_out, r_out, du_out, v_out = np.zeros((N, n)), np.zeros(N), np.zeros(N), np.zeros(N)
     du_k, iters = np.zeros(K), np.zeros(K, dtype=int)
     status: list[StepStatus] = []
-    observer, x, du_prev = MeasuredState(), np.zeros(n), 0.0
+    if x0 is None:
+        v0 = np.asarray(v_of(np.zeros(1)), dtype=float).reshape(-1)[: plant.n_v]
+        x = plant.steady_state(reference(np.zeros(1)), v0)
+    else:
+        x = np.asarray(x0, dtype=float).copy()
+    x_out[0] = x
+    observer, du_prev = MeasuredState(), 0.0
     for k in range(K):
         tk = k * Ts
         if controller is None:

@@ -1,0 +1,129 @@
+"""The sampled-data closed loop: against scipy, the limits, Theorem 5.1, Fig. 7.6, §7.2.3.2."""
+
+import numpy as np
+import pytest
+import scipy.signal
+
+from prolong.analysis import check_constraints, efficiency
+from prolong.control import SetpointMPC
+from prolong.simulation import Aperiodic, Sine, run_closed_loop
+from prolong.systems import discretize
+
+DEG = np.pi / 180
+SINE_2HZ = Sine(60 * DEG, 2.0)
+
+
+CURRENT_LIMIT = ([-20.0] + [-np.inf] * 4, [20.0] + [np.inf] * 4)
+
+
+def _mpc(plant, weights, limits, hold, state_limits=CURRENT_LIMIT, **kw):
+    Q, R = weights
+    return SetpointMPC(
+        discretize(plant, 0.02, hold), 5, Q, R, limits, state_limits=state_limits, **kw
+    )
+
+
+def _pair(plant, mpc, ref, mode, rho, duration=3.0, load=None):
+    kw = dict(duration=duration, Ts=0.02, mode=mode, load=load)
+    nominal = run_closed_loop(plant, ref, hold=mpc.hold, **kw)
+    return nominal, run_closed_loop(plant, ref, controller=mpc, rho=rho, **kw)
+
+
+def test_nominal_continuous_loop_agrees_with_scipy_lsim(plant):
+    def load(t):
+        return 10.0 * (np.asarray(t) > 0.5)
+
+    res = run_closed_loop(
+        plant, SINE_2HZ, duration=1.0, Ts=0.02, mode="continuous", load=load, substeps=200
+    )
+    sys = scipy.signal.StateSpace(
+        plant.A, np.hstack([plant.B_r, plant.B_v]), plant.C, np.zeros((5, 2))
+    )
+    u = np.column_stack([SINE_2HZ(res.t), load(res.t)])
+    _, _, x_ref = scipy.signal.lsim(sys, u, res.t, interp=True)
+    scale = np.abs(x_ref).max(axis=0)
+    np.testing.assert_allclose(res.x / scale, x_ref / scale, atol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "mode,hold",
+    [("discrete", "zoh"), ("discrete", "foh"), ("continuous", "zoh"), ("continuous", "foh")],
+)
+@pytest.mark.parametrize(
+    "ref",
+    [SINE_2HZ, Sine(60 * DEG, 0.5), Aperiodic(60 * DEG, 3.0, seed=2)],
+    ids=["sine2", "sine0.5", "aperiodic"],
+)
+def test_every_limit_holds_at_every_step_and_theorem_5_1(plant, weights, limits, mode, hold, ref):
+    """Table 7.1 at every grid point. The dissertation's ZOH on the continuous plant may break
+    the current limit (each step of Δu kicks the current loop; 42 A spikes at 2 Hz)."""
+    mpc = _mpc(plant, weights, limits, hold)
+    nominal, rec = _pair(plant, mpc, ref, mode, rho=1e5)
+    setpoint = check_constraints(rec, limits, tol=1e-12)
+    assert setpoint.ok, setpoint
+    with_current = check_constraints(rec, limits, state=0, state_limit=20.0, tol=1e-12)
+    if not (mode == "continuous" and hold == "zoh"):
+        assert with_current.ok, with_current
+    assert setpoint.max_abs_delta_u > 0.9 * limits.du_max  # the limits are used
+    assert set(rec.status_counts()) <= {"ok", "state_limit_relaxed"}
+    # Theorem 5.1: the output moves by no more than the adjustment bound
+    shift = np.abs(rec.x[:, 3] - nominal.x[:, 3]).max()
+    assert shift <= limits.du_max * (1 + 1e-9)
+
+
+def test_discrete_matched_case_reproduces_section_7_2_3_2(plant, weights, limits):
+    """§7.2.3.2 / Fig. 7.6: 2 Hz, 60 deg, p = 5, Ts = 0.02 s, high rho: eta_high = 0.19."""
+    mpc = _mpc(plant, weights, limits, "zoh")
+    nominal, rec = _pair(plant, mpc, SINE_2HZ, "discrete", rho=1e5)
+    assert efficiency(nominal, rec, state=0, t_from=1.0) == pytest.approx(0.19, abs=0.01)
+
+
+def test_continuous_plant_zoh_heats_foh_helps(plant, weights, limits):
+    """On the continuous plant ZOH steps of Δu kick the current loop (eta < 0); FOH does not."""
+    eta, peak = {}, {}
+    for hold in ("zoh", "foh"):
+        nominal, rec = _pair(
+            plant, _mpc(plant, weights, limits, hold), SINE_2HZ, "continuous", rho=1e4
+        )
+        eta[hold] = efficiency(nominal, rec, state=0, t_from=1.0)
+        peak[hold] = np.abs(rec.x[:, 0]).max()
+    assert eta["zoh"] < -0.1
+    assert eta["foh"] >= 0.15
+    assert peak["zoh"] > 20.0 > peak["foh"]
+
+
+@pytest.mark.parametrize("mode,hold", [("discrete", "zoh"), ("continuous", "foh")])
+@pytest.mark.parametrize("f", [0.5, 2.0, 8.0])
+def test_eta_does_not_decrease_with_rho(plant, weights, limits, mode, hold, f):
+    """Fig. 7.6: dη/dρ >= 0 and η saturates; tolerance 2e-3 in η between neighbours."""
+    mpc = _mpc(plant, weights, limits, hold, state_limits=None)  # Fig. 7.6 has no current limit
+    ref = Sine(60 * DEG, f)
+    nominal = run_closed_loop(plant, ref, duration=3.0, Ts=0.02, mode=mode, hold=hold)
+    etas = []
+    for rho in [0.0, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5]:
+        rec = run_closed_loop(plant, ref, duration=3.0, Ts=0.02, mode=mode, controller=mpc, rho=rho)
+        etas.append(efficiency(nominal, rec, state=0, t_from=1.0))
+    assert etas[0] == pytest.approx(0.0, abs=1e-12)
+    assert np.all(np.diff(etas) >= -2e-3), etas
+    assert etas[-1] > 0.05
+    assert abs(etas[-1] - etas[-2]) < 0.01  # saturated
+
+
+def test_load_feed_forward_keeps_limits(plant, weights, limits):
+    def load(t):
+        return np.full(np.shape(t), 50.0)
+
+    # start at the crest (zero slope): a sine switched on at full slope under 50 in*lbf drives
+    # the nominal loop to 22.8 A in the first millisecond, before the MPC can act
+    cosine = Sine(60 * DEG, 2.0, phase=np.pi / 2)
+    mpc = _mpc(plant, weights, limits, "foh")
+    nominal, rec = _pair(plant, mpc, cosine, "continuous", rho=1e4, load=load)
+    assert check_constraints(rec, limits, state=0, state_limit=20.0, tol=1e-12).ok
+    # §7.8: the load offsets the current by ~7.56 A and lowers eta (0.056 at 50 in*lbf)
+    assert np.mean(nominal.x[nominal.t > 1.0, 0]) == pytest.approx(7.56, abs=0.05)
+    eta = efficiency(nominal, rec, state=0, t_from=1.0)
+    assert (
+        0.0
+        < eta
+        < efficiency(*_pair(plant, mpc, cosine, "continuous", rho=1e4), state=0, t_from=1.0)
+    )

@@ -1,0 +1,104 @@
+"""Scenario files: the default, and a corpus of bad inputs with the messages they must give."""
+
+import numpy as np
+import pytest
+
+from prolong.errors import ConfigError
+from prolong.runner import build_reference, run_scenario
+from prolong.scenario import default_scenario, load_scenario, parse_scenario
+from prolong.simulation import Sine
+
+
+def test_default_scenario_is_section_7_2_3_2():
+    s = default_scenario()
+    assert s["reference"]["kind"] == "sine" and s["reference"]["frequency_hz"] == 2.0
+    assert s["reference"]["amplitude_deg"] == 60.0
+    assert s["mpc"]["horizon"] == 5 and s["mpc"]["Ts"] == 0.02
+    assert s["plant"]["mode"] == "continuous" and s.hold == "foh"
+    assert (
+        s["constraints"]["u_max_deg"],
+        s["constraints"]["du_max_deg"],
+        s["constraints"]["rate_max_deg"],
+        s["constraints"]["i_max_A"],
+    ) == (60, 5, 2.5, 20)
+    ref = build_reference(s)
+    assert isinstance(ref, Sine)
+    assert ref(np.array([0.125]))[0] == pytest.approx(np.deg2rad(60.0))
+
+
+def test_hold_defaults_follow_the_plant_mode():
+    assert parse_scenario({"plant": {"mode": "discrete"}}).hold == "zoh"
+    assert parse_scenario({"plant": {"mode": "continuous"}}).hold == "foh"
+    assert parse_scenario({"plant": {"mode": "discrete"}, "mpc": {"hold": "foh"}}).hold == "foh"
+
+
+BAD = [
+    ("[mpc]\nhorizon = -1\n", r"\[mpc\] horizon = -1: must lie in \(0, 500\]"),
+    ("[mpc]\nhorizon = 0\n", r"\[mpc\] horizon = 0"),
+    ("[mpc]\nhorizon = 2.5\n", r"\[mpc\] horizon = 2.5: expected an integer"),
+    ("[mpc]\nTs = 0.0\n", r"\[mpc\] Ts = 0.0: must lie in"),
+    ("[mpc]\nTs = nan\n", r"\[mpc\] Ts = nan: must be finite"),
+    ("[mpc]\nrho = -3.0\n", r"\[mpc\] rho = -3.0: must be >= 0"),
+    ("[mpc]\nrho = inf\n", r"\[mpc\] rho = inf: must be finite"),
+    ('[mpc]\nhold = "cubic"\n', r"\[mpc\] hold = 'cubic': must be one of 'zoh', 'foh'"),
+    ('[mpc]\nhorizon = "five"\n', r"\[mpc\] horizon = 'five': expected an integer"),
+    ("[mpc]\nrho = true\n", r"\[mpc\] rho = True: expected a number"),
+    ("[mpc]\nhorizn = 5\n", r"unknown key \[mpc\] horizn = 5"),
+    ("[mcp]\nhorizon = 5\n", r"unknown section \[mcp\]"),
+    ('[reference]\nkind = "square"\n', r"\[reference\] kind = 'square': must be one of"),
+    ('[reference]\nkind = "csv"\n', r"\[reference\] path: required when kind = 'csv'"),
+    ("[reference]\nfrequency_hz = -2.0\n", r"\[reference\] frequency_hz = -2.0: must be > 0"),
+    ('[plant]\nmode = "analog"\n', r"\[plant\] mode = 'analog': must be one of"),
+    ("[plant]\nsubsteps = 0\n", r"\[plant\] substeps = 0"),
+    ("[simulation]\nduration_s = 1e9\n", r"\[simulation\] duration_s = 1000000000.0: must lie in"),
+    ("[simulation]\nduration_s = -1.0\n", r"\[simulation\] duration_s = -1.0"),
+    (
+        "[simulation]\nduration_s = 0.5\nsteady_from_s = 1.0\n",
+        r"steady_from_s = 1.0: must be shorter than duration_s = 0.5",
+    ),
+    ("[simulation]\nduration_s = 0.001\nsteady_from_s = 0.0\n", r"shorter than one sample"),
+    ("[constraints]\ndu_max_deg = 0.0\n", r"\[constraints\] du_max_deg = 0.0: must be > 0"),
+    ("mpc = 3\n", r"mpc = 3: expected a \[section\]"),
+    ("[mpc\nhorizon = 5\n", r"is not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("text,message", BAD, ids=[b[1][:40] for b in BAD])
+def test_bad_scenarios_name_the_key_and_value(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=message):
+        load_scenario(path)
+
+
+def test_missing_files(tmp_path):
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_scenario(tmp_path / "nope.toml")
+    path = tmp_path / "csv.toml"
+    path.write_text('[reference]\nkind = "csv"\npath = "missing.csv"\n')
+    with pytest.raises(ConfigError, match="missing.csv' does not exist"):
+        run_scenario(load_scenario(path))
+
+
+def test_csv_reference_relative_to_the_scenario(tmp_path):
+    (tmp_path / "profile.csv").write_text("t_s,theta_deg\n0,0\n0.5,20\n1.0,-10\n")
+    path = tmp_path / "s.toml"
+    path.write_text(
+        '[reference]\nkind = "csv"\npath = "profile.csv"\n'
+        "[simulation]\nduration_s = 1.5\nsteady_from_s = 0.2\n"
+    )
+    out = run_scenario(load_scenario(path))
+    assert any("table ends at 1 s" in w for w in out.warnings)
+    assert out.constraints.ok
+
+
+def test_nyquist_warning():
+    s = parse_scenario(
+        {
+            "reference": {"frequency_hz": 8.0},
+            "mpc": {"Ts": 0.1},
+            "simulation": {"duration_s": 2.0, "steady_from_s": 0.5},
+        }
+    )
+    out = run_scenario(s)
+    assert any("f_ub = 1/(2 Ts) = 5 Hz" in w for w in out.warnings)
