@@ -119,3 +119,22 @@ def test_batch_matrices_equal_one_at_a_time_and_draws_are_seeded():
         np.testing.assert_array_equal(B_v[s], Bvs)
     with pytest.raises(ConfigError, match="size must be a positive integer"):
         sample_parameters(np.random.default_rng(0), 0)
+
+
+def test_ramp_current_fig_7_3():
+    """Fig. 7.3 / §7.2.3.2 print 1.8 A of motor current per rad/s of ramp slope.
+
+    Hand derivation: on a steady ramp of slope s every speed is constant (omega_m = 8 s,
+    omega_l = s), so the motor torque k_t i_m balances the damping, b_m omega_m + b_l
+    omega_l / N_cm: i_m = (8 b_m + b_l / 8) s / k_t = 0.596 s. Table D.1 gives 0.60 A, not
+    1.8 A, per rad/s; the simulation agrees with the derivation.
+    """
+    from prolong.systems import simulate
+
+    plant = ema_plant()
+    t = np.arange(0.0, 0.5, 1e-4)
+    x = simulate(plant, t, 10.0 * t)
+    per_slope = (8 * P.b_m + P.b_l / 8) / P.k_t
+    assert x[-1, 0] / 10.0 == pytest.approx(per_slope, rel=1e-4)
+    assert per_slope == pytest.approx(0.596, abs=1e-3)
+    assert abs(per_slope - 1.8) / 1.8 > 0.6
