@@ -13,11 +13,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import control
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-import control
 from prolong._validation import FloatArray
 from prolong.errors import ConfigError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant
