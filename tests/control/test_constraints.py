@@ -46,3 +46,16 @@ def test_project_prefers_the_box_and_validates():
         SetpointLimits(u_min=-1, u_max=1, du_min=0.5, du_max=1, delta_min=-1, delta_max=1)
     with pytest.raises(ConfigError, match="must be a finite number"):
         SetpointLimits.symmetric(float("nan"), 1.0, 1.0)
+
+
+def test_tracking_error_mapping_4_13_4_14():
+    """Δu_min = e_min+ - e_min, Δu_max = e_max+ - e_max: a nominal band of ±2 deg extended to
+    ±7 deg allows ±5 deg of adjustment (Table 7.1's values)."""
+    lim = SetpointLimits.from_tracking_error(
+        u_min=-60, u_max=60, e_min=-2, e_max=2, e_min_plus=-7, e_max_plus=7, delta_max=2.5
+    )
+    assert (lim.du_min, lim.du_max) == (-5, 5)
+    with pytest.raises(ConfigError, match="Assumption 4.7"):
+        SetpointLimits.from_tracking_error(
+            u_min=-60, u_max=60, e_min=-2, e_max=2, e_min_plus=-1, e_max_plus=7, delta_max=2.5
+        )

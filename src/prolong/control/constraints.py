@@ -58,6 +58,37 @@ class SetpointLimits:
             )
 
     @classmethod
+    def from_tracking_error(
+        cls,
+        *,
+        u_min: float,
+        u_max: float,
+        e_min: float,
+        e_max: float,
+        e_min_plus: float,
+        e_max_plus: float,
+        delta_max: float,
+    ) -> SetpointLimits:
+        """Limits from the nominal and the extended tracking-error bounds, (4.13)-(4.14).
+
+        Relaxing the tracking error from ``[e_min, e_max]`` to ``[e_min+, e_max+]``
+        (Assumption 4.7) allows ``Δu_min = e_min+ - e_min`` and ``Δu_max = e_max+ - e_max``.
+        """
+        if not (e_min_plus <= e_min <= e_max <= e_max_plus):
+            raise ConfigError(
+                "need e_min+ <= e_min <= e_max <= e_max+ (Assumption 4.7); got "
+                f"{e_min_plus}, {e_min}, {e_max}, {e_max_plus}"
+            )
+        return cls(
+            u_min=u_min,
+            u_max=u_max,
+            du_min=e_min_plus - e_min,
+            du_max=e_max_plus - e_max,
+            delta_min=-delta_max,
+            delta_max=delta_max,
+        )
+
+    @classmethod
     def symmetric(cls, u_max: float, du_max: float, delta_max: float) -> SetpointLimits:
         """Limits symmetric about zero, as in Table 7.1."""
         return cls(
