@@ -19,6 +19,15 @@ from prolong.prognostics.periodic import (
     periodic_damage_rate,
     periodic_thermal_orbit,
 )
+from prolong.prognostics.phm import (
+    DISSERTATION_CURRENT_SIGMA,
+    PHMModule,
+    PrognosticInput,
+    RULPrediction,
+    WindingPHM,
+    error_bound,
+)
+from prolong.prognostics.presets import PROGNOSTIC_PRESETS, PrognosticPreset, prognostic_preset
 from prolong.prognostics.winding import (
     HOUR,
     PRESETS,
@@ -30,13 +39,20 @@ from prolong.prognostics.winding import (
 )
 
 __all__ = [
+    "DISSERTATION_CURRENT_SIGMA",
     "HOUR",
     "PRESETS",
+    "PROGNOSTIC_PRESETS",
     "HazardZone",
     "MeasurementNoise",
+    "PHMModule",
+    "PrognosticInput",
+    "PrognosticPreset",
     "RULEstimate",
+    "RULPrediction",
     "RULStatus",
     "WindingInsulationModel",
+    "WindingPHM",
     "WindingParameters",
     "WindingState",
     "calibrate_c0",
@@ -44,11 +60,13 @@ __all__ = [
     "confidence_level",
     "crossing_time",
     "delta_t_rul",
+    "error_bound",
     "failure_probability",
     "life_under_periodic_duty_h",
     "periodic_damage_rate",
     "periodic_thermal_orbit",
     "preset",
+    "prognostic_preset",
     "pui",
     "rli",
     "rul_from_bounds",

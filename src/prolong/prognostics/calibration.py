@@ -83,3 +83,35 @@ def calibrate_table_7_3(
     """
     i, dt = table_7_3_worst_case_current()
     return calibrate_c0(target_life_h, i**2, dt, T_a, L_fail=L_fail)
+
+
+def section_7_7_1_current(
+    upper_factor: float = 1.0, samples: int = 400
+) -> tuple[np.ndarray, float]:
+    """One period of §7.7.1's current, ``upper_factor * 7.07 sin(2π 2 t)`` (7.14), no load."""
+    return table_7_3_worst_case_current(upper_factor=upper_factor, load_inlbf=0.0, samples=samples)
+
+
+def calibrate_hazard_upper(
+    params: WindingParameters,
+    *,
+    width_h: float = 5.393e3,
+    lower: float = 1.0,
+    error: float = 0.395,
+    T_a: float = 300.0,
+) -> float:
+    """``H_ub`` that gives §7.7.1's nominal confidence width ``ε_RUL = 5393 h``.
+
+    The dissertation states no hazard zone. With ``H_lb = 1``, the worst case
+    ``(1 + e) î`` reaching ``H_lb`` gives ``t_RUL(lb)`` and the best case ``(1 - e) î``
+    reaching ``H_ub`` gives ``t_RUL(ub)`` (5.35)-(5.36); ``H_ub`` is set so that their
+    difference is the printed width. Everything after reconfiguration (ε*, PUI, Δt_RUL,
+    RLI) then follows without further fitting.
+    """
+    model = WindingInsulationModel(params)
+    worst, dt = section_7_7_1_current(1.0 + error)
+    best, _ = section_7_7_1_current(1.0 - error)
+    rate_w = periodic_damage_rate(model, worst**2, dt, T_a) * HOUR
+    rate_b = periodic_damage_rate(model, best**2, dt, T_a) * HOUR
+    t_lb = lower / rate_w
+    return float((t_lb + width_h) * rate_b)
