@@ -1,4 +1,4 @@
-"""The PHM module against §7.6-7.7.1 and Table 7.3, and the periodic shortcut against brute force."""
+"""The PHM module against §7.6-7.7.1 and Table 7.3; the periodic shortcut against brute force."""
 
 import numpy as np
 import pytest
