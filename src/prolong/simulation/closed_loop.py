@@ -27,6 +27,7 @@ from prolong.control.mpc import MPCStep, SetpointMPC, StepStatus
 from prolong.control.observer import MeasuredState
 from prolong.errors import ConfigError
 from prolong.simulation.references import Reference
+from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorWindow
 from prolong.systems.discretize import Hold, discretize, hold_matrices, lift
 from prolong.systems.linear import LinearPlant
 
@@ -64,6 +65,7 @@ class ClosedLoopResult:
     delta_u_k: FloatArray
     status: tuple[StepStatus, ...]
     iterations: np.ndarray
+    rho_k: FloatArray
 
     def status_counts(self) -> dict[str, int]:
         """How many MPC steps ended in each status."""
@@ -150,8 +152,75 @@ class _ContinuousPlant:
         return _Segment(r=r[:-1], du=d[:-1], v=v[:-1], x=X)
 
 
+class _Supervision:
+    """Feeds the supervisor every ``period`` samples with what it could see online.
+
+    Keeps the state at the samples and runs the MPC's reference model without adjustment
+    (the nominal estimate that η compares against), simulated like the plant: exactly
+    on the fine grid in continuous mode, sampled in discrete mode.
+    """
+
+    def __init__(
+        self,
+        supervisor: LowLevelSupervisor,
+        model_sim: _DiscretePlant | _ContinuousPlant,
+        plant: LinearPlant,
+        load: Load,
+        x0: FloatArray,
+        K: int,
+        Ts: float,
+    ) -> None:
+        self.sup, self.sim, self.load, self.Ts = supervisor, model_sim, load, Ts
+        self.gain_v = plant.steady_state_gains()[1]
+        self.x = np.zeros((K, plant.n_x))
+        self.x_nom = np.zeros((K, plant.n_x))
+        self.r = np.zeros(K)
+        self.du = np.zeros(K)
+        self._nom = x0.copy()
+
+    def rho_at(self, k: int, x: FloatArray, tk: float, reference: Reference) -> float:
+        """Record sample ``k``, evaluate the supervisor when due, return ρ for this sample."""
+        self.x[k], self.x_nom[k] = x, self._nom
+        self.r[k] = reference(np.array([tk]))[0]
+        self._nom = self.sim.advance(self._nom, tk, 0.0, 0.0).x[-1]
+        N = self.sup.period
+        if k > 0 and k % N == 0:
+            sl = slice(k - N, k)
+            v = np.asarray(self.load(np.array([tk])), dtype=float).reshape(-1)
+            self.sup.evaluate(
+                SupervisorWindow(
+                    t_end=tk,
+                    dt=self.Ts,
+                    r=self.r[sl],
+                    delta_u=self.du[sl],
+                    x=self.x[sl],
+                    x_nominal=self.x_nom[sl],
+                    steady_offset=self.gain_v @ v,
+                )
+            )
+        return self.sup.rho
+
+
 def _zero_load(t: FloatArray) -> FloatArray:
     return np.zeros_like(np.asarray(t, dtype=float))
+
+
+def _checked(
+    mode: str | PlantMode, Ts: float, duration: float, substeps: int, controller: SetpointMPC | None
+) -> tuple[PlantMode, float, int]:
+    try:
+        mode = PlantMode(mode)
+    except ValueError:
+        raise ConfigError(f"plant mode must be 'continuous' or 'discrete'; got {mode!r}") from None
+    Ts = check_positive("Ts", Ts)
+    K = round(check_positive("duration", duration) / Ts)
+    if K < 1:
+        raise ConfigError(f"duration {duration} s is shorter than one sample Ts = {Ts} s")
+    if int(substeps) != substeps or substeps < 1:
+        raise ConfigError(f"substeps must be a positive integer; got {substeps!r}")
+    if controller is not None and abs(controller.model.Ts - Ts) > 1e-12 * Ts:
+        raise ConfigError(f"controller Ts = {controller.model.Ts} differs from Ts = {Ts}")
+    return mode, Ts, K
 
 
 def run_closed_loop(
@@ -167,6 +236,7 @@ def run_closed_loop(
     substeps: int = 100,
     hold: str | Hold | None = None,
     x0: FloatArray | None = None,
+    supervisor: LowLevelSupervisor | None = None,
 ) -> ClosedLoopResult:
     """Simulate the plant with (or, with ``controller=None``, without) the MPC.
 
@@ -192,19 +262,13 @@ def run_closed_loop(
     x0 : array_like, optional
         Initial state; default: the equilibrium (7.18) for ``r(0)`` and ``v(0)``, so that
         a run starts at rest where the reference starts.
+    supervisor : LowLevelSupervisor, optional
+        Decides ρ every ``supervisor.period`` samples (Fig. 4.5); ``rho`` is then ignored
+        and the run starts without reconfiguration (ρ = 0).
     """
-    try:
-        mode = PlantMode(mode)
-    except ValueError:
-        raise ConfigError(f"plant mode must be 'continuous' or 'discrete'; got {mode!r}") from None
-    Ts = check_positive("Ts", Ts)
-    K = round(check_positive("duration", duration) / Ts)
-    if K < 1:
-        raise ConfigError(f"duration {duration} s is shorter than one sample Ts = {Ts} s")
-    if int(substeps) != substeps or substeps < 1:
-        raise ConfigError(f"substeps must be a positive integer; got {substeps!r}")
-    if controller is not None and abs(controller.model.Ts - Ts) > 1e-12 * Ts:
-        raise ConfigError(f"controller Ts = {controller.model.Ts} differs from Ts = {Ts}")
+    mode, Ts, K = _checked(mode, Ts, duration, substeps, controller)
+    if supervisor is not None and controller is None:
+        raise ConfigError("a supervisor needs a controller to adapt")
     h = controller.hold if controller is not None else Hold(hold or Hold.ZOH)
     v_of: Load = load or _zero_load
     sim: _DiscretePlant | _ContinuousPlant = (
@@ -215,7 +279,7 @@ def run_closed_loop(
     ns = sim.substeps
     n, N = plant.n_x, K * ns + 1
     x_out, r_out, du_out, v_out = np.zeros((N, n)), np.zeros(N), np.zeros(N), np.zeros(N)
-    du_k, iters = np.zeros(K), np.zeros(K, dtype=int)
+    du_k, iters, rho_k = np.zeros(K), np.zeros(K, dtype=int), np.full(K, float(rho))
     status: list[StepStatus] = []
     if x0 is None:
         v0 = np.asarray(v_of(np.zeros(1)), dtype=float).reshape(-1)[: plant.n_v]
@@ -223,9 +287,20 @@ def run_closed_loop(
     else:
         x = np.asarray(x0, dtype=float).copy()
     x_out[0] = x
+    sup = None
+    if supervisor is not None and controller is not None:
+        model = controller.model.plant  # the reference model (5.2) the MPC believes in
+        model_sim: _DiscretePlant | _ContinuousPlant = (
+            _DiscretePlant(model, Ts, h, reference, v_of)
+            if mode is PlantMode.DISCRETE
+            else _ContinuousPlant(model, Ts, int(substeps), reference, v_of)
+        )
+        sup = _Supervision(supervisor, model_sim, plant, v_of, x, K, Ts)
     observer, du_prev = MeasuredState(), 0.0
     for k in range(K):
         tk = k * Ts
+        if sup is not None:
+            rho_k[k] = sup.rho_at(k, x, tk, reference)
         if controller is None:
             du, st, it = 0.0, StepStatus.NOMINAL, 0
         else:
@@ -236,7 +311,7 @@ def run_closed_loop(
                 v_of,
                 tk,
                 du_prev,
-                rho,
+                float(rho_k[k]),
                 ns if mode is PlantMode.CONTINUOUS else 0,
                 plant.n_v,
             )
@@ -244,6 +319,8 @@ def run_closed_loop(
         du_k[k], iters[k] = du, it
         status.append(st)
         d0 = du if h is Hold.ZOH else du_prev
+        if sup is not None:
+            sup.du[k] = d0
         seg = sim.advance(x, tk, d0, du)
         sl = slice(k * ns, (k + 1) * ns)
         r_out[sl], du_out[sl] = seg.r, seg.du
@@ -268,6 +345,7 @@ def run_closed_loop(
         delta_u_k=du_k,
         status=tuple(status),
         iterations=iters,
+        rho_k=rho_k,
     )
 
 

@@ -1,0 +1,151 @@
+"""Adaptation laws for ρ: Definition 4.4 (4.17)-(4.19) and the concrete law (7.10)-(7.11).
+
+A law is evaluated every ``N`` samples by the supervisor and returns the next ρ.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from prolong._validation import FloatArray, check_positive
+from prolong.errors import ConfigError
+
+__all__ = ["AdaptationLaw", "InflectionSearch", "RULTracking", "inflection_rho"]
+
+
+class AdaptationLaw(Protocol):
+    """Γ of Definition 4.4, in discrete time: the next ρ from the last one and the evidence."""
+
+    rho_min: float
+    rho_max: float
+
+    def update(
+        self,
+        rho: float,
+        *,
+        t_rul_h: float,
+        t_mission_h: float,
+        eta: float,
+        eta_prev: float,
+        rng: np.random.Generator,
+    ) -> float:
+        """The next ρ, inside ``[rho_min, rho_max]``."""
+        ...
+
+
+def _check_range(rho_min: float, rho_max: float) -> None:
+    check_positive("rho_min", rho_min)
+    check_positive("rho_max", rho_max)
+    if rho_max <= rho_min:
+        raise ConfigError(f"need rho_min < rho_max; got {rho_min} and {rho_max}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class InflectionSearch:
+    """(7.10)-(7.11) with Table 7.2's parameters: climb η until it stops responding.
+
+    Every evaluation: if ``|η[k] - η[k-N]| >= ε_η`` step ρ by ``γ_ρ sign(η[k] - η[k-N])``,
+    otherwise by a Gaussian ``ϖ`` of variance ``σ_ϖ²``; then clip to ``[ρ_min, ρ_max]``.
+    Since ``dη/dρ >= 0`` (Fig. 7.6), ρ rises while η still gains at least ``ε_η`` per step
+    and then wanders near the knee of η(ρ), an approximation of ρ* of (7.9).
+    """
+
+    rho_min: float = 1.0  # Table 7.2
+    rho_max: float = 1.0e5
+    gain: float = 1.0  # γ_ρ
+    variance: float = 1.0e-2  # σ_ϖ²
+    threshold: float = 1.0e-3  # ε_η
+
+    def __post_init__(self) -> None:
+        _check_range(self.rho_min, self.rho_max)
+        check_positive("gain", self.gain)
+        check_positive("variance", self.variance, allow_zero=True)
+        check_positive("threshold", self.threshold, allow_zero=True)
+
+    def update(
+        self,
+        rho: float,
+        *,
+        t_rul_h: float,
+        t_mission_h: float,
+        eta: float,
+        eta_prev: float,
+        rng: np.random.Generator,
+    ) -> float:
+        """(7.10) then (7.11)."""
+        d = eta - eta_prev
+        if not math.isfinite(d):
+            step = 0.0
+        elif abs(d) >= self.threshold:
+            step = self.gain * math.copysign(1.0, d)
+        else:
+            step = math.sqrt(self.variance) * float(rng.standard_normal())
+        return float(min(max(rho + step, self.rho_min), self.rho_max))
+
+
+@dataclass(frozen=True, kw_only=True)
+class RULTracking:
+    """A law with the property (4.18): ρ grows while ``t_RUL < t_mission``, shrinks otherwise.
+
+    Steps are geometric (ρ spans decades): ``ρ · factor`` or ``ρ / factor``, clipped to
+    ``[ρ_min, ρ_max]`` (4.19); a small margin above the mission avoids chattering. It settles where the RUL just covers the mission: the
+    smallest loss of tracking performance that meets it (scenario (c) of Fig. 4.1).
+    """
+
+    rho_min: float = 1.0
+    rho_max: float = 1.0e5
+    factor: float = 1.5
+    margin: float = 0.02  # ρ only shrinks once t_RUL exceeds the mission by this fraction
+
+    def __post_init__(self) -> None:
+        _check_range(self.rho_min, self.rho_max)
+        if not self.factor > 1.0:
+            raise ConfigError(f"factor must be > 1; got {self.factor!r}")
+        check_positive("margin", self.margin, allow_zero=True)
+
+    def update(
+        self,
+        rho: float,
+        *,
+        t_rul_h: float,
+        t_mission_h: float,
+        eta: float,
+        eta_prev: float,
+        rng: np.random.Generator,
+    ) -> float:
+        """Multiply ρ by ``factor`` while ``t_RUL < t_mission``; divide once it has margin."""
+        if t_rul_h < t_mission_h:
+            nxt = rho * self.factor
+        elif t_rul_h > (1.0 + self.margin) * t_mission_h:
+            nxt = rho / self.factor
+        else:
+            nxt = rho
+        return float(min(max(nxt, self.rho_min), self.rho_max))
+
+
+def inflection_rho(rho: FloatArray, eta: FloatArray) -> float:
+    """ρ* of (7.9): the smallest ρ where ``d²η/dρ² <= 0``, from a sampled η(ρ) curve.
+
+    Derivatives are taken with respect to ``log ρ`` (the curves of Fig. 7.6 are drawn on
+    a log axis; on a linear axis η(ρ) is concave from the start). "<= 0" is read as
+    "bends down" (``< 0`` beyond rounding), so a straight line has no ρ*. Returns ``nan``
+    if η never bends over within the samples.
+    """
+    r = np.asarray(rho, dtype=float)
+    e = np.asarray(eta, dtype=float)
+    if r.ndim != 1 or r.shape != e.shape or r.size < 3 or np.any(r <= 0):
+        raise ConfigError("inflection_rho needs >= 3 positive ρ values and as many η values")
+    order = np.argsort(r)
+    x, y = np.log(r[order]), e[order]
+    d1 = np.gradient(y, x)
+    d2 = np.gradient(d1, x)
+    tol = 1e-9 * max(float(np.max(np.abs(d1))), 1e-300)
+    idx = np.flatnonzero((d2 < -tol) & (np.arange(x.size) > 0))
+    # the first bend after η has started to rise
+    rising = np.flatnonzero(d1 > tol)
+    idx = idx[idx >= (rising[0] if rising.size else 0)]
+    return float(np.exp(x[idx[0]])) if idx.size else math.nan
