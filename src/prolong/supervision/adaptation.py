@@ -92,8 +92,9 @@ class RULTracking:
     """A law with the property (4.18): ρ grows while ``t_RUL < t_mission``, shrinks otherwise.
 
     Steps are geometric (ρ spans decades): ``ρ · factor`` or ``ρ / factor``, clipped to
-    ``[ρ_min, ρ_max]`` (4.19); a small margin above the mission avoids chattering. It settles where the RUL just covers the mission: the
-    smallest loss of tracking performance that meets it (scenario (c) of Fig. 4.1).
+    ``[ρ_min, ρ_max]`` (4.19); a small margin above the mission avoids chattering. It
+    settles where the RUL just covers the mission: the smallest loss of tracking
+    performance that meets it (scenario (c) of Fig. 4.1).
     """
 
     rho_min: float = 1.0
