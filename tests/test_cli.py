@@ -52,27 +52,28 @@ def test_help_and_unknown_command_exit_non_zero_without_traceback():
     assert "Traceback" not in bad.stderr and "No such command" in bad.stderr
 
 
+KEYS = """eta rms_current_nominal_A rms_current_reconfigured_A max_abs_delta_u_deg
+max_abs_delta_u_step_deg max_abs_u_deg tracking_error_max_deg status_counts t_rul_lb_nominal_h
+t_rul_lb_reconfigured_h t_rul_ub_nominal_h t_rul_ub_reconfigured_h delta_t_rul_h rli pui
+rho_final mission_met""".split()
+
+
 def test_run_default_json_and_files(tmp_path):
     out = _run("run", "--json", "--out", str(tmp_path / "o"))
     assert out.returncode == 0, out.stderr
     rep = json.loads(out.stdout)
-    for key in (
-        "eta",
-        "rms_current_nominal_A",
-        "rms_current_reconfigured_A",
-        "max_abs_delta_u_deg",
-        "max_abs_delta_u_step_deg",
-        "max_abs_u_deg",
-        "tracking_error_max_deg",
-        "status_counts",
-    ):
-        assert key in rep
-    assert rep["eta"] >= 0.15
+    assert set(KEYS) <= set(rep)
+    # the default mission is missed by the nominal loop and met after adaptation
+    assert rep["mission_met"] is True and rep["mission_met_nominal"] is False
+    assert rep["t_rul_lb_nominal_h"] < rep["t_mission_h"] <= rep["t_rul_lb_reconfigured_h"]
+    assert rep["rli"] > 0 and 1.0 < rep["rho_final"] < 1e5
+    assert rep["eta"] > 0.1
     assert rep["max_abs_delta_u_deg"] <= 5.0 + 1e-9
     assert rep["max_abs_delta_u_step_deg"] <= 2.5 + 1e-9
     assert rep["max_abs_u_deg"] <= 60.0 + 1e-9
     assert rep["rms_current_reconfigured_A"] < rep["rms_current_nominal_A"]
-    assert (tmp_path / "o" / "reconfiguration.png").stat().st_size > 10_000
+    for name in ("reconfiguration.png", "life_consumed.png", "adaptation.png"):
+        assert (tmp_path / "o" / name).stat().st_size > 10_000
     assert json.loads((tmp_path / "o" / "results.json").read_text())["eta"] == rep["eta"]
 
 
@@ -92,3 +93,13 @@ def test_run_bad_scenario_is_one_clear_line(tmp_path):
     assert "[mpc] horizon = -1" in out.stderr
     missing = _run("run", str(tmp_path / "nope.toml"))
     assert missing.returncode == 2 and "does not exist" in missing.stderr
+
+
+def test_run_fixed_rho_reaches_the_continuous_plant_target(tmp_path):
+    """§7.2.3.2 at high ρ on the continuous plant with the FOH design: η >= 0.15."""
+    sc = tmp_path / "fixed.toml"
+    sc.write_text('[mpc]\nrho = 1.0e4\n[supervisor]\nlaw = "off"\n')
+    out = _run("run", str(sc), "--json", "--no-plots", "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    rep = json.loads(out.stdout)
+    assert rep["eta"] >= 0.15 and rep["rho_final"] == 1.0e4 and rep["supervisor"] == []

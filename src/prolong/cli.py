@@ -171,8 +171,41 @@ def _print_run(outcome: Any, files: list[str]) -> None:
         if outcome.constraints.ok
         else f"[red]a limit was exceeded by {outcome.constraints.violation:.3g}[/red]"
     )
+    _print_rul(con, outcome)
     for f in files:
         con.print(f"wrote {f}")
+
+
+def _print_rul(con: Console, outcome: Any) -> None:
+    s, g, m = outcome.scenario, outcome.prognostics, outcome.metrics
+    pcfg = s["prognostics"]
+    rul = Table(
+        title=f"Remaining useful life ({pcfg['preset']}, |e_m| <= {g.current_error_bound:.3f} "
+        f"i_m, T_a = {pcfg['ambient_K']:g} K)",
+        title_justify="left",
+    )
+    rul.add_column("")
+    rul.add_column("nominal", justify="right")
+    rul.add_column("reconfigured", justify="right")
+    rows = [
+        ("t_RUL(lb) \\[h]", g.t_rul_lb_nominal_h, g.t_rul_lb_reconfigured_h),
+        ("t_RUL(ub) \\[h]", g.t_rul_ub_nominal_h, g.t_rul_ub_reconfigured_h),
+        ("eps_RUL \\[h]", g.eps_rul_nominal_h, g.eps_rul_reconfigured_h),
+    ]
+    for name, a, b in rows:
+        rul.add_row(name, f"{a:,.0f}", f"{b:,.0f}")
+    rul.add_row(
+        f"mission {g.t_mission_h:,.0f} h met",
+        "yes" if g.mission_met_nominal else "no",
+        "yes" if g.mission_met else "no",
+    )
+    con.print(rul)
+    law = s["supervisor"]["law"]
+    how = "fixed" if law == "off" else f"supervisor ({law})"
+    con.print(
+        f"delta t_RUL = {g.delta_t_rul_h:,.0f} h   RLI = [bold]{g.rli:.3f}[/bold]   "
+        f"PUI = {g.pui:.3f}   rho {how}, final {m.rho_final:.4g}"
+    )
 
 
 @app.command()
@@ -200,7 +233,12 @@ def run(
     outdir = Path(out)
     files = [str(write_json(outdir / "results.json", outcome.to_json()))]
     if plots:
-        from prolong.plotting import plot_reconfiguration, save_figure
+        from prolong.plotting import (
+            plot_adaptation,
+            plot_life_consumed,
+            plot_reconfiguration,
+            save_figure,
+        )
 
         lim = sc["constraints"]
         fig = plot_reconfiguration(
@@ -211,6 +249,19 @@ def run(
             du_limit_deg=lim["du_max_deg"],
         )
         files.append(str(save_figure(fig, outdir / "reconfiguration.png")))
+        fig = plot_life_consumed(
+            outcome.rul_nominal,
+            outcome.rul_reconfigured,
+            t_mission_h=outcome.prognostics.t_mission_h,
+        )
+        files.append(str(save_figure(fig, outdir / "life_consumed.png")))
+        if outcome.supervisor_history:
+            fig = plot_adaptation(
+                outcome.reconfigured,
+                outcome.supervisor_history,
+                title=f"supervisor: {sc['supervisor']['law']}",
+            )
+            files.append(str(save_figure(fig, outdir / "adaptation.png")))
     if as_json:
         typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
         return

@@ -9,10 +9,21 @@ from typing import Any
 import numpy as np
 
 from prolong.analysis.efficiency import ConstraintReport, check_constraints, efficiency
+from prolong.analysis.uncertainty import current_uncertainty
 from prolong.control.constraints import SetpointLimits
 from prolong.control.mpc import SetpointMPC
 from prolong.control.weights import normalized_weights
 from prolong.plants.ema import ema_plant
+from prolong.prognostics.hazard import delta_t_rul, pui, rli
+from prolong.prognostics.phm import (
+    DISSERTATION_CURRENT_SIGMA,
+    PrognosticInput,
+    RULPrediction,
+    WindingPHM,
+    error_bound,
+)
+from prolong.prognostics.presets import prognostic_preset
+from prolong.prognostics.winding import WindingInsulationModel
 from prolong.scenario import Scenario
 from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
 from prolong.simulation.references import (
@@ -23,9 +34,19 @@ from prolong.simulation.references import (
     Tabulated,
     nyquist_bound_hz,
 )
+from prolong.supervision.adaptation import AdaptationLaw, InflectionSearch, RULTracking
+from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorRecord
 from prolong.systems.discretize import discretize
+from prolong.systems.linear import LinearPlant
 
-__all__ = ["ScenarioMetrics", "ScenarioOutcome", "build_reference", "run_scenario"]
+__all__ = [
+    "PrognosticMetrics",
+    "ScenarioMetrics",
+    "ScenarioOutcome",
+    "build_phm",
+    "build_reference",
+    "run_scenario",
+]
 
 DEG = math.pi / 180.0
 I_M = 0  # index of the motor current in the EMA state
@@ -49,13 +70,44 @@ def build_reference(s: Scenario) -> Reference:
         return Aperiodic(
             amplitude=ref["amplitude_deg"] * DEG, bandwidth_hz=ref["bandwidth_hz"], seed=ref["seed"]
         )
-    path = s.base_dir / ref["path"]
-    return Tabulated.from_csv(path, scale=DEG)
+    return Tabulated.from_csv(s.base_dir / ref["path"], scale=DEG)
+
+
+def build_phm(s: Scenario) -> WindingPHM:
+    """The PHM module of ``[prognostics]``: preset, ambient, error bound ``z_(1-β) σ``."""
+    cfg = s["prognostics"]
+    preset = prognostic_preset(cfg["preset"])
+    sigma = cfg["current_sigma"]
+    if sigma is None:
+        if cfg["uncertainty"] == "dissertation":
+            sigma = DISSERTATION_CURRENT_SIGMA
+        else:
+            study = current_uncertainty(np.random.default_rng(cfg["seed"]), samples=2000)
+            sigma = float(study.sigma.max())
+    return WindingPHM(
+        WindingInsulationModel(preset.params),
+        preset.zone,
+        cfg["ambient_K"],
+        error=error_bound(sigma, cfg["beta"]),
+        current_index=I_M,
+    )
+
+
+def _build_law(cfg: Any) -> AdaptationLaw:
+    if cfg["law"] == "inflection":
+        return InflectionSearch(
+            rho_min=cfg["rho_min"],
+            rho_max=cfg["rho_max"],
+            gain=cfg["gain"],
+            variance=cfg["variance"],
+            threshold=cfg["threshold"],
+        )
+    return RULTracking(rho_min=cfg["rho_min"], rho_max=cfg["rho_max"], factor=cfg["factor"])
 
 
 @dataclass(frozen=True)
 class ScenarioMetrics:
-    """The figures of merit of a run (angles in degrees, currents in amperes)."""
+    """Control figures of merit of a run (angles in degrees, currents in amperes)."""
 
     eta: float
     rms_current_nominal_A: float
@@ -69,30 +121,52 @@ class ScenarioMetrics:
     tracking_error_max_nominal_deg: float
     constraint_violation: float
     nyquist_bound_hz: float
+    rho_final: float
 
-    def as_dict(self) -> dict[str, float]:
-        """The metrics as a flat dict (the JSON keys of ``prolong run --json``)."""
-        return {k: float(v) for k, v in asdict(self).items()}
+
+@dataclass(frozen=True)
+class PrognosticMetrics:
+    """RUL before and after reconfiguration (hours), with the metrics of §5.5.2."""
+
+    t_mission_h: float
+    t_rul_lb_nominal_h: float
+    t_rul_ub_nominal_h: float
+    t_rul_lb_reconfigured_h: float
+    t_rul_ub_reconfigured_h: float
+    delta_t_rul_h: float
+    eps_rul_nominal_h: float
+    eps_rul_reconfigured_h: float
+    rli: float
+    pui: float
+    current_error_bound: float
+    mission_met: bool
+    mission_met_nominal: bool
 
 
 @dataclass(frozen=True, eq=False)
 class ScenarioOutcome:
-    """Both runs of a scenario, their metrics, and warnings for the user."""
+    """Both runs of a scenario, their metrics and predictions, and warnings for the user."""
 
     scenario: Scenario
     nominal: ClosedLoopResult
     reconfigured: ClosedLoopResult
     metrics: ScenarioMetrics
+    prognostics: PrognosticMetrics
+    rul_nominal: RULPrediction
+    rul_reconfigured: RULPrediction
+    supervisor_history: tuple[SupervisorRecord, ...]
     constraints: ConstraintReport
     warnings: tuple[str, ...]
 
     def to_json(self) -> dict[str, Any]:
         """One JSON-ready object: the metrics, status counts, warnings, the scenario."""
+        flat: dict[str, Any] = {**asdict(self.metrics), **asdict(self.prognostics)}
         return {
-            **self.metrics.as_dict(),
+            **{k: (v if isinstance(v, bool) else float(v)) for k, v in flat.items()},
             "status_counts": self.reconfigured.status_counts(),
             "hold": self.reconfigured.hold.value,
             "plant_mode": self.reconfigured.mode.value,
+            "supervisor": [asdict(h) for h in self.supervisor_history],
             "warnings": list(self.warnings),
             "scenario": self.scenario.as_dict(),
         }
@@ -102,21 +176,39 @@ def _rms(result: ClosedLoopResult, t_from: float) -> float:
     return math.sqrt(result.mean_square(I_M, t_from))
 
 
-def run_scenario(s: Scenario) -> ScenarioOutcome:
-    """Run the nominal loop (Δu ≡ 0) and the reconfigured loop of scenario ``s``."""
-    plant = ema_plant()
-    reference = build_reference(s)
-    mpc_cfg, lim_cfg, sim_cfg = s["mpc"], s["constraints"], s["simulation"]
-    Ts = mpc_cfg["Ts"]
-    warnings: list[str] = []
-    f_ub = nyquist_bound_hz(Ts)
+def _predict(
+    phm: WindingPHM, plant: LinearPlant, result: ClosedLoopResult, t_from: float, torque: float
+) -> RULPrediction:
+    """RUL if the steady part of ``result`` repeats until failure."""
+    keep = result.t >= t_from - 1e-12
+    dt = float(result.t[1] - result.t[0])
+    offset = plant.steady_state_gains()[1] @ np.array([torque])
+    return phm.predict(
+        PrognosticInput(
+            dt=dt,
+            r=result.r[keep],
+            delta_u=result.delta_u[keep],
+            x_m=result.x[keep],
+            steady_offset=offset,
+        )
+    )
+
+
+def _warnings(s: Scenario, reference: Reference) -> list[str]:
+    out: list[str] = []
+    f_ub = nyquist_bound_hz(s["mpc"]["Ts"])
     if reference.max_frequency_hz > f_ub:
-        warnings.append(
+        out.append(
             f"reference frequency {reference.max_frequency_hz:g} Hz exceeds the aliasing bound "
             f"f_ub = 1/(2 Ts) = {f_ub:g} Hz (6.8): the adjustment cannot follow it"
         )
-    if isinstance(reference, Tabulated) and reference.end_s < sim_cfg["duration_s"]:
-        warnings.append(f"reference table ends at {reference.end_s:g} s; its last value is held")
+    if isinstance(reference, Tabulated) and reference.end_s < s["simulation"]["duration_s"]:
+        out.append(f"reference table ends at {reference.end_s:g} s; its last value is held")
+    return out
+
+
+def _controller(s: Scenario, plant: LinearPlant) -> tuple[SetpointMPC, SetpointLimits]:
+    mpc_cfg, lim_cfg = s["mpc"], s["constraints"]
     limits = SetpointLimits.symmetric(
         lim_cfg["u_max_deg"] * DEG, lim_cfg["du_max_deg"] * DEG, lim_cfg["rate_max_deg"] * DEG
     )
@@ -130,7 +222,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         inf = np.inf
         state_limits = ([-i_max, -inf, -inf, -inf, -inf], [i_max, inf, inf, inf, inf])
     mpc = SetpointMPC(
-        discretize(plant, Ts, s.hold),
+        discretize(plant, mpc_cfg["Ts"], s.hold),
         mpc_cfg["horizon"],
         Q,
         float(R[0, 0]),
@@ -138,6 +230,28 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         state_limits=state_limits,
         cost=mpc_cfg["cost"],
     )
+    return mpc, limits
+
+
+def run_scenario(s: Scenario) -> ScenarioOutcome:
+    """Run the nominal loop (Δu ≡ 0) and the reconfigured loop of scenario ``s``."""
+    plant = ema_plant()
+    reference = build_reference(s)
+    sim_cfg, sup_cfg = s["simulation"], s["supervisor"]
+    warnings = _warnings(s, reference)
+    mpc, limits = _controller(s, plant)
+    phm = build_phm(s)
+    t_mission = s["mission"]["t_mission_h"]
+    supervisor = None
+    if sup_cfg["law"] != "off":
+        supervisor = LowLevelSupervisor(
+            law=_build_law(sup_cfg),
+            phm=phm,
+            t_mission_h=t_mission,
+            period=sup_cfg["period"],
+            rho0=sup_cfg["rho0"],
+            rng=np.random.default_rng(sup_cfg["seed"]),
+        )
     torque = s["load"]["torque_inlbf"]
 
     def load(t: np.ndarray) -> np.ndarray:
@@ -145,15 +259,17 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
 
     common: dict[str, Any] = dict(
         duration=sim_cfg["duration_s"],
-        Ts=Ts,
+        Ts=s["mpc"]["Ts"],
         mode=s["plant"]["mode"],
         load=load,
         substeps=s["plant"]["substeps"],
     )
     nominal = run_closed_loop(plant, reference, hold=s.hold, **common)
-    reconf = run_closed_loop(plant, reference, controller=mpc, rho=mpc_cfg["rho"], **common)
+    reconf = run_closed_loop(
+        plant, reference, controller=mpc, rho=s["mpc"]["rho"], supervisor=supervisor, **common
+    )
     t0 = sim_cfg["steady_from_s"]
-    report = check_constraints(reconf, limits, state=I_M, state_limit=i_max)
+    report = check_constraints(reconf, limits, state=I_M, state_limit=s["constraints"]["i_max_A"])
     if report.violation > 0:
         warnings.append(f"a limit of Table 7.1 was exceeded by {report.violation:.3g}")
     metrics = ScenarioMetrics(
@@ -168,13 +284,36 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         tracking_error_max_deg=float(np.abs(reconf.r - reconf.x[:, THETA_L]).max()) / DEG,
         tracking_error_max_nominal_deg=float(np.abs(nominal.r - nominal.x[:, THETA_L]).max()) / DEG,
         constraint_violation=report.violation,
-        nyquist_bound_hz=f_ub,
+        nyquist_bound_hz=nyquist_bound_hz(s["mpc"]["Ts"]),
+        rho_final=float(reconf.rho_k[-1]),
     )
+    before = _predict(phm, plant, nominal, t0, torque)
+    after = _predict(phm, plant, reconf, t0, torque)
+    prog = PrognosticMetrics(
+        t_mission_h=t_mission,
+        t_rul_lb_nominal_h=before.t_lb_h,
+        t_rul_ub_nominal_h=before.t_ub_h,
+        t_rul_lb_reconfigured_h=after.t_lb_h,
+        t_rul_ub_reconfigured_h=after.t_ub_h,
+        delta_t_rul_h=delta_t_rul(before.estimate, after.estimate),
+        eps_rul_nominal_h=before.estimate.width,
+        eps_rul_reconfigured_h=after.estimate.width,
+        rli=rli(before.estimate, after.estimate),
+        pui=pui(before.estimate, after.estimate),
+        current_error_bound=phm.error,
+        mission_met=after.t_lb_h >= t_mission,
+        mission_met_nominal=before.t_lb_h >= t_mission,
+    )
+    history = tuple(supervisor.history) if supervisor is not None else ()
     return ScenarioOutcome(
         scenario=s,
         nominal=nominal,
         reconfigured=reconf,
         metrics=metrics,
+        prognostics=prog,
+        rul_nominal=before,
+        rul_reconfigured=after,
+        supervisor_history=history,
         constraints=report,
         warnings=tuple(warnings),
     )

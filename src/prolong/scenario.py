@@ -38,6 +38,10 @@ def _one_of(*options: str) -> Check:
     return check
 
 
+def _open_unit_half(v: Any) -> str | None:
+    return None if 0 < v < 0.5 else "must lie in (0, 0.5)"
+
+
 def _at_most(limit: float) -> Check:
     def check(v: Any) -> str | None:
         return None if 0 < v <= limit else f"must lie in (0, {limit:g}]"
@@ -95,6 +99,44 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "plant": {
         "mode": Key(str, "continuous", _one_of("continuous", "discrete"), "plant simulation"),
         "substeps": Key(int, 100, _at_most(100_000), "fine steps per sample (continuous)"),
+    },
+    "mission": {
+        "t_mission_h": Key(float, 4700.0, _positive, "mission time the RUL must cover [h]")
+    },
+    "prognostics": {
+        "preset": Key(
+            str,
+            "dissertation_table_7_3",
+            _one_of("dissertation_table_7_3", "as_printed", "as_printed_seconds"),
+            "winding-insulation preset (c0 and hazard zone)",
+        ),
+        "beta": Key(float, 0.025, _open_unit_half, "type-II error; CL = 1 - 2 beta"),
+        "ambient_K": Key(float, 300.0, _positive, "ambient temperature T_a [K]"),
+        "uncertainty": Key(
+            str,
+            "dissertation",
+            _one_of("dissertation", "table_d1"),
+            "current spread: sigma = 0.2014 (§7.5) or from Table D.1",
+        ),
+        "current_sigma": Key(float, None, _non_negative, "explicit relative current sigma"),
+        "seed": Key(int, 0, _non_negative, "seed of the Table D.1 Monte Carlo"),
+    },
+    "supervisor": {
+        "law": Key(
+            str,
+            "off",
+            _one_of("inflection", "rul_tracking", "off"),
+            "inflection (7.10)-(7.11) | rul_tracking (4.18) | off (fixed [mpc] rho)",
+        ),
+        "period": Key(int, 25, _at_most(100_000), "samples between evaluations (N of 7.10)"),
+        "rho0": Key(float, 1.0, _positive, "rho when reconfiguration starts"),
+        "rho_min": Key(float, 1.0, _positive, "Table 7.2"),
+        "rho_max": Key(float, 1.0e5, _positive, "Table 7.2"),
+        "gain": Key(float, 1.0, _positive, "gamma_rho, Table 7.2"),
+        "variance": Key(float, 1.0e-2, _non_negative, "sigma_w^2, Table 7.2"),
+        "threshold": Key(float, 1.0e-3, _non_negative, "epsilon_eta, Table 7.2"),
+        "factor": Key(float, 1.5, _positive, "rul_tracking: geometric step of rho"),
+        "seed": Key(int, 0, _non_negative, "seed of the random step of (7.10)"),
     },
     "simulation": {
         "duration_s": Key(float, 5.0, _at_most(3600.0), "length of the run [s]"),
@@ -181,6 +223,12 @@ def parse_scenario(
         raise ConfigError(
             f"scenario key [simulation] duration_s = {sim['duration_s']!r}: shorter than one "
             f"sample Ts = {values['mpc']['Ts']!r}"
+        )
+    sup = values["supervisor"]
+    if sup["law"] != "off" and not sup["rho_min"] < sup["rho_max"]:
+        raise ConfigError(
+            f"scenario key [supervisor] rho_max = {sup['rho_max']!r}: must exceed "
+            f"rho_min = {sup['rho_min']!r}"
         )
     ref = values["reference"]
     if ref["kind"] == "csv" and not ref["path"]:

@@ -1,5 +1,6 @@
 """Figures (the only package that imports matplotlib)."""
 
 from prolong.plotting.closed_loop import plot_reconfiguration, save_figure
+from prolong.plotting.prognostics import plot_adaptation, plot_life_consumed
 
-__all__ = ["plot_reconfiguration", "save_figure"]
+__all__ = ["plot_adaptation", "plot_life_consumed", "plot_reconfiguration", "save_figure"]

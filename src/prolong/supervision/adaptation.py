@@ -20,8 +20,15 @@ __all__ = ["AdaptationLaw", "InflectionSearch", "RULTracking", "inflection_rho"]
 class AdaptationLaw(Protocol):
     """Γ of Definition 4.4, in discrete time: the next ρ from the last one and the evidence."""
 
-    rho_min: float
-    rho_max: float
+    @property
+    def rho_min(self) -> float:
+        """Lower bound of ρ while reconfiguring."""
+        ...
+
+    @property
+    def rho_max(self) -> float:
+        """Upper bound of ρ; reaching it ends the adaptation."""
+        ...
 
     def update(
         self,
