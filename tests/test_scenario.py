@@ -102,3 +102,20 @@ def test_nyquist_warning():
     )
     out = run_scenario(s)
     assert any("f_ub = 1/(2 Ts) = 5 Hz" in w for w in out.warnings)
+
+
+def test_prognostics_uncertainty_choices():
+    """[prognostics] uncertainty: the dissertation's σ = 0.2014 (|e_m| <= 0.395 î) or Table D.1's
+    Monte Carlo (about a third of it); current_sigma overrides both."""
+    from prolong.runner import build_phm
+
+    base = {"prognostics": {"beta": 0.025}}
+    assert build_phm(parse_scenario(base)).error == pytest.approx(0.395, abs=1e-3)
+    table = build_phm(parse_scenario({"prognostics": {"uncertainty": "table_d1"}}))
+    assert 0.10 < table.error < 0.16
+    explicit = build_phm(parse_scenario({"prognostics": {"current_sigma": 0.1, "beta": 0.05}}))
+    assert explicit.error == pytest.approx(1.645 * 0.1, rel=1e-3)
+    with pytest.raises(ConfigError, match=r"\[prognostics\] beta = 0.6: must lie in \(0, 0.5\)"):
+        parse_scenario({"prognostics": {"beta": 0.6}})
+    with pytest.raises(ConfigError, match=r"\[supervisor\] law = 'pid': must be one of"):
+        parse_scenario({"supervisor": {"law": "pid"}})
