@@ -68,7 +68,10 @@ def build_reference(s: Scenario) -> Reference:
         return Ramp(slope=ref["slope_deg_s"] * DEG, offset=ref["offset_deg"] * DEG)
     if kind == "aperiodic":
         return Aperiodic(
-            amplitude=ref["amplitude_deg"] * DEG, bandwidth_hz=ref["bandwidth_hz"], seed=ref["seed"]
+            amplitude=ref["amplitude_deg"] * DEG,
+            bandwidth_hz=ref["bandwidth_hz"],
+            seed=ref["seed"],
+            rolloff=ref["rolloff"],
         )
     return Tabulated.from_csv(s.base_dir / ref["path"], scale=DEG)
 
@@ -90,6 +93,7 @@ def build_phm(s: Scenario) -> WindingPHM:
         cfg["ambient_K"],
         error=error_bound(sigma, cfg["beta"]),
         current_index=I_M,
+        rule=cfg["bound_rule"],
     )
 
 

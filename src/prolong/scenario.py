@@ -74,6 +74,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "slope_deg_s": Key(float, 20.0, None, "ramp slope [deg/s]"),
         "bandwidth_hz": Key(float, 3.0, _positive, "aperiodic: highest frequency [Hz]"),
         "seed": Key(int, 0, _non_negative, "aperiodic: random seed"),
+        "rolloff": Key(float, 0.0, _non_negative, "aperiodic: amplitudes fall as f^-rolloff"),
         "path": Key(str, None, None, "csv: file of (t [s], theta_ref [deg]) rows"),
     },
     "load": {"torque_inlbf": Key(float, 0.0, None, "constant load torque [in*lbf]")},
@@ -119,6 +120,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "current spread: sigma = 0.2014 (§7.5) or from Table D.1",
         ),
         "current_sigma": Key(float, None, _non_negative, "explicit relative current sigma"),
+        "bound_rule": Key(
+            str,
+            "gain",
+            _one_of("gain", "envelope"),
+            "gain: (1 +- e) on the load-free current; envelope: (5.33) as printed",
+        ),
         "seed": Key(int, 0, _non_negative, "seed of the Table D.1 Monte Carlo"),
     },
     "supervisor": {

@@ -86,3 +86,44 @@ def test_periodic_prediction_equals_brute_force_integration():
     horizon_h = reps * i.size * dt / HOUR
     _, expected, _ = pred.life_consumed(np.array([horizon_h]))
     assert L[-1] == pytest.approx(expected[0], rel=1e-6)
+
+
+def test_envelope_rule_as_printed_does_not_give_table_7_3_under_load():
+    """(5.33)-(5.34) with |e_m| = 0.395 |î| (7.12) literally: identical to the gain rule without
+    load, but at 100 in*lbf the load current falls inside the error band and t_RUL(lb) drops
+    far below Table 7.3's 453 h. The gain rule (default) gives 452 h."""
+    model = WindingInsulationModel(PRESET.params)
+    gain = WindingPHM(model, PRESET.zone, 300.0, error=0.395)
+    env = WindingPHM(model, PRESET.zone, 300.0, error=0.395, rule="envelope")
+    i, dt = section_7_7_1_current()
+    assert env.predict(_u_f(i, dt)).t_lb_h == pytest.approx(gain.predict(_u_f(i, dt)).t_lb_h)
+    off = 0.151 * 100.0
+    assert gain.predict(_u_f(i + off, dt, off)).t_lb_h == pytest.approx(453.0, rel=0.01)
+    assert env.predict(_u_f(i + off, dt, off)).t_lb_h < 0.25 * 453.0
+
+
+def test_boundary_selection_5_33_5_34():
+    from prolong.prognostics.state_bounds import adjustment_bounds, boundary_states
+
+    x = np.array([2.0, -3.0, 0.5])
+    lo, hi = adjustment_bounds(np.zeros(3), np.array([0.5, 1.0, 1.0]))
+    x_ub, x_lb = boundary_states(x, lo, hi)
+    np.testing.assert_allclose(x_ub, [2.5, -4.0, 1.5])  # larger magnitude
+    np.testing.assert_allclose(x_lb, [1.5, -2.0, -0.5])
+
+
+def test_theorem_5_4_state_adjustment_matches_the_closed_loop(plant, weights, limits):
+    """(5.27): reconfigured minus nominal trajectory = the model's response to Δu alone."""
+    from prolong.control import SetpointMPC
+    from prolong.prognostics.state_bounds import state_adjustment
+    from prolong.simulation import Sine, run_closed_loop
+    from prolong.systems import discretize
+
+    Q, R = weights
+    mpc = SetpointMPC(discretize(plant, 0.02, "foh"), 5, Q, R, limits)
+    ref = Sine(np.deg2rad(60.0), 2.0)
+    nom = run_closed_loop(plant, ref, duration=1.0, Ts=0.02, hold="foh")
+    rec = run_closed_loop(plant, ref, duration=1.0, Ts=0.02, controller=mpc, rho=1e4)
+    dx = state_adjustment(plant, rec.t, rec.delta_u)
+    scale = np.abs(rec.x - nom.x).max(axis=0) + 1e-30
+    np.testing.assert_allclose((rec.x - nom.x) / scale, dx / scale, atol=1e-9)

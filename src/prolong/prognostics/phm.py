@@ -29,6 +29,7 @@ from prolong._validation import FloatArray, check_positive
 from prolong.errors import ConfigError, ShapeError
 from prolong.prognostics.hazard import HazardZone, RULEstimate, RULStatus
 from prolong.prognostics.periodic import periodic_damage_rate
+from prolong.prognostics.state_bounds import adjustment_bounds, boundary_states
 from prolong.prognostics.winding import HOUR, WindingInsulationModel
 
 __all__ = [
@@ -155,6 +156,14 @@ class WindingPHM:
         Relative modeling-error bound of the current, ``e`` of (7.12) (0.395 in §7.6).
     current_index : int
         Index of the motor current in ``x_m``.
+    rule : {"gain", "envelope"}
+        How the error bound makes the worst and best case. ``gain`` (default): the part of
+        the current not explained by the steady load is scaled by ``1 ± e`` (the modeling
+        error of §7.5 is a gain error measured on load-free sines; the load current
+        ``T/(8 k_t)`` is known to k_t's 5%); this reproduces Table 7.3. ``envelope``:
+        (5.32)-(5.34) literally with ``|e_m| = e |î|`` (7.12), which under a large load puts
+        the whole offset inside the error band (60 h instead of Table 7.3's 453 h at
+        100 in*lbf).
     """
 
     model: WindingInsulationModel
@@ -162,9 +171,12 @@ class WindingPHM:
     ambient_K: float = 300.0
     error: float = 1.96 * DISSERTATION_CURRENT_SIGMA
     current_index: int = 0
+    rule: str = "gain"
 
     def __post_init__(self) -> None:
         check_positive("ambient_K", self.ambient_K)
+        if self.rule not in ("gain", "envelope"):
+            raise ConfigError(f"rule must be 'gain' or 'envelope'; got {self.rule!r}")
         if not 0.0 <= self.error < 1.0:
             raise ConfigError(f"the relative error bound must lie in [0, 1); got {self.error!r}")
 
@@ -175,11 +187,12 @@ class WindingPHM:
         """RUL bounds (5.35)-(5.36) for the repeated window of ``u_f``."""
         i = np.asarray(u_f.x_m, dtype=float)[:, self.current_index]
         offset = float(u_f.steady_offset[self.current_index]) if u_f.steady_offset.size else 0.0
-        dyn = i - offset
-        e = self.error
-        # (5.33)-(5.34): element-wise, the bound of larger magnitude is the worst case
-        worst = offset + (1.0 + e) * dyn
-        best = offset + (1.0 - e) * dyn
+        if self.rule == "envelope":  # (7.12) and (5.32)-(5.34) as printed
+            dx_lb, dx_ub = adjustment_bounds(np.zeros_like(i), self.error * np.abs(i))
+            worst, best = boundary_states(i, dx_lb, dx_ub)
+        else:  # a gain error on the current the reference drives; the load's share is known
+            worst = offset + (1.0 + self.error) * (i - offset)
+            best = offset + (1.0 - self.error) * (i - offset)
         r_w, r_x, r_b = (self._rate_per_h(c, u_f.dt) for c in (worst, i, best))
         L0 = float(u_f.damage)
         lb = (self.zone.lower - L0) / r_w

@@ -90,9 +90,9 @@ class Aperiodic:
     """A seeded band-limited profile in the spirit of Fig. 7.12a.
 
     A sum of ``components`` sinusoids with frequencies drawn uniformly in
-    ``[low_hz, bandwidth_hz]``, random phases, and amplitudes falling as ``1/f``,
-    scaled so that their sum of amplitudes is ``amplitude``: ``|r(t)| <= amplitude``
-    always holds.
+    ``[low_hz, bandwidth_hz]``, random phases, and amplitudes proportional to
+    ``f^-rolloff`` (flat by default), scaled so that their sum is ``amplitude``:
+    ``|r(t)| <= amplitude`` always holds.
     """
 
     amplitude: float
@@ -100,6 +100,7 @@ class Aperiodic:
     seed: int = 0
     components: int = 6
     low_hz: float = 0.1
+    rolloff: float = 0.0
     _freq: FloatArray = field(init=False, repr=False, compare=False)
     _amp: FloatArray = field(init=False, repr=False, compare=False)
     _phase: FloatArray = field(init=False, repr=False, compare=False)
@@ -118,7 +119,7 @@ class Aperiodic:
             )
         rng = np.random.default_rng(self.seed)
         f = np.sort(rng.uniform(self.low_hz, self.bandwidth_hz, int(self.components)))
-        a = 1.0 / f
+        a = f ** (-float(self.rolloff))
         object.__setattr__(self, "_freq", f)
         object.__setattr__(self, "_amp", self.amplitude * a / a.sum())
         object.__setattr__(self, "_phase", rng.uniform(0, 2 * np.pi, int(self.components)))
