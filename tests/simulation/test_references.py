@@ -22,9 +22,9 @@ def test_aperiodic_is_seeded_bounded_and_band_limited():
     assert not np.allclose(ra, c(t))
     assert np.abs(ra).max() <= 1.0
     assert np.abs(ra).max() > 0.5
-    spec = np.abs(np.fft.rfft(ra))
+    spec = np.abs(np.fft.rfft(ra * np.hanning(t.size)))  # windowed: no leakage
     f = np.fft.rfftfreq(t.size, t[1] - t[0])
-    assert spec[f > 3.2].max() < 0.01 * spec.max()  # nothing above the band
+    assert spec[f > 3.2].max() < 1e-3 * spec.max()  # nothing above the band
     assert a.max_frequency_hz <= 3.0
 
 
