@@ -11,6 +11,7 @@ import numpy as np
 from prolong.analysis.efficiency import ConstraintReport, check_constraints, efficiency
 from prolong.analysis.uncertainty import current_uncertainty
 from prolong.control.constraints import SetpointLimits
+from prolong.control.guard import GuardConfig, GuardedController
 from prolong.control.mpc import SetpointMPC
 from prolong.control.weights import normalized_weights
 from prolong.plants.ema import ema_plant
@@ -211,7 +212,7 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
     return out
 
 
-def _controller(s: Scenario, plant: LinearPlant) -> tuple[SetpointMPC, SetpointLimits]:
+def _controller(s: Scenario, plant: LinearPlant) -> tuple[GuardedController, SetpointLimits]:
     mpc_cfg, lim_cfg = s["mpc"], s["constraints"]
     limits = SetpointLimits.symmetric(
         lim_cfg["u_max_deg"] * DEG, lim_cfg["du_max_deg"] * DEG, lim_cfg["rate_max_deg"] * DEG
@@ -234,7 +235,14 @@ def _controller(s: Scenario, plant: LinearPlant) -> tuple[SetpointMPC, SetpointL
         state_limits=state_limits,
         cost=mpc_cfg["cost"],
     )
-    return mpc, limits
+    safety = s["safety"]
+    deadline = safety["deadline_ms"]
+    config = GuardConfig(
+        max_missing=safety["max_missing"],
+        max_frozen=safety["max_frozen"],
+        deadline_s=None if deadline is None else deadline / 1000.0,
+    )
+    return GuardedController(mpc, config), limits
 
 
 def run_scenario(s: Scenario) -> ScenarioOutcome:

@@ -145,6 +145,21 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "factor": Key(float, 1.5, _positive, "rul_tracking: geometric step of rho"),
         "seed": Key(int, 0, _non_negative, "seed of the random step of (7.10)"),
     },
+    "safety": {
+        "max_missing": Key(
+            int,
+            3,
+            _non_negative,
+            "missing samples replaced by the model's prediction before fallback",
+        ),
+        "max_frozen": Key(int, 5, _positive, "identical samples before a sensor counts as frozen"),
+        "deadline_ms": Key(
+            float,
+            None,
+            _positive,
+            "longest allowed MPC solve [ms] (off by default: wall time varies)",
+        ),
+    },
     "simulation": {
         "duration_s": Key(float, 5.0, _at_most(3600.0), "length of the run [s]"),
         "steady_from_s": Key(float, 1.0, _non_negative, "start of the steady part for eta [s]"),

@@ -24,8 +24,10 @@ Two state costs: ``samples`` (the sum over predicted samples, (6.6)) and
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -33,11 +35,28 @@ from numpy.typing import ArrayLike
 from prolong._validation import FloatArray, check_positive
 from prolong.control.constraints import SetpointLimits, rate_matrix, stack_constraints
 from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
-from prolong.control.qp import DaqpSolver, QPStatus
+from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
 from prolong.errors import ConfigError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant, Hold
 
-__all__ = ["MPCStep", "QPProblem", "SetpointMPC", "StateCost", "StepStatus"]
+__all__ = ["MPCStep", "QPProblem", "QPSolver", "SetpointMPC", "StateCost", "StepStatus"]
+
+
+class QPSolver(Protocol):
+    """What the MPC needs of a QP solver (see :class:`DaqpSolver`)."""
+
+    def set_hessian(self, H: FloatArray) -> None:
+        """Replace the Hessian."""
+        ...
+
+    def solve(
+        self, f: FloatArray, lb: FloatArray, ub: FloatArray, A_lb: FloatArray, A_ub: FloatArray
+    ) -> QPSolution:
+        """Solve with a new linear term and bounds."""
+        ...
+
+
+SolverFactory = Callable[[FloatArray, FloatArray, np.ndarray], QPSolver]
 
 
 class StateCost(StrEnum):
@@ -56,6 +75,9 @@ class StepStatus(StrEnum):
     FALLBACK_INFEASIBLE = "fallback_infeasible"
     FALLBACK_SOLVER = "fallback_solver"
     FALLBACK_INPUT = "fallback_input"  # non-finite measurement or preview
+    FALLBACK_MEASUREMENT = "fallback_measurement"  # no usable measurement for too long
+    FALLBACK_DEADLINE = "fallback_deadline"  # the solve took longer than allowed
+    PREDICTED_STATE = "predicted_state"  # a sample was missing: the model's prediction was used
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,6 +148,9 @@ class SetpointMPC:
     intersample : int
         State limits apply at this many evenly spaced points of every sample interval
         (its end included), from the exact response between samples.
+    solver_factory : callable, optional
+        ``factory(H, A, soft) -> solver`` with the methods of :class:`DaqpSolver`
+        (``set_hessian``, ``solve``); default daqp. For another QP solver or fault injection.
     cost : {"samples", "integrated"}
     """
 
@@ -140,6 +165,7 @@ class SetpointMPC:
         state_limits: tuple[ArrayLike, ArrayLike] | None = None,
         cost: str | StateCost = StateCost.SAMPLES,
         intersample: int = 4,
+        solver_factory: SolverFactory | None = None,
     ) -> None:
         try:
             self.cost = StateCost(cost)
@@ -160,7 +186,8 @@ class SetpointMPC:
         self._A = np.ascontiguousarray(np.vstack([rate_matrix(p), G]))
         self._rho = 0.0
         soft = np.concatenate([np.zeros(p, dtype=bool), np.ones(G.shape[0], dtype=bool)])
-        self._solver = DaqpSolver(self.hessian(0.0), self._A, soft=soft)
+        factory = solver_factory or DaqpSolver
+        self._solver = factory(self.hessian(0.0), self._A, soft)
 
     # ---------------------------------------------------------------- setup
     @property
@@ -331,15 +358,24 @@ class SetpointMPC:
         if not finite:
             hi, lo = self._reference_extremes(np.nan_to_num(r), None, None)
             return self._fallback(du_prev, hi, lo, StepStatus.FALLBACK_INPUT)
-        qp = self.problem(
-            x,
-            r,
-            v,
-            du_prev=du_prev,
-            rho=rho,
-            r_interval_max=r_interval_max,
-            r_interval_min=r_interval_min,
-        )
+        with np.errstate(over="ignore", invalid="ignore"):
+            qp = self.problem(
+                x,
+                r,
+                v,
+                du_prev=du_prev,
+                rho=rho,
+                r_interval_max=r_interval_max,
+                r_interval_min=r_interval_min,
+            )
+        if not (
+            np.all(np.isfinite(qp.H))
+            and np.all(np.isfinite(qp.f))
+            and not np.any(np.isnan(qp.A_lb))
+            and not np.any(np.isnan(qp.A_ub))
+        ):
+            # finite but absurd inputs (1e300 A, ρ = 1e308) overflow the problem data
+            return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INPUT)
         if rho != self._rho:
             self._solver.set_hessian(qp.H)
             self._rho = float(rho)
@@ -351,12 +387,24 @@ class SetpointMPC:
                 else StepStatus.FALLBACK_SOLVER
             )
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, status)
+        if self._hard_violation(qp, sol.z) > max(1e-5, 1e-4 * self.limits.du_max):
+            # a "solution" outside the hard limits is garbage, whatever the solver says
+            return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_SOLVER)
         # the solver's tolerance aside, the applied move is exactly inside the limits
         du = self.limits.project(float(sol.z[0]), du_prev, float(qp.r_hi[0]), float(qp.r_lo[0]))
         ok = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
         if sol.status is QPStatus.SOFT_OPTIMAL:
             ok = StepStatus.STATE_LIMIT_RELAXED
         return MPCStep(du, sol.z, ok, sol.iterations)
+
+    def _hard_violation(self, qp: QPProblem, z: FloatArray) -> float:
+        """Largest excess of ``z`` over the box and rate rows (the state rows are soft)."""
+        if z.shape != qp.lb.shape or not np.all(np.isfinite(z)):
+            return float("inf")
+        p = self.horizon
+        Az = qp.A[:p] @ z
+        excess = np.concatenate([qp.lb - z, z - qp.ub, qp.A_lb[:p] - Az, Az - qp.A_ub[:p]])
+        return float(np.max(excess))
 
     def _fallback(
         self, du_prev: float, hi: FloatArray, lo: FloatArray, status: StepStatus

@@ -23,17 +23,18 @@ from enum import StrEnum
 import numpy as np
 
 from prolong._validation import FloatArray, check_positive
-from prolong.control.mpc import MPCStep, SetpointMPC, StepStatus
-from prolong.control.observer import MeasuredState
+from prolong.control.guard import GuardedController, GuardedStep
+from prolong.control.mpc import SetpointMPC, StepStatus
 from prolong.errors import ConfigError
 from prolong.simulation.references import Reference
 from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorWindow
 from prolong.systems.discretize import Hold, discretize, hold_matrices, lift
 from prolong.systems.linear import LinearPlant
 
-__all__ = ["ClosedLoopResult", "PlantMode", "run_closed_loop"]
+__all__ = ["ClosedLoopResult", "PlantMode", "Sensor", "run_closed_loop"]
 
 Load = Callable[[FloatArray], FloatArray]
+Sensor = Callable[[int, FloatArray], FloatArray | None]
 
 
 class PlantMode(StrEnum):
@@ -66,10 +67,14 @@ class ClosedLoopResult:
     status: tuple[StepStatus, ...]
     iterations: np.ndarray
     rho_k: FloatArray
+    clipped: np.ndarray  # per sample: the commanded set-point hit [u_min, u_max]
 
     def status_counts(self) -> dict[str, int]:
-        """How many MPC steps ended in each status."""
-        return dict(Counter(s.value for s in self.status))
+        """How many MPC steps ended in each status (and how many set-points were clipped)."""
+        counts = dict(Counter(s.value for s in self.status))
+        if np.any(self.clipped):
+            counts["setpoint_clipped"] = int(np.count_nonzero(self.clipped))
+        return counts
 
     def mean_square(self, state: int, t_from: float = 0.0) -> float:
         """Time average of ``x[:, state]²`` from ``t_from`` on.
@@ -97,6 +102,7 @@ class _Segment:
 
     r: FloatArray
     du: FloatArray
+    u: FloatArray
     v: FloatArray
     x: FloatArray  # (ns, n): states at t_k + dt, ..., t_k + Ts
 
@@ -112,21 +118,25 @@ class _DiscretePlant:
         self.m = discretize(plant, Ts, hold)
         self.Ts, self.hold, self.ref, self.load, self.n_v = Ts, hold, reference, load, plant.n_v
 
-    def advance(self, x: FloatArray, tk: float, d0: float, d1: float) -> _Segment:
+    def advance(
+        self,
+        x: FloatArray,
+        tk: float,
+        d0: float,
+        d1: float,
+        limits: tuple[float, float] | None = None,
+    ) -> _Segment:
         times = np.array([tk, tk + self.Ts])
         r = self.ref(times)
         v = np.asarray(self.load(times), dtype=float).reshape(2, self.n_v)
         if self.hold is Hold.ZOH:
             r, v = np.full(2, r[0]), np.repeat(v[:1], 2, axis=0)
+        u = r + np.array([d0, d1])
+        if limits is not None:  # the guard saturates the reference, then adds Δu
+            u = np.clip(np.clip(r, *limits) + np.array([d0, d1]), *limits)
         m = self.m
-        x1 = (
-            m.Ad @ x
-            + m.Br0[:, 0] * (r[0] + d0)
-            + m.Br1[:, 0] * (r[1] + d1)
-            + m.Bv0 @ v[0]
-            + m.Bv1 @ v[1]
-        )
-        return _Segment(r=r[:1], du=np.array([d0]), v=v[:1], x=x1[None, :])
+        x1 = m.Ad @ x + m.Br0[:, 0] * u[0] + m.Br1[:, 0] * u[1] + m.Bv0 @ v[0] + m.Bv1 @ v[1]
+        return _Segment(r=r[:1], du=np.array([d0]), u=u[:1], v=v[:1], x=x1[None, :])
 
 
 class _ContinuousPlant:
@@ -142,14 +152,22 @@ class _ContinuousPlant:
         self.ref, self.load, self.n_v, self.n = reference, load, plant.n_v, plant.n_x
         self.frac = np.arange(ns + 1) / ns
 
-    def advance(self, x: FloatArray, tk: float, d0: float, d1: float) -> _Segment:
+    def advance(
+        self,
+        x: FloatArray,
+        tk: float,
+        d0: float,
+        d1: float,
+        limits: tuple[float, float] | None = None,
+    ) -> _Segment:
         tf = tk + self.dt * np.arange(self.substeps + 1)
         r = self.ref(tf)
         v = np.asarray(self.load(tf), dtype=float).reshape(-1, self.n_v)
         d = d0 + (d1 - d0) * self.frac
-        w = np.hstack([(r + d)[:, None], v]).reshape(-1)
+        u = r + d if limits is None else np.clip(np.clip(r, *limits) + d, *limits)
+        w = np.hstack([u[:, None], v]).reshape(-1)
         X = (self.Sx @ x + self.G @ w).reshape(self.substeps, self.n)
-        return _Segment(r=r[:-1], du=d[:-1], v=v[:-1], x=X)
+        return _Segment(r=r[:-1], du=d[:-1], u=u[:-1], v=v[:-1], x=X)
 
 
 class _Supervision:
@@ -230,13 +248,14 @@ def run_closed_loop(
     duration: float,
     Ts: float,
     mode: str | PlantMode = PlantMode.CONTINUOUS,
-    controller: SetpointMPC | None = None,
+    controller: SetpointMPC | GuardedController | None = None,
     rho: float = 0.0,
     load: Load | None = None,
     substeps: int = 100,
     hold: str | Hold | None = None,
     x0: FloatArray | None = None,
     supervisor: LowLevelSupervisor | None = None,
+    sensor: Sensor | None = None,
 ) -> ClosedLoopResult:
     """Simulate the plant with (or, with ``controller=None``, without) the MPC.
 
@@ -249,8 +268,10 @@ def run_closed_loop(
     duration, Ts : float
         Length of the run and MPC sample time [s].
     mode : {"continuous", "discrete"}
-    controller : SetpointMPC, optional
-        ``None`` runs the nominal loop (``Δu ≡ 0``).
+    controller : SetpointMPC or GuardedController, optional
+        ``None`` runs the nominal loop (``Δu ≡ 0``). A bare MPC is put inside the safety
+        envelope (:class:`~prolong.control.guard.GuardedController`) with its defaults;
+        the commanded set-point is limited to ``[u_min, u_max]`` at every grid point.
     rho : float
         Adaptation parameter passed to every MPC step.
     load : callable, optional
@@ -265,71 +286,75 @@ def run_closed_loop(
     supervisor : LowLevelSupervisor, optional
         Decides ρ every ``supervisor.period`` samples (Fig. 4.5); ``rho`` is then ignored
         and the run starts without reconfiguration (ρ = 0).
+    sensor : callable, optional
+        ``sensor(k, x) -> y or None``: what the controller measures at sample ``k``
+        (default: the true state). For fault injection: dropouts, NaN bursts, stale data.
     """
-    mode, Ts, K = _checked(mode, Ts, duration, substeps, controller)
-    if supervisor is not None and controller is None:
-        raise ConfigError("a supervisor needs a controller to adapt")
-    h = controller.hold if controller is not None else Hold(hold or Hold.ZOH)
-    v_of: Load = load or _zero_load
-    sim: _DiscretePlant | _ContinuousPlant = (
-        _DiscretePlant(plant, Ts, h, reference, v_of)
-        if mode is PlantMode.DISCRETE
-        else _ContinuousPlant(plant, Ts, int(substeps), reference, v_of)
+    guard = (
+        controller
+        if isinstance(controller, GuardedController) or controller is None
+        else GuardedController(controller)
     )
+    mpc = guard.mpc if guard is not None else None
+    mode, Ts, K = _checked(mode, Ts, duration, substeps, mpc)
+    if supervisor is not None and guard is None:
+        raise ConfigError("a supervisor needs a controller to adapt")
+    h = mpc.hold if mpc is not None else Hold(hold or Hold.ZOH)
+    v_of: Load = load or _zero_load
+    sim = _plant_sim(plant, mode, Ts, h, int(substeps), reference, v_of)
     ns = sim.substeps
     n, N = plant.n_x, K * ns + 1
-    x_out, r_out, du_out, v_out = np.zeros((N, n)), np.zeros(N), np.zeros(N), np.zeros(N)
+    x_out, r_out, du_out, u_out = np.zeros((N, n)), np.zeros(N), np.zeros(N), np.zeros(N)
+    v_out = np.zeros(N)
     du_k, iters, rho_k = np.zeros(K), np.zeros(K, dtype=int), np.full(K, float(rho))
+    clipped = np.zeros(K, dtype=bool)
     status: list[StepStatus] = []
-    if x0 is None:
-        v0 = np.asarray(v_of(np.zeros(1)), dtype=float).reshape(-1)[: plant.n_v]
-        x = plant.steady_state(reference(np.zeros(1)), v0)
-    else:
-        x = np.asarray(x0, dtype=float).copy()
+    x = _initial_state(plant, reference, v_of, x0)
     x_out[0] = x
     sup = None
-    if supervisor is not None and controller is not None:
-        model = controller.model.plant  # the reference model (5.2) the MPC believes in
-        model_sim: _DiscretePlant | _ContinuousPlant = (
-            _DiscretePlant(model, Ts, h, reference, v_of)
-            if mode is PlantMode.DISCRETE
-            else _ContinuousPlant(model, Ts, int(substeps), reference, v_of)
-        )
+    if supervisor is not None and mpc is not None:
+        # the supervisor's nominal estimate runs the reference model the MPC believes in
+        model_sim = _plant_sim(mpc.model.plant, mode, Ts, h, int(substeps), reference, v_of)
         sup = _Supervision(supervisor, model_sim, plant, v_of, x, K, Ts)
-    observer, du_prev = MeasuredState(), 0.0
+    limits = (mpc.limits.u_min, mpc.limits.u_max) if mpc is not None else None
+    du_prev = 0.0
     for k in range(K):
         tk = k * Ts
         if sup is not None:
             rho_k[k] = sup.rho_at(k, x, tk, reference)
-        if controller is None:
+        if guard is None:
             du, st, it = 0.0, StepStatus.NOMINAL, 0
         else:
+            y = sensor(k, x.copy()) if sensor is not None else x
             res = _control_step(
-                controller,
-                observer.estimate(x),
+                guard,
+                y,
                 reference,
                 v_of,
                 tk,
-                du_prev,
                 float(rho_k[k]),
                 ns if mode is PlantMode.CONTINUOUS else 0,
                 plant.n_v,
             )
-            du, st, it = res.delta_u, res.status, res.iterations
+            du, st, clipped[k] = res.delta_u, res.status, res.clipped
+            it = res.mpc.iterations if res.mpc is not None else 0
         du_k[k], iters[k] = du, it
         status.append(st)
         d0 = du if h is Hold.ZOH else du_prev
         if sup is not None:
             sup.du[k] = d0
-        seg = sim.advance(x, tk, d0, du)
+        seg = sim.advance(x, tk, d0, du, limits)
         sl = slice(k * ns, (k + 1) * ns)
-        r_out[sl], du_out[sl] = seg.r, seg.du
+        r_out[sl], du_out[sl], u_out[sl] = seg.r, seg.du, seg.u
         v_out[sl] = seg.v[:, 0] if plant.n_v else 0.0
         x_out[k * ns + 1 : (k + 1) * ns + 1] = seg.x
         x, du_prev = seg.x[-1], du
     t = np.arange(N) * (Ts / ns)
     r_out[-1] = reference(t[-1:])[0]
     du_out[-1] = du_prev
+    u_out[-1] = (
+        r_out[-1] + du_prev if limits is None else float(np.clip(r_out[-1] + du_prev, *limits))
+    )
     v_out[-1] = float(np.asarray(v_of(t[-1:]), dtype=float).reshape(-1)[0]) if plant.n_v else 0.0
     return ClosedLoopResult(
         mode=mode,
@@ -339,29 +364,52 @@ def run_closed_loop(
         x=x_out,
         r=r_out,
         delta_u=du_out,
-        u=r_out + du_out,
+        u=u_out,
         v=v_out,
         t_k=Ts * np.arange(K),
         delta_u_k=du_k,
         status=tuple(status),
         iterations=iters,
         rho_k=rho_k,
+        clipped=clipped,
     )
 
 
+def _plant_sim(
+    plant: LinearPlant,
+    mode: PlantMode,
+    Ts: float,
+    hold: Hold,
+    substeps: int,
+    reference: Reference,
+    load: Load,
+) -> _DiscretePlant | _ContinuousPlant:
+    if mode is PlantMode.DISCRETE:
+        return _DiscretePlant(plant, Ts, hold, reference, load)
+    return _ContinuousPlant(plant, Ts, substeps, reference, load)
+
+
+def _initial_state(
+    plant: LinearPlant, reference: Reference, load: Load, x0: FloatArray | None
+) -> FloatArray:
+    if x0 is not None:
+        return np.asarray(x0, dtype=float).copy()
+    v0 = np.asarray(load(np.zeros(1)), dtype=float).reshape(-1)[: plant.n_v]
+    return plant.steady_state(reference(np.zeros(1)), v0)
+
+
 def _control_step(
-    controller: SetpointMPC,
-    x_hat: FloatArray,
+    guard: GuardedController,
+    y: FloatArray | None,
     reference: Reference,
     load: Load,
     tk: float,
-    du_prev: float,
     rho: float,
     substeps: int,
     n_v: int,
-) -> MPCStep:
-    """One MPC step with the reference preview (and its extremes between samples)."""
-    p, Ts = controller.horizon, controller.model.Ts
+) -> GuardedStep:
+    """One guarded MPC step with the reference preview (and its extremes between samples)."""
+    p, Ts = guard.horizon, guard.mpc.model.Ts
     tkn = _knots(Ts, p, tk)
     v_knots = np.asarray(load(tkn), dtype=float).reshape(p + 1, n_v)
     r_hi = r_lo = None
@@ -369,12 +417,4 @@ def _control_step(
         fine = reference(tk + (Ts / substeps) * np.arange(p * substeps + 1))
         seg = np.lib.stride_tricks.sliding_window_view(fine, substeps + 1)[::substeps]
         r_hi, r_lo = seg.max(axis=1), seg.min(axis=1)
-    return controller.step(
-        x_hat,
-        reference(tkn),
-        v_knots,
-        du_prev=du_prev,
-        rho=rho,
-        r_interval_max=r_hi,
-        r_interval_min=r_lo,
-    )
+    return guard.step(y, reference(tkn), v_knots, rho=rho, r_interval_max=r_hi, r_interval_min=r_lo)

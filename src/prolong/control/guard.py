@@ -1,0 +1,230 @@
+"""The safety envelope around the MPC: what the product promises whatever it is fed.
+
+:class:`GuardedController` wraps a :class:`~prolong.control.mpc.SetpointMPC` and
+guarantees, at every step and for any input (NaN, inf, implausible or missing
+measurements, references outside the limits, infeasible problems, a solver that fails,
+returns garbage or overruns its deadline):
+
+* the adjustment ``Δu`` lies in ``[du_min, du_max]`` and changes by at most
+  ``[delta_min, delta_max]`` from the last applied one;
+* the commanded set-point ``u = clip(r, u_min, u_max) + Δu`` lies in ``[u_min, u_max]``:
+  a reference outside the limits is saturated before the adjustment is added (the MPC
+  plans with the saturated preview, so its problem stays feasible and its prediction
+  exact), and the step says so; a non-finite reference holds the last valid one;
+* on any failure ``Δu`` returns toward 0 (the production controller alone) as fast as
+  the rate limit allows, and the step's status says why.
+
+A missing or implausible measurement is replaced by the model's prediction for up to
+``max_missing`` consecutive samples (status ``predicted_state``); after that the guard
+falls back.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from prolong._validation import FloatArray
+from prolong.control.mpc import MPCStep, SetpointMPC, StepStatus
+from prolong.errors import ConfigError
+
+__all__ = ["GuardConfig", "GuardedController", "GuardedStep"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class GuardConfig:
+    """Limits of the safety envelope.
+
+    Attributes
+    ----------
+    max_missing : int
+        Consecutive samples a missing/implausible measurement may be replaced by the
+        model's prediction before the guard falls back.
+    max_frozen : int
+        A measurement bit-identical to the previous one for more than this many samples
+        is stale (a frozen sensor) and counts as missing.
+    measurement_limits : (array, array) or None
+        Plausible range of each measured signal; outside it a sample counts as missing.
+    deadline_s : float or None
+        Longest allowed solve; a slower step is discarded (fallback). None: no deadline.
+    """
+
+    max_missing: int = 3
+    max_frozen: int = 5
+    measurement_limits: tuple[FloatArray, FloatArray] | None = None
+    deadline_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if int(self.max_missing) != self.max_missing or self.max_missing < 0:
+            raise ConfigError(f"max_missing must be a non-negative integer; got {self.max_missing}")
+        if int(self.max_frozen) != self.max_frozen or self.max_frozen < 1:
+            raise ConfigError(f"max_frozen must be a positive integer; got {self.max_frozen}")
+        if self.deadline_s is not None and not (
+            self.deadline_s > 0 and math.isfinite(self.deadline_s)
+        ):
+            raise ConfigError(f"deadline_s must be a positive number; got {self.deadline_s!r}")
+
+
+@dataclass(frozen=True)
+class GuardedStep:
+    """One guarded step: the adjustment, the commanded set-point, why, and the raw MPC step."""
+
+    delta_u: float
+    u_command: float
+    status: StepStatus
+    clipped: bool
+    mpc: MPCStep | None
+
+
+@dataclass
+class GuardedController:
+    """The MPC inside its safety envelope (see the module docstring).
+
+    The state estimate comes from measurements of the full state (``C = I``) or, while
+    they are missing, from the MPC's own model driven by the commands actually applied.
+    """
+
+    mpc: SetpointMPC
+    config: GuardConfig = field(default_factory=GuardConfig)
+    clock: Callable[[], float] = time.perf_counter
+    du_prev: float = 0.0
+    _x_pred: FloatArray | None = None
+    _missing: int = 0
+    _r_last: float = 0.0
+    _y_last: FloatArray | None = None
+    _frozen: int = 0
+
+    @property
+    def hold(self):  # type: ignore[no-untyped-def]
+        """The MPC's hold."""
+        return self.mpc.hold
+
+    @property
+    def predicted_state(self) -> FloatArray | None:
+        """The model's prediction of the next sample's state (used if it goes missing)."""
+        return None if self._x_pred is None else self._x_pred.copy()
+
+    @property
+    def horizon(self) -> int:
+        """The MPC's horizon."""
+        return self.mpc.horizon
+
+    def _plausible(self, y: ArrayLike | None) -> FloatArray | None:
+        if y is None:
+            return None
+        arr = np.asarray(y, dtype=float)
+        if arr.shape != (self.mpc.pred.n_x,) or not np.all(np.isfinite(arr)):
+            return None
+        lim = self.config.measurement_limits
+        if lim is not None and (np.any(arr < lim[0]) or np.any(arr > lim[1])):
+            return None
+        same = self._y_last is not None and np.array_equal(arr, self._y_last)
+        self._frozen = self._frozen + 1 if same else 0
+        self._y_last = arr.copy()
+        if self._frozen > self.config.max_frozen:
+            return None
+        return arr
+
+    def _state(self, y: ArrayLike | None) -> tuple[FloatArray | None, bool]:
+        """State to use and whether it is a prediction."""
+        x = self._plausible(y)
+        if x is not None:
+            self._missing = 0
+            return x, False
+        self._missing += 1
+        if self._x_pred is not None and self._missing <= self.config.max_missing:
+            return self._x_pred, True
+        return None, False
+
+    def step(
+        self,
+        y: ArrayLike | None,
+        r_knots: ArrayLike,
+        v_knots: ArrayLike | None = None,
+        *,
+        rho: float,
+        r_interval_max: ArrayLike | None = None,
+        r_interval_min: ArrayLike | None = None,
+    ) -> GuardedStep:
+        """One sample: measurement ``y`` (or None when missing) and the previews."""
+        lim = self.mpc.limits
+        r_in = np.asarray(r_knots, dtype=float).reshape(-1)
+        r = np.clip(r_in, lim.u_min, lim.u_max)
+        x, predicted = self._state(y)
+        finite_ref = r.size == self.mpc.horizon + 1 and bool(np.all(np.isfinite(r)))
+        hi = None if r_interval_max is None else np.clip(r_interval_max, lim.u_min, lim.u_max)
+        lo = None if r_interval_min is None else np.clip(r_interval_min, lim.u_min, lim.u_max)
+        raw: MPCStep | None = None
+        if x is None:
+            status = StepStatus.FALLBACK_MEASUREMENT
+        elif not finite_ref:
+            status = StepStatus.FALLBACK_INPUT
+        else:
+            t0 = self.clock()
+            raw = self.mpc.step(
+                x, r, v_knots, du_prev=self.du_prev, rho=rho, r_interval_max=hi, r_interval_min=lo
+            )
+            late = self.config.deadline_s is not None and self.clock() - t0 > self.config.deadline_s
+            status = StepStatus.FALLBACK_DEADLINE if late else raw.status
+            if predicted and status in (
+                StepStatus.OK,
+                StepStatus.NOMINAL,
+                StepStatus.STATE_LIMIT_RELAXED,
+            ):
+                status = StepStatus.PREDICTED_STATE
+        fallback = status.value.startswith("fallback")
+        target = 0.0 if fallback or raw is None else raw.delta_u
+        du = self._envelope(target)
+        if r.size and math.isfinite(r[0]):
+            self._r_last = float(r[0])
+        u = min(max(self._r_last + du, lim.u_min), lim.u_max)
+        clipped = bool(r_in.size and not (lim.u_min <= r_in[0] <= lim.u_max)) or (
+            self._r_last + du != u
+        )
+        self._predict(x, r, v_knots, du)
+        self.du_prev = du
+        return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw)
+
+    def _envelope(self, target: float) -> float:
+        """``target`` inside the magnitude and rate limits (toward it as far as allowed)."""
+        lim = self.mpc.limits
+        prev = self.du_prev
+        t = target if math.isfinite(target) else 0.0
+        v = min(max(t, prev + lim.delta_min), prev + lim.delta_max)
+        v = min(max(v, lim.du_min), lim.du_max)
+        # keep the rate limit exact even after the magnitude clip (prev is always inside)
+        return float(min(max(v, prev + lim.delta_min), prev + lim.delta_max))
+
+    def _predict(
+        self, x: FloatArray | None, r: FloatArray, v_knots: ArrayLike | None, du: float
+    ) -> None:
+        """The model's state at the next sample, for when its measurement goes missing."""
+        if x is None or r.size < 2 or not np.all(np.isfinite(r[:2])):
+            self._x_pred = None
+            return
+        m = self.mpc.model
+        n_v = m.plant.n_v
+        v = (
+            np.zeros((2, n_v))
+            if v_knots is None
+            else np.asarray(v_knots, dtype=float).reshape(-1, n_v)[:2]
+        )
+        if not np.all(np.isfinite(v)):
+            self._x_pred = None
+            return
+        d0 = du if m.hold.value == "zoh" else self.du_prev
+        r1 = r[0] if m.hold.value == "zoh" else r[1]
+        with np.errstate(over="ignore", invalid="ignore"):
+            nxt = (
+                m.Ad @ x
+                + m.Br0[:, 0] * (r[0] + d0)
+                + m.Br1[:, 0] * (r1 + du)
+                + m.Bv0 @ v[0]
+                + m.Bv1 @ v[1]
+            )
+        self._x_pred = nxt if np.all(np.isfinite(nxt)) else None

@@ -1,0 +1,131 @@
+"""The safety envelope: whatever the guarded controller is fed, the limits hold."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from prolong.control import SetpointMPC, StepStatus
+from prolong.control.guard import GuardConfig, GuardedController
+from prolong.control.qp import QPSolution, QPStatus
+from prolong.errors import ConfigError
+from prolong.systems import discretize
+
+DEG = np.pi / 180
+floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
+wild = st.one_of(floats, st.floats(-1e3, 1e3), st.just(0.0))
+
+
+def _guard(plant, weights, limits, hold="foh", **cfg):
+    Q, R = weights
+    mpc = SetpointMPC(
+        discretize(plant, 0.02, hold),
+        5,
+        Q,
+        R,
+        limits,
+        state_limits=([-20.0] + [-np.inf] * 4, [20.0] + [np.inf] * 4),
+    )
+    return GuardedController(mpc, GuardConfig(**cfg))
+
+
+def _assert_envelope(step, du_prev, limits):
+    assert limits.du_min <= step.delta_u <= limits.du_max
+    assert limits.delta_min - 1e-15 <= step.delta_u - du_prev <= limits.delta_max + 1e-15
+    assert limits.u_min <= step.u_command <= limits.u_max
+    assert math.isfinite(step.u_command)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    data=st.lists(
+        st.tuples(
+            st.one_of(st.none(), st.lists(wild, min_size=5, max_size=5)),  # measurement
+            st.lists(wild, min_size=6, max_size=6),  # reference preview
+            st.one_of(st.none(), st.lists(wild, min_size=6, max_size=6)),  # load preview
+            st.one_of(floats, st.floats(0, 1e6)),  # rho
+        ),
+        min_size=1,
+        max_size=25,
+    ),
+    hold=st.sampled_from(["zoh", "foh"]),
+)
+def test_envelope_holds_for_any_input_sequence(plant, weights, limits, data, hold):
+    guard = _guard(plant, weights, limits, hold)
+    for y, r, v, rho in data:
+        prev = guard.du_prev
+        step = guard.step(
+            None if y is None else np.array(y),
+            np.array(r),
+            None if v is None else np.array(v),
+            rho=rho,
+        )
+        _assert_envelope(step, prev, limits)
+
+
+def test_missing_samples_use_the_prediction_then_fall_back(plant, weights, limits):
+    guard = _guard(plant, weights, limits, hold="zoh", max_missing=2)
+    m = guard.mpc.model
+    x = plant.steady_state([0.3])
+    r = np.full(6, 0.3)
+    first = guard.step(x, r, rho=1e3)
+    assert first.status is StepStatus.OK
+    x_next = m.Ad @ x + m.Br0[:, 0] * (0.3 + first.delta_u)  # what the plant does
+    np.testing.assert_allclose(guard.predicted_state, x_next, rtol=1e-12, atol=1e-15)
+    second = guard.step(None, r, rho=1e3)
+    assert second.status is StepStatus.PREDICTED_STATE
+    assert guard.step(None, r, rho=1e3).status is StepStatus.PREDICTED_STATE
+    assert guard.step(None, r, rho=1e3).status is StepStatus.FALLBACK_MEASUREMENT
+
+
+def test_frozen_and_implausible_measurements(plant, weights, limits):
+    lim = (np.full(5, -100.0), np.full(5, 100.0))
+    guard = _guard(plant, weights, limits, max_frozen=2, max_missing=0, measurement_limits=lim)
+    r = np.zeros(6)
+    x = np.zeros(5)
+    statuses = [guard.step(x, r, rho=1.0).status for _ in range(4)]
+    assert statuses[:3] == [StepStatus.OK] * 3 and statuses[3] is StepStatus.FALLBACK_MEASUREMENT
+    spike = np.array([1e4, 0, 0, 0, 0])
+    assert guard.step(spike, r, rho=1.0).status is StepStatus.FALLBACK_MEASUREMENT
+
+
+def test_deadline_and_garbage_solver(plant, weights, limits):
+    Q, R = weights
+
+    class Liar:
+        def __init__(self, H, A, soft):
+            pass
+
+        def set_hessian(self, H):
+            pass
+
+        def solve(self, f, lb, ub, A_lb, A_ub):
+            return QPSolution(np.full(f.size, 7.0), QPStatus.OPTIMAL, 1, 1)
+
+    mpc = SetpointMPC(discretize(plant, 0.02, "foh"), 5, Q, R, limits, solver_factory=Liar)
+    liar = GuardedController(mpc)
+    step = liar.step(plant.steady_state([0.1]), np.full(6, 0.1), rho=1e3)
+    assert step.status is StepStatus.FALLBACK_SOLVER and step.delta_u == 0.0
+    ticks = iter(np.arange(0.0, 100.0, 0.75))
+    slow = GuardedController(
+        _guard(plant, weights, limits).mpc,
+        GuardConfig(deadline_s=0.5),
+        clock=lambda: float(next(ticks)),
+    )
+    assert slow.step(np.zeros(5), np.zeros(6), rho=1.0).status is StepStatus.FALLBACK_DEADLINE
+    with pytest.raises(ConfigError, match="deadline_s must be a positive number"):
+        GuardConfig(deadline_s=-1.0)
+
+
+def test_reference_beyond_the_limits_is_saturated_and_reported(plant, weights, limits):
+    guard = _guard(plant, weights, limits)
+    x = plant.steady_state([limits.u_max])
+    for _ in range(5):
+        step = guard.step(x, np.full(6, 80 * DEG), rho=1e3)
+        assert step.clipped and step.u_command <= limits.u_max
+        assert step.status is StepStatus.OK  # the saturated problem is feasible
+    nan_ref = guard.step(x, np.full(6, np.nan), rho=1e3)
+    assert nan_ref.status is StepStatus.FALLBACK_INPUT
+    assert nan_ref.u_command == pytest.approx(limits.u_max + nan_ref.delta_u)  # last valid r
