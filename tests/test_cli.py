@@ -103,3 +103,19 @@ def test_run_fixed_rho_reaches_the_continuous_plant_target(tmp_path):
     assert out.returncode == 0, out.stderr
     rep = json.loads(out.stdout)
     assert rep["eta"] >= 0.15 and rep["rho_final"] == 1.0e4 and rep["supervisor"] == []
+
+
+def test_unwritable_output_folder_is_a_clear_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    out = _run("run", "--no-plots", "--out", str(blocker / "sub"))
+    assert out.returncode == 2
+    assert "cannot write" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_run_writes_a_manifest(tmp_path):
+    out = _run("run", "--no-plots", "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    m = json.loads((tmp_path / "manifest.json").read_text())
+    assert {"python", "platform", "packages", "scenario", "seeds", "files"} <= set(m)
+    assert "results.json" in m["files"] and m["scenario"]["mpc"]["hold"] == "foh"

@@ -119,3 +119,37 @@ def test_prognostics_uncertainty_choices():
         parse_scenario({"prognostics": {"beta": 0.6}})
     with pytest.raises(ConfigError, match=r"\[supervisor\] law = 'pid': must be one of"):
         parse_scenario({"supervisor": {"law": "pid"}})
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from prolong.scenario import SCHEMA  # noqa: E402
+
+_values = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**6), 10**6),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=8),
+    st.lists(st.integers(), max_size=3),
+)
+_keys = st.one_of(st.sampled_from([k for sec in SCHEMA.values() for k in sec]), st.text(max_size=6))
+_sections = st.one_of(st.sampled_from(list(SCHEMA)), st.text(max_size=6))
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    st.dictionaries(
+        _sections, st.one_of(st.dictionaries(_keys, _values, max_size=4), _values), max_size=4
+    )
+)
+def test_loader_accepts_or_names_the_problem(data):
+    """Any TOML-shaped input either loads or raises ConfigError; never another exception."""
+    try:
+        s = parse_scenario(data)
+    except ConfigError as exc:
+        assert str(exc)
+    else:
+        for section, keys in SCHEMA.items():
+            assert set(s[section]) == set(keys)

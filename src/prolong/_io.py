@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write", "write_json"]
+__all__ = ["atomic_write", "manifest", "write_json"]
 
 
 def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
@@ -39,3 +39,36 @@ def write_json(path: str | Path, obj: Any) -> Path:
         p.write_text(text, encoding="utf-8")
 
     return atomic_write(path, write)
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def manifest(
+    files: list[str], *, scenario: dict[str, Any], seeds: dict[str, int]
+) -> dict[str, Any]:
+    """What produced a set of results: versions, platform, scenario, seeds, file hashes.
+
+    Written last, so a manifest means the files it lists are complete (their hashes say so).
+    """
+    import platform
+    import sys
+    from importlib import metadata
+
+    versions = {}
+    for pkg in ("prolong", "numpy", "scipy", "control", "daqp", "matplotlib", "typer"):
+        try:
+            versions[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            versions[pkg] = "not installed"
+    return {
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "packages": versions,
+        "scenario": scenario,
+        "seeds": seeds,
+        "files": {Path(f).name: _sha256(Path(f)) for f in files},
+    }

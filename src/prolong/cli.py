@@ -222,7 +222,7 @@ def run(
     """Run a scenario: the nominal and the reconfigured loop side by side."""
     from pathlib import Path
 
-    from prolong._io import write_json
+    from prolong._io import manifest, write_json
     from prolong.runner import run_scenario
     from prolong.scenario import default_scenario, load_scenario
 
@@ -262,6 +262,18 @@ def run(
                 title=f"supervisor: {sc['supervisor']['law']}",
             )
             files.append(str(save_figure(fig, outdir / "adaptation.png")))
+    seeds = {
+        "reference": sc["reference"]["seed"],
+        "supervisor": sc["supervisor"]["seed"],
+        "prognostics": sc["prognostics"]["seed"],
+    }
+    files.append(
+        str(
+            write_json(
+                outdir / "manifest.json", manifest(files, scenario=sc.as_dict(), seeds=seeds)
+            )
+        )
+    )
     if as_json:
         typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
         return
@@ -274,6 +286,10 @@ def main(argv: list[str] | None = None) -> None:
         app(args=argv)
     except ProlongError as exc:
         typer.echo(f"prolong: error: {exc}", err=True)
+        sys.exit(2)
+    except OSError as exc:  # an output folder that cannot be written, a full disk, ...
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        typer.echo(f"prolong: error: cannot write{where}: {exc.strerror or exc}", err=True)
         sys.exit(2)
 
 

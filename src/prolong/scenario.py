@@ -187,8 +187,10 @@ class Scenario:
         return "foh" if self.values["plant"]["mode"] == "continuous" else "zoh"
 
     def as_dict(self) -> dict[str, dict[str, Any]]:
-        """Plain nested dict (for the manifest and JSON output)."""
-        return {s: dict(v) for s, v in self.values.items()}
+        """Plain nested dict (for the manifest and JSON output), the effective hold filled in."""
+        out = {s: dict(v) for s, v in self.values.items()}
+        out["mpc"]["hold"] = self.hold
+        return out
 
 
 def _typed(section: str, key: str, spec: Key, value: Any) -> Any:

@@ -59,3 +59,39 @@ def test_tracking_error_mapping_4_13_4_14():
         SetpointLimits.from_tracking_error(
             u_min=-60, u_max=60, e_min=-2, e_max=2, e_min_plus=-1, e_max_plus=7, delta_max=2.5
         )
+
+
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_f = st.floats(-100.0, 100.0)
+
+
+@given(
+    r=st.lists(_f, min_size=1, max_size=8),
+    prev=st.floats(-5.0, 5.0),
+    value=_f,
+    z=st.lists(st.floats(-10, 10), min_size=8, max_size=8),
+)
+def test_constraint_builder_properties(r, prev, value, z):
+    lim = SetpointLimits.symmetric(60.0, 5.0, 2.5)
+    r_arr = np.array(r)
+    lb, ub = lim.box(r_arr)
+    assert np.all(lb >= lim.du_min) and np.all(ub <= lim.du_max)
+    feasible = lb <= ub
+    assert np.all(feasible == (np.abs(r_arr) <= 65.0))
+    p = r_arr.size
+    rlb, rub = lim.rate(prev, p)
+    M, c = stack_constraints(lb, ub, rate_matrix(p), rlb, rub)
+    zz = np.array(z[:p])
+    direct = (
+        np.all(zz >= lb)
+        and np.all(zz <= ub)
+        and np.all(rate_matrix(p) @ zz >= rlb)
+        and np.all(rate_matrix(p) @ zz <= rub)
+    )
+    assert direct == bool(np.all(M @ zz <= c))
+    if abs(r[0]) <= 55.0:  # box and rate compatible
+        v = lim.project(value, prev, r[0], r[0])
+        assert lb[0] - 1e-12 <= v <= ub[0] + 1e-12
+        assert -2.5 - 1e-12 <= v - prev <= 2.5 + 1e-12
