@@ -119,3 +119,12 @@ def test_run_writes_a_manifest(tmp_path):
     m = json.loads((tmp_path / "manifest.json").read_text())
     assert {"python", "platform", "packages", "scenario", "seeds", "files"} <= set(m)
     assert "results.json" in m["files"] and m["scenario"]["mpc"]["hold"] == "foh"
+
+
+def test_faults_command():
+    out = _run("faults", "--runs", "2", "--steps", "200", "--json")
+    assert out.returncode == 0, out.stderr
+    rep = json.loads(out.stdout)
+    assert rep["steps"] == 400 and rep["runs_with_violation"] == 0
+    bad = _run("faults", "--mode", "analog")
+    assert bad.returncode == 2 and "--mode must be" in bad.stderr

@@ -280,6 +280,53 @@ def run(
     _print_run(outcome, files)
 
 
+@app.command()
+def faults(
+    runs: Annotated[int, typer.Option(min=1, max=10_000, help="Closed-loop runs.")] = 40,
+    steps: Annotated[int, typer.Option(min=10, max=1_000_000, help="Samples per run.")] = 2500,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 2026,
+    mode: Annotated[str, typer.Option(help="Plant mode: discrete or continuous.")] = "discrete",
+    as_json: JsonFlag = False,
+) -> None:
+    """Fault-injection campaign: the safety envelope under sensor, input and solver faults."""
+    from prolong.errors import ConfigError
+    from prolong.experiments import faults as campaign
+
+    if mode not in ("discrete", "continuous"):
+        raise ConfigError(f"--mode must be 'discrete' or 'continuous'; got {mode!r}")
+    res = campaign.run(
+        campaign.FaultCampaignConfig(runs=runs, steps_per_run=steps, mode=mode),
+        np.random.default_rng(seed),
+    )
+    rep = {
+        "steps": res.steps,
+        "counts": res.counts,
+        "worst_violation": res.worst_violation,
+        "runs_with_violation": res.runs_with_violation,
+    }
+    if as_json:
+        typer.echo(json.dumps(rep, indent=2))
+    else:
+        con = Console() if sys.stdout.isatty() else Console(width=120)
+        table = Table(
+            title=f"{res.steps:,} guarded steps ({runs} runs, seed {seed}, {mode})",
+            title_justify="left",
+        )
+        table.add_column("step status")
+        table.add_column("count", justify="right")
+        for k, v in sorted(res.counts.items(), key=lambda kv: -kv[1]):
+            table.add_row(k, f"{v:,}")
+        con.print(table)
+        con.print(
+            "limits of Table 7.1 held at every grid point of every run"
+            if res.runs_with_violation == 0
+            else f"[red]{res.runs_with_violation} runs exceeded a limit (worst "
+            f"{res.worst_violation:.3g})[/red]"
+        )
+    if res.runs_with_violation:
+        raise typer.Exit(1)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI; prolong's own errors become one line on stderr and exit 2."""
     try:
