@@ -14,7 +14,7 @@ from prolong.control.constraints import SetpointLimits
 from prolong.control.guard import GuardConfig, GuardedController
 from prolong.control.mpc import SetpointMPC
 from prolong.control.weights import normalized_weights
-from prolong.plants.ema import ema_plant
+from prolong.plants.ema import EMA_PLAUSIBLE_RANGE, ema_plant
 from prolong.prognostics.hazard import delta_t_rul, pui, rli
 from prolong.prognostics.phm import (
     DISSERTATION_CURRENT_SIGMA,
@@ -241,6 +241,7 @@ def _controller(s: Scenario, plant: LinearPlant) -> tuple[GuardedController, Set
         max_missing=safety["max_missing"],
         max_frozen=safety["max_frozen"],
         deadline_s=None if deadline is None else deadline / 1000.0,
+        measurement_limits=EMA_PLAUSIBLE_RANGE,
     )
     return GuardedController(mpc, config), limits
 

@@ -25,7 +25,7 @@ from prolong.control.guard import GuardConfig, GuardedController
 from prolong.control.mpc import SetpointMPC
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
 from prolong.control.weights import normalized_weights
-from prolong.plants.ema import ema_plant
+from prolong.plants.ema import EMA_PLAUSIBLE_RANGE, ema_plant
 from prolong.simulation.closed_loop import run_closed_loop
 from prolong.simulation.references import Aperiodic, Reference, Sine
 from prolong.systems.discretize import discretize
@@ -173,10 +173,9 @@ def run(config: FaultCampaignConfig, rng: np.random.Generator) -> FaultCampaignR
             solver_factory=factory,
             state_limits=([-20.0] + [-np.inf] * 4, [20.0] + [np.inf] * 4),
         )
-        lim_x = (np.array([-200.0, -50, -1e4, -5, -1e3]), np.array([200.0, 50, 1e4, 5, 1e3]))
         guard = GuardedController(
             mpc,
-            GuardConfig(deadline_s=0.5, measurement_limits=lim_x),
+            GuardConfig(deadline_s=0.5, measurement_limits=EMA_PLAUSIBLE_RANGE),
             clock=_JumpingClock(int(rng.integers(20, 200))),
         )
         torque = float(rng.uniform(0.0, 60.0))

@@ -24,6 +24,7 @@ from prolong.errors import ConfigError
 from prolong.systems.linear import LinearPlant
 
 __all__ = [
+    "EMA_PLAUSIBLE_RANGE",
     "EMA_STATE_NAMES",
     "EMAParameterBatch",
     "EMAParameters",
@@ -34,6 +35,12 @@ __all__ = [
 
 EMA_STATE_NAMES = ("i_m", "theta_m", "omega_m", "theta_l", "omega_l")
 EMA_STATE_UNITS = ("A", "rad", "rad/s", "rad", "rad/s")
+# Measurements outside these ranges are sensor faults, not states of the EMA (ten times the
+# current limit of Table 7.1, several turns of the motor, ...), in the units above.
+EMA_PLAUSIBLE_RANGE = (
+    np.array([-200.0, -50.0, -1.0e4, -5.0, -1.0e3]),
+    np.array([200.0, 50.0, 1.0e4, 5.0, 1.0e3]),
+)
 
 
 def _p(value: float, unit: str, description: str, uncertainty: float = 0.0) -> float:
