@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write", "manifest", "write_json"]
+__all__ = ["atomic_write", "manifest", "write_json", "write_text"]
 
 
 def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
@@ -31,14 +31,18 @@ def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
     return target
 
 
-def write_json(path: str | Path, obj: Any) -> Path:
-    """Write ``obj`` as indented JSON, atomically."""
-    text = json.dumps(obj, indent=2, sort_keys=False) + "\n"
+def write_text(path: str | Path, text: str) -> Path:
+    """Write UTF-8 ``text``, atomically."""
 
     def write(p: Path) -> None:
         p.write_text(text, encoding="utf-8")
 
     return atomic_write(path, write)
+
+
+def write_json(path: str | Path, obj: Any) -> Path:
+    """Write ``obj`` as indented JSON, atomically."""
+    return write_text(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
 
 
 def _sha256(path: Path) -> str:

@@ -327,6 +327,56 @@ def faults(
         raise typer.Exit(1)
 
 
+@app.command()
+def reproduce(
+    items: Annotated[
+        list[str] | None,
+        typer.Argument(help='Items to run, e.g. "Figure 7.6" "Table 7.3" (default: all).'),
+    ] = None,
+    out: Annotated[str, typer.Option("--out", help="Folder for the report.")] = "prolong-reproduce",
+    quick: Annotated[bool, typer.Option("--quick", help="Short runs, fewer samples.")] = False,
+    list_: Annotated[bool, typer.Option("--list", help="List the items and exit.")] = False,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 0,
+) -> None:
+    """Reproduce the figures and tables of Chapters 6 and 7, with a side-by-side report."""
+    import time
+    from pathlib import Path
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from prolong.experiments.registry import EXPERIMENTS, experiment, run_experiments
+    from prolong.experiments.report import write_reports
+
+    if list_:
+        for ident, mod in EXPERIMENTS.items():
+            m = experiment(ident)
+            typer.echo(f"{ident:<16} {m.TITLE}  (§{m.SECTION}; module {mod})")
+        return
+    chosen = [experiment(i).ID for i in items] if items else list(EXPERIMENTS)
+    outdir = Path(out)
+    t0 = time.perf_counter()
+    with Progress(
+        TextColumn("[bold]{task.description:<16}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+        transient=not sys.stderr.isatty(),
+        console=Console(stderr=True),
+    ) as bar:
+        task = bar.add_task("reproducing", total=len(chosen))
+        done = {"n": 0}
+
+        def tick(name: str) -> None:
+            bar.update(task, description=name, completed=done["n"])
+            done["n"] += 1
+
+        outcomes = run_experiments(chosen, outdir, quick=quick, seed=seed, progress=tick)
+        bar.update(task, completed=len(chosen), description="done")
+    seconds = time.perf_counter() - t0
+    files = write_reports(outcomes, outdir, quick=quick, seconds=seconds)
+    typer.echo(f"{len(outcomes)} items in {seconds:.1f} s; report: {files[0]} and {files[1]}")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI; prolong's own errors become one line on stderr and exit 2."""
     try:

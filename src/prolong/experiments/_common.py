@@ -1,0 +1,96 @@
+"""Shared building blocks of the reproduction experiments (the X-38 EMA of Chapter 7)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from prolong.analysis.efficiency import efficiency
+from prolong.control.constraints import SetpointLimits
+from prolong.control.mpc import SetpointMPC
+from prolong.control.weights import normalized_weights
+from prolong.plants.ema import ema_plant
+from prolong.prognostics.phm import WindingPHM
+from prolong.prognostics.presets import prognostic_preset
+from prolong.prognostics.winding import WindingInsulationModel
+from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
+from prolong.simulation.references import Reference, Sine
+from prolong.systems.discretize import discretize
+
+DEG = math.pi / 180.0
+PLANT = ema_plant()
+LIMITS = SetpointLimits.symmetric(60 * DEG, 5 * DEG, 2.5 * DEG)  # Table 7.1
+CURRENT_LIMIT = ([-20.0] + [-math.inf] * 4, [20.0] + [math.inf] * 4)
+TS = 0.02
+
+
+def weights() -> tuple[np.ndarray, float]:
+    """(7.7) with Table 7.1: Q = diag(1/20², 0, 0, 0, 0), R = 1/(5 deg)²."""
+    Q, R = normalized_weights(
+        np.diag([1.0, 0, 0, 0, 0]), [[1.0]], [20, 0, 0, 0, 0], [LIMITS.du_max]
+    )
+    return Q, float(R[0, 0])
+
+
+def mpc(hold: str = "foh", horizon: int = 5, *, current_limit: bool = False) -> SetpointMPC:
+    """The set-point MPC of §7.2.3.2 (p = 5, Ts = 0.02 s, Table 7.1)."""
+    Q, R = weights()
+    return SetpointMPC(
+        discretize(PLANT, TS, hold),
+        horizon,
+        Q,
+        R,
+        LIMITS,
+        state_limits=CURRENT_LIMIT if current_limit else None,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Pair:
+    """A nominal and a reconfigured run of the same case, and η over the steady part."""
+
+    nominal: ClosedLoopResult
+    reconfigured: ClosedLoopResult
+    eta: float
+    t_from: float
+
+
+def pair(
+    reference: Reference,
+    *,
+    mode: str = "continuous",
+    hold: str = "foh",
+    rho: float = 1e5,
+    duration: float = 3.0,
+    t_from: float = 1.0,
+    torque: float = 0.0,
+    controller: SetpointMPC | None = None,
+) -> Pair:
+    """Run nominal and reconfigured; η (7.4) over ``t >= t_from``."""
+
+    def load(t: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(t), torque)
+
+    kw = dict(duration=duration, Ts=TS, mode=mode, load=load)
+    nominal = run_closed_loop(PLANT, reference, hold=hold, **kw)  # type: ignore[arg-type]
+    rec = run_closed_loop(PLANT, reference, controller=controller or mpc(hold), rho=rho, **kw)  # type: ignore[arg-type]
+    return Pair(nominal, rec, efficiency(nominal, rec, state=0, t_from=t_from), t_from)
+
+
+def sine(frequency_hz: float = 2.0, amplitude_deg: float = 60.0, phase: float = 0.0) -> Sine:
+    """The sinusoidal reference of Chapter 7."""
+    return Sine(amplitude=amplitude_deg * DEG, frequency_hz=frequency_hz, phase=phase)
+
+
+def phm(error: float = 0.395) -> WindingPHM:
+    """The PHM module with the dissertation_table_7_3 preset at T_a = 300 K (§7.7.1)."""
+    p = prognostic_preset("dissertation_table_7_3")
+    return WindingPHM(WindingInsulationModel(p.params), p.zone, 300.0, error=error)
+
+
+def window(result: ClosedLoopResult, t_from: float) -> slice:
+    """Index range of ``t >= t_from``."""
+    i = int(np.searchsorted(result.t, t_from - 1e-12))
+    return slice(i, None)

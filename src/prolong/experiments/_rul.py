@@ -1,0 +1,100 @@
+"""RUL before and after reconfiguration from closed-loop runs (§7.6-7.7), shared by figures."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from prolong.experiments._common import PLANT, Pair, phm, window
+from prolong.prognostics.hazard import pui, rli
+from prolong.prognostics.phm import PrognosticInput, RULPrediction
+from prolong.simulation.closed_loop import ClosedLoopResult
+
+
+@dataclass(frozen=True, eq=False)
+class RULPair:
+    before: RULPrediction
+    after: RULPrediction
+
+    @property
+    def delta_h(self) -> float:
+        return self.after.t_lb_h - self.before.t_lb_h
+
+    @property
+    def rli(self) -> float:
+        return rli(self.before.estimate, self.after.estimate)
+
+    @property
+    def pui(self) -> float:
+        return pui(self.before.estimate, self.after.estimate)
+
+
+def predict(
+    result: ClosedLoopResult, t_from: float, torque: float = 0.0, error: float = 0.395
+) -> RULPrediction:
+    """RUL if the steady part of ``result`` repeats (load current known, (7.19))."""
+    w = window(result, t_from)
+    offset = PLANT.steady_state_gains()[1] @ np.array([torque])
+    return phm(error).predict(
+        PrognosticInput(
+            dt=float(result.t[1] - result.t[0]),
+            r=result.r[w],
+            delta_u=result.delta_u[w],
+            x_m=result.x[w],
+            steady_offset=offset,
+        )
+    )
+
+
+def rul_pair(p: Pair, torque: float = 0.0, error: float = 0.395) -> RULPair:
+    return RULPair(
+        predict(p.nominal, p.t_from, torque, error),
+        predict(p.reconfigured, p.t_from, torque, error),
+    )
+
+
+def life_table(rp: RULPair, t_mission_h: float | None = None) -> dict[str, np.ndarray]:
+    """Life consumed vs horizon (Fig. 7.11 / 7.13) for the plot and the CSV."""
+    h = np.linspace(0.0, 1.15 * max(rp.before.t_ub_h, rp.after.t_ub_h), 300)
+    bw, bx, bb = rp.before.life_consumed(h)
+    aw, ax, ab = rp.after.life_consumed(h)
+    return {
+        "horizon_h": h,
+        "nominal_worst": bw,
+        "nominal_expected": bx,
+        "nominal_best": bb,
+        "reconfigured_worst": aw,
+        "reconfigured_expected": ax,
+        "reconfigured_best": ab,
+    }
+
+
+def _zone_label(zone: tuple[float, float]) -> str:
+    return f"hazard zone [{zone[0]:g}, {zone[1]:.3g}]"
+
+
+def life_panels(table: Mapping[str, np.ndarray], zone: tuple[float, float], title: str):  # type: ignore[no-untyped-def]
+    from prolong.plotting.figures import Band, Panel, Series
+
+    h = table["horizon_h"]
+    s = [
+        Series(h, table["nominal_worst"], "nominal: worst case", "-", "C0"),
+        Series(h, table["nominal_best"], "nominal: best case", "--", "C0"),
+        Series(h, table["reconfigured_worst"], "reconfigured: worst case", "-", "C1"),
+        Series(h, table["reconfigured_best"], "reconfigured: best case", "--", "C1"),
+    ]
+    band = Band(None, zone[0], max(zone[1], zone[0] * 1.003), _zone_label(zone))
+    return [
+        Panel(
+            s,
+            "prognostic horizon [h]",
+            "life consumed L [-]",
+            title,
+            bands=[band],
+            ylim=(0, 1.3 * zone[1]),
+            xlim=(0, float(h[-1])),
+            legend="upper left",
+        )
+    ]

@@ -1,0 +1,97 @@
+"""Fig. 7.11: life consumed vs prognostic horizon, 2 Hz, 60 deg (§7.7.1)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from prolong.experiments._common import pair, phm, sine
+from prolong.experiments._rul import life_panels, life_table, rul_pair
+from prolong.experiments.base import Comparison, ExperimentResult
+from prolong.prognostics.calibration import section_7_7_1_current
+from prolong.prognostics.hazard import pui, rli
+from prolong.prognostics.phm import PrognosticInput
+
+ID, TITLE, SECTION = "Figure 7.11", "Life consumed vs prognostic horizon, sine", "7.7.1"
+
+
+@dataclass(frozen=True)
+class Config:
+    duration_s: float
+
+
+FULL, QUICK = Config(4.0), Config(2.0)
+
+
+def _printed_inputs():  # type: ignore[no-untyped-def]
+    """§7.7.1 with its own inputs: î = 7.07 sin, (1 - η) i² with η = 0.19."""
+    i, dt = section_7_7_1_current()
+    m = phm()
+
+    def u_f(c: np.ndarray) -> PrognosticInput:
+        x = np.zeros((c.size, 5))
+        x[:, 0] = c
+        return PrognosticInput(dt=dt, r=np.zeros(c.size), delta_u=np.zeros(c.size), x_m=x)
+
+    return m.predict(u_f(i)), m.predict(u_f(np.sqrt(0.81) * i))
+
+
+def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
+    b, a = _printed_inputs()
+    own = rul_pair(pair(sine(), rho=1e5, duration=config.duration_s, t_from=config.duration_s / 2))
+    comps = [
+        Comparison("Δt_RUL (printed inputs)", 617.8, a.t_lb_h - b.t_lb_h, "h", "§7.7.1"),
+        Comparison(
+            "ε_RUL (printed inputs)", 5393.0, b.estimate.width, "h", "§7.7.1", "fitted: sets H_ub"
+        ),
+        Comparison("ε*_RUL (printed inputs)", 5003.0, a.estimate.width, "h", "§7.7.1"),
+        Comparison("RLI (printed inputs)", 0.116, rli(b.estimate, a.estimate), "", "§7.7.1"),
+        Comparison(
+            "PUI (printed inputs)",
+            -0.080,
+            pui(b.estimate, a.estimate),
+            "",
+            "§7.7.1",
+            "the printed widths give -0.072",
+        ),
+        Comparison(
+            "t_RUL(lb) nominal, end to end",
+            None,
+            own.before.t_lb_h,
+            "h",
+            "",
+            "simulated 5.86 A RMS current",
+        ),
+        Comparison("Δt_RUL, end to end", 617.8, own.delta_h, "h", "§7.7.1"),
+        Comparison("RLI, end to end", 0.116, own.rli, "", "§7.7.1"),
+        Comparison("PUI, end to end", -0.080, own.pui, "", "§7.7.1"),
+    ]
+    return ExperimentResult(
+        ID,
+        TITLE,
+        SECTION,
+        comps,
+        tables={"life_consumed": life_table(own)},
+        notes="With §7.7.1's own inputs the printed numbers reproduce within "
+        "a few percent (c0 from Table 7.3, H_ub from ε_RUL). End to end, "
+        "prolong's simulated current is larger (5.86 A RMS) and its η "
+        "0.178, so the RUL is shorter and the RLI larger.",
+    )
+
+
+def render(result: ExperimentResult, outdir: Path) -> list[Path]:
+    from prolong.plotting.figures import line_figure, save_png_svg
+
+    zone = phm().zone
+    fig = line_figure(
+        life_panels(
+            result.tables["life_consumed"],
+            (zone.lower, zone.upper),
+            "end to end: simulated currents with the 95% band",
+        ),
+        title=f"{ID}: 2 Hz, 60 deg",
+        panel_height=4.5,
+    )
+    return save_png_svg(fig, outdir / "figure_7_11")
