@@ -28,6 +28,16 @@ def test_interrupted_write_leaves_nothing_behind(tmp_path):
     assert json.loads(target.read_text()) == {"a": 1}  # the old complete file survives
 
 
+def test_written_files_get_ordinary_permissions(tmp_path):
+    import os
+    import stat
+
+    f = write_json(tmp_path / "r.json", {"x": 1})
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(f.stat().st_mode) == 0o666 & ~mask
+
+
 def test_manifest_lists_versions_and_hashes(tmp_path):
     f = write_json(tmp_path / "r.json", {"x": 1})
     m = manifest([str(f)], scenario={"mpc": {"horizon": 5}}, seeds={"s": 3})

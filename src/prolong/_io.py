@@ -12,6 +12,12 @@ from typing import Any
 __all__ = ["atomic_write", "manifest", "write_json", "write_text"]
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
     """Call ``writer(tmp_path)`` then move the result to ``path`` in one rename.
 
@@ -24,6 +30,7 @@ def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
     tmp_path = Path(tmp)
     try:
         writer(tmp_path)
+        os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; results are for sharing
         os.replace(tmp_path, target)
     except BaseException:
         tmp_path.unlink(missing_ok=True)
