@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -98,3 +99,16 @@ def life_panels(table: Mapping[str, np.ndarray], zone: tuple[float, float], titl
             legend="upper left",
         )
     ]
+
+
+def render_life(
+    table: Mapping[str, np.ndarray], target: Path, title: str, subtitle: str
+) -> list[Path]:
+    """Fig. 7.11 / 7.13: life consumed vs horizon with the hazard zone, as PNG and SVG."""
+    from prolong.plotting.figures import line_figure, save_png_svg
+
+    zone = phm().zone
+    fig = line_figure(
+        life_panels(table, (zone.lower, zone.upper), subtitle), title=title, panel_height=4.5
+    )
+    return save_png_svg(fig, target)

@@ -60,47 +60,18 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
 
 
 def render(result: ExperimentResult, outdir: Path) -> list[Path]:
-    from prolong.plotting.figures import Band, Panel, Series, line_figure, save_png_svg
+    from prolong.experiments._panels import setpoint_panels
+    from prolong.plotting.figures import Band, Series, line_figure, save_png_svg
 
     c = result.tables["bounds"]
     t = c["t_s"]
-    fig = line_figure(
-        [
-            Panel(
-                [
-                    Series(t, c["reference_deg"], "reference", "--", "0.5"),
-                    Series(t, c["u_deg"], "set-point u", color="C1"),
-                ],
-                "time [s]",
-                "position [deg]",
-                "(a) actuator position",
-                legend="upper right",
-            ),
-            Panel(
-                [Series(t, c["delta_u_deg"], "Δu", color="C3")],
-                "time [s]",
-                "Δu [deg]",
-                "(b) set-point adjustment",
-            ),
-            Panel(
-                [Series(t, c["i_m_A"], "estimated current", color="C1")],
-                "time [s]",
-                "motor current [A]",
-                "(c) motor current with 95% bounds",
-                bands=[
-                    Band(
-                        t,
-                        np.minimum(c["i_m_lower_A"], c["i_m_upper_A"]),
-                        np.maximum(c["i_m_lower_A"], c["i_m_upper_A"]),
-                        "95% bounds (7.13)",
-                        "C1",
-                        0.25,
-                    )
-                ],
-                legend="upper right",
-            ),
-        ],
-        title=f"{ID}: 2 Hz, 60 deg, high ρ",
-        sharex=True,
+    lo = np.minimum(c["i_m_lower_A"], c["i_m_upper_A"])
+    hi = np.maximum(c["i_m_lower_A"], c["i_m_upper_A"])
+    panels = setpoint_panels(
+        c,
+        [Series(t, c["i_m_A"], "estimated current", color="C1")],
+        "(c) motor current with 95% bounds",
+        [Band(t, lo, hi, "95% bounds (7.13)", "C1", 0.25)],
     )
+    fig = line_figure(panels, title=f"{ID}: 2 Hz, 60 deg, high ρ", sharex=True)
     return save_png_svg(fig, outdir / "figure_7_10")

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from prolong.experiments._common import pair, phm, sine
-from prolong.experiments._rul import life_panels, life_table, rul_pair
+from prolong.experiments._rul import life_table, render_life, rul_pair
 from prolong.experiments.base import Comparison, ExperimentResult
 from prolong.prognostics.calibration import section_7_7_1_current
 from prolong.prognostics.hazard import pui, rli
@@ -82,16 +82,9 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
 
 
 def render(result: ExperimentResult, outdir: Path) -> list[Path]:
-    from prolong.plotting.figures import line_figure, save_png_svg
-
-    zone = phm().zone
-    fig = line_figure(
-        life_panels(
-            result.tables["life_consumed"],
-            (zone.lower, zone.upper),
-            "end to end: simulated currents with the 95% band",
-        ),
-        title=f"{ID}: 2 Hz, 60 deg",
-        panel_height=4.5,
+    return render_life(
+        result.tables["life_consumed"],
+        outdir / "figure_7_11",
+        f"{ID}: 2 Hz, 60 deg",
+        "end to end: simulated currents with the 95% band",
     )
-    return save_png_svg(fig, outdir / "figure_7_11")

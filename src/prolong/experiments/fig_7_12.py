@@ -63,40 +63,16 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
 
 
 def render(result: ExperimentResult, outdir: Path) -> list[Path]:
-    from prolong.plotting.figures import Panel, Series, line_figure, save_png_svg
+    from prolong.experiments._panels import setpoint_panels
+    from prolong.plotting.figures import Series, line_figure, save_png_svg
 
     c = result.tables["aperiodic"]
     t = c["t_s"]
+    currents = [
+        Series(t, c["i_m_nominal_A"], "nominal", color="C0"),
+        Series(t, c["i_m_reconfigured_A"], "reconfigured", color="C1"),
+    ]
     fig = line_figure(
-        [
-            Panel(
-                [
-                    Series(t, c["reference_deg"], "reference", "--", "0.5"),
-                    Series(t, c["u_deg"], "set-point u", color="C1"),
-                ],
-                "time [s]",
-                "position [deg]",
-                "(a) actuator position signal",
-                legend="upper right",
-            ),
-            Panel(
-                [Series(t, c["delta_u_deg"], "Δu", color="C3")],
-                "time [s]",
-                "Δu [deg]",
-                "(b) applied set-point adjustment",
-            ),
-            Panel(
-                [
-                    Series(t, c["i_m_nominal_A"], "nominal", color="C0"),
-                    Series(t, c["i_m_reconfigured_A"], "reconfigured", color="C1"),
-                ],
-                "time [s]",
-                "motor current [A]",
-                "(c) motor current",
-                legend="upper right",
-            ),
-        ],
-        title=f"{ID}: {TITLE}",
-        sharex=True,
+        setpoint_panels(c, currents, "(c) motor current"), title=f"{ID}: {TITLE}", sharex=True
     )
     return save_png_svg(fig, outdir / "figure_7_12")

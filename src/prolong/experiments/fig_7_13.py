@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from prolong.experiments import fig_7_12
-from prolong.experiments._common import pair, phm
-from prolong.experiments._rul import life_panels, life_table, rul_pair
+from prolong.experiments._common import pair
+from prolong.experiments._rul import life_table, render_life, rul_pair
 from prolong.experiments.base import Comparison, ExperimentResult
 
 ID, TITLE, SECTION = "Figure 7.13", "Life consumed vs horizon, repeated aperiodic profile", "7.7.2"
@@ -48,14 +48,9 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
 
 
 def render(result: ExperimentResult, outdir: Path) -> list[Path]:
-    from prolong.plotting.figures import line_figure, save_png_svg
-
-    zone = phm().zone
-    fig = line_figure(
-        life_panels(
-            result.tables["life_consumed"], (zone.lower, zone.upper), "repeated aperiodic sequence"
-        ),
-        title=f"{ID}: {TITLE}",
-        panel_height=4.5,
+    return render_life(
+        result.tables["life_consumed"],
+        outdir / "figure_7_13",
+        f"{ID}: {TITLE}",
+        "repeated aperiodic sequence",
     )
-    return save_png_svg(fig, outdir / "figure_7_13")
