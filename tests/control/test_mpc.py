@@ -132,3 +132,27 @@ def test_infeasible_and_non_finite_inputs_fall_back(plant, weights, limits):
         mpc.step(x0, np.zeros(3), rho=1.0)
     with pytest.raises(ConfigError, match="cost must be"):
         _mpc(plant, weights, limits, cost="cheap")
+
+
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+@pytest.mark.parametrize("limited", [False, True])
+def test_fast_step_equals_the_reference_step(plant, weights, limits, hold, limited):
+    """The hot path (`step`) and the straightforward one (`step_reference`) agree exactly on
+    random, out-of-range and non-finite inputs, with and without state limits."""
+    kw = {"state_limits": ([-20.0] + [-np.inf] * 4, [20.0] + [np.inf] * 4)} if limited else {}
+    fast, ref = _mpc(plant, weights, limits, hold=hold, **kw), _mpc(plant, weights, limits,
+                                                                     hold=hold, **kw)
+    rng = np.random.default_rng(11)
+    for k in range(300):
+        x0, r, du_prev = _random_case(plant, rng, 5)
+        if k % 7 == 0:
+            r = r + rng.choice([0.0, 0.3, np.nan, np.inf])
+        if k % 11 == 0:
+            x0 = x0 * rng.choice([1.0, 1e6, np.nan])
+        rho = float(rng.choice([0.0, 1.0, 1e3, 1e5, -1.0, np.nan]))
+        hi = None if k % 3 else r[1:] + 0.01
+        a = fast.step(x0, r, du_prev=du_prev, rho=rho, r_interval_max=hi)
+        b = ref.step_reference(x0, r, du_prev=du_prev, rho=rho, r_interval_max=hi)
+        assert a.status is b.status, (k, a.status, b.status)
+        assert a.delta_u == b.delta_u or (np.isnan(a.delta_u) and np.isnan(b.delta_u)), k
+        np.testing.assert_array_equal(a.plan, b.plan)

@@ -128,11 +128,11 @@ class SetpointLimits:
         If the two conflict (the box moved faster than the rate limit allows), the box
         wins: the set-point limit protects the actuator, the rate limit only smooths.
         """
-        lb, ub = self.box(np.array([r_hi]), np.array([r_lo]))
+        lo = max(self.u_min - r_lo, self.du_min)
+        hi = min(self.u_max - r_hi, self.du_max)
         v = min(max(value, du_prev + self.delta_min), du_prev + self.delta_max)
-        lo, hi = float(lb[0]), float(ub[0])
         if lo > hi:  # reference outside the set-point limits: stay as close to it as allowed
-            return float(np.clip(0.0, self.du_min, self.du_max))
+            return float(min(max(0.0, self.du_min), self.du_max))
         return float(min(max(v, lo), hi))
 
 

@@ -24,6 +24,7 @@ Two state costs: ``samples`` (the sum over predicted samples, (6.6)) and
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -100,6 +101,44 @@ class QPProblem:
     def stacked(self) -> tuple[FloatArray, FloatArray]:
         """One-sided ``M z <= c`` (C.14)-(C.15), rows with infinite bounds dropped."""
         return stack_constraints(self.lb, self.ub, self.A, self.A_lb, self.A_ub)
+
+
+@dataclass(frozen=True, eq=False)
+class _Buffers:
+    """Work arrays of the hot path, allocated once."""
+
+    theta: FloatArray
+    v_slice: slice
+    f: FloatArray
+    lower: FloatArray  # [box (p), rate (p), state rows]
+    upper: FloatArray
+    hi_int: FloatArray
+    lo_int: FloatArray
+    hi: FloatArray
+    lo: FloatArray
+    rate: FloatArray
+    n_state: int
+
+    @classmethod
+    def allocate(cls, pred: Prediction, n_state: int, limits: SetpointLimits) -> _Buffers:
+        p, n = pred.horizon, pred.n_x
+        lower = np.zeros(2 * p + n_state)
+        upper = np.zeros(2 * p + n_state)
+        lower[p + 1 : 2 * p] = limits.delta_min
+        upper[p + 1 : 2 * p] = limits.delta_max
+        return cls(
+            theta=np.zeros(pred.n_theta),
+            v_slice=slice(n + p + 1, pred.n_theta - 1),
+            f=np.zeros(p),
+            lower=lower,
+            upper=upper,
+            hi_int=np.zeros(p),
+            lo_int=np.zeros(p),
+            hi=np.zeros(p),
+            lo=np.zeros(p),
+            rate=rate_matrix(p),
+            n_state=n_state,
+        )
 
 
 @dataclass(frozen=True)
@@ -188,6 +227,10 @@ class SetpointMPC:
         soft = np.concatenate([np.zeros(p, dtype=bool), np.ones(G.shape[0], dtype=bool)])
         factory = solver_factory or DaqpSolver
         self._solver = factory(self.hessian(0.0), self._A, soft)
+        self._solve_packed = getattr(self._solver, "solve_packed", None)
+        self._F2 = np.ascontiguousarray(2.0 * self.F)
+        self._garbage_tol = max(1e-5, 1e-4 * limits.du_max)
+        self._buf = _Buffers.allocate(self.pred, G.shape[0], limits)
 
     # ---------------------------------------------------------------- setup
     @property
@@ -345,6 +388,187 @@ class SetpointMPC:
         r_interval_max, r_interval_min : array_like, shape (p,), optional
             The reference's extremes on each interval, to keep ``u`` inside its box
             between samples; default: from the knots.
+
+        Notes
+        -----
+        The hot path: the parameter vector, bounds and linear term are written into
+        buffers allocated at set-up, so a step costs one matrix-vector product, a few
+        vector operations and the daqp update/solve. Anything unusual (wrong shapes,
+        non-finite values) goes through :meth:`step_reference`, which gives the same result.
+        """
+        b = self._buf
+        x = np.asarray(x0, dtype=float)
+        r = np.asarray(r_knots, dtype=float)
+        du_prev = float(du_prev)
+        rho = float(rho)
+        p, n = self.pred.horizon, self.pred.n_x
+        if x.shape != (n,) or r.shape != (p + 1,) or not rho >= 0.0:
+            return self.step_reference(
+                x0,
+                r_knots,
+                v_knots,
+                du_prev=du_prev,
+                rho=rho,
+                r_interval_max=r_interval_max,
+                r_interval_min=r_interval_min,
+            )
+        th = b.theta
+        th[:n] = x
+        th[n : n + p + 1] = r
+        if v_knots is None:
+            th[b.v_slice] = 0.0
+        else:
+            v = np.asarray(v_knots, dtype=float)
+            if v.size != b.v_slice.stop - b.v_slice.start:
+                return self.step_reference(
+                    x0,
+                    r_knots,
+                    v_knots,
+                    du_prev=du_prev,
+                    rho=rho,
+                    r_interval_max=r_interval_max,
+                    r_interval_min=r_interval_min,
+                )
+            th[b.v_slice] = v.reshape(-1)
+        th[-1] = du_prev
+        total = float(th.sum()) + rho
+        if not math.isfinite(total) or not (abs(total) < 1e150):
+            return self.step_reference(
+                x0,
+                r_knots,
+                v_knots,
+                du_prev=du_prev,
+                rho=rho,
+                r_interval_max=r_interval_max,
+                r_interval_min=r_interval_min,
+            )
+        hi, lo = self._extremes_fast(r, r_interval_max, r_interval_min)
+        if hi is None or lo is None:
+            return self.step_reference(
+                x0,
+                r_knots,
+                v_knots,
+                du_prev=du_prev,
+                rho=rho,
+                r_interval_max=r_interval_max,
+                r_interval_min=r_interval_min,
+            )
+        lim = self.limits
+        lb, ub = b.lower[:p], b.upper[:p]
+        np.maximum(np.subtract(lim.u_min, lo, out=lb), lim.du_min, out=lb)
+        np.minimum(np.subtract(lim.u_max, hi, out=ub), lim.du_max, out=ub)
+        b.lower[p] = du_prev + lim.delta_min
+        b.upper[p] = du_prev + lim.delta_max
+        if b.n_state:
+            free = self._E_x @ th
+            np.subtract(self._x_lo, free, out=b.lower[2 * p :])
+            np.subtract(self._x_hi, free, out=b.upper[2 * p :])
+        if rho != self._rho:
+            H = self.hessian(rho)
+            if not np.all(np.isfinite(H)):
+                return self.step_reference(
+                    x0,
+                    r_knots,
+                    v_knots,
+                    du_prev=du_prev,
+                    rho=rho,
+                    r_interval_max=r_interval_max,
+                    r_interval_min=r_interval_min,
+                )
+            self._solver.set_hessian(H)
+            self._rho = rho
+        np.dot(self._F2, th, out=b.f)
+        np.multiply(b.f, rho, out=b.f)
+        packed = self._solve_packed
+        sol = (
+            packed(b.f, b.lower, b.upper)
+            if packed is not None
+            else self._solver.solve(b.f, lb, ub, b.lower[p:], b.upper[p:])
+        )
+        if sol.status not in (QPStatus.OPTIMAL, QPStatus.SOFT_OPTIMAL):
+            status = (
+                StepStatus.FALLBACK_INFEASIBLE
+                if sol.status is QPStatus.INFEASIBLE
+                else StepStatus.FALLBACK_SOLVER
+            )
+            return self._fallback(du_prev, hi, lo, status)
+        z = sol.z
+        if self._garbage(z, float(lb[0]), float(ub[0]), du_prev):
+            return self._fallback(du_prev, hi, lo, StepStatus.FALLBACK_SOLVER)
+        du = lim.project(float(z[0]), du_prev, float(hi[0]), float(lo[0]))
+        ok = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
+        if sol.status is QPStatus.SOFT_OPTIMAL:
+            ok = StepStatus.STATE_LIMIT_RELAXED
+        return MPCStep(du, z, ok, sol.iterations)
+
+    def _extremes_fast(
+        self, r: FloatArray, r_hi: ArrayLike | None, r_lo: ArrayLike | None
+    ) -> tuple[FloatArray | None, FloatArray | None]:
+        """:meth:`_reference_extremes` into buffers; (None, None) when inputs are unusual."""
+        b, p = self._buf, self.horizon
+        if r_hi is None and r_lo is None:
+            if self.hold is Hold.ZOH:
+                return r[:p], r[:p]
+            # decision j ramps over intervals j and j+1: the extremes of r[j..j+2]
+            hi, lo = b.hi, b.lo
+            np.maximum(r[:-2], r[1:-1], out=hi[:-1])
+            np.maximum(hi[:-1], r[2:], out=hi[:-1])
+            np.minimum(r[:-2], r[1:-1], out=lo[:-1])
+            np.minimum(lo[:-1], r[2:], out=lo[:-1])
+            r_a, r_b = float(r[-2]), float(r[-1])
+            hi[-1], lo[-1] = max(r_a, r_b), min(r_a, r_b)
+            return hi, lo
+        else:
+            hi_in = None if r_hi is None else np.asarray(r_hi, dtype=float)
+            lo_in = None if r_lo is None else np.asarray(r_lo, dtype=float)
+            for a in (hi_in, lo_in):
+                if a is not None and (a.shape != (p,) or not math.isfinite(float(a.sum()))):
+                    return None, None
+            if self.hold is Hold.ZOH:
+                return (r[:p] if hi_in is None else hi_in), (r[:p] if lo_in is None else lo_in)
+            hi_int = np.maximum(r[:-1], r[1:]) if hi_in is None else hi_in
+            lo_int = np.minimum(r[:-1], r[1:]) if lo_in is None else lo_in
+        hi, lo = b.hi, b.lo
+        hi[:-1] = hi_int[1:]
+        hi[-1] = r[-1]
+        lo[:-1] = lo_int[1:]
+        lo[-1] = r[-1]
+        np.maximum(hi_int, hi, out=hi)
+        np.minimum(lo_int, lo, out=lo)
+        return hi, lo
+
+    def step_reference(
+        self,
+        x0: ArrayLike,
+        r_knots: ArrayLike,
+        v_knots: ArrayLike | None = None,
+        *,
+        du_prev: float = 0.0,
+        rho: float,
+        r_interval_max: ArrayLike | None = None,
+        r_interval_min: ArrayLike | None = None,
+    ) -> MPCStep:
+        """Solve the MPC problem at one sample: the straightforward implementation.
+
+        :meth:`step` computes the same result with preallocated buffers (tests compare
+        the two on random, infeasible and non-finite inputs); this one builds the
+        :class:`QPProblem` explicitly and is the reference.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n_x,)
+            State estimate at this sample.
+        r_knots : array_like, shape (p+1,)
+            Reference preview ``r(t_k + j Ts)``, ``j = 0..p``.
+        v_knots : array_like, shape (p+1,) or (p+1, n_v), optional
+            Measured-disturbance preview (zero when omitted).
+        du_prev : float
+            The adjustment applied at the last sample (the rate limit is relative to it).
+        rho : float
+            Adaptation parameter ρ >= 0 (0: no reconfiguration).
+        r_interval_max, r_interval_min : array_like, shape (p,), optional
+            The reference's extremes on each interval, to keep ``u`` inside its box
+            between samples; default: from the knots.
         """
         x, r, v = self._inputs(x0, r_knots, v_knots)
         finite = (
@@ -387,8 +611,7 @@ class SetpointMPC:
                 else StepStatus.FALLBACK_SOLVER
             )
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, status)
-        if self._hard_violation(qp, sol.z) > max(1e-5, 1e-4 * self.limits.du_max):
-            # a "solution" outside the hard limits is garbage, whatever the solver says
+        if self._garbage(sol.z, float(qp.lb[0]), float(qp.ub[0]), du_prev):
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_SOLVER)
         # the solver's tolerance aside, the applied move is exactly inside the limits
         du = self.limits.project(float(sol.z[0]), du_prev, float(qp.r_hi[0]), float(qp.r_lo[0]))
@@ -397,14 +620,19 @@ class SetpointMPC:
             ok = StepStatus.STATE_LIMIT_RELAXED
         return MPCStep(du, sol.z, ok, sol.iterations)
 
-    def _hard_violation(self, qp: QPProblem, z: FloatArray) -> float:
-        """Largest excess of ``z`` over the box and rate rows (the state rows are soft)."""
-        if z.shape != qp.lb.shape or not np.all(np.isfinite(z)):
-            return float("inf")
-        p = self.horizon
-        Az = qp.A[:p] @ z
-        excess = np.concatenate([qp.lb - z, z - qp.ub, qp.A_lb[:p] - Az, Az - qp.A_ub[:p]])
-        return float(np.max(excess))
+    def _garbage(self, z: FloatArray, lb0: float, ub0: float, du_prev: float) -> bool:
+        """A "solution" that is not finite, or whose first move (the one applied) breaks the
+        box or the rate limit beyond the solver's tolerance, is garbage."""
+        if z.shape != (self.horizon,) or not math.isfinite(float(z.sum())):
+            return True
+        z0, tol, lim = float(z[0]), self._garbage_tol, self.limits
+        step = z0 - du_prev
+        return (
+            z0 < lb0 - tol
+            or z0 > ub0 + tol
+            or step < lim.delta_min - tol
+            or step > lim.delta_max + tol
+        )
 
     def _fallback(
         self, du_prev: float, hi: FloatArray, lo: FloatArray, status: StepStatus

@@ -7,6 +7,7 @@ method of §6.3.2.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -69,6 +70,8 @@ class DaqpSolver:
         self._sense = sense
         self._model = daqp.Model()
         self._ready = False
+        self._bupper = np.zeros(self._n + self._m)
+        self._blower = np.zeros(self._n + self._m)
 
     def set_hessian(self, H: FloatArray) -> None:
         """Replace the Hessian (e.g. when the supervisor changes ρ)."""
@@ -80,28 +83,37 @@ class DaqpSolver:
         self, f: FloatArray, lb: FloatArray, ub: FloatArray, A_lb: FloatArray, A_ub: FloatArray
     ) -> QPSolution:
         """Solve with new linear term and bounds."""
-        f = _c(f)
-        bupper = _c(np.concatenate([ub, A_ub]))
-        blower = _c(np.concatenate([lb, A_lb]))
-        if not (
-            np.all(np.isfinite(f)) and not np.any(np.isnan(bupper)) and not np.any(np.isnan(blower))
-        ):
-            return QPSolution(np.zeros(self._n), QPStatus.FAILED, 0, -100)
-        if np.any(blower > bupper):
-            return QPSolution(np.zeros(self._n), QPStatus.INFEASIBLE, 0, -1)
+        n = self._n
+        bu, bl = self._bupper, self._blower
+        bu[:n] = ub
+        bu[n:] = A_ub
+        bl[:n] = lb
+        bl[n:] = A_lb
+        return self.solve_packed(f, bl, bu)
+
+    def solve_packed(self, f: FloatArray, bl: FloatArray, bu: FloatArray) -> QPSolution:
+        """Solve with the bounds already stacked as ``[z bounds; row bounds]`` (the hot path)."""
+        n = self._n
+        fc = np.ascontiguousarray(f, dtype=np.float64)
+        if not math.isfinite(float(fc.sum())):
+            return QPSolution(np.zeros(n), QPStatus.FAILED, 0, -100)
+        if not (bl <= bu).all():  # NaN bounds fail this comparison too
+            if np.isnan(bl).any() or np.isnan(bu).any():
+                return QPSolution(np.zeros(n), QPStatus.FAILED, 0, -100)
+            return QPSolution(np.zeros(n), QPStatus.INFEASIBLE, 0, -1)
         if not self._ready:
-            flag, _ = self._model.setup(self._H, f, self._A, bupper, blower, self._sense)
+            flag, _ = self._model.setup(self._H, fc, self._A, bu, bl, self._sense)
             if flag < 0:
-                return QPSolution(np.zeros(self._n), QPStatus.FAILED, 0, int(flag))
+                return QPSolution(np.zeros(n), QPStatus.FAILED, 0, int(flag))
             self._ready = True
         else:
-            flag = self._model.update(f=f, bupper=bupper, blower=blower)
+            flag = self._model.update(f=fc, bupper=bu, blower=bl)
             if flag < 0:
-                return QPSolution(np.zeros(self._n), QPStatus.FAILED, 0, int(flag))
+                return QPSolution(np.zeros(n), QPStatus.FAILED, 0, int(flag))
         z, _, exitflag, info = self._model.solve()
         iters = int(info.get("iterations", 0))
-        if exitflag > 0 and np.all(np.isfinite(z)):
+        if exitflag > 0:
             status = QPStatus.OPTIMAL if exitflag == 1 else QPStatus.SOFT_OPTIMAL
-            return QPSolution(np.array(z, dtype=float), status, iters, int(exitflag))
+            return QPSolution(np.asarray(z, dtype=float), status, iters, int(exitflag))
         status = QPStatus.INFEASIBLE if exitflag in _INFEASIBLE_FLAGS else QPStatus.FAILED
-        return QPSolution(np.zeros(self._n), status, iters, int(exitflag))
+        return QPSolution(np.zeros(n), status, iters, int(exitflag))
