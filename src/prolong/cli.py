@@ -377,6 +377,60 @@ def reproduce(
     typer.echo(f"{len(outcomes)} items in {seconds:.1f} s; report: {files[0]} and {files[1]}")
 
 
+@app.command()
+def bench(
+    quick: Annotated[bool, typer.Option("--quick", help="Fewer steps (noisier ratios).")] = False,
+    as_json: JsonFlag = False,
+) -> None:
+    """Speed against peers in the same run: MPC step, RUL Monte Carlo, closed loop."""
+    from prolong.bench import run_bench
+
+    rep = run_bench(quick=quick)
+    if as_json:
+        typer.echo(json.dumps(rep, indent=2))
+        return
+    con = Console() if sys.stdout.isatty() else Console(width=120)
+    table = Table(
+        title="Controller step latency, median [µs] (same QPs for every solver)",
+        title_justify="left",
+    )
+    for col in (
+        "p",
+        "prolong step",
+        "bare daqp",
+        "step / daqp",
+        "cvxpy+OSQP",
+        "speed-up",
+        "SLSQP",
+        "speed-up",
+    ):
+        table.add_column(col, justify="right")
+    for p in (5, 10, 20, 50):
+        cv = rep.get(f"cvxpy_step_us_p{p}")
+        table.add_row(
+            str(p),
+            f"{rep[f'mpc_step_us_p{p}']:.1f}",
+            f"{rep[f'qp_floor_us_p{p}']:.1f}",
+            f"{rep[f'mpc_step_over_floor_p{p}']:.1f}x",
+            "n/a" if cv is None else f"{cv:.0f}",
+            "n/a" if cv is None else f"{rep[f'mpc_step_speedup_vs_cvxpy_p{p}']:.0f}x",
+            f"{rep[f'slsqp_step_us_p{p}']:.0f}",
+            f"{rep[f'mpc_step_speedup_vs_slsqp_p{p}']:.0f}x",
+        )
+    con.print(table)
+    con.print(
+        f"RUL Monte Carlo, {rep['rul_mc_samples']} actuators to failure: "
+        f"{1e3 * rep['rul_mc_1000_s']:.1f} ms (error vs brute force "
+        f"{100 * rep['rul_mc_error_vs_brute_force']:.3f}%)"
+    )
+    con.print(
+        f"closed loop, continuous plant: {rep['closed_loop_sim_s_per_wall_s']:.0f} "
+        "simulated s per wall s"
+    )
+    if "cvxpy_step_us_p5" not in rep:
+        con.print("cvxpy is not installed: pip install 'prolong[bench]' for that column")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI; prolong's own errors become one line on stderr and exit 2."""
     try:

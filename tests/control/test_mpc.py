@@ -140,8 +140,10 @@ def test_fast_step_equals_the_reference_step(plant, weights, limits, hold, limit
     """The hot path (`step`) and the straightforward one (`step_reference`) agree exactly on
     random, out-of-range and non-finite inputs, with and without state limits."""
     kw = {"state_limits": ([-20.0] + [-np.inf] * 4, [20.0] + [np.inf] * 4)} if limited else {}
-    fast, ref = _mpc(plant, weights, limits, hold=hold, **kw), _mpc(plant, weights, limits,
-                                                                     hold=hold, **kw)
+    fast, ref = (
+        _mpc(plant, weights, limits, hold=hold, **kw),
+        _mpc(plant, weights, limits, hold=hold, **kw),
+    )
     rng = np.random.default_rng(11)
     for k in range(300):
         x0, r, du_prev = _random_case(plant, rng, 5)

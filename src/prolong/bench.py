@@ -1,0 +1,219 @@
+"""Speed measured against peers in the same run (``prolong bench``, ``benchmarks/``).
+
+* controller step latency (the whole ``SetpointMPC.step``) at p = 5, 10, 20, 50, beside
+  the bare daqp update+solve on the same data (the floor), the same QP through cvxpy
+  (OSQP, parametrized, warm-started; optional extra ``bench``) and through
+  ``scipy.optimize.minimize`` (SLSQP);
+* Monte Carlo RUL to failure for 1000 uncertain actuators, with its error against
+  step-by-step integration;
+* closed-loop throughput on the continuous plant (simulated seconds per wall second).
+
+Numbers are medians on this machine; ratios compare peers measured in the same run.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from prolong.experiments._common import PLANT, TS, mpc, sine
+
+__all__ = ["bench_controller", "bench_rul", "bench_throughput", "run_bench"]
+
+
+@dataclass(frozen=True, eq=False)
+class _Recorded:
+    """One step's QP data and the inputs that produced it."""
+
+    f: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    x: np.ndarray
+    r: np.ndarray
+    du: float
+
+
+def _record(p: int, steps: int) -> tuple[Any, list[_Recorded], np.ndarray]:
+    """Run the product's MPC (FOH, current limit) on its sampled model; record every QP."""
+    m = mpc("foh", p, current_limit=True)
+    model = m.model
+    ref = sine()
+    x = PLANT.steady_state([0.0])
+    du = 0.0
+    qps, times = [], np.empty(steps)
+    for k in range(steps):
+        t = k * TS
+        r = ref(t + TS * np.arange(p + 1))
+        t0 = time.perf_counter_ns()
+        st = m.step(x, r, du_prev=du, rho=1e3)
+        times[k] = time.perf_counter_ns() - t0
+        b = m._buf
+        qps.append(_Recorded(b.f.copy(), b.lower.copy(), b.upper.copy(), x.copy(), r.copy(), du))
+        x = model.Ad @ x + model.Br0[:, 0] * (r[0] + du) + model.Br1[:, 0] * (r[1] + st.delta_u)
+        du = st.delta_u
+    return m, qps, times
+
+
+def _floor(m: Any, qps: list[_Recorded]) -> float:
+    import daqp
+
+    d = daqp.Model()
+    sense = m._solver._sense
+    q0 = qps[0]
+    d.setup(
+        np.ascontiguousarray(m.hessian(1e3)),
+        q0.f,
+        np.ascontiguousarray(m._A),
+        q0.upper,
+        q0.lower,
+        sense,
+    )
+    out = np.empty(len(qps))
+    for k, q in enumerate(qps):
+        t0 = time.perf_counter_ns()
+        d.update(f=q.f, bupper=q.upper, blower=q.lower)
+        d.solve()
+        out[k] = time.perf_counter_ns() - t0
+    return float(np.median(out)) / 1e3
+
+
+def _cvxpy(m: Any, qps: list[_Recorded], steps: int) -> float | None:
+    try:
+        import cvxpy as cp
+    except ImportError:
+        return None
+    p = m.horizon
+    H = m.hessian(1e3)
+    A = m._A
+    z = cp.Variable(p)
+    f = cp.Parameter(p)
+    lb, ub = cp.Parameter(p), cp.Parameter(p)
+    alb, aub = cp.Parameter(A.shape[0]), cp.Parameter(A.shape[0])
+    prob = cp.Problem(
+        cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(H)) + f @ z),
+        [z >= lb, z <= ub, A @ z >= alb, A @ z <= aub],
+    )
+    out = []
+    for q in qps[:steps]:
+        t0 = time.perf_counter_ns()
+        qp = m.problem(q.x, q.r, du_prev=q.du, rho=1e3)  # the obvious way: build, then solve
+        f.value, lb.value, ub.value = qp.f, qp.lb, qp.ub
+        alb.value = np.maximum(qp.A_lb, -1e9)
+        aub.value = np.minimum(qp.A_ub, 1e9)
+        prob.solve(solver=cp.OSQP, warm_start=True, eps_abs=1e-7, eps_rel=1e-7)
+        out.append(time.perf_counter_ns() - t0)
+    return float(np.median(out)) / 1e3
+
+
+def _slsqp(m: Any, qps: list[_Recorded], steps: int) -> float:
+    from scipy.optimize import minimize
+
+    H, A = m.hessian(1e3), m._A
+    out = []
+    z0 = np.zeros(m.horizon)
+    for q in qps[:steps]:
+        t0 = time.perf_counter_ns()
+        qp = m.problem(q.x, q.r, du_prev=q.du, rho=1e3)
+        lo, hi = np.maximum(qp.A_lb, -1e9), np.minimum(qp.A_ub, 1e9)
+        f = qp.f
+
+        def above(z: np.ndarray, lo: np.ndarray = lo) -> np.ndarray:
+            return A @ z - lo
+
+        def below(z: np.ndarray, hi: np.ndarray = hi) -> np.ndarray:
+            return hi - A @ z
+
+        cons = [
+            {"type": "ineq", "fun": above, "jac": lambda z: A},
+            {"type": "ineq", "fun": below, "jac": lambda z: -A},
+        ]
+        res = minimize(
+            lambda z, f=f: 0.5 * z @ H @ z + f @ z,
+            z0,
+            jac=lambda z, f=f: H @ z + f,
+            bounds=list(zip(qp.lb, qp.ub, strict=True)),
+            constraints=cons,
+            method="SLSQP",
+            options={"ftol": 1e-10, "maxiter": 200},
+        )
+        z0 = res.x
+        out.append(time.perf_counter_ns() - t0)
+    return float(np.median(out)) / 1e3
+
+
+def bench_controller(horizons: tuple[int, ...], steps: int, peer_steps: int) -> dict[str, Any]:
+    """Step latency [µs] of prolong's MPC and of its peers on the same problems."""
+    rep: dict[str, Any] = {}
+    for p in horizons:
+        m, qps, times = _record(p, steps)
+        ours = float(np.median(times[min(100, steps // 10) :])) / 1e3
+        rep[f"mpc_step_us_p{p}"] = ours
+        rep[f"qp_floor_us_p{p}"] = _floor(m, qps)
+        rep[f"mpc_step_over_floor_p{p}"] = ours / rep[f"qp_floor_us_p{p}"]
+        cv = _cvxpy(m, qps, peer_steps)
+        if cv is not None:
+            rep[f"cvxpy_step_us_p{p}"] = cv
+            rep[f"mpc_step_speedup_vs_cvxpy_p{p}"] = cv / ours
+        sl = _slsqp(m, qps, max(10, peer_steps // 2))
+        rep[f"slsqp_step_us_p{p}"] = sl
+        rep[f"mpc_step_speedup_vs_slsqp_p{p}"] = sl / ours
+    return rep
+
+
+def bench_rul(samples: int = 1000, repeats: int = 5) -> dict[str, Any]:
+    """Monte Carlo RUL to failure: wall time and error against brute-force integration."""
+    from prolong.analysis.rul_mc import rul_monte_carlo
+    from prolong.prognostics.batch import life_batch_h
+    from prolong.prognostics.winding import HOUR, WindingInsulationModel, WindingParameters, preset
+
+    params = preset("dissertation_table_7_3")
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        res = rul_monte_carlo(np.random.default_rng(0), samples=samples, params=params)
+        best = min(best, time.perf_counter() - t0)
+    # brute force for a few samples: step through one hour of the duty and compare damage
+    errs = []
+    for s in range(3):
+        amp = float(res.amplitude_A[s])
+        M = 200
+        dt = 0.5 / M
+        t = np.arange(int(HOUR / dt) + 1) * dt
+        i2 = (amp * np.sin(2 * np.pi * 2.0 * t)) ** 2
+        model = WindingInsulationModel(params)
+        _, L, _ = model.simulate(i2, dt, 300.0)
+        prm = {k: np.array([getattr(params, k)]) for k in WindingParameters.__dataclass_fields__}
+        life = float(life_batch_h(i2[None, :M], 0.5, 300.0, prm)[0])
+        errs.append(abs(L[-1] - 1.0 / life) / (1.0 / life))
+    return {
+        "rul_mc_1000_s": best,
+        "rul_mc_samples": samples,
+        "rul_mc_error_vs_brute_force": float(max(errs)),
+        "rul_mc_t_lb_h": res.estimate.t_lb,
+        "rul_mc_t_ub_h": res.estimate.t_ub,
+    }
+
+
+def bench_throughput(duration_s: float = 10.0) -> dict[str, Any]:
+    """Simulated seconds per wall second of the guarded MPC on the continuous plant."""
+    from prolong.simulation.closed_loop import run_closed_loop
+
+    t0 = time.perf_counter()
+    run_closed_loop(PLANT, sine(), duration=duration_s, Ts=TS, controller=mpc("foh"), rho=1e3)
+    wall = time.perf_counter() - t0
+    return {"closed_loop_sim_s_per_wall_s": duration_s / wall}
+
+
+def run_bench(quick: bool = False) -> dict[str, Any]:
+    """All benchmarks; ``quick`` uses fewer steps (the ratios are noisier)."""
+    horizons = (5, 10, 20, 50)
+    rep = bench_controller(
+        horizons, steps=2000 if quick else 10_000, peer_steps=50 if quick else 300
+    )
+    rep.update(bench_rul(repeats=2 if quick else 5))
+    rep.update(bench_throughput(2.0 if quick else 10.0))
+    rep["quick"] = quick
+    return rep
