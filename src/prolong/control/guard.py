@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike
 from prolong._validation import FloatArray
 from prolong.control.mpc import MPCStep, SetpointMPC, StepStatus
 from prolong.errors import ConfigError
+from prolong.systems.discretize import Hold
 
 __all__ = ["GuardConfig", "GuardedController", "GuardedStep"]
 
@@ -118,12 +119,12 @@ class GuardedController:
         if y is None:
             return None
         arr = np.asarray(y, dtype=float)
-        if arr.shape != (self.mpc.pred.n_x,) or not np.all(np.isfinite(arr)):
+        if arr.shape != (self.mpc.pred.n_x,) or not np.isfinite(arr).all():
             return None
         lim = self.config.measurement_limits
-        if lim is not None and (np.any(arr < lim[0]) or np.any(arr > lim[1])):
+        if lim is not None and ((arr < lim[0]).any() or (arr > lim[1]).any()):
             return None
-        same = self._y_last is not None and np.array_equal(arr, self._y_last)
+        same = self._y_last is not None and bool((arr == self._y_last).all())
         self._frozen = self._frozen + 1 if same else 0
         self._y_last = arr.copy()
         if self._frozen > self.config.max_frozen:
@@ -154,11 +155,11 @@ class GuardedController:
         """One sample: measurement ``y`` (or None when missing) and the previews."""
         lim = self.mpc.limits
         r_in = np.asarray(r_knots, dtype=float).reshape(-1)
-        r = np.clip(r_in, lim.u_min, lim.u_max)
+        r = _clip(r_in, lim.u_min, lim.u_max)
         x, predicted = self._state(y)
-        finite_ref = r.size == self.mpc.horizon + 1 and bool(np.all(np.isfinite(r)))
-        hi = None if r_interval_max is None else np.clip(r_interval_max, lim.u_min, lim.u_max)
-        lo = None if r_interval_min is None else np.clip(r_interval_min, lim.u_min, lim.u_max)
+        finite_ref = r.size == self.mpc.horizon + 1 and bool(np.isfinite(r).all())
+        hi = None if r_interval_max is None else _clip(r_interval_max, lim.u_min, lim.u_max)
+        lo = None if r_interval_min is None else _clip(r_interval_min, lim.u_min, lim.u_max)
         raw: MPCStep | None = None
         if x is None:
             status = StepStatus.FALLBACK_MEASUREMENT
@@ -204,27 +205,36 @@ class GuardedController:
         self, x: FloatArray | None, r: FloatArray, v_knots: ArrayLike | None, du: float
     ) -> None:
         """The model's state at the next sample, for when its measurement goes missing."""
-        if x is None or r.size < 2 or not np.all(np.isfinite(r[:2])):
+        if x is None or r.size < 2:
             self._x_pred = None
             return
         m = self.mpc.model
-        n_v = m.plant.n_v
-        v = (
-            np.zeros((2, n_v))
-            if v_knots is None
-            else np.asarray(v_knots, dtype=float).reshape(-1, n_v)[:2]
-        )
-        if not np.all(np.isfinite(v)):
+        zoh = m.hold is Hold.ZOH
+        w = self._w
+        w[0] = r[0] + (du if zoh else self.du_prev)
+        w[1] = (r[0] if zoh else r[1]) + du
+        if v_knots is None:
+            w[2:] = 0.0
+        else:
+            v = np.asarray(v_knots, dtype=float).reshape(-1)
+            n_v = m.plant.n_v
+            if v.size < 2 * n_v:
+                self._x_pred = None
+                return
+            w[2:] = v[: 2 * n_v]
+        if not math.isfinite(float(w.sum())) or not float(np.abs(x).max()) < 1e150:
             self._x_pred = None
             return
-        d0 = du if m.hold.value == "zoh" else self.du_prev
-        r1 = r[0] if m.hold.value == "zoh" else r[1]
-        with np.errstate(over="ignore", invalid="ignore"):
-            nxt = (
-                m.Ad @ x
-                + m.Br0[:, 0] * (r[0] + d0)
-                + m.Br1[:, 0] * (r1 + du)
-                + m.Bv0 @ v[0]
-                + m.Bv1 @ v[1]
-            )
-        self._x_pred = nxt if np.all(np.isfinite(nxt)) else None
+        nxt = m.Ad @ x + self._B_all @ w
+        self._x_pred = nxt if math.isfinite(float(nxt.sum())) else None
+
+    def __post_init__(self) -> None:
+        m = self.mpc.model
+        # x[k+1] = Ad x + [Br0 Br1 Bv0 Bv1] [u_k, u_k+1, v_k, v_k+1]
+        self._B_all = np.ascontiguousarray(np.hstack([m.Br0, m.Br1, m.Bv0, m.Bv1]))
+        self._w = np.zeros(2 + 2 * m.plant.n_v)
+
+
+def _clip(a: ArrayLike, lo: float, hi: float) -> FloatArray:
+    """``np.clip`` without its Python-level overhead (NaN stays NaN)."""
+    return np.minimum(np.maximum(a, lo), hi)
