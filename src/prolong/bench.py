@@ -207,6 +207,39 @@ def bench_throughput(duration_s: float = 10.0) -> dict[str, Any]:
     return {"closed_loop_sim_s_per_wall_s": duration_s / wall}
 
 
+def _guarded_factory() -> Any:
+    from prolong.control.guard import GuardedController
+
+    return GuardedController(mpc("foh", current_limit=True))
+
+
+def bench_batch(plants: int, duration_s: float, workers: int) -> dict[str, Any]:
+    """Uncertain plants in closed loop at once (:func:`prolong.simulation.batch.run_batch`)."""
+    from prolong.plants.ema import sample_parameters
+    from prolong.simulation.batch import run_batch
+
+    batch = sample_parameters(np.random.default_rng(0), plants)
+    t0 = time.perf_counter()
+    run_batch(
+        batch,
+        sine(),
+        duration=duration_s,
+        Ts=TS,
+        controller_factory=_guarded_factory,
+        rho=1e3,
+        workers=workers,
+    )
+    wall = time.perf_counter() - t0
+    return {
+        "batch_plants": plants,
+        "batch_duration_s": duration_s,
+        "batch_workers": workers,
+        "batch_wall_s": wall,
+        "batch_plant_s_per_wall_s": plants * duration_s / wall,
+        "batch_1000x10s_estimate_s": 1000 * 10.0 / (plants * duration_s / wall),
+    }
+
+
 def run_bench(quick: bool = False) -> dict[str, Any]:
     """All benchmarks; ``quick`` uses fewer steps (the ratios are noisier)."""
     horizons = (5, 10, 20, 50)
@@ -215,5 +248,6 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
     )
     rep.update(bench_rul(repeats=2 if quick else 5))
     rep.update(bench_throughput(2.0 if quick else 10.0))
+    rep.update(bench_batch(100, 2.0, 1) if quick else bench_batch(1000, 10.0, 2))
     rep["quick"] = quick
     return rep

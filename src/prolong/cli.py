@@ -427,6 +427,12 @@ def bench(
         f"closed loop, continuous plant: {rep['closed_loop_sim_s_per_wall_s']:.0f} "
         "simulated s per wall s"
     )
+    con.print(
+        f"batched closed loop: {rep['batch_plants']} uncertain plants x "
+        f"{rep['batch_duration_s']:g} s in {rep['batch_wall_s']:.1f} s "
+        f"({rep['batch_workers']} worker(s)); 1000 x 10 s: "
+        f"~{rep['batch_1000x10s_estimate_s']:.0f} s"
+    )
     if "cvxpy_step_us_p5" not in rep:
         con.print("cvxpy is not installed: pip install 'prolong[bench]' for that column")
 

@@ -1,0 +1,177 @@
+"""Many uncertain plants at once: the closed loop vectorized over a leading sample axis.
+
+S perturbed EMAs (drawn by :func:`prolong.plants.ema.sample_parameters`) are driven by the
+same reference and load, each with its own guarded MPC built on the *nominal* model
+(the unmatched case of §5.3). The continuous plants are propagated together, exactly on
+a fine grid (one batched matrix product per sample interval, shape (S, ...)); the
+controllers run one after the other, which is where the time goes. ``workers > 1``
+splits the batch over processes.
+
+The result equals running :func:`prolong.simulation.closed_loop.run_closed_loop` plant by
+plant (a test compares them).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from prolong._validation import FloatArray
+from prolong.control.guard import GuardedController
+from prolong.plants.ema import EMAParameterBatch, ema_matrices
+from prolong.simulation.references import Reference
+from prolong.systems.discretize import Hold, hold_matrices, lift
+
+__all__ = ["BatchResult", "run_batch"]
+
+ControllerFactory = Callable[[], GuardedController]
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """Per plant: the state at the samples (S, K+1, n), the adjustments (S, K), the time
+    average of x_0² over ``t >= t_from`` on the fine grid (S,), and step-status counts."""
+
+    t_k: FloatArray
+    x_k: FloatArray
+    delta_u_k: FloatArray
+    mean_square_state0: FloatArray
+    counts: dict[str, int]
+
+
+def _zero_load(t: FloatArray) -> FloatArray:
+    return np.zeros_like(np.asarray(t, dtype=float))
+
+
+def _lifted(A: FloatArray, B: FloatArray, dt: float, ns: int) -> tuple[FloatArray, FloatArray]:
+    Ad, B0, B1 = hold_matrices(A, B, dt, Hold.FOH)
+    return lift(Ad, B0, B1, ns)
+
+
+def _run_chunk(args: tuple) -> BatchResult:
+    (values, names, reference, load, duration, Ts, factory, rho, substeps, t_from) = args
+    batch = EMAParameterBatch(names=names, values=values)
+    A, Br, Bv = ema_matrices(batch)
+    S, n = A.shape[0], A.shape[1]
+    ns = int(substeps)
+    dt = Ts / ns
+    lifted = [_lifted(A[s], np.hstack([Br[s], Bv[s]]), dt, ns) for s in range(S)]
+    Sx = np.stack([L[0] for L in lifted])  # (S, ns n, n)
+    G = np.stack([L[1] for L in lifted])  # (S, ns n, (ns+1) 2)
+    K = round(duration / Ts)
+    ctrls = [factory() for _ in range(S)]
+    p = ctrls[0].horizon
+    frac = np.arange(ns + 1) / ns
+    x = np.stack(
+        [
+            -np.linalg.solve(
+                A[s], Br[s][:, 0] * reference(np.zeros(1))[0] + Bv[s][:, 0] * load(np.zeros(1))[0]
+            )
+            for s in range(S)
+        ]
+    )
+    xs = np.empty((S, K + 1, n))
+    xs[:, 0] = x
+    dus = np.zeros((S, K))
+    du_prev = np.zeros(S)
+    acc = np.zeros(S)
+    counts: Counter[str] = Counter()
+    lim = ctrls[0].mpc.limits
+    for k in range(K):
+        tk = k * Ts
+        tkn = tk + Ts * np.arange(p + 1)
+        r_knots = reference(tkn)
+        v_knots = np.asarray(load(tkn), dtype=float).reshape(p + 1, 1)
+        fine = reference(tk + dt * np.arange(p * ns + 1))
+        seg = np.lib.stride_tricks.sliding_window_view(fine, ns + 1)[::ns]
+        r_hi, r_lo = seg.max(axis=1), seg.min(axis=1)
+        du = np.empty(S)
+        for s in range(S):
+            st = ctrls[s].step(
+                x[s], r_knots, v_knots, rho=rho, r_interval_max=r_hi, r_interval_min=r_lo
+            )
+            du[s] = st.delta_u
+            counts[st.status.value] += 1
+            counts["setpoint_clipped"] += int(st.clipped)
+        tf = tk + dt * np.arange(ns + 1)
+        r_f = np.clip(reference(tf), lim.u_min, lim.u_max)
+        hold_zoh = ctrls[0].hold is Hold.ZOH
+        d0 = du if hold_zoh else du_prev
+        d = d0[:, None] + (du - d0)[:, None] * frac[None, :]  # (S, ns+1)
+        u = np.clip(r_f[None, :] + d, lim.u_min, lim.u_max)
+        v_f = np.broadcast_to(np.asarray(load(tf), dtype=float), u.shape)
+        w = np.stack([u, v_f], axis=2).reshape(S, -1)
+        X = (np.einsum("sij,sj->si", Sx, x) + np.einsum("sij,sj->si", G, w)).reshape(S, ns, n)
+        if tk >= t_from - 1e-12:
+            i0 = np.concatenate([x[:, None, 0], X[:, :, 0]], axis=1)  # (S, ns+1)
+            acc += np.trapezoid(i0**2, dx=dt, axis=1)
+        x = X[:, -1]
+        xs[:, k + 1] = x
+        dus[:, k] = du
+        du_prev = du
+    counts = Counter({k: v for k, v in counts.items() if v})
+    span = duration - t_from
+    return BatchResult(
+        t_k=Ts * np.arange(K + 1),
+        x_k=xs,
+        delta_u_k=dus,
+        mean_square_state0=acc / span,
+        counts=dict(counts),
+    )
+
+
+def run_batch(
+    batch: EMAParameterBatch,
+    reference: Reference,
+    *,
+    duration: float,
+    Ts: float,
+    controller_factory: ControllerFactory,
+    rho: float,
+    load: Callable[[FloatArray], FloatArray] | None = None,
+    substeps: int = 20,
+    t_from: float = 0.0,
+    workers: int = 1,
+) -> BatchResult:
+    """Simulate every plant of ``batch`` in closed loop with its own guarded MPC.
+
+    ``controller_factory`` makes one fresh controller (built on the nominal model); with
+    ``workers > 1`` it must be picklable (a module-level function).
+    """
+    ld = load or _zero_load
+    chunks = np.array_split(np.arange(batch.size), max(1, min(workers, batch.size)))
+    args = [
+        (
+            batch.values[c],
+            batch.names,
+            reference,
+            ld,
+            duration,
+            Ts,
+            controller_factory,
+            rho,
+            substeps,
+            t_from,
+        )
+        for c in chunks
+        if c.size
+    ]
+    if len(args) == 1:
+        parts = [_run_chunk(args[0])]
+    else:
+        with ProcessPoolExecutor(max_workers=len(args)) as pool:
+            parts = list(pool.map(_run_chunk, args))
+    counts: Counter[str] = Counter()
+    for part in parts:
+        counts.update(part.counts)
+    return BatchResult(
+        t_k=parts[0].t_k,
+        x_k=np.concatenate([q.x_k for q in parts]),
+        delta_u_k=np.concatenate([q.delta_u_k for q in parts]),
+        mean_square_state0=np.concatenate([q.mean_square_state0 for q in parts]),
+        counts=dict(counts),
+    )
