@@ -157,7 +157,7 @@ def bench_controller(horizons: tuple[int, ...], steps: int, peer_steps: int) -> 
         if cv is not None:
             rep[f"cvxpy_step_us_p{p}"] = cv
             rep[f"mpc_step_speedup_vs_cvxpy_p{p}"] = cv / ours
-        sl = _slsqp(m, qps, max(10, peer_steps // 2))
+        sl = _slsqp(m, qps, max(10, peer_steps // 2) if p <= 10 else 5)  # ~1 s/solve at p = 50
         rep[f"slsqp_step_us_p{p}"] = sl
         rep[f"mpc_step_speedup_vs_slsqp_p{p}"] = sl / ours
     return rep
