@@ -396,13 +396,8 @@ class SetpointMPC:
         vector operations and the daqp update/solve. Anything unusual (wrong shapes,
         non-finite values) goes through :meth:`step_reference`, which gives the same result.
         """
-        b = self._buf
-        x = np.asarray(x0, dtype=float)
-        r = np.asarray(r_knots, dtype=float)
-        du_prev = float(du_prev)
-        rho = float(rho)
-        p, n = self.pred.horizon, self.pred.n_x
-        if x.shape != (n,) or r.shape != (p + 1,) or not rho >= 0.0:
+
+        def slow() -> MPCStep:
             return self.step_reference(
                 x0,
                 r_knots,
@@ -412,6 +407,15 @@ class SetpointMPC:
                 r_interval_max=r_interval_max,
                 r_interval_min=r_interval_min,
             )
+
+        b = self._buf
+        x = np.asarray(x0, dtype=float)
+        r = np.asarray(r_knots, dtype=float)
+        du_prev = float(du_prev)
+        rho = float(rho)
+        p, n = self.pred.horizon, self.pred.n_x
+        if x.shape != (n,) or r.shape != (p + 1,) or not rho >= 0.0:
+            return slow()
         th = b.theta
         th[:n] = x
         th[n : n + p + 1] = r
@@ -420,39 +424,15 @@ class SetpointMPC:
         else:
             v = np.asarray(v_knots, dtype=float)
             if v.size != b.v_slice.stop - b.v_slice.start:
-                return self.step_reference(
-                    x0,
-                    r_knots,
-                    v_knots,
-                    du_prev=du_prev,
-                    rho=rho,
-                    r_interval_max=r_interval_max,
-                    r_interval_min=r_interval_min,
-                )
+                return slow()
             th[b.v_slice] = v.reshape(-1)
         th[-1] = du_prev
         total = float(th.sum()) + rho
         if not math.isfinite(total) or not (abs(total) < 1e150):
-            return self.step_reference(
-                x0,
-                r_knots,
-                v_knots,
-                du_prev=du_prev,
-                rho=rho,
-                r_interval_max=r_interval_max,
-                r_interval_min=r_interval_min,
-            )
+            return slow()
         hi, lo = self._extremes_fast(r, r_interval_max, r_interval_min)
         if hi is None or lo is None:
-            return self.step_reference(
-                x0,
-                r_knots,
-                v_knots,
-                du_prev=du_prev,
-                rho=rho,
-                r_interval_max=r_interval_max,
-                r_interval_min=r_interval_min,
-            )
+            return slow()
         lim = self.limits
         lb, ub = b.lower[:p], b.upper[:p]
         np.maximum(np.subtract(lim.u_min, lo, out=lb), lim.du_min, out=lb)
@@ -466,15 +446,7 @@ class SetpointMPC:
         if rho != self._rho:
             H = self.hessian(rho)
             if not np.all(np.isfinite(H)):
-                return self.step_reference(
-                    x0,
-                    r_knots,
-                    v_knots,
-                    du_prev=du_prev,
-                    rho=rho,
-                    r_interval_max=r_interval_max,
-                    r_interval_min=r_interval_min,
-                )
+                return slow()
             self._solver.set_hessian(H)
             self._rho = rho
         np.dot(self._F2, th, out=b.f)
@@ -552,23 +524,7 @@ class SetpointMPC:
 
         :meth:`step` computes the same result with preallocated buffers (tests compare
         the two on random, infeasible and non-finite inputs); this one builds the
-        :class:`QPProblem` explicitly and is the reference.
-
-        Parameters
-        ----------
-        x0 : array_like, shape (n_x,)
-            State estimate at this sample.
-        r_knots : array_like, shape (p+1,)
-            Reference preview ``r(t_k + j Ts)``, ``j = 0..p``.
-        v_knots : array_like, shape (p+1,) or (p+1, n_v), optional
-            Measured-disturbance preview (zero when omitted).
-        du_prev : float
-            The adjustment applied at the last sample (the rate limit is relative to it).
-        rho : float
-            Adaptation parameter ρ >= 0 (0: no reconfiguration).
-        r_interval_max, r_interval_min : array_like, shape (p,), optional
-            The reference's extremes on each interval, to keep ``u`` inside its box
-            between samples; default: from the knots.
+        :class:`QPProblem` explicitly and is the reference. Parameters as for :meth:`step`.
         """
         x, r, v = self._inputs(x0, r_knots, v_knots)
         finite = (
