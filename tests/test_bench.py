@@ -1,0 +1,20 @@
+"""The benchmark harness runs, and the accuracy it claims holds (speed itself is not asserted)."""
+
+from prolong.bench import bench_controller, bench_rul
+
+
+def test_rul_monte_carlo_matches_brute_force_integration():
+    rep = bench_rul(samples=200, repeats=1)
+    assert rep["rul_mc_error_vs_brute_force"] < 0.005
+    assert 0 < rep["rul_mc_t_lb_h"] < rep["rul_mc_t_ub_h"]
+
+
+def test_controller_bench_reports_every_key():
+    rep = bench_controller((5,), steps=60, peer_steps=6)
+    for key in (
+        "mpc_step_us_p5",
+        "qp_floor_us_p5",
+        "slsqp_step_us_p5",
+        "mpc_step_speedup_vs_slsqp_p5",
+    ):
+        assert rep[key] > 0
