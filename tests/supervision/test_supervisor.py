@@ -91,3 +91,33 @@ def test_rul_tracking_settles_where_the_mission_is_just_met(plant, weights, limi
     final = sup.history[-1]
     assert mission <= final.t_rul_lb_h <= 1.06 * mission
     assert 1.0 < final.rho < 1e5
+
+
+def test_supervisor_sees_the_sensor_and_survives_its_faults(plant, weights, limits, phm):
+    """With NaN bursts and dropouts on the sensor, the supervisor's evidence stays finite (it
+    holds the last good measurement) and the run keeps every limit."""
+    from prolong.analysis import check_constraints
+
+    Q, R = weights
+    mpc = SetpointMPC(discretize(plant, 0.02, "foh"), 5, Q, R, limits)
+    sup = LowLevelSupervisor(
+        law=InflectionSearch(), phm=phm, t_mission_h=1e5, period=25, rng=np.random.default_rng(0)
+    )
+
+    def sensor(k, x):
+        if k % 17 < 3:
+            return np.full_like(x, np.nan)
+        return None if k % 29 == 0 else x
+
+    res = run_closed_loop(
+        plant,
+        Sine(60 * DEG, 2.0),
+        duration=6.0,
+        Ts=0.02,
+        controller=mpc,
+        supervisor=sup,
+        sensor=sensor,
+    )
+    assert all(math.isfinite(h.eta) and math.isfinite(h.t_rul_lb_h) for h in sup.history)
+    assert sup.history[-1].rho > 1.0
+    assert check_constraints(res, limits, tol=1e-12).ok

@@ -318,14 +318,17 @@ def run_closed_loop(
         sup = _Supervision(supervisor, model_sim, plant, v_of, x, K, Ts)
     limits = (mpc.limits.u_min, mpc.limits.u_max) if mpc is not None else None
     du_prev = 0.0
+    seen = x.copy()  # what the supervisor last measured (it sees the sensor, not the truth)
     for k in range(K):
         tk = k * Ts
+        y = sensor(k, x.copy()) if sensor is not None else x
+        if y is not None and np.shape(y) == seen.shape and np.isfinite(y).all():
+            seen = np.asarray(y, dtype=float)
         if sup is not None:
-            rho_k[k] = sup.rho_at(k, x, tk, reference)
+            rho_k[k] = sup.rho_at(k, seen, tk, reference)
         if guard is None:
             du, st, it = 0.0, StepStatus.NOMINAL, 0
         else:
-            y = sensor(k, x.copy()) if sensor is not None else x
             res = _control_step(
                 guard,
                 y,
