@@ -355,8 +355,10 @@ def run_closed_loop(
     t = np.arange(N) * (Ts / ns)
     r_out[-1] = reference(t[-1:])[0]
     du_out[-1] = du_prev
-    u_out[-1] = (
-        r_out[-1] + du_prev if limits is None else float(np.clip(r_out[-1] + du_prev, *limits))
+    u_out[-1] = (  # the same limiter as on the segments: saturate r, then add Δu
+        r_out[-1] + du_prev
+        if limits is None
+        else float(np.clip(np.clip(r_out[-1], *limits) + du_prev, *limits))
     )
     v_out[-1] = float(np.asarray(v_of(t[-1:]), dtype=float).reshape(-1)[0]) if plant.n_v else 0.0
     return ClosedLoopResult(
