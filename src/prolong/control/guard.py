@@ -99,6 +99,7 @@ class GuardedController:
     _r_last: float = 0.0
     _y_last: FloatArray | None = None
     _frozen: int = 0
+    _pending: tuple | None = None  # inputs of the next prediction
 
     @property
     def hold(self):  # type: ignore[no-untyped-def]
@@ -108,7 +109,15 @@ class GuardedController:
     @property
     def predicted_state(self) -> FloatArray | None:
         """The model's prediction of the next sample's state (used if it goes missing)."""
-        return None if self._x_pred is None else self._x_pred.copy()
+        x = self._predicted()
+        return None if x is None else x.copy()
+
+    def _predicted(self) -> FloatArray | None:
+        """The prediction, computed only when it is needed (a sample went missing)."""
+        if self._pending is not None:
+            self._predict(*self._pending)
+            self._pending = None
+        return self._x_pred
 
     @property
     def horizon(self) -> int:
@@ -138,8 +147,9 @@ class GuardedController:
             self._missing = 0
             return x, False
         self._missing += 1
-        if self._x_pred is not None and self._missing <= self.config.max_missing:
-            return self._x_pred, True
+        pred = self._predicted()
+        if pred is not None and self._missing <= self.config.max_missing:
+            return pred, True
         return None, False
 
     def step(
@@ -155,11 +165,11 @@ class GuardedController:
         """One sample: measurement ``y`` (or None when missing) and the previews."""
         lim = self.mpc.limits
         r_in = np.asarray(r_knots, dtype=float).reshape(-1)
-        r = _clip(r_in, lim.u_min, lim.u_max)
+        r = _within(r_in, lim.u_min, lim.u_max)
         x, predicted = self._state(y)
         finite_ref = r.size == self.mpc.horizon + 1 and bool(np.isfinite(r).all())
-        hi = None if r_interval_max is None else _clip(r_interval_max, lim.u_min, lim.u_max)
-        lo = None if r_interval_min is None else _clip(r_interval_min, lim.u_min, lim.u_max)
+        hi = None if r_interval_max is None else _within(r_interval_max, lim.u_min, lim.u_max)
+        lo = None if r_interval_min is None else _within(r_interval_min, lim.u_min, lim.u_max)
         raw: MPCStep | None = None
         if x is None:
             status = StepStatus.FALLBACK_MEASUREMENT
@@ -187,7 +197,14 @@ class GuardedController:
         clipped = bool(r_in.size and not (lim.u_min <= r_in[0] <= lim.u_max)) or (
             self._r_last + du != u
         )
-        self._predict(x, r, v_knots, du)
+        self._x_pred = None
+        self._pending = (
+            None if x is None else np.array(x, dtype=float),
+            np.array(r, dtype=float),
+            None if v_knots is None else np.array(v_knots, dtype=float),
+            du,
+            self.du_prev,
+        )
         self.du_prev = du
         return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw)
 
@@ -202,7 +219,12 @@ class GuardedController:
         return float(min(max(v, prev + lim.delta_min), prev + lim.delta_max))
 
     def _predict(
-        self, x: FloatArray | None, r: FloatArray, v_knots: ArrayLike | None, du: float
+        self,
+        x: FloatArray | None,
+        r: FloatArray,
+        v_knots: ArrayLike | None,
+        du: float,
+        du_prev: float,
     ) -> None:
         """The model's state at the next sample, for when its measurement goes missing."""
         if x is None or r.size < 2:
@@ -211,7 +233,7 @@ class GuardedController:
         m = self.mpc.model
         zoh = m.hold is Hold.ZOH
         w = self._w
-        w[0] = r[0] + (du if zoh else self.du_prev)
+        w[0] = r[0] + (du if zoh else du_prev)
         w[1] = (r[0] if zoh else r[1]) + du
         if v_knots is None:
             w[2:] = 0.0
@@ -222,17 +244,29 @@ class GuardedController:
                 self._x_pred = None
                 return
             w[2:] = v[: 2 * n_v]
-        if not math.isfinite(float(w.sum())) or not float(np.abs(x).max()) < 1e150:
+        if not (
+            np.isfinite(w).all()
+            and float(np.abs(w).max()) < 1e150
+            and float(np.abs(x).max()) < 1e150
+        ):
             self._x_pred = None
             return
         nxt = m.Ad @ x + self._B_all @ w
-        self._x_pred = nxt if math.isfinite(float(nxt.sum())) else None
+        self._x_pred = nxt if np.isfinite(nxt).all() else None
 
     def __post_init__(self) -> None:
         m = self.mpc.model
         # x[k+1] = Ad x + [Br0 Br1 Bv0 Bv1] [u_k, u_k+1, v_k, v_k+1]
         self._B_all = np.ascontiguousarray(np.hstack([m.Br0, m.Br1, m.Bv0, m.Bv1]))
         self._w = np.zeros(2 + 2 * m.plant.n_v)
+
+
+def _within(a: ArrayLike, lo: float, hi: float) -> FloatArray:
+    """``a`` clipped to ``[lo, hi]``; no copy when it is already inside (NaN stays NaN)."""
+    arr = np.asarray(a, dtype=float)
+    if arr.size and lo <= arr.min() and arr.max() <= hi:
+        return arr
+    return _clip(arr, lo, hi)
 
 
 def _clip(a: ArrayLike, lo: float, hi: float) -> FloatArray:
