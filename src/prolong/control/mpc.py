@@ -24,7 +24,6 @@ Two state costs: ``samples`` (the sum over predicted samples, (6.6)) and
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -427,8 +426,8 @@ class SetpointMPC:
                 return slow()
             th[b.v_slice] = v.reshape(-1)
         th[-1] = du_prev
-        total = float(th.sum()) + rho
-        if not math.isfinite(total) or not (abs(total) < 1e150):
+        # finite and far from overflow (a sum could overflow and warn; the max cannot)
+        if not (float(np.abs(th).max()) < 1e100 and rho < 1e100):
             return slow()
         hi, lo = self._extremes_fast(r, r_interval_max, r_interval_min)
         if hi is None or lo is None:
@@ -494,7 +493,7 @@ class SetpointMPC:
             hi_in = None if r_hi is None else np.asarray(r_hi, dtype=float)
             lo_in = None if r_lo is None else np.asarray(r_lo, dtype=float)
             for a in (hi_in, lo_in):
-                if a is not None and (a.shape != (p,) or not math.isfinite(float(a.sum()))):
+                if a is not None and (a.shape != (p,) or not float(np.abs(a).max()) < 1e150):
                     return None, None
             if self.hold is Hold.ZOH:
                 return (r[:p] if hi_in is None else hi_in), (r[:p] if lo_in is None else lo_in)
@@ -579,7 +578,7 @@ class SetpointMPC:
     def _garbage(self, z: FloatArray, lb0: float, ub0: float, du_prev: float) -> bool:
         """A "solution" that is not finite, or whose first move (the one applied) breaks the
         box or the rate limit beyond the solver's tolerance, is garbage."""
-        if z.shape != (self.horizon,) or not math.isfinite(float(z.sum())):
+        if z.shape != (self.horizon,) or not np.isfinite(z).all():
             return True
         z0, tol, lim = float(z[0]), self._garbage_tol, self.limits
         step = z0 - du_prev

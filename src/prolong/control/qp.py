@@ -7,7 +7,6 @@ method of §6.3.2.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -95,7 +94,7 @@ class DaqpSolver:
         """Solve with the bounds already stacked as ``[z bounds; row bounds]`` (the hot path)."""
         n = self._n
         fc = np.ascontiguousarray(f, dtype=np.float64)
-        if not math.isfinite(float(fc.sum())):
+        if not np.isfinite(fc).all():
             return QPSolution(np.zeros(n), QPStatus.FAILED, 0, -100)
         if not (bl <= bu).all():  # NaN bounds fail this comparison too
             if np.isnan(bl).any() or np.isnan(bu).any():
