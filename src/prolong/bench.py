@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -197,6 +197,64 @@ def bench_rul(samples: int = 1000, repeats: int = 5) -> dict[str, Any]:
     }
 
 
+def bench_progpy(samples: int) -> dict[str, Any]:
+    """The same Monte Carlo to failure through NASA ProgPy's MonteCarlo predictor (optional).
+
+    ProgPy cannot step the 7.5 s thermal state over thousands of hours, so it gets the
+    hand-made cycle average: each sample's mean damage rate (from prolong's periodic orbit)
+    as a constant state, integrated with one-day steps until L = 1.
+    """
+    try:
+        from progpy import PrognosticsModel
+        from progpy.predictors import MonteCarlo
+        from progpy.uncertain_data import UnweightedSamples
+    except ImportError:
+        return {}
+    from prolong.analysis.rul_mc import rul_monte_carlo
+    from prolong.prognostics.winding import HOUR, preset
+
+    t0 = time.perf_counter()
+    ours = rul_monte_carlo(
+        np.random.default_rng(0), samples=samples, params=preset("dissertation_table_7_3")
+    )
+    t_ours = time.perf_counter() - t0
+
+    class Winding(PrognosticsModel):
+        inputs: ClassVar[list[str]] = []
+        states: ClassVar[list[str]] = ["L", "k"]
+        outputs: ClassVar[list[str]] = ["L"]
+        events: ClassVar[list[str]] = ["insulation_failure"]
+        default_parameters: ClassVar[dict[str, Any]] = {"x0": {"L": 0.0, "k": 1e-8}}
+
+        def dx(self, x: Any, u: Any) -> Any:
+            return self.StateContainer(np.array([[x["k"]], [0.0]]))
+
+        def output(self, x: Any) -> Any:
+            return self.OutputContainer(np.array([[x["L"]]]))
+
+        def event_state(self, x: Any) -> dict[str, float]:
+            return {"insulation_failure": max(0.0, 1.0 - x["L"])}
+
+        def threshold_met(self, x: Any) -> dict[str, bool]:
+            return {"insulation_failure": x["L"] >= 1.0}
+
+    model = Winding(process_noise=0)
+    rates = 1.0 / (ours.lives_h * HOUR)
+    start = UnweightedSamples([{"L": 0.0, "k": float(r)} for r in rates])
+    t0 = time.perf_counter()
+    res = MonteCarlo(model).predict(
+        start, lambda t, x=None: model.InputContainer({}), dt=86400.0, save_freq=1e12, horizon=1e12
+    )
+    t_progpy = time.perf_counter() - t0
+    toe_h = np.array([e["insulation_failure"] for e in res.time_of_event]) / HOUR
+    return {
+        "progpy_mc_s": t_progpy,
+        "progpy_samples": samples,
+        "rul_mc_speedup_vs_progpy": t_progpy / t_ours,
+        "progpy_max_relative_difference": float(np.max(np.abs(toe_h / ours.lives_h - 1))),
+    }
+
+
 def bench_throughput(duration_s: float = 10.0) -> dict[str, Any]:
     """Simulated seconds per wall second of the guarded MPC on the continuous plant."""
     from prolong.simulation.closed_loop import run_closed_loop
@@ -247,6 +305,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         horizons, steps=2000 if quick else 10_000, peer_steps=50 if quick else 300
     )
     rep.update(bench_rul(repeats=2 if quick else 5))
+    rep.update(bench_progpy(100 if quick else 1000))
     rep.update(bench_throughput(2.0 if quick else 10.0))
     rep.update(bench_batch(100, 2.0, 1) if quick else bench_batch(1000, 10.0, 2))
     rep["quick"] = quick

@@ -433,8 +433,17 @@ def bench(
         f"({rep['batch_workers']} worker(s)); 1000 x 10 s: "
         f"~{rep['batch_1000x10s_estimate_s']:.0f} s"
     )
+    if "rul_mc_speedup_vs_progpy" in rep:
+        con.print(
+            f"ProgPy MonteCarlo, {rep['progpy_samples']} samples (cycle-averaged, one-day "
+            f"steps): {rep['progpy_mc_s']:.2f} s, {rep['rul_mc_speedup_vs_progpy']:.0f}x "
+            f"slower; lives differ by at most "
+            f"{100 * rep['progpy_max_relative_difference']:.2f}%"
+        )
     if "cvxpy_step_us_p5" not in rep:
-        con.print("cvxpy is not installed: pip install 'prolong[bench]' for that column")
+        con.print(
+            "cvxpy is not installed: pip install 'prolong[bench]' for that column (and ProgPy)"
+        )
 
 
 def main(argv: list[str] | None = None) -> None:
