@@ -442,7 +442,7 @@ def bench(
         )
     if "cvxpy_step_us_p5" not in rep:
         con.print(
-            "cvxpy is not installed: pip install 'prolong[bench]' for that column (and ProgPy)"
+            "cvxpy is not installed: pip install 'prolong\\[bench]' for that column (and ProgPy)"
         )
 
 
