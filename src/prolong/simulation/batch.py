@@ -23,6 +23,7 @@ import numpy as np
 from prolong._validation import FloatArray
 from prolong.control.guard import GuardedController
 from prolong.plants.ema import EMAParameterBatch, ema_matrices
+from prolong.simulation.closed_loop import preview
 from prolong.simulation.references import Reference
 from prolong.systems.discretize import Hold, hold_matrices, lift
 
@@ -83,12 +84,7 @@ def _run_chunk(args: tuple) -> BatchResult:
     lim = ctrls[0].mpc.limits
     for k in range(K):
         tk = k * Ts
-        tkn = tk + Ts * np.arange(p + 1)
-        r_knots = reference(tkn)
-        v_knots = np.asarray(load(tkn), dtype=float).reshape(p + 1, 1)
-        fine = reference(tk + dt * np.arange(p * ns + 1))
-        seg = np.lib.stride_tricks.sliding_window_view(fine, ns + 1)[::ns]
-        r_hi, r_lo = seg.max(axis=1), seg.min(axis=1)
+        r_knots, v_knots, r_hi, r_lo = preview(reference, load, tk, Ts, p, ns, 1)
         du = np.empty(S)
         for s in range(S):
             st = ctrls[s].step(

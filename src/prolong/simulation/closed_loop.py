@@ -403,6 +403,22 @@ def _initial_state(
     return plant.steady_state(reference(np.zeros(1)), v0)
 
 
+def preview(
+    reference: Reference, load: Load, tk: float, Ts: float, p: int, substeps: int, n_v: int
+) -> tuple[FloatArray, FloatArray, FloatArray | None, FloatArray | None]:
+    """The MPC's preview at ``t_k``: reference and load at the knots, and (when the plant is
+    simulated on a fine grid of ``substeps`` per sample) the reference's extremes on each
+    interval, which keep ``u`` inside its box between samples."""
+    tkn = _knots(Ts, p, tk)
+    v_knots = np.asarray(load(tkn), dtype=float).reshape(p + 1, n_v)
+    r_hi = r_lo = None
+    if substeps:
+        fine = reference(tk + (Ts / substeps) * np.arange(p * substeps + 1))
+        seg = np.lib.stride_tricks.sliding_window_view(fine, substeps + 1)[::substeps]
+        r_hi, r_lo = seg.max(axis=1), seg.min(axis=1)
+    return reference(tkn), v_knots, r_hi, r_lo
+
+
 def _control_step(
     guard: GuardedController,
     y: FloatArray | None,
@@ -414,12 +430,7 @@ def _control_step(
     n_v: int,
 ) -> GuardedStep:
     """One guarded MPC step with the reference preview (and its extremes between samples)."""
-    p, Ts = guard.horizon, guard.mpc.model.Ts
-    tkn = _knots(Ts, p, tk)
-    v_knots = np.asarray(load(tkn), dtype=float).reshape(p + 1, n_v)
-    r_hi = r_lo = None
-    if substeps:
-        fine = reference(tk + (Ts / substeps) * np.arange(p * substeps + 1))
-        seg = np.lib.stride_tricks.sliding_window_view(fine, substeps + 1)[::substeps]
-        r_hi, r_lo = seg.max(axis=1), seg.min(axis=1)
-    return guard.step(y, reference(tkn), v_knots, rho=rho, r_interval_max=r_hi, r_interval_min=r_lo)
+    r, v, r_hi, r_lo = preview(
+        reference, load, tk, guard.mpc.model.Ts, guard.horizon, substeps, n_v
+    )
+    return guard.step(y, r, v, rho=rho, r_interval_max=r_hi, r_interval_min=r_lo)
