@@ -46,6 +46,7 @@ __all__ = [
     "ScenarioOutcome",
     "build_phm",
     "build_reference",
+    "predict_rul",
     "run_scenario",
 ]
 
@@ -181,7 +182,7 @@ def _rms(result: ClosedLoopResult, t_from: float) -> float:
     return math.sqrt(result.mean_square(I_M, t_from))
 
 
-def _predict(
+def predict_rul(
     phm: WindingPHM, plant: LinearPlant, result: ClosedLoopResult, t_from: float, torque: float
 ) -> RULPrediction:
     """RUL if the steady part of ``result`` repeats until failure."""
@@ -300,8 +301,8 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         nyquist_bound_hz=nyquist_bound_hz(s["mpc"]["Ts"]),
         rho_final=float(reconf.rho_k[-1]),
     )
-    before = _predict(phm, plant, nominal, t0, torque)
-    after = _predict(phm, plant, reconf, t0, torque)
+    before = predict_rul(phm, plant, nominal, t0, torque)
+    after = predict_rul(phm, plant, reconf, t0, torque)
     prog = PrognosticMetrics(
         t_mission_h=t_mission,
         t_rul_lb_nominal_h=before.t_lb_h,

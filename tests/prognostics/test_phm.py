@@ -19,16 +19,7 @@ PRESET = prognostic_preset("dissertation_table_7_3")
 
 
 def _u_f(i, dt, offset=0.0):
-    n = i.size
-    x = np.zeros((n, 5))
-    x[:, 0] = i
-    return PrognosticInput(
-        dt=dt,
-        r=np.zeros(n),
-        delta_u=np.zeros(n),
-        x_m=x,
-        steady_offset=np.array([offset, 0, 0, 0, 0]),
-    )
+    return PrognosticInput.from_current(i, dt, offset=offset)
 
 
 def test_error_bound_7_12():

@@ -8,9 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from prolong.experiments._common import PLANT, Pair, phm, window
+from prolong.experiments._common import PLANT, Pair, phm
+from prolong.prognostics.calibration import section_7_7_1_current
 from prolong.prognostics.hazard import pui, rli
 from prolong.prognostics.phm import PrognosticInput, RULPrediction
+from prolong.runner import predict_rul
 from prolong.simulation.closed_loop import ClosedLoopResult
 
 
@@ -32,21 +34,27 @@ class RULPair:
         return pui(self.before.estimate, self.after.estimate)
 
 
+def printed_inputs(load: float = 0.0, eta: float = 0.19) -> RULPair:
+    """RUL before/after from the dissertation's own inputs (§7.7.1, Table 7.3).
+
+    î = 7.07 sin(2π 2 t) (7.14) plus the known load current 0.151 A per in*lbf (7.19),
+    the 95% band 0.395 (7.12), and the reconfigured current cut by (1 - η) in i² (7.17).
+    """
+    i, dt = section_7_7_1_current()
+    off = 0.151 * load
+    m = phm()
+
+    def pred(c: np.ndarray) -> RULPrediction:
+        return m.predict(PrognosticInput.from_current(c + off, dt, offset=off))
+
+    return RULPair(pred(i), pred(np.sqrt(1 - eta) * i))
+
+
 def predict(
     result: ClosedLoopResult, t_from: float, torque: float = 0.0, error: float = 0.395
 ) -> RULPrediction:
     """RUL if the steady part of ``result`` repeats (load current known, (7.19))."""
-    w = window(result, t_from)
-    offset = PLANT.steady_state_gains()[1] @ np.array([torque])
-    return phm(error).predict(
-        PrognosticInput(
-            dt=float(result.t[1] - result.t[0]),
-            r=result.r[w],
-            delta_u=result.delta_u[w],
-            x_m=result.x[w],
-            steady_offset=offset,
-        )
-    )
+    return predict_rul(phm(error), PLANT, result, t_from, torque)
 
 
 def rul_pair(p: Pair, torque: float = 0.0, error: float = 0.395) -> RULPair:

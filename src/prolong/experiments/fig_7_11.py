@@ -7,12 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from prolong.experiments._common import pair, phm, sine
-from prolong.experiments._rul import life_table, render_life, rul_pair
+from prolong.experiments._common import pair, sine
+from prolong.experiments._rul import life_table, printed_inputs, render_life, rul_pair
 from prolong.experiments.base import Comparison, ExperimentResult
-from prolong.prognostics.calibration import section_7_7_1_current
 from prolong.prognostics.hazard import pui, rli
-from prolong.prognostics.phm import PrognosticInput
 
 ID, TITLE, SECTION = "Figure 7.11", "Life consumed vs prognostic horizon, sine", "7.7.1"
 
@@ -25,21 +23,9 @@ class Config:
 FULL, QUICK = Config(4.0), Config(2.0)
 
 
-def _printed_inputs():  # type: ignore[no-untyped-def]
-    """§7.7.1 with its own inputs: î = 7.07 sin, (1 - η) i² with η = 0.19."""
-    i, dt = section_7_7_1_current()
-    m = phm()
-
-    def u_f(c: np.ndarray) -> PrognosticInput:
-        x = np.zeros((c.size, 5))
-        x[:, 0] = c
-        return PrognosticInput(dt=dt, r=np.zeros(c.size), delta_u=np.zeros(c.size), x_m=x)
-
-    return m.predict(u_f(i)), m.predict(u_f(np.sqrt(0.81) * i))
-
-
 def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
-    b, a = _printed_inputs()
+    printed = printed_inputs()
+    b, a = printed.before, printed.after
     own = rul_pair(pair(sine(), rho=1e5, duration=config.duration_s, t_from=config.duration_s / 2))
     comps = [
         Comparison("Δt_RUL (printed inputs)", 617.8, a.t_lb_h - b.t_lb_h, "h", "§7.7.1"),

@@ -7,12 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from prolong.experiments._common import phm
+from prolong.experiments import _rul
 from prolong.experiments._loads import sweep
 from prolong.experiments.base import Comparison, ExperimentResult
-from prolong.prognostics.calibration import section_7_7_1_current
-from prolong.prognostics.hazard import rli
-from prolong.prognostics.phm import PrognosticInput
 
 ID, TITLE, SECTION = "Table 7.3", "RUL vs load torque", "7.8"
 
@@ -38,25 +35,8 @@ FULL, QUICK = Config(4.0), Config(2.0)
 
 def printed_inputs(load: float, eta: float = 0.19) -> tuple[float, float, float]:
     """(t_RUL, t*_RUL, RLI) from the dissertation's own current model at ``load``."""
-    i, dt = section_7_7_1_current()
-    off = 0.151 * load
-    m = phm()
-
-    def pred(c: np.ndarray):  # type: ignore[no-untyped-def]
-        x = np.zeros((c.size, 5))
-        x[:, 0] = c + off
-        return m.predict(
-            PrognosticInput(
-                dt=dt,
-                r=np.zeros(c.size),
-                delta_u=np.zeros(c.size),
-                x_m=x,
-                steady_offset=np.array([off, 0, 0, 0, 0]),
-            )
-        )
-
-    b, a = pred(i), pred(np.sqrt(1 - eta) * i)
-    return b.t_lb_h, a.t_lb_h, rli(b.estimate, a.estimate)
+    rp = _rul.printed_inputs(load, eta)
+    return rp.before.t_lb_h, rp.after.t_lb_h, rp.rli
 
 
 def run(config: Config, rng: np.random.Generator) -> ExperimentResult:

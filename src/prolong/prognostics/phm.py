@@ -84,6 +84,21 @@ class PrognosticInput:
     damage: float = 0.0
     steady_offset: FloatArray = field(default_factory=lambda: np.zeros(0))
 
+    @classmethod
+    def from_current(
+        cls, current: FloatArray, dt: float, *, n_x: int = 5, index: int = 0, offset: float = 0.0
+    ) -> PrognosticInput:
+        """A window in which only the fault-driving state (the motor current) is known.
+
+        ``offset`` is the part of it a steady load explains (see ``steady_offset``).
+        """
+        c = np.asarray(current, dtype=float)
+        x = np.zeros((c.size, n_x))
+        x[:, index] = c
+        off = np.zeros(n_x)
+        off[index] = offset
+        return cls(dt=dt, r=np.zeros(c.size), delta_u=np.zeros(c.size), x_m=x, steady_offset=off)
+
     def __post_init__(self) -> None:
         check_positive("PrognosticInput.dt", self.dt)
         n = np.shape(self.r)[0] if np.ndim(self.r) == 1 else -1
