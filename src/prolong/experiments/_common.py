@@ -9,7 +9,7 @@ import numpy as np
 
 from prolong.analysis.efficiency import efficiency
 from prolong.control.constraints import SetpointLimits
-from prolong.control.mpc import SetpointMPC
+from prolong.control.mpc import SetpointMPC, SolverFactory
 from prolong.control.weights import normalized_weights
 from prolong.plants.ema import ema_plant
 from prolong.prognostics.phm import WindingPHM
@@ -34,7 +34,13 @@ def weights() -> tuple[np.ndarray, float]:
     return Q, float(R[0, 0])
 
 
-def mpc(hold: str = "foh", horizon: int = 5, *, current_limit: bool = False) -> SetpointMPC:
+def mpc(
+    hold: str = "foh",
+    horizon: int = 5,
+    *,
+    current_limit: bool = False,
+    solver_factory: SolverFactory | None = None,
+) -> SetpointMPC:
     """The set-point MPC of §7.2.3.2 (p = 5, Ts = 0.02 s, Table 7.1)."""
     Q, R = weights()
     return SetpointMPC(
@@ -44,6 +50,7 @@ def mpc(hold: str = "foh", horizon: int = 5, *, current_limit: bool = False) -> 
         R,
         LIMITS,
         state_limits=CURRENT_LIMIT if current_limit else None,
+        solver_factory=solver_factory,
     )
 
 

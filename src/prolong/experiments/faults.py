@@ -20,19 +20,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from prolong.analysis.efficiency import check_constraints
-from prolong.control.constraints import SetpointLimits
 from prolong.control.guard import GuardConfig, GuardedController
-from prolong.control.mpc import SetpointMPC
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
-from prolong.control.weights import normalized_weights
-from prolong.plants.ema import EMA_PLAUSIBLE_RANGE, ema_plant
+from prolong.experiments._common import DEG, LIMITS, PLANT, mpc
+from prolong.plants.ema import EMA_PLAUSIBLE_RANGE
 from prolong.simulation.closed_loop import run_closed_loop
 from prolong.simulation.references import Aperiodic, Reference, Sine
-from prolong.systems.discretize import discretize
 
 __all__ = ["FaultCampaignConfig", "FaultCampaignResult", "FaultySolver", "run"]
-
-DEG = np.pi / 180
 
 
 class FaultySolver:
@@ -142,13 +137,8 @@ def _reference(rng: np.random.Generator) -> Reference:
 
 def run(config: FaultCampaignConfig, rng: np.random.Generator) -> FaultCampaignResult:
     """Run the campaign; every random choice comes from ``rng``."""
-    plant = ema_plant()
-    limits = SetpointLimits.symmetric(60 * DEG, 5 * DEG, 2.5 * DEG)
-    Q, R = normalized_weights(
-        np.diag([1.0, 0, 0, 0, 0]), [[1.0]], [20, 0, 0, 0, 0], [limits.du_max]
-    )
+    plant, limits = PLANT, LIMITS
     hold = "zoh" if config.mode == "discrete" else "foh"
-    model = discretize(plant, 0.02, hold)
     counts: Counter[str] = Counter()
     worst, bad_runs, steps = 0.0, 0, 0
     for _ in range(config.runs):
@@ -164,17 +154,8 @@ def run(config: FaultCampaignConfig, rng: np.random.Generator) -> FaultCampaignR
         ) -> FaultySolver:
             return FaultySolver(H, A, soft, fail_every=fe, garbage_every=ge)
 
-        mpc = SetpointMPC(
-            model,
-            5,
-            Q,
-            float(R[0, 0]),
-            limits,
-            solver_factory=factory,
-            state_limits=([-20.0] + [-np.inf] * 4, [20.0] + [np.inf] * 4),
-        )
         guard = GuardedController(
-            mpc,
+            mpc(hold, current_limit=True, solver_factory=factory),
             GuardConfig(deadline_s=0.5, measurement_limits=EMA_PLAUSIBLE_RANGE),
             clock=_JumpingClock(int(rng.integers(20, 200))),
         )
