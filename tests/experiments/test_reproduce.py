@@ -1,7 +1,5 @@
 """`prolong reproduce --quick` end to end, and the comparisons that must hold."""
 
-import json
-import math
 import subprocess
 import sys
 
@@ -60,6 +58,5 @@ def test_key_comparisons_against_the_dissertation():
     eta = {c.quantity: c.ours for c in f75.run(f75.QUICK, rng).comparisons}
     assert eta["η_high, matched discrete plant (ZOH)"] == pytest.approx(0.19, abs=0.01)
     assert eta["η_high, continuous plant, ZOH as printed"] < 0
-    assert not math.isnan(
-        json.loads(json.dumps(eta))["η_high, continuous plant, FOH (prolong's design)"]
-    )
+    # §7.2.3.2's target on the continuous plant, reached only by the FOH design
+    assert eta["η_high, continuous plant, FOH (prolong's design)"] >= 0.15
