@@ -50,8 +50,10 @@ def _record(p: int, steps: int) -> tuple[Any, list[_Recorded], np.ndarray]:
         t0 = time.perf_counter_ns()
         st = m.step(x, r, du_prev=du, rho=1e3)
         times[k] = time.perf_counter_ns() - t0
-        b = m._buf
-        qps.append(_Recorded(b.f.copy(), b.lower.copy(), b.upper.copy(), x.copy(), r.copy(), du))
+        qp = m.problem(x, r, du_prev=du, rho=1e3)
+        lower = np.concatenate([qp.lb, qp.A_lb])
+        upper = np.concatenate([qp.ub, qp.A_ub])
+        qps.append(_Recorded(qp.f, lower, upper, x.copy(), r.copy(), du))
         x = model.Ad @ x + model.Br0[:, 0] * (r[0] + du) + model.Br1[:, 0] * (r[1] + st.delta_u)
         du = st.delta_u
     return m, qps, times

@@ -137,8 +137,10 @@ def test_infeasible_and_non_finite_inputs_fall_back(plant, weights, limits):
 @pytest.mark.parametrize("hold", ["zoh", "foh"])
 @pytest.mark.parametrize("limited", [False, True])
 def test_fast_step_equals_the_reference_step(plant, weights, limits, hold, limited):
-    """The hot path (`step`) and the straightforward one (`step_reference`) agree exactly on
-    random, out-of-range and non-finite inputs, with and without state limits."""
+    """The hot path (`step`: compiled, Goldfarb-Idnani) and the straightforward one
+    (`step_reference`: numpy and daqp) agree to the solvers' tolerance on random,
+    out-of-range and non-finite inputs, with and without state limits; and the hot path
+    really is taken for the ordinary steps."""
     kw = {"state_limits": ([-20.0] + [-np.inf] * 4, [20.0] + [np.inf] * 4)} if limited else {}
     fast, ref = (
         _mpc(plant, weights, limits, hold=hold, **kw),
@@ -156,5 +158,11 @@ def test_fast_step_equals_the_reference_step(plant, weights, limits, hold, limit
         a = fast.step(x0, r, du_prev=du_prev, rho=rho, r_interval_max=hi)
         b = ref.step_reference(x0, r, du_prev=du_prev, rho=rho, r_interval_max=hi)
         assert a.status is b.status, (k, a.status, b.status)
-        assert a.delta_u == b.delta_u or (np.isnan(a.delta_u) and np.isnan(b.delta_u)), k
-        np.testing.assert_array_equal(a.plan, b.plan)
+        np.testing.assert_allclose(a.delta_u, b.delta_u, rtol=0, atol=1e-9, err_msg=str(k))
+        np.testing.assert_allclose(a.plan, b.plan, rtol=0, atol=1e-8, err_msg=str(k))
+    calls = []
+    fast.step_reference = lambda *a, **kw: calls.append(1)  # type: ignore[method-assign]
+    for _ in range(50):
+        x0, r, du_prev = _random_case(plant, rng, 5)
+        fast.step(x0, r, du_prev=du_prev, rho=1e3)
+    assert len(calls) <= 5  # an infeasible draw or a relaxed current limit may go the long way

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray, check_positive
+from prolong.control import _kernel
 from prolong.control.constraints import SetpointLimits, rate_matrix, stack_constraints
 from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
@@ -40,6 +41,15 @@ from prolong.errors import ConfigError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant, Hold
 
 __all__ = ["MPCStep", "QPProblem", "QPSolver", "SetpointMPC", "StateCost", "StepStatus"]
+
+_EMPTY = np.zeros(0)
+# Up to this horizon the compiled dual method (cold-started every step) solves the QP;
+# beyond, daqp (warm-started from the last active set) is faster (``prolong bench``).
+_KERNEL_SOLVE_MAX_HORIZON = 16
+
+
+def _f64(a: ArrayLike) -> FloatArray:
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 class QPSolver(Protocol):
@@ -100,44 +110,6 @@ class QPProblem:
     def stacked(self) -> tuple[FloatArray, FloatArray]:
         """One-sided ``M z <= c`` (C.14)-(C.15), rows with infinite bounds dropped."""
         return stack_constraints(self.lb, self.ub, self.A, self.A_lb, self.A_ub)
-
-
-@dataclass(frozen=True, eq=False)
-class _Buffers:
-    """Work arrays of the hot path, allocated once."""
-
-    theta: FloatArray
-    v_slice: slice
-    f: FloatArray
-    lower: FloatArray  # [box (p), rate (p), state rows]
-    upper: FloatArray
-    hi_int: FloatArray
-    lo_int: FloatArray
-    hi: FloatArray
-    lo: FloatArray
-    rate: FloatArray
-    n_state: int
-
-    @classmethod
-    def allocate(cls, pred: Prediction, n_state: int, limits: SetpointLimits) -> _Buffers:
-        p, n = pred.horizon, pred.n_x
-        lower = np.zeros(2 * p + n_state)
-        upper = np.zeros(2 * p + n_state)
-        lower[p + 1 : 2 * p] = limits.delta_min
-        upper[p + 1 : 2 * p] = limits.delta_max
-        return cls(
-            theta=np.zeros(pred.n_theta),
-            v_slice=slice(n + p + 1, pred.n_theta - 1),
-            f=np.zeros(p),
-            lower=lower,
-            upper=upper,
-            hi_int=np.zeros(p),
-            lo_int=np.zeros(p),
-            hi=np.zeros(p),
-            lo=np.zeros(p),
-            rate=rate_matrix(p),
-            n_state=n_state,
-        )
 
 
 @dataclass(frozen=True)
@@ -226,10 +198,8 @@ class SetpointMPC:
         soft = np.concatenate([np.zeros(p, dtype=bool), np.ones(G.shape[0], dtype=bool)])
         factory = solver_factory or DaqpSolver
         self._solver = factory(self.hessian(0.0), self._A, soft)
-        self._solve_packed = getattr(self._solver, "solve_packed", None)
-        self._F2 = np.ascontiguousarray(2.0 * self.F)
         self._garbage_tol = max(1e-5, 1e-4 * limits.du_max)
-        self._buf = _Buffers.allocate(self.pred, G.shape[0], limits)
+        self._kernel = None if solver_factory is not None else self._pack_kernel()
 
     # ---------------------------------------------------------------- setup
     @property
@@ -286,6 +256,33 @@ class SetpointMPC:
         blocks = E.shape[0] // n
         rows = (np.arange(blocks)[:, None] * n + idx[None, :]).ravel()
         return E[rows], D[rows], np.tile(lo[idx], blocks), np.tile(hi[idx], blocks)
+
+    def _pack_kernel(self) -> _kernel.KernelData:
+        lim = self.limits
+        return _kernel.pack(
+            horizon=self.horizon,
+            n_x=self.pred.n_x,
+            n_theta=self.pred.n_theta,
+            n_v_knots=self.pred.n_v * (self.horizon + 1),
+            foh=self.hold is Hold.FOH,
+            limits=(
+                lim.u_min,
+                lim.u_max,
+                lim.du_min,
+                lim.du_max,
+                lim.delta_min,
+                lim.delta_max,
+                self._garbage_tol,
+            ),
+            Hq=self.Hq,
+            R=self.R,
+            F2=2.0 * self.F,
+            E_x=self._E_x,
+            x_lo=self._x_lo,
+            x_hi=self._x_hi,
+            A=self._A,
+            solve=self.horizon <= _KERNEL_SOLVE_MAX_HORIZON,
+        )
 
     # ----------------------------------------------------------------- step
     def _reference_extremes(
@@ -390,123 +387,70 @@ class SetpointMPC:
 
         Notes
         -----
-        The hot path: the parameter vector, bounds and linear term are written into
-        buffers allocated at set-up, so a step costs one matrix-vector product, a few
-        vector operations and the daqp update/solve. Anything unusual (wrong shapes,
-        non-finite values) goes through :meth:`step_reference`, which gives the same result.
+        The hot path is one compiled call (:mod:`prolong.control._kernel`): it forms θ,
+        the bounds and the linear term in preallocated arrays and solves the QP with the
+        Goldfarb-Idnani dual active-set method. Anything unusual (wrong shapes,
+        non-finite values, an infeasible problem where the soft state rows must give way,
+        a solver factory of the caller's) goes through :meth:`step_reference` (daqp),
+        which is the reference: tests compare the two.
         """
 
-        def slow() -> MPCStep:
-            return self.step_reference(
-                x0,
-                r_knots,
-                v_knots,
-                du_prev=du_prev,
-                rho=rho,
-                r_interval_max=r_interval_max,
-                r_interval_min=r_interval_min,
-            )
-
-        b = self._buf
-        x = np.asarray(x0, dtype=float)
-        r = np.asarray(r_knots, dtype=float)
-        du_prev = float(du_prev)
-        rho = float(rho)
-        p, n = self.pred.horizon, self.pred.n_x
-        if x.shape != (n,) or r.shape != (p + 1,) or not rho >= 0.0:
-            return slow()
-        th = b.theta
-        th[:n] = x
-        th[n : n + p + 1] = r
-        if v_knots is None:
-            th[b.v_slice] = 0.0
-        else:
-            v = np.asarray(v_knots, dtype=float)
-            if v.size != b.v_slice.stop - b.v_slice.start:
-                return slow()
-            th[b.v_slice] = v.reshape(-1)
-        th[-1] = du_prev
-        # finite and far from overflow (a sum could overflow and warn; the max cannot)
-        if not (float(np.abs(th).max()) < 1e100 and rho < 1e100):
-            return slow()
-        hi, lo = self._extremes_fast(r, r_interval_max, r_interval_min)
-        if hi is None or lo is None:
-            return slow()
-        lim = self.limits
-        lb, ub = b.lower[:p], b.upper[:p]
-        np.maximum(np.subtract(lim.u_min, lo, out=lb), lim.du_min, out=lb)
-        np.minimum(np.subtract(lim.u_max, hi, out=ub), lim.du_max, out=ub)
-        b.lower[p] = du_prev + lim.delta_min
-        b.upper[p] = du_prev + lim.delta_max
-        if b.n_state:
-            free = self._E_x @ th
-            np.subtract(self._x_lo, free, out=b.lower[2 * p :])
-            np.subtract(self._x_hi, free, out=b.upper[2 * p :])
-        if rho != self._rho:
-            H = self.hessian(rho)
-            if not np.all(np.isfinite(H)):
-                return slow()
-            self._solver.set_hessian(H)
-            self._rho = rho
-        np.dot(self._F2, th, out=b.f)
-        np.multiply(b.f, rho, out=b.f)
-        packed = self._solve_packed
-        sol = (
-            packed(b.f, b.lower, b.upper)
-            if packed is not None
-            else self._solver.solve(b.f, lb, ub, b.lower[p:], b.upper[p:])
+        k = self._kernel
+        if k is not None:
+            try:
+                code, du, iters = _kernel.mpc_step(
+                    _f64(x0),
+                    _f64(r_knots),
+                    _EMPTY if v_knots is None else _f64(v_knots).reshape(-1),
+                    _EMPTY if r_interval_max is None else _f64(r_interval_max),
+                    _EMPTY if r_interval_min is None else _f64(r_interval_min),
+                    float(du_prev),
+                    float(rho),
+                    k.C,
+                    k.L,
+                    k.W,
+                    k.IW,
+                    k.solve,
+                )
+            except (TypeError, ValueError):  # not numbers: the reference path says why
+                code = _kernel.UNUSUAL
+            if code == _kernel.PREPARED:
+                code, du, iters = self._solve_prepared(k, float(du_prev), float(rho))
+            if code == 0:
+                status = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
+                return MPCStep(du, k.plan.copy(), status, iters)
+        return self.step_reference(
+            x0,
+            r_knots,
+            v_knots,
+            du_prev=du_prev,
+            rho=rho,
+            r_interval_max=r_interval_max,
+            r_interval_min=r_interval_min,
         )
-        if sol.status not in (QPStatus.OPTIMAL, QPStatus.SOFT_OPTIMAL):
-            status = (
-                StepStatus.FALLBACK_INFEASIBLE
-                if sol.status is QPStatus.INFEASIBLE
-                else StepStatus.FALLBACK_SOLVER
-            )
-            return self._fallback(du_prev, hi, lo, status)
-        z = sol.z
-        if self._garbage(z, float(lb[0]), float(ub[0]), du_prev):
-            return self._fallback(du_prev, hi, lo, StepStatus.FALLBACK_SOLVER)
-        du = lim.project(float(z[0]), du_prev, float(hi[0]), float(lo[0]))
-        ok = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
-        if sol.status is QPStatus.SOFT_OPTIMAL:
-            ok = StepStatus.STATE_LIMIT_RELAXED
-        return MPCStep(du, z, ok, sol.iterations)
 
-    def _extremes_fast(
-        self, r: FloatArray, r_hi: ArrayLike | None, r_lo: ArrayLike | None
-    ) -> tuple[FloatArray | None, FloatArray | None]:
-        """:meth:`_reference_extremes` into buffers; (None, None) when inputs are unusual."""
-        b, p = self._buf, self.horizon
-        if r_hi is None and r_lo is None:
-            if self.hold is Hold.ZOH:
-                return r[:p], r[:p]
-            # decision j ramps over intervals j and j+1: the extremes of r[j..j+2]
-            hi, lo = b.hi, b.lo
-            np.maximum(r[:-2], r[1:-1], out=hi[:-1])
-            np.maximum(hi[:-1], r[2:], out=hi[:-1])
-            np.minimum(r[:-2], r[1:-1], out=lo[:-1])
-            np.minimum(lo[:-1], r[2:], out=lo[:-1])
-            r_a, r_b = float(r[-2]), float(r[-1])
-            hi[-1], lo[-1] = max(r_a, r_b), min(r_a, r_b)
-            return hi, lo
-        else:
-            hi_in = None if r_hi is None else np.asarray(r_hi, dtype=float)
-            lo_in = None if r_lo is None else np.asarray(r_lo, dtype=float)
-            for a in (hi_in, lo_in):
-                if a is not None and (a.shape != (p,) or not float(np.abs(a).max()) < 1e150):
-                    return None, None
-            if self.hold is Hold.ZOH:
-                return (r[:p] if hi_in is None else hi_in), (r[:p] if lo_in is None else lo_in)
-            hi_int = np.maximum(r[:-1], r[1:]) if hi_in is None else hi_in
-            lo_int = np.minimum(r[:-1], r[1:]) if lo_in is None else lo_in
-        hi, lo = b.hi, b.lo
-        hi[:-1] = hi_int[1:]
-        hi[-1] = r[-1]
-        lo[:-1] = lo_int[1:]
-        lo[-1] = r[-1]
-        np.maximum(hi_int, hi, out=hi)
-        np.minimum(lo_int, lo, out=lo)
-        return hi, lo
+    def _solve_prepared(
+        self, k: _kernel.KernelData, du_prev: float, rho: float
+    ) -> tuple[int, float, int]:
+        """daqp on the QP the kernel formed; ``(code, Δu, iterations)`` as the kernel's."""
+        if rho != self._rho:
+            self._solver.set_hessian(self.hessian(rho))
+            self._rho = rho
+        sol = self._solver.solve(
+            k.f,
+            k.lower[: self.horizon],
+            k.upper[: self.horizon],
+            k.lower[self.horizon :],
+            k.upper[self.horizon :],
+        )
+        if sol.status is not QPStatus.OPTIMAL:
+            return _kernel.UNUSUAL, 0.0, 0  # the reference path redoes it and says why
+        lb0, ub0 = float(k.lower[0]), float(k.upper[0])
+        if self._garbage(sol.z, lb0, ub0, du_prev):
+            return _kernel.UNUSUAL, 0.0, 0
+        k.plan[:] = sol.z
+        du = self.limits.project(float(sol.z[0]), du_prev, float(k.r_hi[0]), float(k.r_lo[0]))
+        return 0, du, sol.iterations
 
     def step_reference(
         self,

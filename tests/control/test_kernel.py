@@ -1,0 +1,111 @@
+"""The compiled MPC step and its Goldfarb-Idnani QP solver against independent solvers."""
+
+import numpy as np
+import pytest
+import quadprog
+
+from prolong.control import _kernel
+from prolong.control.mpc import StepStatus
+from prolong.experiments._common import PLANT, TS, mpc, sine
+
+
+def _random_qp(rng, feasible):
+    n = int(rng.integers(1, 12))
+    m = int(rng.integers(0, 40))
+    X = rng.standard_normal((n, n))
+    H = X @ X.T + 0.1 * np.eye(n)
+    f = 3.0 * rng.standard_normal(n)
+    A = rng.standard_normal((m, n))
+    if m > 2:
+        A[1] = A[0]  # parallel rows: degenerate active sets
+        A[2] = 0.0  # an empty row
+    if feasible:  # z0 is strictly inside (the empty row's bounds straddle 0)
+        z0 = rng.standard_normal(n)
+        lo = A @ z0 - rng.uniform(0.01, 1.0, m)
+        hi = A @ z0 + rng.uniform(0.01, 1.0, m)
+        if m > 2:
+            lo[2], hi[2] = -1.0, 1.0
+    else:
+        lo = rng.standard_normal(m) - 1.0
+        hi = lo + rng.uniform(0.0, 3.0, m)
+    lo[rng.random(m) < 0.2] = -np.inf
+    return H, f, A, lo, hi
+
+
+def _gi(H, f, A, lo, hi):
+    n, m = f.size, lo.size
+    norms = np.linalg.norm(A, axis=1)
+    norms[norms == 0.0] = 1.0
+    J0 = np.zeros((n, n))
+    assert _kernel.factor_inverse(H, J0)
+    z = np.zeros(n)
+    W = np.zeros(2 * n * n + 4 * n + 1 + m)
+    IW = np.zeros(n + m, dtype=np.int64)
+    M = np.ascontiguousarray(A / norms[:, None])
+    code, _ = _kernel.gi_solve(J0, f, M, lo / norms, hi / norms, z, W, IW, 1000)
+    return code, z
+
+
+def _quadprog(H, f, A, lo, hi):
+    fin = np.isfinite(lo)
+    C = np.vstack([A[fin], -A]).T
+    b = np.concatenate([lo[fin], -hi])
+    if C.shape[1] == 0:  # quadprog needs a constraint: one that always holds
+        C, b = np.zeros((f.size, 1)), np.array([-1.0])
+    try:
+        return quadprog.solve_qp(H, -f, C, b)[0]
+    except ValueError:  # "constraints are inconsistent, no solution"
+        return None
+
+
+def test_factor_inverse_whitens_the_hessian_and_rejects_indefinite():
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((6, 6))
+    H = X @ X.T + 0.5 * np.eye(6)
+    J = np.zeros((6, 6))
+    assert _kernel.factor_inverse(H, J)
+    np.testing.assert_allclose(J.T @ H @ J, np.eye(6), atol=1e-12)
+    np.testing.assert_allclose(J @ J.T, np.linalg.inv(H), rtol=1e-10, atol=1e-12)
+    assert not _kernel.factor_inverse(H - 10.0 * np.eye(6), J)
+
+
+@pytest.mark.parametrize("feasible", [True, False])
+def test_goldfarb_idnani_agrees_with_quadprog(feasible):
+    """Optimum to 1e-10 and the same verdict on infeasibility, over random dense QPs with
+    infinite bounds, parallel and empty rows (quadprog: Goldfarb-Idnani in Fortran)."""
+    rng = np.random.default_rng(1 if feasible else 2)
+    solved = 0
+    for _ in range(400):
+        H, f, A, lo, hi = _random_qp(rng, feasible)
+        code, z = _gi(H, f, A, lo, hi)
+        zq = _quadprog(H, f, A, lo, hi)
+        if zq is None:
+            assert code == _kernel.GI_INFEASIBLE
+            continue
+        assert code == _kernel.GI_OPTIMAL
+        solved += 1
+        np.testing.assert_allclose(z, zq, rtol=0, atol=1e-10 * (1 + np.abs(zq).max()))
+        Az = A @ z
+        assert np.all(Az >= lo - 1e-9) and np.all(Az <= hi + 1e-9)
+    assert solved >= (400 if feasible else 50)
+
+
+@pytest.mark.parametrize("horizon", [5, 20])
+def test_kernel_and_daqp_paths_equal_the_reference_in_closed_loop(horizon):
+    """Over 2 s of the 2 Hz, 60 deg duty with the current limit: the compiled step
+    (p = 5, solved in the kernel; p = 20, formed in the kernel, solved by daqp) gives the
+    reference path's move at every sample."""
+    fast = mpc("foh", horizon, current_limit=True)
+    ref = mpc("foh", horizon, current_limit=True)
+    assert fast._kernel is not None and fast._kernel.solve == (horizon <= 16)
+    model, reference = fast.model, sine()
+    x, du = PLANT.steady_state([0.0]), 0.0
+    for k in range(100):
+        r = reference(k * TS + TS * np.arange(horizon + 1))
+        a = fast.step(x, r, du_prev=du, rho=1e3)
+        b = ref.step_reference(x, r, du_prev=du, rho=1e3)
+        assert a.status is b.status is StepStatus.OK
+        np.testing.assert_allclose(a.delta_u, b.delta_u, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.plan, b.plan, rtol=0, atol=1e-8)
+        x = model.Ad @ x + model.Br0[:, 0] * (r[0] + du) + model.Br1[:, 0] * (r[1] + a.delta_u)
+        du = a.delta_u
