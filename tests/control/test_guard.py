@@ -129,3 +129,60 @@ def test_reference_beyond_the_limits_is_saturated_and_reported(plant, weights, l
     nan_ref = guard.step(x, np.full(6, np.nan), rho=1e3)
     assert nan_ref.status is StepStatus.FALLBACK_INPUT
     assert nan_ref.u_command == pytest.approx(limits.u_max + nan_ref.delta_u)  # last valid r
+
+
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_compiled_guard_step_equals_the_guards_own_path(plant, weights, limits, hold):
+    """The one-call ordinary step and the guard's Python path give identical steps and
+    leave identical state, over sequences mixing good samples with missing, frozen,
+    implausible and non-finite ones, references beyond the limits and a varying ρ."""
+    cfg = {"measurement_limits": (np.full(5, -500.0), np.full(5, 500.0)), "max_frozen": 2}
+    fast, slow = (
+        _guard(plant, weights, limits, hold, **cfg),
+        _guard(plant, weights, limits, hold, **cfg),
+    )
+    slow._G = None  # the guard's own path only
+    compiled = fast._step_compiled
+    taken = []
+
+    def counting(*args):
+        out = compiled(*args)
+        taken.append(out is not None)
+        return out
+
+    fast._step_compiled = counting
+    rng = np.random.default_rng(5)
+    m = fast.mpc.model
+    x = plant.steady_state([0.0])
+    du = du_prev = 0.0
+    for k in range(400):
+        r = (60 * DEG) * np.sin(2 * np.pi * 2.0 * 0.02 * (k + np.arange(6)))
+        u0, u1 = (r[0] + du, r[0] + du) if hold == "zoh" else (r[0] + du_prev, r[1] + du)
+        x = m.Ad @ x + m.Br0[:, 0] * u0 + m.Br1[:, 0] * u1 + 1e-3 * rng.standard_normal(5)
+        y = x.copy()
+        kind = k % 13
+        if kind == 1:
+            y = None
+        elif kind == 2:
+            y[1] = np.nan
+        elif kind == 3:
+            y[0] = 800.0  # implausible
+        if kind == 4:
+            r = r + 0.5  # beyond the 60 deg limit
+        elif kind == 5:
+            r[2] = np.inf
+        hi = None if k % 2 else r[1:] + 0.01
+        rho = [1e3, 1e3, 0.0, 50.0][k % 4]
+        reps = 4 if kind == 6 else 1  # the same sample again: a frozen sensor
+        for _ in range(reps):
+            a = fast.step(y, r, None, rho=rho, r_interval_max=hi)
+            b = slow.step(y, r, None, rho=rho, r_interval_max=hi)
+            assert (a.status, a.clipped) == (b.status, b.clipped), k
+            assert a.delta_u == b.delta_u and a.u_command == b.u_command, k
+            assert fast._missing == slow._missing and fast._frozen == slow._frozen, k
+            pa, pb = fast.predicted_state, slow.predicted_state
+            assert (pa is None) == (pb is None), k
+            if pa is not None:
+                np.testing.assert_array_equal(pa, pb)
+        du_prev, du = du, a.delta_u
+    assert 0.5 * len(taken) < sum(taken) < len(taken)  # both paths were exercised

@@ -491,3 +491,72 @@ def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: igno
     # SetpointLimits.project: rate limit first, then the box (never empty here)
     val = min(max(z0, du_prev + dmin), du_prev + dmax)
     return 0, min(max(val, lb0), ub0), it
+
+
+def guard_work(n_x: int, horizon: int, limits: tuple[FloatArray, FloatArray] | None) -> FloatArray:
+    """Work array of :func:`guard_step`: measurement limits, saturated previews, Δu of the MPC."""
+    G = np.zeros(1 + 2 * n_x + 3 * horizon + 1 + 1)
+    if limits is not None:
+        G[0] = 1.0
+        G[1 : 1 + n_x] = np.broadcast_to(np.asarray(limits[0], dtype=float), (n_x,))
+        G[1 + n_x : 1 + 2 * n_x] = np.broadcast_to(np.asarray(limits[1], dtype=float), (n_x,))
+    return G
+
+
+@numba.njit(cache=True)
+def _saturate(a, out, lo, hi):  # type: ignore[no-untyped-def]
+    """``out = clip(a, lo, hi)``; False if ``a`` has a non-finite entry."""
+    for i in range(a.size):
+        if not math.isfinite(a[i]):
+            return False
+        out[i] = min(max(a[i], lo), hi)
+    return True
+
+
+@numba.njit(cache=True)
+def guard_step(y, y_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G):  # type: ignore[no-untyped-def]
+    """The ordinary step of :class:`~prolong.control.guard.GuardedController` in one call.
+
+    Handles only a plausible measurement that differs from the last one (``y_last``, may
+    be empty), a finite reference and an MPC step the kernel solves; returns
+    ``(code, Δu, u, clipped, iterations)`` with the envelope applied. Any other code:
+    the guard's own path decides (nothing here changes the guard's state).
+    """
+    p = L[_P]
+    n = L[_NX]
+    if y.size != n or r.size != p + 1:
+        return UNUSUAL, 0.0, 0.0, False, 0
+    has_lim = G[0] == 1.0
+    same = y_last.size == n
+    for i in range(n):
+        if not math.isfinite(y[i]):
+            return UNUSUAL, 0.0, 0.0, False, 0
+        if has_lim and (y[i] < G[1 + i] or y[i] > G[1 + n + i]):
+            return UNUSUAL, 0.0, 0.0, False, 0
+        if same and y[i] != y_last[i]:
+            same = False
+    if same:  # counting toward a frozen sensor is the guard's business
+        return UNUSUAL, 0.0, 0.0, False, 0
+    lim = C[L[_LIM] : L[_LIM] + 7]
+    u_min, u_max, du_min, du_max, dmin, dmax = lim[0], lim[1], lim[2], lim[3], lim[4], lim[5]
+    o = 1 + 2 * n
+    rs = G[o : o + p + 1]
+    rhs = G[o + p + 1 : o + p + 1 + (p if rhi.size else 0)]
+    rls = G[o + 2 * p + 1 : o + 2 * p + 1 + (p if rlo.size else 0)]
+    if rhi.size not in (0, p) or rlo.size not in (0, p):
+        return UNUSUAL, 0.0, 0.0, False, 0
+    if not (_saturate(r, rs, u_min, u_max) and _saturate(rhi, rhs, u_min, u_max)):
+        return UNUSUAL, 0.0, 0.0, False, 0
+    if not _saturate(rlo, rls, u_min, u_max):
+        return UNUSUAL, 0.0, 0.0, False, 0
+    code, target, it = mpc_step(y, rs, v, rhs, rls, du_prev, rho, C, L, W, IW, True)
+    if code != 0:
+        return code, 0.0, 0.0, False, it
+    G[o + 3 * p + 1] = target
+    # GuardedController._envelope
+    val = min(max(target, du_prev + dmin), du_prev + dmax)
+    val = min(max(val, du_min), du_max)
+    du = min(max(val, du_prev + dmin), du_prev + dmax)
+    u = min(max(rs[0] + du, u_min), u_max)
+    clipped = not (u_min <= r[0] <= u_max) or rs[0] + du != u
+    return 0, du, u, clipped, it

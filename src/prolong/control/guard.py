@@ -30,7 +30,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray
-from prolong.control.mpc import MPCStep, SetpointMPC, StepStatus
+from prolong.control import _kernel
+from prolong.control.mpc import _EMPTY, MPCStep, SetpointMPC, StepStatus, _f64
 from prolong.errors import ConfigError
 from prolong.systems.discretize import Hold
 
@@ -162,7 +163,16 @@ class GuardedController:
         r_interval_max: ArrayLike | None = None,
         r_interval_min: ArrayLike | None = None,
     ) -> GuardedStep:
-        """One sample: measurement ``y`` (or None when missing) and the previews."""
+        """One sample: measurement ``y`` (or None when missing) and the previews.
+
+        The ordinary step (a plausible new measurement, a finite reference, a problem the
+        compiled MPC solves) is one compiled call (:func:`prolong.control._kernel.guard_step`);
+        everything else takes the path below, which is the reference (tests compare them).
+        """
+        if self._G is not None and y is not None:
+            fast = self._step_compiled(y, r_knots, v_knots, rho, r_interval_max, r_interval_min)
+            if fast is not None:
+                return fast
         lim = self.mpc.limits
         r_in = np.asarray(r_knots, dtype=float).reshape(-1)
         r = _within(r_in, lim.u_min, lim.u_max)
@@ -206,6 +216,56 @@ class GuardedController:
             self.du_prev,
         )
         self.du_prev = du
+        return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw)
+
+    def _step_compiled(
+        self,
+        y: ArrayLike,
+        r_knots: ArrayLike,
+        v_knots: ArrayLike | None,
+        rho: float,
+        r_hi: ArrayLike | None,
+        r_lo: ArrayLike | None,
+    ) -> GuardedStep | None:
+        """:func:`_kernel.guard_step`; None when the step needs the guard's own path."""
+        k, G = self.mpc._kernel, self._G
+        assert k is not None and G is not None
+        try:
+            ya = np.array(y, dtype=np.float64).reshape(-1)  # a copy: kept as the last sample
+            v = _EMPTY if v_knots is None else _f64(v_knots).reshape(-1)
+            t0 = self.clock()
+            code, du, u, clipped, iters = _kernel.guard_step(
+                ya,
+                _EMPTY if self._y_last is None else self._y_last,
+                _f64(r_knots).reshape(-1),
+                v,
+                _EMPTY if r_hi is None else _f64(r_hi),
+                _EMPTY if r_lo is None else _f64(r_lo),
+                self.du_prev,
+                float(rho),
+                k.C,
+                k.L,
+                k.W,
+                k.IW,
+                G,
+            )
+        except (TypeError, ValueError):
+            return None
+        deadline = self.config.deadline_s
+        if code != 0 or (deadline is not None and self.clock() - t0 > deadline):
+            return None
+        self._missing = 0
+        self._frozen = 0
+        self._y_last = ya
+        p = self.mpc.horizon
+        o = G.size - 3 * p - 2
+        r_sat = G[o : o + p + 1].copy()
+        self._r_last = float(r_sat[0])
+        self._x_pred = None
+        self._pending = (ya, r_sat, None if v_knots is None else v.copy(), du, self.du_prev)
+        self.du_prev = du
+        status = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
+        raw = MPCStep(float(G[-1]), k.plan.copy(), status, iters)
         return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw)
 
     def _envelope(self, target: float) -> float:
@@ -259,6 +319,12 @@ class GuardedController:
         # x[k+1] = Ad x + [Br0 Br1 Bv0 Bv1] [u_k, u_k+1, v_k, v_k+1]
         self._B_all = np.ascontiguousarray(np.hstack([m.Br0, m.Br1, m.Bv0, m.Bv1]))
         self._w = np.zeros(2 + 2 * m.plant.n_v)
+        k = self.mpc._kernel
+        self._G = (
+            _kernel.guard_work(m.plant.n_x, self.mpc.horizon, self.config.measurement_limits)
+            if k is not None and k.solve
+            else None
+        )
 
 
 def _within(a: ArrayLike, lo: float, hi: float) -> FloatArray:
