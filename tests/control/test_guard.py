@@ -186,3 +186,21 @@ def test_compiled_guard_step_equals_the_guards_own_path(plant, weights, limits, 
                 np.testing.assert_array_equal(pa, pb)
         du_prev, du = du, a.delta_u
     assert 0.5 * len(taken) < sum(taken) < len(taken)  # both paths were exercised
+
+
+def test_fresh_copies_are_independent_and_equal_a_new_controller(plant, weights, limits):
+    """A fresh copy steps exactly like a controller built from scratch, and stepping it
+    leaves the original untouched (the batch simulation gives every plant one)."""
+    built = _guard(plant, weights, limits)
+    original = _guard(plant, weights, limits)
+    original.step(plant.steady_state([0.1]), np.full(6, 0.1), rho=1e3)
+    copy = original.fresh()
+    assert copy.du_prev == 0.0 and copy.mpc._kernel.W is not original.mpc._kernel.W
+    before = original.mpc._kernel.W.copy()
+    x = plant.steady_state([0.0])
+    for k in range(30):
+        r = 0.8 * np.sin(0.25 * (k + np.arange(6)))
+        a, b = copy.step(x, r, rho=1e3), built.step(x, r, rho=1e3)
+        assert (a.delta_u, a.status) == (b.delta_u, b.status)
+        x = x + 0.01
+    np.testing.assert_array_equal(original.mpc._kernel.W, before)

@@ -289,6 +289,32 @@ class KernelData:
     r_lo: FloatArray
     solve: bool  # solve in the kernel (else: PREPARED, for daqp)
 
+    @classmethod
+    def over(cls, C: FloatArray, L: np.ndarray, W: FloatArray, solve: bool) -> KernelData:
+        """The data with views into ``W`` (and a new int work array)."""
+        p, m = int(L[_P]), 2 * int(L[_P]) + int(L[_MS])
+
+        def view(k: int, size: int) -> FloatArray:
+            return W[L[k] : L[k] + size]
+
+        return cls(
+            C=C,
+            L=L,
+            W=W,
+            IW=np.zeros(p + m, dtype=np.int64),
+            plan=view(_W_Z, p),
+            f=view(_W_F, p),
+            lower=view(_W_LO, m),
+            upper=view(_W_HI, m),
+            r_hi=view(_W_HE, p),
+            r_lo=view(_W_LE, p),
+            solve=solve,
+        )
+
+    def fresh(self) -> KernelData:
+        """Independent work arrays over the same constants (for another controller)."""
+        return KernelData.over(self.C, self.L, self.W.copy(), self.solve)
+
 
 def pack(
     *,
@@ -340,24 +366,7 @@ def pack(
     L[_W_THETA : _W_RHO + 1] = woff[:11]
     W = np.zeros(int(woff[-1]))
     W[L[_W_RHO]] = np.nan  # no factor yet
-    IW = np.zeros(p + m, dtype=np.int64)
-
-    def view(k: int, size: int) -> FloatArray:
-        return W[L[k] : L[k] + size]
-
-    return KernelData(
-        C=np.concatenate(consts),
-        L=L,
-        W=W,
-        IW=IW,
-        plan=view(_W_Z, p),
-        f=view(_W_F, p),
-        lower=view(_W_LO, m),
-        upper=view(_W_HI, m),
-        r_hi=view(_W_HE, p),
-        r_lo=view(_W_LE, p),
-        solve=solve,
-    )
+    return KernelData.over(np.concatenate(consts), L, W, solve)
 
 
 @numba.njit(cache=True)

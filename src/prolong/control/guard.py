@@ -218,6 +218,10 @@ class GuardedController:
         self.du_prev = du
         return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw)
 
+    def fresh(self) -> GuardedController:
+        """A controller in the initial state with the same MPC set-up and configuration."""
+        return GuardedController(self.mpc.fresh(), self.config, self.clock)
+
     def _step_compiled(
         self,
         y: ArrayLike,

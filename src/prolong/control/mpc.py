@@ -24,6 +24,7 @@ Two state costs: ``samples`` (the sum over predicted samples, (6.6)) and
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -196,10 +197,20 @@ class SetpointMPC:
         self._A = np.ascontiguousarray(np.vstack([rate_matrix(p), G]))
         self._rho = 0.0
         soft = np.concatenate([np.zeros(p, dtype=bool), np.ones(G.shape[0], dtype=bool)])
-        factory = solver_factory or DaqpSolver
-        self._solver = factory(self.hessian(0.0), self._A, soft)
+        self._factory: SolverFactory = solver_factory or DaqpSolver
+        self._soft = soft
+        self._solver = self._factory(self.hessian(0.0), self._A, soft)
         self._garbage_tol = max(1e-5, 1e-4 * limits.du_max)
         self._kernel = None if solver_factory is not None else self._pack_kernel()
+
+    def fresh(self) -> SetpointMPC:
+        """An independent controller with the same set-up: it shares the constant
+        matrices (built once) and has its own solver and work arrays."""
+        new = copy.copy(self)
+        new._solver = self._factory(self.hessian(0.0), self._A, self._soft)
+        new._rho = 0.0
+        new._kernel = None if self._kernel is None else self._kernel.fresh()
+        return new
 
     # ---------------------------------------------------------------- setup
     @property

@@ -64,7 +64,8 @@ def _run_chunk(args: tuple) -> BatchResult:
     Sx = np.stack([L[0] for L in lifted])  # (S, ns n, n)
     G = np.stack([L[1] for L in lifted])  # (S, ns n, (ns+1) 2)
     K = round(duration / Ts)
-    ctrls = [factory() for _ in range(S)]
+    first = factory()
+    ctrls = [first] + [first.fresh() for _ in range(S - 1)]
     p = ctrls[0].horizon
     frac = np.arange(ns + 1) / ns
     x = np.stack(
@@ -135,7 +136,8 @@ def run_batch(
 ) -> BatchResult:
     """Simulate every plant of ``batch`` in closed loop with its own guarded MPC.
 
-    ``controller_factory`` makes one fresh controller (built on the nominal model); with
+    ``controller_factory`` makes one controller (built on the nominal model), called once
+    per worker; every plant gets its own :meth:`~GuardedController.fresh` copy of it. With
     ``workers > 1`` it must be picklable (a module-level function).
     """
     ld = load or _zero_load
