@@ -1,6 +1,6 @@
 """The benchmark harness runs, and the accuracy it claims holds (speed itself is not asserted)."""
 
-from prolong.bench import bench_controller, bench_rul
+from prolong.bench import bench_controller, bench_guarded, bench_rul
 
 
 def test_rul_monte_carlo_matches_brute_force_integration():
@@ -18,3 +18,7 @@ def test_controller_bench_reports_every_key():
         "mpc_step_speedup_vs_slsqp_p5",
     ):
         assert rep[key] > 0
+
+
+def test_guarded_bench_reports_its_key():
+    assert bench_guarded(steps=200)["guarded_step_us_p5"] > 0

@@ -1,7 +1,8 @@
 """Speed measured against peers in the same run (``prolong bench``, ``benchmarks/``).
 
-* controller step latency (the whole ``SetpointMPC.step``) at p = 5, 10, 20, 50, beside
-  the bare daqp update+solve on the same data (the floor), the same QP through cvxpy
+* controller step latency (the whole ``SetpointMPC.step``; and the guarded step as the
+  closed loop calls it) at p = 5, 10, 20, 50, beside the bare daqp update+solve on the
+  same data (the floor), the same QP through cvxpy
   (OSQP, parametrized, warm-started; optional extra ``bench``) and through
   ``scipy.optimize.minimize`` (SLSQP);
 * Monte Carlo RUL to failure for 1000 uncertain actuators, with its error against
@@ -261,10 +262,34 @@ def bench_throughput(duration_s: float = 10.0) -> dict[str, Any]:
     """Simulated seconds per wall second of the guarded MPC on the continuous plant."""
     from prolong.simulation.closed_loop import run_closed_loop
 
+    run_closed_loop(PLANT, sine(), duration=0.1, Ts=TS, controller=mpc("foh"), rho=1e3)  # warm
     t0 = time.perf_counter()
     run_closed_loop(PLANT, sine(), duration=duration_s, Ts=TS, controller=mpc("foh"), rho=1e3)
     wall = time.perf_counter() - t0
     return {"closed_loop_sim_s_per_wall_s": duration_s / wall}
+
+
+def bench_guarded(horizon: int = 5, steps: int = 10_000) -> dict[str, Any]:
+    """Latency [µs] of the whole guarded step (safety envelope around the MPC) in the
+    closed loop's own use: measurement, preview with interval extremes, ρ."""
+    from prolong.simulation.closed_loop import preview
+
+    guard = _guarded_factory()
+    model, ref = guard.mpc.model, sine()
+    x, du = PLANT.steady_state([0.0]), 0.0
+    times = np.empty(steps)
+    for k in range(steps):
+        r, v, r_hi, r_lo = preview(ref, _no_load, k * TS, TS, horizon, 20, 1)
+        t0 = time.perf_counter_ns()
+        st = guard.step(x, r, v, rho=1e3, r_interval_max=r_hi, r_interval_min=r_lo)
+        times[k] = time.perf_counter_ns() - t0
+        x = model.Ad @ x + model.Br0[:, 0] * (r[0] + du) + model.Br1[:, 0] * (r[1] + st.delta_u)
+        du = st.delta_u
+    return {f"guarded_step_us_p{horizon}": float(np.median(times[100:])) / 1e3}
+
+
+def _no_load(t: np.ndarray) -> np.ndarray:
+    return np.zeros_like(t)
 
 
 def _guarded_factory() -> Any:
@@ -275,21 +300,26 @@ def _guarded_factory() -> Any:
 
 def bench_batch(plants: int, duration_s: float, workers: int) -> dict[str, Any]:
     """Uncertain plants in closed loop at once (:func:`prolong.simulation.batch.run_batch`)."""
-    from prolong.plants.ema import sample_parameters
+    from prolong.plants.ema import EMAParameterBatch, sample_parameters
     from prolong.simulation.batch import run_batch
 
     batch = sample_parameters(np.random.default_rng(0), plants)
-    t0 = time.perf_counter()
-    run_batch(
-        batch,
-        sine(),
-        duration=duration_s,
-        Ts=TS,
-        controller_factory=_guarded_factory,
-        rho=1e3,
-        workers=workers,
-    )
-    wall = time.perf_counter() - t0
+
+    def run(b: EMAParameterBatch, duration: float, w: int) -> float:
+        t0 = time.perf_counter()
+        run_batch(
+            b,
+            sine(),
+            duration=duration,
+            Ts=TS,
+            controller_factory=_guarded_factory,
+            rho=1e3,
+            workers=w,
+        )
+        return time.perf_counter() - t0
+
+    run(EMAParameterBatch(names=batch.names, values=batch.values[:2]), 0.1, 1)  # warm up
+    wall = run(batch, duration_s, workers)
     return {
         "batch_plants": plants,
         "batch_duration_s": duration_s,
@@ -306,6 +336,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
     rep = bench_controller(
         horizons, steps=2000 if quick else 10_000, peer_steps=50 if quick else 300
     )
+    rep.update(bench_guarded(steps=2000 if quick else 10_000))
     rep.update(bench_rul(repeats=2 if quick else 5))
     rep.update(bench_progpy(100 if quick else 1000))
     rep.update(bench_throughput(2.0 if quick else 10.0))

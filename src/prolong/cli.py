@@ -419,6 +419,10 @@ def bench(
         )
     con.print(table)
     con.print(
+        f"guarded step (safety envelope + MPC, p = 5, closed-loop use): "
+        f"{rep['guarded_step_us_p5']:.1f} µs"
+    )
+    con.print(
         f"RUL Monte Carlo, {rep['rul_mc_samples']} actuators to failure: "
         f"{1e3 * rep['rul_mc_1000_s']:.1f} ms (error vs brute force "
         f"{100 * rep['rul_mc_error_vs_brute_force']:.3f}%)"

@@ -4,8 +4,8 @@ S perturbed EMAs (drawn by :func:`prolong.plants.ema.sample_parameters`) are dri
 same reference and load, each with its own guarded MPC built on the *nominal* model
 (the unmatched case of §5.3). The continuous plants are propagated together, exactly on
 a fine grid (one batched matrix product per sample interval, shape (S, ...)); the
-controllers run one after the other, which is where the time goes. ``workers > 1``
-splits the batch over processes.
+controllers (fresh copies of one set-up, each one compiled call per ordinary step) run
+one after the other. ``workers > 1`` splits the batch over processes.
 
 The result equals running :func:`prolong.simulation.closed_loop.run_closed_loop` plant by
 plant (a test compares them).
