@@ -45,7 +45,8 @@ __all__ = ["MPCStep", "QPProblem", "QPSolver", "SetpointMPC", "StateCost", "Step
 
 _EMPTY = np.zeros(0)
 # Up to this horizon the compiled dual method (cold-started every step) solves the QP;
-# beyond, daqp (warm-started from the last active set) is faster (``prolong bench``).
+# beyond, daqp is faster: it needs fewer iterations (13 against 31 at p = 50 on the
+# benchmark's duty; ``prolong bench``).
 _KERNEL_SOLVE_MAX_HORIZON = 16
 
 
@@ -447,13 +448,8 @@ class SetpointMPC:
         if rho != self._rho:
             self._solver.set_hessian(self.hessian(rho))
             self._rho = rho
-        sol = self._solver.solve(
-            k.f,
-            k.lower[: self.horizon],
-            k.upper[: self.horizon],
-            k.lower[self.horizon :],
-            k.upper[self.horizon :],
-        )
+        # the kernel's bounds are [box, rate rows, state rows]: daqp's packed order
+        sol = self._solver.solve_packed(k.f, k.lower, k.upper)  # type: ignore[attr-defined]
         if sol.status is not QPStatus.OPTIMAL:
             return _kernel.UNUSUAL, 0.0, 0  # the reference path redoes it and says why
         lb0, ub0 = float(k.lower[0]), float(k.upper[0])
