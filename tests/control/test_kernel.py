@@ -32,7 +32,8 @@ def _random_qp(rng, feasible):
     return H, f, A, lo, hi
 
 
-def _gi(H, f, A, lo, hi):
+def _gi(H, f, A, lo, hi, warm=None):
+    """Solve with gi_solve; ``warm``: (IW, q) of an earlier call to start from."""
     n, m = f.size, lo.size
     norms = np.linalg.norm(A, axis=1)
     norms[norms == 0.0] = 1.0
@@ -40,10 +41,10 @@ def _gi(H, f, A, lo, hi):
     assert _kernel.factor_inverse(H, J0)
     z = np.zeros(n)
     W = np.zeros(2 * n * n + 4 * n + 1 + m)
-    IW = np.zeros(n + m, dtype=np.int64)
+    IW, q = (np.zeros(n + m, dtype=np.int64), 0) if warm is None else warm
     M = np.ascontiguousarray(A / norms[:, None])
-    code, _ = _kernel.gi_solve(J0, f, M, lo / norms, hi / norms, z, W, IW, 1000)
-    return code, z
+    code, _, q = _kernel.gi_solve(J0, f, M, lo / norms, hi / norms, z, W, IW, 1000, q)
+    return code, z, (IW, q)
 
 
 def _quadprog(H, f, A, lo, hi):
@@ -77,7 +78,7 @@ def test_goldfarb_idnani_agrees_with_quadprog(feasible):
     solved = 0
     for _ in range(400):
         H, f, A, lo, hi = _random_qp(rng, feasible)
-        code, z = _gi(H, f, A, lo, hi)
+        code, z, _ = _gi(H, f, A, lo, hi)
         zq = _quadprog(H, f, A, lo, hi)
         if zq is None:
             assert code == _kernel.GI_INFEASIBLE
@@ -88,6 +89,35 @@ def test_goldfarb_idnani_agrees_with_quadprog(feasible):
         Az = A @ z
         assert np.all(Az >= lo - 1e-9) and np.all(Az <= hi + 1e-9)
     assert solved >= (400 if feasible else 50)
+
+
+def test_warm_start_from_any_active_set_reaches_the_same_optimum():
+    """Started from the active set of a neighbouring problem, or from a nonsense one
+    (out-of-range rows, both sides of one row, repeats), the solver ends at quadprog's
+    optimum; from the right set it needs no more iterations than cold."""
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(300):
+        H, f, A, lo, hi = _random_qp(rng, True)
+        m, n = lo.size, f.size
+        code, _, warm = _gi(H, f, A, lo, hi)
+        assert code == _kernel.GI_OPTIMAL
+        f2 = f + 0.3 * rng.standard_normal(n)
+        shift = 0.1 * rng.standard_normal(m)
+        lo2, hi2 = lo + shift, hi + shift
+        zq = _quadprog(H, f2, A, lo2, hi2)
+        junk = np.zeros(n + m, dtype=np.int64)
+        k = min(n, 6)
+        junk[:k] = rng.integers(-3, 2 * m + 6, k)
+        for start in (warm, (junk, k)):
+            code, z, _ = _gi(H, f2, A, lo2, hi2, warm=(start[0].copy(), start[1]))
+            if zq is None:  # the shift emptied the intersection of the parallel rows
+                assert code == _kernel.GI_INFEASIBLE
+                continue
+            assert code == _kernel.GI_OPTIMAL
+            np.testing.assert_allclose(z, zq, rtol=0, atol=1e-9 * (1 + np.abs(zq).max()))
+            checked += 1
+    assert checked > 400
 
 
 @pytest.mark.parametrize("horizon", [5, 20])

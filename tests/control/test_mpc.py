@@ -166,3 +166,23 @@ def test_fast_step_equals_the_reference_step(plant, weights, limits, hold, limit
         x0, r, du_prev = _random_case(plant, rng, 5)
         fast.step(x0, r, du_prev=du_prev, rho=1e3)
     assert len(calls) <= 5  # an infeasible draw or a relaxed current limit may go the long way
+
+
+def test_a_nan_anywhere_falls_back_even_from_a_warm_active_set(plant, weights, limits):
+    """Regression: with the last active set pinning every decision, the warm-started solver
+    never looks at the linear term, so a NaN must be caught before it (not by max())."""
+    mpc = _mpc(plant, weights, limits, hold="zoh")
+    x0 = plant.steady_state([0.5])
+    r = np.full(6, 0.5) + 0.01 * np.arange(6)
+    for _ in range(3):  # drive every move to its limit: a fully active warm set
+        mpc.step(x0 + 40.0, r, du_prev=-2.5 * DEG, rho=1e5)
+    cases = [
+        {"x0": np.where(np.arange(5) == 2, np.nan, x0)},
+        {"r_knots": np.where(np.arange(6) == 3, np.nan, r)},
+        {"v_knots": np.full(6, np.nan)},
+        {"du_prev": np.nan},
+    ]
+    for case in cases:
+        kw = {"x0": x0, "r_knots": r, "du_prev": -2.5 * DEG} | case
+        step = mpc.step(kw.pop("x0"), kw.pop("r_knots"), rho=1e5, **kw)
+        assert step.status is StepStatus.FALLBACK_INPUT, case

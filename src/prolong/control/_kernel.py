@@ -4,7 +4,8 @@
 numpy and daqp: it stacks the parameter vector θ, forms the bounds of (C.9)-(C.13) and
 the state rows, the linear term of (C.8), solves the QP with the dual active-set method
 of Goldfarb and Idnani [1]_ (the method daqp and quadprog also build on), and projects
-the first move onto the limits. It handles the common case only. Whenever anything is
+the first move onto the limits; each solve starts from the last one's active set. It
+handles the common case only. Whenever anything is
 unusual (a shape, a non-finite or huge value, an infeasible problem, which is where the
 soft state rows have to give way, a Hessian that is not positive definite, the
 iteration limit) it returns a non-zero code and the caller takes the reference path, so
@@ -145,13 +146,87 @@ def _add(q, n, d, J, R):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True)
-def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit):  # type: ignore[no-untyped-def]
+def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # type: ignore[no-untyped-def]
+    """Dual-feasible start from the active set of the last solve; returns its size."""
+    q = 0
+    for c in range(q_warm):
+        code = act[c]  # c >= q: reading ahead of what is written
+        i = code // 2
+        if i < 0 or i >= M.shape[0]:
+            continue
+        sgn = 1.0 if code % 2 == 0 else -1.0
+        b = lo[i] if sgn > 0.0 else -hi[i]
+        if isact[i] or not math.isfinite(b) or q >= n:
+            continue
+        dd = 0.0
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += J[k, j] * M[i, k]
+            d[j] = sgn * s
+            dd += d[j] * d[j]
+        zz = 0.0
+        for k in range(q, n):
+            zz += d[k] * d[k]
+        if not zz > 1e-12 * dd:  # dependent on those already taken
+            continue
+        _add(q, n, d, J, R)
+        act[q] = code
+        isact[i] = 1
+        bS[q] = b
+        q += 1
+    while True:
+        # the minimizer on {n_j' z = b_j, j active}: R' y1 = b_S, z = J1 y1 - J2 g2, g = J' f
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += J[k, j] * f[k]
+            d[j] = s
+        for i in range(q):
+            s = bS[i]
+            for k in range(i):
+                s -= R[k, i] * y[k]
+            y[i] = s / R[i, i]
+        for i in range(n):
+            s = 0.0
+            for k in range(q):
+                s += J[i, k] * y[k]
+            for k in range(q, n):
+                s -= J[i, k] * d[k]
+            z[i] = s
+        # multipliers u = R^{-1} (y1 + g1); drop the most negative until none is
+        worst = 0.0
+        drop = -1
+        for i in range(q - 1, -1, -1):
+            s = y[i] + d[i]
+            for k in range(i + 1, q):
+                s -= R[i, k] * u[k]
+            u[i] = s / R[i, i]
+            if u[i] < worst:
+                worst = u[i]
+                drop = i
+        if drop < 0:
+            return q
+        for j in range(drop, q - 1):
+            bS[j] = bS[j + 1]
+        q = _drop(drop, q, n, J, R, u, act, isact)
+
+
+@numba.njit(cache=True)
+def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm):  # type: ignore[no-untyped-def]
     """``min ½ z'Hz + f'z`` s.t. ``lo <= M z <= hi``, by the dual method of Goldfarb-Idnani.
 
     ``J0 = L^{-T}`` for ``H = L L'`` (:func:`factor_inverse`); the rows of M should have
     unit norm (the feasibility tolerance is absolute). ``W`` is float work of at least
-    ``2 n² + 4 n + 1 + m`` entries, ``IW`` int work of ``n + m``. Writes the minimizer into
-    ``z`` and returns ``(code, iterations)``.
+    ``2 n² + 4 n + 1 + m`` entries, ``IW`` int work of ``n + m``; its first ``q_warm``
+    entries may hold a previous active set (as left by the last call) to start from.
+    Writes the minimizer into ``z`` and returns ``(code, iterations, active)``, ``active``
+    being the size of the final active set (the ``q_warm`` for the next call).
+
+    The warm start takes the old active constraints that still have a finite bound and
+    are independent, solves the equality-constrained problem on them and drops those with
+    negative multipliers until all are >= 0: that is a dual-feasible start, so the method
+    then proceeds as from the unconstrained minimum and ends at the same optimum.
     """
     n = f.size
     m = lo.size
@@ -165,6 +240,8 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit):  # type: ignore[no-untyped-def]
     act = IW[:n]
     isact = IW[n : n + m]
     for i in range(n):
+        if not math.isfinite(f[i]):
+            return GI_LIMIT, 0, 0
         for j in range(n):
             J[i, j] = J0[i, j]
     # unconstrained minimum z = -J J' f
@@ -181,6 +258,8 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit):  # type: ignore[no-untyped-def]
     for i in range(m):
         isact[i] = 0
     q = 0
+    if q_warm > 0:
+        q = _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, zd, rd, u, act, isact)
     it = 0
     while True:
         # step 1: the most violated constraint
@@ -202,14 +281,14 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit):  # type: ignore[no-untyped-def]
                 ip = i
                 sp = -1.0
         if ip < 0:
-            return GI_OPTIMAL, it
+            return GI_OPTIMAL, it, q
         bound = lo[ip] if sp > 0.0 else -hi[ip]
         u[q] = 0.0
         while True:
             # step 2: directions in primal (zd) and dual (rd) space
             it += 1
             if it > maxit:
-                return GI_LIMIT, it
+                return GI_LIMIT, it, 0
             dd = 0.0
             for j in range(n):
                 s = 0.0
@@ -247,9 +326,9 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit):  # type: ignore[no-untyped-def]
             full = zz > 1e-14 * dd
             t2 = -slack / zz if full else np.inf
             if t1 == np.inf and t2 == np.inf:
-                return GI_INFEASIBLE, it
+                return GI_INFEASIBLE, it, 0
             if not (dd > 0.0) or not math.isfinite(dd):
-                return GI_LIMIT, it
+                return GI_LIMIT, it, 0
             if not full:  # a step in dual space only, then drop the blocking constraint
                 for j in range(q):
                     u[j] -= t1 * rd[j]
@@ -301,7 +380,7 @@ class KernelData:
             C=C,
             L=L,
             W=W,
-            IW=np.zeros(p + m, dtype=np.int64),
+            IW=np.zeros(p + m + 1, dtype=np.int64),  # active set, row flags, its size
             plan=view(_W_Z, p),
             f=view(_W_F, p),
             lower=view(_W_LO, m),
@@ -395,20 +474,16 @@ def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: igno
     u_min, u_max, du_min, du_max = lim[0], lim[1], lim[2], lim[3]
     dmin, dmax, gtol = lim[4], lim[5], lim[6]
     th = W[L[_W_THETA] : L[_W_THETA] + nth]
-    big = 0.0
     for i in range(n):
         th[i] = x[i]
-        big = max(big, abs(x[i]))
     for j in range(p + 1):
         th[n + j] = r[j]
-        big = max(big, abs(r[j]))
     for j in range(nvk):
         th[n + p + 1 + j] = v[j] if v.size else 0.0
-        big = max(big, abs(th[n + p + 1 + j]))
     th[nth - 1] = du_prev
-    big = max(big, abs(du_prev))
-    if not big < 1e100:  # NaN fails this too
-        return UNUSUAL, 0.0, 0
+    for i in range(nth):
+        if not abs(th[i]) < 1e100:  # NaN fails this too (max() would skip it)
+            return UNUSUAL, 0.0, 0
     # the reference's extremes each decision is added to (see SetpointMPC._reference_extremes)
     he = W[L[_W_HE] : L[_W_HE] + p]
     le = W[L[_W_LE] : L[_W_LE] + p]
@@ -485,7 +560,8 @@ def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: igno
     z = W[L[_W_Z] : L[_W_Z] + p]
     M = C[L[_M] : L[_M] + m * p].reshape(m, p)
     work = W[L[_W_GI] : L[_W_GI] + 2 * p * p + 4 * p + 1 + m]
-    code, it = gi_solve(J0, f, M, lo, hi, z, work, IW, L[_MAXIT])
+    code, it, q = gi_solve(J0, f, M, lo, hi, z, work, IW, L[_MAXIT], IW[p + m])
+    IW[p + m] = q  # the next step starts from this active set
     if code != GI_OPTIMAL:
         return code, 0.0, it
     z0 = z[0]

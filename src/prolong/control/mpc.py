@@ -44,9 +44,9 @@ from prolong.systems.discretize import DiscreteLinearPlant, Hold
 __all__ = ["MPCStep", "QPProblem", "QPSolver", "SetpointMPC", "StateCost", "StepStatus"]
 
 _EMPTY = np.zeros(0)
-# Up to this horizon the compiled dual method (cold-started every step) solves the QP;
-# beyond, daqp is faster: it needs fewer iterations (13 against 31 at p = 50 on the
-# benchmark's duty; ``prolong bench``).
+# Up to this horizon the compiled dual method (warm-started from the last active set)
+# solves the QP; beyond, daqp on the kernel's data is faster (its warm start costs
+# ~p³; equal at p = 20, 68 against 170 µs at p = 50 on the benchmark's duty).
 _KERNEL_SOLVE_MAX_HORIZON = 16
 
 
