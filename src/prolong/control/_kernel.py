@@ -599,11 +599,11 @@ def _saturate(a, out, lo, hi):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True)
-def guard_step(y, y_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G):  # type: ignore[no-untyped-def]
+def guard_step(y, y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G):  # type: ignore[no-untyped-def]
     """The ordinary step of :class:`~prolong.control.guard.GuardedController` in one call.
 
-    Handles only a plausible measurement that differs from the last one (``y_last``, may
-    be empty), a finite reference and an MPC step the kernel solves; returns
+    Handles only a plausible measurement that differs from the last one (``y_last``, if
+    ``has_last``), a finite reference and an MPC step the kernel solves; returns
     ``(code, Δu, u, clipped, iterations)`` with the envelope applied. Any other code:
     the guard's own path decides (nothing here changes the guard's state).
     """
@@ -612,7 +612,7 @@ def guard_step(y, y_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G):  # type
     if y.size != n or r.size != p + 1:
         return UNUSUAL, 0.0, 0.0, False, 0
     has_lim = G[0] == 1.0
-    same = y_last.size == n
+    same = has_last and y_last.size == n
     for i in range(n):
         if not math.isfinite(y[i]):
             return UNUSUAL, 0.0, 0.0, False, 0
@@ -645,3 +645,18 @@ def guard_step(y, y_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G):  # type
     u = min(max(rs[0] + du, u_min), u_max)
     clipped = not (u_min <= r[0] <= u_max) or rs[0] + du != u
     return 0, du, u, clipped, it
+
+
+@numba.njit(cache=True)
+def guard_step_batch(Y, Y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G, out):  # type: ignore[no-untyped-def]
+    """:func:`guard_step` for S controllers of one set-up (same previews), one row each of
+    ``Y``, ``Y_last``, ``W``, ``IW``, ``G``; ``out[s]`` = (code, Δu, u, clipped, target)."""
+    for s in range(Y.shape[0]):
+        code, du, u, clipped, _ = guard_step(
+            Y[s], Y_last[s], has_last[s], r, v, rhi, rlo, du_prev[s], rho, C, L, W[s], IW[s], G[s]
+        )
+        out[s, 0] = code
+        out[s, 1] = du
+        out[s, 2] = u
+        out[s, 3] = 1.0 if clipped else 0.0
+        out[s, 4] = G[s, G.shape[1] - 1]

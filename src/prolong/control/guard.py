@@ -241,6 +241,7 @@ class GuardedController:
             code, du, u, clipped, iters = _kernel.guard_step(
                 ya,
                 _EMPTY if self._y_last is None else self._y_last,
+                self._y_last is not None,
                 _f64(r_knots).reshape(-1),
                 v,
                 _EMPTY if r_hi is None else _f64(r_hi),
@@ -258,19 +259,23 @@ class GuardedController:
         deadline = self.config.deadline_s
         if code != 0 or (deadline is not None and self.clock() - t0 > deadline):
             return None
-        self._missing = 0
-        self._frozen = 0
-        self._y_last = ya
         p = self.mpc.horizon
         o = G.size - 3 * p - 2
-        r_sat = G[o : o + p + 1].copy()
-        self._r_last = float(r_sat[0])
-        self._x_pred = None
-        self._pending = (ya, r_sat, None if v_knots is None else v.copy(), du, self.du_prev)
-        self.du_prev = du
+        self._accept(ya, G[o : o + p + 1].copy(), None if v_knots is None else v.copy(), du)
         status = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
         raw = MPCStep(float(G[-1]), k.plan.copy(), status, iters)
         return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw)
+
+    def _accept(self, y: FloatArray, r_sat: FloatArray, v: FloatArray | None, du: float) -> None:
+        """The state after an ordinary step (plausible new sample ``y``, saturated preview
+        ``r_sat``, load preview ``v``, applied ``du``); the arrays are kept, not copied."""
+        self._missing = 0
+        self._frozen = 0
+        self._y_last = y
+        self._r_last = float(r_sat[0])
+        self._x_pred = None
+        self._pending = (y, r_sat, v, du, self.du_prev)
+        self.du_prev = du
 
     def _envelope(self, target: float) -> float:
         """``target`` inside the magnitude and rate limits (toward it as far as allowed)."""

@@ -4,8 +4,9 @@ S perturbed EMAs (drawn by :func:`prolong.plants.ema.sample_parameters`) are dri
 same reference and load, each with its own guarded MPC built on the *nominal* model
 (the unmatched case of §5.3). The continuous plants are propagated together, exactly on
 a fine grid (one batched matrix product per sample interval, shape (S, ...)); the
-controllers (fresh copies of one set-up, each one compiled call per ordinary step) run
-one after the other. ``workers > 1`` splits the batch over processes.
+controllers (fresh copies of one set-up, :class:`~prolong.control.guard_batch.GuardedBatch`)
+take their ordinary steps together in one compiled call. ``workers > 1`` splits the
+batch over processes.
 
 The result equals running :func:`prolong.simulation.closed_loop.run_closed_loop` plant by
 plant (a test compares them).
@@ -22,6 +23,7 @@ import numpy as np
 
 from prolong._validation import FloatArray
 from prolong.control.guard import GuardedController
+from prolong.control.guard_batch import GuardedBatch
 from prolong.plants.ema import EMAParameterBatch, ema_matrices
 from prolong.simulation.closed_loop import preview
 from prolong.simulation.references import Reference
@@ -64,9 +66,9 @@ def _run_chunk(args: tuple) -> BatchResult:
     Sx = np.stack([L[0] for L in lifted])  # (S, ns n, n)
     G = np.stack([L[1] for L in lifted])  # (S, ns n, (ns+1) 2)
     K = round(duration / Ts)
-    first = factory()
-    ctrls = [first] + [first.fresh() for _ in range(S - 1)]
-    p = ctrls[0].horizon
+    ctrls = GuardedBatch(factory(), S)
+    first = ctrls.guards[0]
+    p = first.horizon
     frac = np.arange(ns + 1) / ns
     x = np.stack(
         [
@@ -79,24 +81,20 @@ def _run_chunk(args: tuple) -> BatchResult:
     xs = np.empty((S, K + 1, n))
     xs[:, 0] = x
     dus = np.zeros((S, K))
-    du_prev = np.zeros(S)
+    du_prev: np.ndarray = np.zeros(S)
     acc = np.zeros(S)
     counts: Counter[str] = Counter()
-    lim = ctrls[0].mpc.limits
+    lim = first.mpc.limits
+    hold_zoh = first.hold is Hold.ZOH
     for k in range(K):
         tk = k * Ts
         r_knots, v_knots, r_hi, r_lo = preview(reference, load, tk, Ts, p, ns, 1)
-        du = np.empty(S)
-        for s in range(S):
-            st = ctrls[s].step(
-                x[s], r_knots, v_knots, rho=rho, r_interval_max=r_hi, r_interval_min=r_lo
-            )
-            du[s] = st.delta_u
-            counts[st.status.value] += 1
-            counts["setpoint_clipped"] += int(st.clipped)
+        st = ctrls.step(x, r_knots, v_knots, rho=rho, r_interval_max=r_hi, r_interval_min=r_lo)
+        du = st.delta_u
+        counts.update(s.value for s in st.status)
+        counts["setpoint_clipped"] += int(st.clipped.sum())
         tf = tk + dt * np.arange(ns + 1)
         r_f = np.clip(reference(tf), lim.u_min, lim.u_max)
-        hold_zoh = ctrls[0].hold is Hold.ZOH
         d0 = du if hold_zoh else du_prev
         d = d0[:, None] + (du - d0)[:, None] * frac[None, :]  # (S, ns+1)
         u = np.clip(r_f[None, :] + d, lim.u_min, lim.u_max)

@@ -1,0 +1,135 @@
+"""Many guarded controllers of one set-up, stepped together (for batch simulation).
+
+:class:`GuardedBatch` holds S independent :class:`~prolong.control.guard.GuardedController`
+copies (one per simulated plant, all built on the same nominal model) and steps them on
+the same reference and load preview. The ordinary steps of all S go through one compiled
+call (:func:`prolong.control._kernel.guard_step_batch`); every controller whose step is
+not ordinary (a missing, frozen or implausible sample, a problem the kernel leaves to the
+reference path) takes its own :meth:`GuardedController.step`, so each controller ends up
+exactly where stepping it alone would have put it (a test compares them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from prolong._validation import FloatArray
+from prolong.control import _kernel
+from prolong.control.guard import GuardedController
+from prolong.control.mpc import _EMPTY, StepStatus, _f64
+from prolong.errors import ShapeError
+
+__all__ = ["BatchStep", "GuardedBatch"]
+
+
+@dataclass(frozen=True, eq=False)
+class BatchStep:
+    """One step of S controllers: adjustments, commanded set-points, statuses, clips."""
+
+    delta_u: FloatArray
+    u_command: FloatArray
+    status: list[StepStatus]
+    clipped: np.ndarray
+
+
+class GuardedBatch:
+    """``size`` controllers: ``prototype`` and fresh copies of it.
+
+    Parameters
+    ----------
+    prototype : GuardedController
+        The first controller (used as it is); the others are its :meth:`fresh` copies.
+    size : int
+        Number of controllers S.
+    """
+
+    def __init__(self, prototype: GuardedController, size: int) -> None:
+        if int(size) != size or size < 1:
+            raise ShapeError(f"a batch needs at least one controller; got size {size!r}")
+        self.guards = [prototype] + [prototype.fresh() for _ in range(int(size) - 1)]
+        k, G = prototype.mpc._kernel, prototype._G
+        # a deadline is a per-step wall-time check: then every controller steps alone
+        self._kernel = (
+            k if k is not None and G is not None and prototype.config.deadline_s is None else None
+        )
+        n = prototype.mpc.pred.n_x
+        if self._kernel is not None and G is not None:
+            self._W = np.tile(self._kernel.W, (int(size), 1))
+            self._IW = np.tile(self._kernel.IW, (int(size), 1))
+            self._G = np.tile(G, (int(size), 1))
+        self._Y_last = np.zeros((int(size), n))
+        self._has_last = np.zeros(int(size), dtype=bool)
+        self._du_prev = np.zeros(int(size))
+        self._out = np.zeros((int(size), 5))
+
+    @property
+    def size(self) -> int:
+        """Number of controllers."""
+        return len(self.guards)
+
+    def step(
+        self,
+        Y: ArrayLike,
+        r_knots: ArrayLike,
+        v_knots: ArrayLike | None = None,
+        *,
+        rho: float,
+        r_interval_max: ArrayLike | None = None,
+        r_interval_min: ArrayLike | None = None,
+    ) -> BatchStep:
+        """One sample for every controller: measurements ``Y`` (S, n_x), shared previews."""
+        S = self.size
+        Ya = np.array(Y, dtype=np.float64, order="C")  # a copy: rows are kept as last samples
+        if Ya.shape != self._Y_last.shape:
+            raise ShapeError(f"Y has shape {Ya.shape}; expected {self._Y_last.shape}")
+        r = _f64(r_knots).reshape(-1)
+        v = None if v_knots is None else np.array(v_knots, dtype=np.float64).reshape(-1)
+        codes = np.ones(S)
+        k, out = self._kernel, self._out
+        if k is not None:
+            _kernel.guard_step_batch(
+                Ya,
+                self._Y_last,
+                self._has_last,
+                r,
+                _EMPTY if v is None else v,
+                _EMPTY if r_interval_max is None else _f64(r_interval_max),
+                _EMPTY if r_interval_min is None else _f64(r_interval_min),
+                self._du_prev,
+                float(rho),
+                k.C,
+                k.L,
+                self._W,
+                self._IW,
+                self._G,
+                out,
+            )
+            codes = out[:, 0]
+        du, u = out[:, 1].copy(), out[:, 2].copy()
+        clipped = out[:, 3] != 0.0
+        ordinary = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
+        status = [ordinary] * S
+        p = self.guards[0].mpc.horizon
+        o = self._G.shape[1] - 3 * p - 2 if k is not None else 0
+        r_sat = None
+        for s in np.flatnonzero(codes == 0):
+            if r_sat is None:  # the same saturated preview for all
+                r_sat = self._G[s, o : o + p + 1].copy()
+            self.guards[s]._accept(Ya[s], r_sat, v, float(du[s]))
+        for s in np.flatnonzero(codes != 0):
+            g = self.guards[s]
+            st = g.step(
+                Ya[s], r, v, rho=rho, r_interval_max=r_interval_max, r_interval_min=r_interval_min
+            )
+            du[s], u[s], clipped[s], status[s] = st.delta_u, st.u_command, st.clipped, st.status
+            self._has_last[s] = g._y_last is not None
+            if g._y_last is not None:
+                self._Y_last[s] = g._y_last
+        ok = codes == 0
+        self._Y_last[ok] = Ya[ok]
+        self._has_last[ok] = True
+        self._du_prev[:] = du
+        return BatchStep(delta_u=du, u_command=u, status=status, clipped=clipped)
