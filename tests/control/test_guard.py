@@ -204,3 +204,38 @@ def test_fresh_copies_are_independent_and_equal_a_new_controller(plant, weights,
         assert (a.delta_u, a.status) == (b.delta_u, b.status)
         x = x + 0.01
     np.testing.assert_array_equal(original.mpc._kernel.W, before)
+
+
+class _Clock:
+    """Advances 1 s per call on the steps marked late, 1 µs otherwise."""
+
+    def __init__(self):
+        self.t, self.late = 0.0, False
+
+    def __call__(self):
+        self.t += 1.0 if self.late else 1e-6
+        return self.t
+
+
+def test_compiled_step_that_overruns_its_deadline_is_discarded_like_the_guards_own(
+    plant, weights, limits
+):
+    """A late compiled step falls back at once (it is not retried on the slow path), with
+    the same adjustment and state as the guard's own path gives a late step."""
+    clocks = (_Clock(), _Clock())
+    fast, slow = (_guard(plant, weights, limits, "foh", deadline_s=0.5) for _ in range(2))
+    fast.clock, slow.clock = clocks
+    slow._G = None
+    x = plant.steady_state([0.0])
+    statuses = set()
+    for k in range(60):
+        for c in clocks:
+            c.late = k % 4 == 3
+        r = (60 * DEG) * np.sin(2 * np.pi * 2.0 * 0.02 * (k + np.arange(6)))
+        a, b = fast.step(x, r, rho=1e3), slow.step(x, r, rho=1e3)
+        assert (a.status, a.delta_u, a.u_command) == (b.status, b.delta_u, b.u_command), k
+        assert fast._frozen == slow._frozen and fast._missing == slow._missing
+        np.testing.assert_array_equal(fast.predicted_state, slow.predicted_state)
+        statuses.add(a.status)
+        x = x + 0.001
+    assert {StepStatus.OK, StepStatus.FALLBACK_DEADLINE} <= statuses

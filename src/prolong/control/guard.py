@@ -198,6 +198,19 @@ class GuardedController:
                 StepStatus.STATE_LIMIT_RELAXED,
             ):
                 status = StepStatus.PREDICTED_STATE
+        return self._finish(x, r, r_in, v_knots, raw, status)
+
+    def _finish(
+        self,
+        x: FloatArray | None,
+        r: FloatArray,
+        r_in: FloatArray,
+        v_knots: ArrayLike | None,
+        raw: MPCStep | None,
+        status: StepStatus,
+    ) -> GuardedStep:
+        """Apply the envelope to the MPC's move (toward 0 on a fallback) and keep the state."""
+        lim = self.mpc.limits
         fallback = status.value.startswith("fallback")
         target = 0.0 if fallback or raw is None else raw.delta_u
         du = self._envelope(target)
@@ -256,14 +269,22 @@ class GuardedController:
             )
         except (TypeError, ValueError):
             return None
-        deadline = self.config.deadline_s
-        if code != 0 or (deadline is not None and self.clock() - t0 > deadline):
+        if code != 0:
             return None
+        deadline = self.config.deadline_s
+        late = deadline is not None and self.clock() - t0 > deadline
         p = self.mpc.horizon
         o = G.size - 3 * p - 2
-        self._accept(ya, G[o : o + p + 1].copy(), None if v_knots is None else v.copy(), du)
+        r_sat = G[o : o + p + 1].copy()
         status = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
         raw = MPCStep(float(G[-1]), k.plan.copy(), status, iters)
+        if late:  # discarded, not retried: the sample itself was fine
+            self._missing = 0
+            self._frozen = 0
+            self._y_last = ya
+            r_in = _f64(r_knots).reshape(-1)
+            return self._finish(ya, r_sat, r_in, v_knots, raw, StepStatus.FALLBACK_DEADLINE)
+        self._accept(ya, r_sat, None if v_knots is None else v.copy(), du)
         return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw)
 
     def _accept(self, y: FloatArray, r_sat: FloatArray, v: FloatArray | None, du: float) -> None:

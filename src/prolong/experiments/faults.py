@@ -4,7 +4,8 @@ Each run drives the EMA with a random reference (some beyond Table 7.1's ±60°)
 ρ, through :class:`~prolong.control.guard.GuardedController`, while injecting
 
 * sensor dropouts (no sample), NaN bursts, implausible spikes and frozen (stale) samples;
-* a QP solver that fails every k-th call, or returns garbage marked "optimal";
+* a QP solver that fails every k-th call, or returns garbage marked "optimal" (on half
+  the runs; the other half run the product's own solver path: the compiled step);
 * deadline overruns (a clock that jumps past the deadline on some steps);
 * non-finite ρ from a broken supervisor;
 
@@ -141,7 +142,11 @@ def run(config: FaultCampaignConfig, rng: np.random.Generator) -> FaultCampaignR
     hold = "zoh" if config.mode == "discrete" else "foh"
     counts: Counter[str] = Counter()
     worst, bad_runs, steps = 0.0, 0, 0
-    for _ in range(config.runs):
+    for run_index in range(config.runs):
+        # odd runs keep the product's own solver path (compiled step, daqp for the soft
+        # rows); even runs inject solver faults, which takes every step down the
+        # reference path
+        injected = run_index % 2 == 0
         fail_every = int(rng.integers(3, 60))
         garbage_every = int(rng.integers(5, 80))
 
@@ -155,7 +160,7 @@ def run(config: FaultCampaignConfig, rng: np.random.Generator) -> FaultCampaignR
             return FaultySolver(H, A, soft, fail_every=fe, garbage_every=ge)
 
         guard = GuardedController(
-            mpc(hold, current_limit=True, solver_factory=factory),
+            mpc(hold, current_limit=True, solver_factory=factory if injected else None),
             GuardConfig(deadline_s=0.5, measurement_limits=EMA_PLAUSIBLE_RANGE),
             clock=_JumpingClock(int(rng.integers(20, 200))),
         )
