@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from prolong.control import SetpointMPC
 from prolong.control.guard import GuardConfig, GuardedController
@@ -73,3 +75,31 @@ def test_batch_rejects_bad_shapes(plant, weights, limits):
         batch.step(np.zeros((2, 5)), np.zeros(6), rho=1.0)
     with pytest.raises(ShapeError, match="at least one"):
         GuardedBatch(_guard(plant, weights, limits, "foh"), 0)
+
+
+floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
+wild = st.one_of(floats, st.floats(-1e3, 1e3), st.just(0.0))
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    data=st.lists(
+        st.tuples(
+            st.lists(st.lists(wild, min_size=5, max_size=5), min_size=3, max_size=3),  # Y
+            st.lists(wild, min_size=6, max_size=6),  # reference preview
+            st.one_of(floats, st.floats(0, 1e6)),  # rho
+        ),
+        min_size=1,
+        max_size=15,
+    )
+)
+def test_batch_never_leaves_the_envelope(plant, weights, limits, data):
+    batch = GuardedBatch(_guard(plant, weights, limits, "foh"), 3)
+    prev = np.zeros(3)
+    for Y, r, rho in data:
+        st_ = batch.step(np.array(Y), np.array(r), rho=rho)
+        assert np.all((limits.du_min <= st_.delta_u) & (st_.delta_u <= limits.du_max))
+        step = st_.delta_u - prev
+        assert np.all(step >= limits.delta_min - 1e-15) and np.all(step <= limits.delta_max + 1e-15)
+        assert np.all((limits.u_min <= st_.u_command) & (st_.u_command <= limits.u_max))
+        prev = st_.delta_u
