@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import quadprog
 
-from prolong.control import _kernel
+from prolong.control import _gi as gi
 from prolong.control.mpc import StepStatus
 from prolong.experiments._common import PLANT, TS, mpc, sine
 
@@ -32,18 +32,18 @@ def _random_qp(rng, feasible):
     return H, f, A, lo, hi
 
 
-def _gi(H, f, A, lo, hi, warm=None):
+def _solve(H, f, A, lo, hi, warm=None):
     """Solve with gi_solve; ``warm``: (IW, q) of an earlier call to start from."""
     n, m = f.size, lo.size
     norms = np.linalg.norm(A, axis=1)
     norms[norms == 0.0] = 1.0
     J0 = np.zeros((n, n))
-    assert _kernel.factor_inverse(H, J0)
+    assert gi.factor_inverse(H, J0)
     z = np.zeros(n)
     W = np.zeros(2 * n * n + 4 * n + 1 + m)
     IW, q = (np.zeros(n + m, dtype=np.int64), 0) if warm is None else warm
     M = np.ascontiguousarray(A / norms[:, None])
-    code, _, q = _kernel.gi_solve(J0, f, M, lo / norms, hi / norms, z, W, IW, 1000, q)
+    code, _, q = gi.gi_solve(J0, f, M, lo / norms, hi / norms, z, W, IW, 1000, q)
     return code, z, (IW, q)
 
 
@@ -64,10 +64,10 @@ def test_factor_inverse_whitens_the_hessian_and_rejects_indefinite():
     X = rng.standard_normal((6, 6))
     H = X @ X.T + 0.5 * np.eye(6)
     J = np.zeros((6, 6))
-    assert _kernel.factor_inverse(H, J)
+    assert gi.factor_inverse(H, J)
     np.testing.assert_allclose(J.T @ H @ J, np.eye(6), atol=1e-12)
     np.testing.assert_allclose(J @ J.T, np.linalg.inv(H), rtol=1e-10, atol=1e-12)
-    assert not _kernel.factor_inverse(H - 10.0 * np.eye(6), J)
+    assert not gi.factor_inverse(H - 10.0 * np.eye(6), J)
 
 
 @pytest.mark.parametrize("feasible", [True, False])
@@ -78,12 +78,12 @@ def test_goldfarb_idnani_agrees_with_quadprog(feasible):
     solved = 0
     for _ in range(400):
         H, f, A, lo, hi = _random_qp(rng, feasible)
-        code, z, _ = _gi(H, f, A, lo, hi)
+        code, z, _ = _solve(H, f, A, lo, hi)
         zq = _quadprog(H, f, A, lo, hi)
         if zq is None:
-            assert code == _kernel.GI_INFEASIBLE
+            assert code == gi.GI_INFEASIBLE
             continue
-        assert code == _kernel.GI_OPTIMAL
+        assert code == gi.GI_OPTIMAL
         solved += 1
         np.testing.assert_allclose(z, zq, rtol=0, atol=1e-10 * (1 + np.abs(zq).max()))
         Az = A @ z
@@ -100,8 +100,8 @@ def test_warm_start_from_any_active_set_reaches_the_same_optimum():
     for _ in range(300):
         H, f, A, lo, hi = _random_qp(rng, True)
         m, n = lo.size, f.size
-        code, _, warm = _gi(H, f, A, lo, hi)
-        assert code == _kernel.GI_OPTIMAL
+        code, _, warm = _solve(H, f, A, lo, hi)
+        assert code == gi.GI_OPTIMAL
         f2 = f + 0.3 * rng.standard_normal(n)
         shift = 0.1 * rng.standard_normal(m)
         lo2, hi2 = lo + shift, hi + shift
@@ -110,11 +110,11 @@ def test_warm_start_from_any_active_set_reaches_the_same_optimum():
         k = min(n, 6)
         junk[:k] = rng.integers(-3, 2 * m + 6, k)
         for start in (warm, (junk, k)):
-            code, z, _ = _gi(H, f2, A, lo2, hi2, warm=(start[0].copy(), start[1]))
+            code, z, _ = _solve(H, f2, A, lo2, hi2, warm=(start[0].copy(), start[1]))
             if zq is None:  # the shift emptied the intersection of the parallel rows
-                assert code == _kernel.GI_INFEASIBLE
+                assert code == gi.GI_INFEASIBLE
                 continue
-            assert code == _kernel.GI_OPTIMAL
+            assert code == gi.GI_OPTIMAL
             np.testing.assert_allclose(z, zq, rtol=0, atol=1e-9 * (1 + np.abs(zq).max()))
             checked += 1
     assert checked > 400

@@ -2,23 +2,18 @@
 
 ``mpc_step`` does, in machine code, what :meth:`SetpointMPC.step_reference` does with
 numpy and daqp: it stacks the parameter vector θ, forms the bounds of (C.9)-(C.13) and
-the state rows, the linear term of (C.8), solves the QP with the dual active-set method
-of Goldfarb and Idnani [1]_ (the method daqp and quadprog also build on), and projects
-the first move onto the limits; each solve starts from the last one's active set. It
-handles the common case only. Whenever anything is
-unusual (a shape, a non-finite or huge value, an infeasible problem, which is where the
-soft state rows have to give way, a Hessian that is not positive definite, the
-iteration limit) it returns a non-zero code and the caller takes the reference path, so
-every unusual step gets exactly the reference's treatment.
+the state rows and the linear term of (C.8), solves the QP with the Goldfarb-Idnani dual
+method (:mod:`prolong.control._gi`), started from the last step's active set, and
+projects the first move onto the limits. It handles the common case only: whenever
+anything is unusual (a shape, a non-finite or huge value, an infeasible problem, which
+is where the soft state rows have to give way, a Hessian that is not positive definite,
+the iteration limit) it returns a non-zero code and the caller takes the reference
+path, so every unusual step gets exactly the reference's treatment. ``guard_step`` and
+``guard_step_batch`` wrap it in the guard's ordinary step.
 
 The constant data travel in one float array ``C`` and the work arrays in ``W`` and
 ``IW``, with offsets in ``L`` (see :func:`pack`): a compiled call costs about 0.1 µs per
 array argument, so fewer arrays are faster.
-
-References
-----------
-.. [1] D. Goldfarb and A. Idnani, "A numerically stable dual method for solving strictly
-   convex quadratic programs", Mathematical Programming 27 (1983) 1-33.
 """
 
 from __future__ import annotations
@@ -30,6 +25,7 @@ import numba
 import numpy as np
 
 from prolong._validation import FloatArray
+from prolong.control._gi import GI_INFEASIBLE, GI_LIMIT, GI_OPTIMAL, factor_inverse, gi_solve
 
 __all__ = [
     "GI_INFEASIBLE",
@@ -37,15 +33,12 @@ __all__ = [
     "GI_OPTIMAL",
     "PREPARED",
     "KernelData",
-    "factor_inverse",
-    "gi_solve",
+    "guard_step",
+    "guard_step_batch",
     "mpc_step",
     "pack",
 ]
 
-GI_OPTIMAL = 0
-GI_INFEASIBLE = 1
-GI_LIMIT = 2  # iteration limit or a numerical breakdown
 PREPARED = 3  # mpc_step(solve=False): the QP data are ready in the work array
 UNUSUAL = 10  # mpc_step: inputs the kernel does not handle (the caller takes the reference)
 NOT_PD = 11  # mpc_step: the Hessian is not positive definite
@@ -55,301 +48,6 @@ NOT_PD = 11  # mpc_step: the Hessian is not positive definite
 (_LIM, _HQ, _F2, _EX, _XLO, _XHI, _M, _SCALE, _RW) = range(7, 16)
 (_W_THETA, _W_LO, _W_HI, _W_F, _W_Z, _W_J0, _W_GI, _W_HE, _W_LE, _W_H, _W_RHO) = range(16, 27)
 _L_SIZE = 27
-
-_FEAS_TOL = 1e-10  # violation tolerated by the active-set method, in row-normalized units
-
-
-@numba.njit(cache=True)
-def factor_inverse(H: FloatArray, J: FloatArray) -> bool:
-    """``J = L^{-T}`` with ``H = L L'`` (so ``J' H J = I``); False if H is not positive definite."""
-    n = H.shape[0]
-    for i in range(n):
-        for j in range(n):
-            J[i, j] = 0.0
-    # Cholesky, lower factor kept in J's lower triangle for the moment
-    Lf = np.empty((n, n))
-    for j in range(n):
-        s = H[j, j]
-        for k in range(j):
-            s -= Lf[j, k] * Lf[j, k]
-        if not s > 0.0:
-            return False
-        Lf[j, j] = math.sqrt(s)
-        for i in range(j + 1, n):
-            s = H[i, j]
-            for k in range(j):
-                s -= Lf[i, k] * Lf[j, k]
-            Lf[i, j] = s / Lf[j, j]
-    # Y = L^{-1} by forward substitution, column by column; J = Y'
-    for c in range(n):
-        for i in range(c, n):
-            s = 1.0 if i == c else 0.0
-            for k in range(c, i):
-                s -= Lf[i, k] * J[c, k]
-            J[c, i] = s / Lf[i, i]
-    return True
-
-
-@numba.njit(cache=True)
-def _drop(drop, q, n, J, R, u, act, isact):  # type: ignore[no-untyped-def]
-    """Remove active constraint ``drop``; restore R upper triangular by Givens rotations."""
-    isact[act[drop] // 2] = 0
-    for j in range(drop, q - 1):
-        act[j] = act[j + 1]
-        for i in range(n):
-            R[i, j] = R[i, j + 1]
-    for j in range(drop, q):
-        u[j] = u[j + 1]
-    q -= 1
-    for j in range(drop, q):
-        a = R[j, j]
-        b = R[j + 1, j]
-        h = math.hypot(a, b)
-        if h == 0.0:
-            continue
-        c = a / h
-        s = b / h
-        for k in range(j, q):
-            t1 = R[j, k]
-            t2 = R[j + 1, k]
-            R[j, k] = c * t1 + s * t2
-            R[j + 1, k] = -s * t1 + c * t2
-        R[j + 1, j] = 0.0
-        for i in range(n):
-            t1 = J[i, j]
-            t2 = J[i, j + 1]
-            J[i, j] = c * t1 + s * t2
-            J[i, j + 1] = -s * t1 + c * t2
-    return q
-
-
-@numba.njit(cache=True)
-def _add(q, n, d, J, R):  # type: ignore[no-untyped-def]
-    """Add the constraint whose ``d = J' n`` is given: rotate d[q+1:] into d[q]."""
-    for j in range(n - 1, q, -1):
-        a = d[j - 1]
-        b = d[j]
-        if b == 0.0:
-            continue
-        h = math.hypot(a, b)
-        c = a / h
-        s = b / h
-        d[j - 1] = h
-        d[j] = 0.0
-        for i in range(n):
-            t1 = J[i, j - 1]
-            t2 = J[i, j]
-            J[i, j - 1] = c * t1 + s * t2
-            J[i, j] = -s * t1 + c * t2
-    for i in range(q + 1):
-        R[i, q] = d[i]
-
-
-@numba.njit(cache=True)
-def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # type: ignore[no-untyped-def]
-    """Dual-feasible start from the active set of the last solve; returns its size."""
-    q = 0
-    for c in range(q_warm):
-        code = act[c]  # c >= q: reading ahead of what is written
-        i = code // 2
-        if i < 0 or i >= M.shape[0]:
-            continue
-        sgn = 1.0 if code % 2 == 0 else -1.0
-        b = lo[i] if sgn > 0.0 else -hi[i]
-        if isact[i] or not math.isfinite(b) or q >= n:
-            continue
-        dd = 0.0
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += J[k, j] * M[i, k]
-            d[j] = sgn * s
-            dd += d[j] * d[j]
-        zz = 0.0
-        for k in range(q, n):
-            zz += d[k] * d[k]
-        if not zz > 1e-12 * dd:  # dependent on those already taken
-            continue
-        _add(q, n, d, J, R)
-        act[q] = code
-        isact[i] = 1
-        bS[q] = b
-        q += 1
-    while True:
-        # the minimizer on {n_j' z = b_j, j active}: R' y1 = b_S, z = J1 y1 - J2 g2, g = J' f
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += J[k, j] * f[k]
-            d[j] = s
-        for i in range(q):
-            s = bS[i]
-            for k in range(i):
-                s -= R[k, i] * y[k]
-            y[i] = s / R[i, i]
-        for i in range(n):
-            s = 0.0
-            for k in range(q):
-                s += J[i, k] * y[k]
-            for k in range(q, n):
-                s -= J[i, k] * d[k]
-            z[i] = s
-        # multipliers u = R^{-1} (y1 + g1); drop the most negative until none is
-        worst = 0.0
-        drop = -1
-        for i in range(q - 1, -1, -1):
-            s = y[i] + d[i]
-            for k in range(i + 1, q):
-                s -= R[i, k] * u[k]
-            u[i] = s / R[i, i]
-            if u[i] < worst:
-                worst = u[i]
-                drop = i
-        if drop < 0:
-            return q
-        for j in range(drop, q - 1):
-            bS[j] = bS[j + 1]
-        q = _drop(drop, q, n, J, R, u, act, isact)
-
-
-@numba.njit(cache=True)
-def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm):  # type: ignore[no-untyped-def]
-    """``min ½ z'Hz + f'z`` s.t. ``lo <= M z <= hi``, by the dual method of Goldfarb-Idnani.
-
-    ``J0 = L^{-T}`` for ``H = L L'`` (:func:`factor_inverse`); the rows of M should have
-    unit norm (the feasibility tolerance is absolute). ``W`` is float work of at least
-    ``2 n² + 4 n + 1 + m`` entries, ``IW`` int work of ``n + m``; its first ``q_warm``
-    entries may hold a previous active set (as left by the last call) to start from.
-    Writes the minimizer into ``z`` and returns ``(code, iterations, active)``, ``active``
-    being the size of the final active set (the ``q_warm`` for the next call).
-
-    The warm start takes the old active constraints that still have a finite bound and
-    are independent, solves the equality-constrained problem on them and drops those with
-    negative multipliers until all are >= 0: that is a dual-feasible start, so the method
-    then proceeds as from the unconstrained minimum and ends at the same optimum.
-    """
-    n = f.size
-    m = lo.size
-    J = W[: n * n].reshape(n, n)
-    R = W[n * n : 2 * n * n].reshape(n, n)
-    d = W[2 * n * n : 2 * n * n + n]
-    zd = W[2 * n * n + n : 2 * n * n + 2 * n]
-    rd = W[2 * n * n + 2 * n : 2 * n * n + 3 * n]
-    u = W[2 * n * n + 3 * n : 2 * n * n + 4 * n + 1]
-    Mx = W[2 * n * n + 4 * n + 1 : 2 * n * n + 4 * n + 1 + m]
-    act = IW[:n]
-    isact = IW[n : n + m]
-    for i in range(n):
-        if not math.isfinite(f[i]):
-            return GI_LIMIT, 0, 0
-        for j in range(n):
-            J[i, j] = J0[i, j]
-    # unconstrained minimum z = -J J' f
-    for j in range(n):
-        s = 0.0
-        for k in range(j + 1):  # J0 is upper triangular
-            s += J[k, j] * f[k]
-        d[j] = s
-    for i in range(n):
-        s = 0.0
-        for k in range(i, n):
-            s += J[i, k] * d[k]
-        z[i] = -s
-    for i in range(m):
-        isact[i] = 0
-    q = 0
-    if q_warm > 0:
-        q = _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, zd, rd, u, act, isact)
-    it = 0
-    while True:
-        # step 1: the most violated constraint
-        best = _FEAS_TOL
-        ip = -1
-        sp = 1.0
-        if m:
-            np.dot(M, z, Mx)
-        for i in range(m):
-            if isact[i]:
-                continue
-            s = Mx[i]
-            if lo[i] - s > best:
-                best = lo[i] - s
-                ip = i
-                sp = 1.0
-            if s - hi[i] > best:
-                best = s - hi[i]
-                ip = i
-                sp = -1.0
-        if ip < 0:
-            return GI_OPTIMAL, it, q
-        bound = lo[ip] if sp > 0.0 else -hi[ip]
-        u[q] = 0.0
-        while True:
-            # step 2: directions in primal (zd) and dual (rd) space
-            it += 1
-            if it > maxit:
-                return GI_LIMIT, it, 0
-            dd = 0.0
-            for j in range(n):
-                s = 0.0
-                for k in range(j + 1):
-                    s += J[k, j] * M[ip, k]
-                for k in range(j + 1, n):
-                    s += J[k, j] * M[ip, k]
-                d[j] = sp * s
-                dd += d[j] * d[j]
-            zz = 0.0
-            for k in range(q, n):
-                zz += d[k] * d[k]
-            for i in range(n):
-                s = 0.0
-                for k in range(q, n):
-                    s += J[i, k] * d[k]
-                zd[i] = s
-            for i in range(q - 1, -1, -1):
-                s = d[i]
-                for k in range(i + 1, q):
-                    s -= R[i, k] * rd[k]
-                rd[i] = s / R[i, i]
-            t1 = np.inf
-            lb = -1
-            for j in range(q):
-                if rd[j] > 0.0:
-                    tt = u[j] / rd[j]
-                    if tt < t1:
-                        t1 = tt
-                        lb = j
-            s = 0.0
-            for k in range(n):
-                s += M[ip, k] * z[k]
-            slack = sp * s - bound  # < 0: still violated
-            full = zz > 1e-14 * dd
-            t2 = -slack / zz if full else np.inf
-            if t1 == np.inf and t2 == np.inf:
-                return GI_INFEASIBLE, it, 0
-            if not (dd > 0.0) or not math.isfinite(dd):
-                return GI_LIMIT, it, 0
-            if not full:  # a step in dual space only, then drop the blocking constraint
-                for j in range(q):
-                    u[j] -= t1 * rd[j]
-                u[q] += t1
-                q = _drop(lb, q, n, J, R, u, act, isact)
-                continue
-            t = min(t1, t2)
-            if slack >= 0.0:  # numerically satisfied already
-                t = 0.0
-            for i in range(n):
-                z[i] += t * zd[i]
-            for j in range(q):
-                u[j] -= t * rd[j]
-            u[q] += t
-            if t2 <= t1 or slack >= 0.0:
-                _add(q, n, d, J, R)
-                act[q] = 2 * ip + (0 if sp > 0.0 else 1)
-                isact[ip] = 1
-                q += 1
-                break
-            q = _drop(lb, q, n, J, R, u, act, isact)
 
 
 @dataclass(frozen=True, eq=False)
@@ -449,50 +147,15 @@ def pack(
 
 
 @numba.njit(cache=True)
-def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: ignore[no-untyped-def]
-    """One MPC step; returns ``(code, Δu, iterations)``, the plan is left in ``W``.
-
-    ``v``, ``rhi``, ``rlo`` may be empty (absent). Code 0: Δu is the projected first move
-    of the optimal plan. With ``solve`` False the kernel stops after forming the QP and
-    returns ``PREPARED``: the linear term and the bounds (``[box, rate, state]``, in the
-    rows' own units) are left in ``W`` for another solver. Anything else: take the
-    reference path.
-    """
-    p = L[_P]
-    n = L[_NX]
-    nth = L[_NTH]
-    ms = L[_MS]
-    nvk = L[_NVK]
-    m = 2 * p + ms
-    if x.size != n or r.size != p + 1 or (v.size != nvk and v.size != 0):
-        return UNUSUAL, 0.0, 0
-    if (rhi.size != p and rhi.size != 0) or (rlo.size != p and rlo.size != 0):
-        return UNUSUAL, 0.0, 0
-    if not (rho >= 0.0 and rho < 1e100):
-        return UNUSUAL, 0.0, 0
-    lim = C[L[_LIM] : L[_LIM] + 7]
-    u_min, u_max, du_min, du_max = lim[0], lim[1], lim[2], lim[3]
-    dmin, dmax, gtol = lim[4], lim[5], lim[6]
-    th = W[L[_W_THETA] : L[_W_THETA] + nth]
-    for i in range(n):
-        th[i] = x[i]
-    for j in range(p + 1):
-        th[n + j] = r[j]
-    for j in range(nvk):
-        th[n + p + 1 + j] = v[j] if v.size else 0.0
-    th[nth - 1] = du_prev
-    for i in range(nth):
-        if not abs(th[i]) < 1e100:  # NaN fails this too (max() would skip it)
-            return UNUSUAL, 0.0, 0
-    # the reference's extremes each decision is added to (see SetpointMPC._reference_extremes)
-    he = W[L[_W_HE] : L[_W_HE] + p]
-    le = W[L[_W_LE] : L[_W_LE] + p]
+def _extremes(r, rhi, rlo, foh, he, le):  # type: ignore[no-untyped-def]
+    """The reference's extremes each decision is added to (as
+    ``SetpointMPC._reference_extremes``); False if the given extremes are not finite."""
+    p = he.size
     for j in range(p):
         if rhi.size and not abs(rhi[j]) < 1e150:
-            return UNUSUAL, 0.0, 0
+            return False
         if rlo.size and not abs(rlo[j]) < 1e150:
-            return UNUSUAL, 0.0, 0
-    foh = L[_HOLD] == 1
+            return False
     for j in range(p):
         if not foh:
             he[j] = rhi[j] if rhi.size else r[j]
@@ -508,72 +171,131 @@ def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: igno
                 b2 = r[p]
             he[j] = max(a, a2)
             le[j] = min(b, b2)
+    return True
+
+
+@numba.njit(cache=True)
+def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-def]
+    """θ, the bounds ``[box, rate, state]`` and the linear term into ``W``; False when the
+    inputs are unusual (shapes, non-finite or huge values, an empty box)."""
+    p, n, nth, ms, nvk = L[_P], L[_NX], L[_NTH], L[_MS], L[_NVK]
+    if x.size != n or r.size != p + 1 or (v.size != nvk and v.size != 0):
+        return False
+    if (rhi.size != p and rhi.size != 0) or (rlo.size != p and rlo.size != 0):
+        return False
+    if not (rho >= 0.0 and rho < 1e100):
+        return False
+    lim = C[L[_LIM] : L[_LIM] + 7]
+    th = W[L[_W_THETA] : L[_W_THETA] + nth]
+    th[:n] = x
+    th[n : n + p + 1] = r
+    for j in range(nvk):
+        th[n + p + 1 + j] = v[j] if v.size else 0.0
+    th[nth - 1] = du_prev
+    for i in range(nth):
+        if not abs(th[i]) < 1e100:  # NaN fails this too (max() would skip it)
+            return False
+    he = W[L[_W_HE] : L[_W_HE] + p]
+    le = W[L[_W_LE] : L[_W_LE] + p]
+    if not _extremes(r, rhi, rlo, L[_HOLD] == 1, he, le):
+        return False
+    m = 2 * p + ms
     lo = W[L[_W_LO] : L[_W_LO] + m]
     hi = W[L[_W_HI] : L[_W_HI] + m]
-    for j in range(p):
-        lo[j] = max(u_min - le[j], du_min)
-        hi[j] = min(u_max - he[j], du_max)
+    for j in range(p):  # (C.11)-(C.12)
+        lo[j] = max(lim[0] - le[j], lim[2])
+        hi[j] = min(lim[1] - he[j], lim[3])
         if not lo[j] <= hi[j]:
-            return UNUSUAL, 0.0, 0
-    lo[p] = du_prev + dmin
-    hi[p] = du_prev + dmax
-    for j in range(1, p):
-        lo[p + j] = dmin
-        hi[p + j] = dmax
-    if ms:
-        Ex = C[L[_EX] : L[_EX] + ms * nth].reshape(ms, nth)
-        xlo = C[L[_XLO] : L[_XLO] + ms]
-        xhi = C[L[_XHI] : L[_XHI] + ms]
-        for i in range(ms):
-            s = 0.0
-            for k in range(nth):
-                s += Ex[i, k] * th[k]
-            lo[2 * p + i] = xlo[i] - s
-            hi[2 * p + i] = xhi[i] - s
-    f = W[L[_W_F] : L[_W_F] + p]
+            return False
+    lo[p : 2 * p] = lim[4]  # (C.3)-(C.4)
+    hi[p : 2 * p] = lim[5]
+    lo[p] += du_prev
+    hi[p] += du_prev
+    Ex = C[L[_EX] : L[_EX] + ms * nth].reshape(ms, nth)
+    x_lo, x_hi = C[L[_XLO] : L[_XLO] + ms], C[L[_XHI] : L[_XHI] + ms]
+    for i in range(ms):  # (loops: no temporaries on the hot path)
+        s = 0.0
+        for k in range(nth):
+            s += Ex[i, k] * th[k]
+        lo[2 * p + i] = x_lo[i] - s
+        hi[2 * p + i] = x_hi[i] - s
     F2 = C[L[_F2] : L[_F2] + p * nth].reshape(p, nth)
-    for i in range(p):
+    f = W[L[_W_F] : L[_W_F] + p]
+    for i in range(p):  # (C.8)
         s = 0.0
         for k in range(nth):
             s += F2[i, k] * th[k]
         f[i] = rho * s
+    return True
+
+
+@numba.njit(cache=True)
+def _factor(rho, C, L, W):  # type: ignore[no-untyped-def]
+    """``J0`` for ``H = 2 (ρ Hq + R I)``, renewed only when ρ changes; False if not PD."""
+    p = L[_P]
+    if W[L[_W_RHO]] == rho:
+        return True
+    Hq = C[L[_HQ] : L[_HQ] + p * p].reshape(p, p)
+    H = W[L[_W_H] : L[_W_H] + p * p].reshape(p, p)
+    H[:, :] = 2.0 * rho * Hq
+    for i in range(p):
+        H[i, i] += 2.0 * C[L[_RW]]
+    if not factor_inverse(H, W[L[_W_J0] : L[_W_J0] + p * p].reshape(p, p)):
+        W[L[_W_RHO]] = np.nan
+        return False
+    W[L[_W_RHO]] = rho
+    return True
+
+
+@numba.njit(cache=True)
+def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: ignore[no-untyped-def]
+    """One MPC step; returns ``(code, Δu, iterations)``, the plan is left in ``W``.
+
+    ``v``, ``rhi``, ``rlo`` may be empty (absent). Code 0: Δu is the projected first move
+    of the optimal plan. With ``solve`` False the kernel stops after forming the QP and
+    returns ``PREPARED``: the linear term and the bounds (``[box, rate, state]``, in the
+    rows' own units) are left in ``W`` for another solver. Anything else: take the
+    reference path.
+    """
+    if not _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):
+        return UNUSUAL, 0.0, 0
     if not solve:
         return PREPARED, 0.0, 0
+    if not _factor(rho, C, L, W):
+        return NOT_PD, 0.0, 0
+    p, m = L[_P], 2 * L[_P] + L[_MS]
+    lo = W[L[_W_LO] : L[_W_LO] + m]
+    hi = W[L[_W_HI] : L[_W_HI] + m]
     scale = C[L[_SCALE] : L[_SCALE] + m]
-    for i in range(m):
-        lo[i] *= scale[i]
-        hi[i] *= scale[i]
-    # the Hessian's factor, renewed when ρ changes
-    J0 = W[L[_W_J0] : L[_W_J0] + p * p].reshape(p, p)
-    if not W[L[_W_RHO]] == rho:
-        Hq = C[L[_HQ] : L[_HQ] + p * p].reshape(p, p)
-        H = W[L[_W_H] : L[_W_H] + p * p].reshape(p, p)
-        Rw = C[L[_RW]]
-        for i in range(p):
-            for k in range(p):
-                H[i, k] = 2.0 * rho * Hq[i, k]
-            H[i, i] += 2.0 * Rw
-        if not factor_inverse(H, J0):
-            W[L[_W_RHO]] = np.nan
-            return NOT_PD, 0.0, 0
-        W[L[_W_RHO]] = rho
+    lo *= scale
+    hi *= scale
     z = W[L[_W_Z] : L[_W_Z] + p]
-    M = C[L[_M] : L[_M] + m * p].reshape(m, p)
-    work = W[L[_W_GI] : L[_W_GI] + 2 * p * p + 4 * p + 1 + m]
-    code, it, q = gi_solve(J0, f, M, lo, hi, z, work, IW, L[_MAXIT], IW[p + m])
+    code, it, q = gi_solve(
+        W[L[_W_J0] : L[_W_J0] + p * p].reshape(p, p),
+        W[L[_W_F] : L[_W_F] + p],
+        C[L[_M] : L[_M] + m * p].reshape(m, p),
+        lo,
+        hi,
+        z,
+        W[L[_W_GI] : L[_W_GI] + 2 * p * p + 4 * p + 1 + m],
+        IW,
+        L[_MAXIT],
+        IW[p + m],
+    )
     IW[p + m] = q  # the next step starts from this active set
     if code != GI_OPTIMAL:
         return code, 0.0, it
-    z0 = z[0]
     for j in range(p):
         if not math.isfinite(z[j]):
             return GI_LIMIT, 0.0, it
-    lb0 = max(u_min - le[0], du_min)
-    ub0 = min(u_max - he[0], du_max)
+    # the applied move, exactly inside the limits (SetpointLimits.project; box never empty)
+    lim = C[L[_LIM] : L[_LIM] + 7]
+    he, le = W[L[_W_HE]], W[L[_W_LE]]
+    lb0, ub0 = max(lim[0] - le, lim[2]), min(lim[1] - he, lim[3])
+    z0, dmin, dmax, gtol = z[0], lim[4], lim[5], lim[6]
     step = z0 - du_prev
     if z0 < lb0 - gtol or z0 > ub0 + gtol or step < dmin - gtol or step > dmax + gtol:
         return GI_LIMIT, 0.0, it
-    # SetpointLimits.project: rate limit first, then the box (never empty here)
     val = min(max(z0, du_prev + dmin), du_prev + dmax)
     return 0, min(max(val, lb0), ub0), it
 
