@@ -120,7 +120,7 @@ def _add(q, n, d, J, R):  # type: ignore[no-untyped-def]
 @numba.njit(cache=True)
 def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # type: ignore[no-untyped-def]
     """Dual-feasible start from the active set of the last solve; returns its size."""
-    q = 0
+    q = np.int64(0)
     for c in range(q_warm):
         code = act[c]  # c >= q: reading ahead of what is written
         i = code // 2
@@ -168,7 +168,7 @@ def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # t
             z[i] = s
         # multipliers u = R^{-1} (y1 + g1); drop the most negative until none is
         worst = 0.0
-        drop = -1
+        drop = np.int64(-1)
         for i in range(q - 1, -1, -1):
             s = y[i] + d[i]
             for k in range(i + 1, q):
@@ -229,7 +229,7 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm):  # type: ignore[no-unty
         z[i] = -s
     for i in range(m):
         isact[i] = 0
-    q = 0
+    q = np.int64(0)  # (not a literal: one compiled version of the helpers)
     if q_warm > 0:
         q = _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, zd, rd, u, act, isact)
     it = 0
@@ -284,7 +284,7 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm):  # type: ignore[no-unty
                     s -= R[i, k] * rd[k]
                 rd[i] = s / R[i, i]
             t1 = np.inf
-            lb = -1
+            lb = np.int64(-1)
             for j in range(q):
                 if rd[j] > 0.0:
                     tt = u[j] / rd[j]

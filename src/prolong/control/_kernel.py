@@ -187,8 +187,10 @@ def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-
         return False
     lim = C[L[_LIM] : L[_LIM] + 7]
     th = W[L[_W_THETA] : L[_W_THETA] + nth]
-    th[:n] = x
-    th[n : n + p + 1] = r
+    for i in range(n):  # (explicit loops throughout: array expressions compile slowly)
+        th[i] = x[i]
+    for j in range(p + 1):
+        th[n + j] = r[j]
     for j in range(nvk):
         th[n + p + 1 + j] = v[j] if v.size else 0.0
     th[nth - 1] = du_prev
@@ -207,10 +209,9 @@ def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-
         hi[j] = min(lim[1] - he[j], lim[3])
         if not lo[j] <= hi[j]:
             return False
-    lo[p : 2 * p] = lim[4]  # (C.3)-(C.4)
-    hi[p : 2 * p] = lim[5]
-    lo[p] += du_prev
-    hi[p] += du_prev
+    for j in range(p):  # (C.3)-(C.4)
+        lo[p + j] = lim[4] + (du_prev if j == 0 else 0.0)
+        hi[p + j] = lim[5] + (du_prev if j == 0 else 0.0)
     Ex = C[L[_EX] : L[_EX] + ms * nth].reshape(ms, nth)
     x_lo, x_hi = C[L[_XLO] : L[_XLO] + ms], C[L[_XHI] : L[_XHI] + ms]
     for i in range(ms):  # (loops: no temporaries on the hot path)
@@ -237,8 +238,9 @@ def _factor(rho, C, L, W):  # type: ignore[no-untyped-def]
         return True
     Hq = C[L[_HQ] : L[_HQ] + p * p].reshape(p, p)
     H = W[L[_W_H] : L[_W_H] + p * p].reshape(p, p)
-    H[:, :] = 2.0 * rho * Hq
     for i in range(p):
+        for k in range(p):
+            H[i, k] = 2.0 * rho * Hq[i, k]
         H[i, i] += 2.0 * C[L[_RW]]
     if not factor_inverse(H, W[L[_W_J0] : L[_W_J0] + p * p].reshape(p, p)):
         W[L[_W_RHO]] = np.nan
@@ -261,14 +263,21 @@ def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: igno
         return UNUSUAL, 0.0, 0
     if not solve:
         return PREPARED, 0.0, 0
+    return _solve(du_prev, rho, C, L, W, IW)
+
+
+@numba.njit(cache=True)
+def _solve(du_prev, rho, C, L, W, IW):  # type: ignore[no-untyped-def]
+    """Solve the QP :func:`_form` left in ``W``; ``(code, Δu, iterations)`` as ``mpc_step``."""
     if not _factor(rho, C, L, W):
         return NOT_PD, 0.0, 0
     p, m = L[_P], 2 * L[_P] + L[_MS]
     lo = W[L[_W_LO] : L[_W_LO] + m]
     hi = W[L[_W_HI] : L[_W_HI] + m]
     scale = C[L[_SCALE] : L[_SCALE] + m]
-    lo *= scale
-    hi *= scale
+    for i in range(m):
+        lo[i] *= scale[i]
+        hi[i] *= scale[i]
     z = W[L[_W_Z] : L[_W_Z] + p]
     code, it, q = gi_solve(
         W[L[_W_J0] : L[_W_J0] + p * p].reshape(p, p),
@@ -356,7 +365,9 @@ def guard_step(y, y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G
         return UNUSUAL, 0.0, 0.0, False, 0
     if not _saturate(rlo, rls, u_min, u_max):
         return UNUSUAL, 0.0, 0.0, False, 0
-    code, target, it = mpc_step(y, rs, v, rhs, rls, du_prev, rho, C, L, W, IW, True)
+    if not _form(y, rs, v, rhs, rls, du_prev, rho, C, L, W):
+        return UNUSUAL, 0.0, 0.0, False, 0
+    code, target, it = _solve(du_prev, rho, C, L, W, IW)
     if code != 0:
         return code, 0.0, 0.0, False, it
     G[o + 3 * p + 1] = target
