@@ -176,7 +176,7 @@ def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # t
             u[i] = s / R[i, i]
             if u[i] < worst:
                 worst = u[i]
-                drop = i
+                drop = np.int64(i)
         if drop < 0:
             return q
         for j in range(drop, q - 1):
@@ -290,7 +290,7 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm):  # type: ignore[no-unty
                     tt = u[j] / rd[j]
                     if tt < t1:
                         t1 = tt
-                        lb = j
+                        lb = np.int64(j)
             s = 0.0
             for k in range(n):
                 s += M[ip, k] * z[k]
