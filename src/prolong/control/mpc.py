@@ -445,11 +445,13 @@ class SetpointMPC:
         self, k: _kernel.KernelData, du_prev: float, rho: float
     ) -> tuple[int, float, int]:
         """daqp on the QP the kernel formed; ``(code, Δu, iterations)`` as the kernel's."""
+        solver = self._solver
+        assert isinstance(solver, DaqpSolver)  # a kernel exists only with the default solver
         if rho != self._rho:
-            self._solver.set_hessian(self.hessian(rho))
+            solver.set_hessian(self.hessian(rho))
             self._rho = rho
         # the kernel's bounds are [box, rate rows, state rows]: daqp's packed order
-        sol = self._solver.solve_packed(k.f, k.lower, k.upper)  # type: ignore[attr-defined]
+        sol = solver.solve_packed(k.f, k.lower, k.upper)
         if sol.status is not QPStatus.OPTIMAL:
             return _kernel.UNUSUAL, 0.0, 0  # the reference path redoes it and says why
         lb0, ub0 = float(k.lower[0]), float(k.upper[0])
