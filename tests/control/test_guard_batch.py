@@ -5,26 +5,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from prolong.control import SetpointMPC
-from prolong.control.guard import GuardConfig, GuardedController
 from prolong.control.guard_batch import GuardedBatch
 from prolong.errors import ShapeError
-from prolong.systems import discretize
+from tests.control.test_guard import _guard
 
 DEG = np.pi / 180
-
-
-def _guard(plant, weights, limits, hold, **cfg):
-    Q, R = weights
-    mpc = SetpointMPC(
-        discretize(plant, 0.02, hold),
-        5,
-        Q,
-        R,
-        limits,
-        state_limits=([-20.0] + [-np.inf] * 4, [20.0] + [np.inf] * 4),
-    )
-    return GuardedController(mpc, GuardConfig(**cfg))
 
 
 @pytest.mark.parametrize("hold", ["zoh", "foh"])

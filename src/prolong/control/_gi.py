@@ -118,6 +118,24 @@ def _add(q, n, d, J, R):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True)
+def _normal_in_basis(J, M, i, sgn, q, d):  # type: ignore[no-untyped-def]
+    """``d = J' n`` for the normal ``n = sgn M[i]``; returns ``(|d|², |d[q:]|²)`` (the
+    second is 0 when n depends on the ``q`` active normals)."""
+    n = d.size
+    dd = 0.0
+    for j in range(n):
+        s = 0.0
+        for k in range(n):
+            s += J[k, j] * M[i, k]
+        d[j] = sgn * s
+        dd += d[j] * d[j]
+    zz = 0.0
+    for k in range(q, n):
+        zz += d[k] * d[k]
+    return dd, zz
+
+
+@numba.njit(cache=True)
 def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # type: ignore[no-untyped-def]
     """Dual-feasible start from the active set of the last solve; returns its size."""
     q = np.int64(0)
@@ -130,16 +148,7 @@ def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # t
         b = lo[i] if sgn > 0.0 else -hi[i]
         if isact[i] or not math.isfinite(b) or q >= n:
             continue
-        dd = 0.0
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += J[k, j] * M[i, k]
-            d[j] = sgn * s
-            dd += d[j] * d[j]
-        zz = 0.0
-        for k in range(q, n):
-            zz += d[k] * d[k]
+        dd, zz = _normal_in_basis(J, M, i, sgn, q, d)
         if not zz > 1e-12 * dd:  # dependent on those already taken
             continue
         _add(q, n, d, J, R)
@@ -261,18 +270,7 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm):  # type: ignore[no-unty
             it += 1
             if it > maxit:
                 return GI_LIMIT, it, 0
-            dd = 0.0
-            for j in range(n):
-                s = 0.0
-                for k in range(j + 1):
-                    s += J[k, j] * M[ip, k]
-                for k in range(j + 1, n):
-                    s += J[k, j] * M[ip, k]
-                d[j] = sp * s
-                dd += d[j] * d[j]
-            zz = 0.0
-            for k in range(q, n):
-                zz += d[k] * d[k]
+            dd, zz = _normal_in_basis(J, M, ip, sp, q, d)
             for i in range(n):
                 s = 0.0
                 for k in range(q, n):
