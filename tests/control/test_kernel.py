@@ -43,7 +43,7 @@ def _solve(H, f, A, lo, hi, warm=None):
     W = np.zeros(2 * n * n + 4 * n + 1 + m)
     IW, q = (np.zeros(n + m, dtype=np.int64), 0) if warm is None else warm
     M = np.ascontiguousarray(A / norms[:, None])
-    code, _, q = gi.gi_solve(J0, f, M, lo / norms, hi / norms, z, W, IW, 1000, q)
+    code, _, q = gi.gi_solve(J0, f, M, lo / norms, hi / norms, z, W, IW, 1000, q, False)
     return code, z, (IW, q)
 
 
@@ -120,17 +120,47 @@ def test_warm_start_from_any_active_set_reaches_the_same_optimum():
     assert checked > 400
 
 
-@pytest.mark.parametrize("horizon", [5, 20])
+def test_kept_basis_over_a_sequence_of_problems_reaches_each_optimum():
+    """One H and M, a drifting linear term and bounds (as the MPC's): each solve keeps the
+    last one's basis (J, R, active set) and still ends at quadprog's optimum."""
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        H, f, A, lo, hi = _random_qp(rng, True)
+        A = A[np.linalg.norm(A, axis=1) > 0]  # no empty rows
+        lo, hi = lo[: A.shape[0]], hi[: A.shape[0]]
+        n, m = f.size, A.shape[0]
+        norms = np.linalg.norm(A, axis=1)
+        M = np.ascontiguousarray(A / norms[:, None])
+        J0 = np.zeros((n, n))
+        assert gi.factor_inverse(H, J0)
+        W, IW, z = np.zeros(2 * n * n + 4 * n + 1 + m), np.zeros(n + m, dtype=np.int64), np.zeros(n)
+        q, ok = 0, False
+        for k in range(40):
+            fk = f + np.sin(0.3 * k) * np.ones(n)
+            shift = 0.05 * np.sin(0.2 * k + np.arange(m))
+            lk, hk = lo + shift, hi + shift
+            zq = _quadprog(H, fk, A, lk, hk)
+            code, _, q_new = gi.gi_solve(J0, fk, M, lk / norms, hk / norms, z, W, IW, 1000, q, ok)
+            if zq is None:
+                assert code == gi.GI_INFEASIBLE
+            else:
+                assert code == gi.GI_OPTIMAL
+                np.testing.assert_allclose(z, zq, rtol=0, atol=1e-9 * (1 + np.abs(zq).max()))
+            q, ok = (q_new, True) if code == gi.GI_OPTIMAL else (0, False)
+
+
+@pytest.mark.parametrize("horizon", [5, 30, 50])
 def test_kernel_and_daqp_paths_equal_the_reference_in_closed_loop(horizon):
     """Over 2 s of the 2 Hz, 60 deg duty with the current limit: the compiled step
-    (p = 5, solved in the kernel; p = 20, formed in the kernel, solved by daqp) gives the
-    reference path's move at every sample."""
+    (p = 5 and 30, solved in the kernel, keeping its basis from step to step; p = 50,
+    formed in the kernel, solved by daqp) gives the reference path's move at every
+    sample."""
     fast = mpc("foh", horizon, current_limit=True)
     ref = mpc("foh", horizon, current_limit=True)
-    assert fast._kernel is not None and fast._kernel.solve == (horizon <= 16)
+    assert fast._kernel is not None and fast._kernel.solve == (horizon <= 40)
     model, reference = fast.model, sine()
     x, du = PLANT.steady_state([0.0]), 0.0
-    for k in range(100):
+    for k in range(150):
         r = reference(k * TS + TS * np.arange(horizon + 1))
         a = fast.step(x, r, du_prev=du, rho=1e3)
         b = ref.step_reference(x, r, du_prev=du, rho=1e3)

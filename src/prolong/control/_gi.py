@@ -136,8 +136,9 @@ def _normal_in_basis(J, M, i, sgn, q, d):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True)
-def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # type: ignore[no-untyped-def]
-    """Dual-feasible start from the active set of the last solve; returns its size."""
+def _readd(q_warm, n, J, R, M, lo, hi, d, bS, act, isact):  # type: ignore[no-untyped-def]
+    """Add the still-bounded, independent constraints of an old active set to the basis
+    (``J = J0``, nothing active yet); returns how many."""
     q = np.int64(0)
     for c in range(q_warm):
         code = act[c]  # c >= q: reading ahead of what is written
@@ -156,8 +157,29 @@ def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # t
         isact[i] = 1
         bS[q] = b
         q += 1
+    return q
+
+
+@numba.njit(cache=True)
+def _rebound(q, lo, hi, bS, act, isact):  # type: ignore[no-untyped-def]
+    """The new bounds of the active set kept from the last solve (whose J and R still
+    hold); False if one of them is no longer finite."""
+    for c in range(q):
+        i = act[c] // 2
+        b = lo[i] if act[c] % 2 == 0 else -hi[i]
+        if not math.isfinite(b):
+            return False
+        bS[c] = b
+        isact[i] = 1
+    return True
+
+
+@numba.njit(cache=True)
+def _eqp(q, n, J, R, f, z, d, y, bS, u, act, isact):  # type: ignore[no-untyped-def]
+    """The minimizer on the active constraints as equalities, dropping those with negative
+    multipliers until none is left: a dual-feasible start; returns the active count."""
     while True:
-        # the minimizer on {n_j' z = b_j, j active}: R' y1 = b_S, z = J1 y1 - J2 g2, g = J' f
+        # R' y1 = b_S, z = J1 y1 - J2 g2 with g = J' f
         for j in range(n):
             s = 0.0
             for k in range(n):
@@ -194,7 +216,31 @@ def _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, y, bS, u, act, isact):  # t
 
 
 @numba.njit(cache=True)
-def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm):  # type: ignore[no-untyped-def]
+def _cold(J0, f, M, lo, hi, z, J, R, d, zd, rd, u, act, isact, q_warm):  # type: ignore[no-untyped-def]
+    """Start from ``J = J0``: the unconstrained minimum, or the old active set re-added
+    one by one; returns the active count."""
+    n = f.size
+    for i in range(n):
+        for j in range(n):
+            J[i, j] = J0[i, j]
+    if q_warm > 0:
+        q = _readd(q_warm, n, J, R, M, lo, hi, d, rd, act, isact)
+        return _eqp(q, n, J, R, f, z, d, zd, rd, u, act, isact)
+    for j in range(n):  # z = -J J' f (J0 is upper triangular)
+        s = 0.0
+        for k in range(j + 1):
+            s += J[k, j] * f[k]
+        d[j] = s
+    for i in range(n):
+        s = 0.0
+        for k in range(i, n):
+            s += J[i, k] * d[k]
+        z[i] = -s
+    return np.int64(0)
+
+
+@numba.njit(cache=True)
+def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm, reuse):  # type: ignore[no-untyped-def]
     """``min ½ z'Hz + f'z`` s.t. ``lo <= M z <= hi``, by the dual method of Goldfarb-Idnani.
 
     ``J0 = L^{-T}`` for ``H = L L'`` (:func:`factor_inverse`); the rows of M should have
@@ -207,7 +253,10 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm):  # type: ignore[no-unty
     The warm start takes the old active constraints that still have a finite bound and
     are independent, solves the equality-constrained problem on them and drops those with
     negative multipliers until all are >= 0: that is a dual-feasible start, so the method
-    then proceeds as from the unconstrained minimum and ends at the same optimum.
+    then proceeds as from the unconstrained minimum and ends at the same optimum. With
+    ``reuse`` the basis ``J``, ``R`` left in ``W`` by the last call is kept instead of
+    re-adding the constraints one by one: valid only if that call ended optimal with
+    this ``q_warm`` and H and M have not changed since.
     """
     n = f.size
     m = lo.size
@@ -223,24 +272,14 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm):  # type: ignore[no-unty
     for i in range(n):
         if not math.isfinite(f[i]):
             return GI_LIMIT, 0, 0
-        for j in range(n):
-            J[i, j] = J0[i, j]
-    # unconstrained minimum z = -J J' f
-    for j in range(n):
-        s = 0.0
-        for k in range(j + 1):  # J0 is upper triangular
-            s += J[k, j] * f[k]
-        d[j] = s
-    for i in range(n):
-        s = 0.0
-        for k in range(i, n):
-            s += J[i, k] * d[k]
-        z[i] = -s
     for i in range(m):
         isact[i] = 0
-    q = np.int64(0)  # (not a literal: one compiled version of the helpers)
-    if q_warm > 0:
-        q = _warm_start(q_warm, n, J, R, f, M, lo, hi, z, d, zd, rd, u, act, isact)
+    if reuse and q_warm > 0 and _rebound(q_warm, lo, hi, rd, act, isact):
+        q = _eqp(q_warm, n, J, R, f, z, d, zd, rd, u, act, isact)
+    else:
+        for i in range(m):
+            isact[i] = 0
+        q = _cold(J0, f, M, lo, hi, z, J, R, d, zd, rd, u, act, isact, q_warm)
     it = 0
     while True:
         # step 1: the most violated constraint

@@ -39,6 +39,7 @@ __all__ = [
     "pack",
 ]
 
+_REFRESH = 64  # steps between rebuilds of the active-set basis from the factor
 PREPARED = 3  # mpc_step(solve=False): the QP data are ready in the work array
 UNUSUAL = 10  # mpc_step: inputs the kernel does not handle (the caller takes the reference)
 NOT_PD = 11  # mpc_step: the Hessian is not positive definite
@@ -78,7 +79,8 @@ class KernelData:
             C=C,
             L=L,
             W=W,
-            IW=np.zeros(p + m + 1, dtype=np.int64),  # active set, row flags, its size
+            # active set, row flags, its size, steps since the basis was rebuilt
+            IW=np.zeros(p + m + 2, dtype=np.int64),
             plan=view(_W_Z, p),
             f=view(_W_F, p),
             lower=view(_W_LO, m),
@@ -232,10 +234,11 @@ def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-
 
 @numba.njit(cache=True)
 def _factor(rho, C, L, W):  # type: ignore[no-untyped-def]
-    """``J0`` for ``H = 2 (ρ Hq + R I)``, renewed only when ρ changes; False if not PD."""
+    """``J0`` for ``H = 2 (ρ Hq + R I)``, renewed only when ρ changes: 0 kept, 1 renewed,
+    -1 not positive definite."""
     p = L[_P]
     if W[L[_W_RHO]] == rho:
-        return True
+        return 0
     Hq = C[L[_HQ] : L[_HQ] + p * p].reshape(p, p)
     H = W[L[_W_H] : L[_W_H] + p * p].reshape(p, p)
     for i in range(p):
@@ -244,9 +247,9 @@ def _factor(rho, C, L, W):  # type: ignore[no-untyped-def]
         H[i, i] += 2.0 * C[L[_RW]]
     if not factor_inverse(H, W[L[_W_J0] : L[_W_J0] + p * p].reshape(p, p)):
         W[L[_W_RHO]] = np.nan
-        return False
+        return -1
     W[L[_W_RHO]] = rho
-    return True
+    return 1
 
 
 @numba.njit(cache=True)
@@ -269,7 +272,8 @@ def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: igno
 @numba.njit(cache=True)
 def _solve(du_prev, rho, C, L, W, IW):  # type: ignore[no-untyped-def]
     """Solve the QP :func:`_form` left in ``W``; ``(code, Δu, iterations)`` as ``mpc_step``."""
-    if not _factor(rho, C, L, W):
+    factored = _factor(rho, C, L, W)
+    if factored < 0:
         return NOT_PD, 0.0, 0
     p, m = L[_P], 2 * L[_P] + L[_MS]
     lo = W[L[_W_LO] : L[_W_LO] + m]
@@ -279,6 +283,10 @@ def _solve(du_prev, rho, C, L, W, IW):  # type: ignore[no-untyped-def]
         lo[i] *= scale[i]
         hi[i] *= scale[i]
     z = W[L[_W_Z] : L[_W_Z] + p]
+    # keep the last solve's basis while H is unchanged, rebuilt every _REFRESH steps
+    # (bounds the round-off that Givens updates accumulate over many steps)
+    reuse = factored == 0 and IW[p + m + 1] < _REFRESH
+    IW[p + m + 1] = IW[p + m + 1] + 1 if reuse else 0
     code, it, q = gi_solve(
         W[L[_W_J0] : L[_W_J0] + p * p].reshape(p, p),
         W[L[_W_F] : L[_W_F] + p],
@@ -290,6 +298,7 @@ def _solve(du_prev, rho, C, L, W, IW):  # type: ignore[no-untyped-def]
         IW,
         L[_MAXIT],
         IW[p + m],
+        reuse,
     )
     IW[p + m] = q  # the next step starts from this active set
     if code != GI_OPTIMAL:

@@ -44,10 +44,10 @@ from prolong.systems.discretize import DiscreteLinearPlant, Hold
 __all__ = ["MPCStep", "QPProblem", "QPSolver", "SetpointMPC", "StateCost", "StepStatus"]
 
 _EMPTY = np.zeros(0)
-# Up to this horizon the compiled dual method (warm-started from the last active set)
-# solves the QP; beyond, daqp on the kernel's data is faster (its warm start costs
-# ~p³; equal at p = 20, 68 against 170 µs at p = 50 on the benchmark's duty).
-_KERNEL_SOLVE_MAX_HORIZON = 16
+# Up to this horizon the compiled dual method (warm-started from the last active set and
+# basis) solves the QP; beyond, daqp on the kernel's data is faster (measured crossover
+# p ≈ 45 on the benchmark's duty: at p = 50, 103 against 122 µs).
+_KERNEL_SOLVE_MAX_HORIZON = 40
 
 
 def _f64(a: ArrayLike) -> FloatArray:
