@@ -6,7 +6,7 @@ operations are counted from the algorithm (leading terms): the linear term
 ``2 p n_θ``, the bounds ``6 p``, the unconstrained solve ``2 p²`` and ``6 p²`` per
 active-set iteration (a factor update and the constraint residuals), with the
 iterations the solver reports: the compiled Goldfarb-Idnani solver (warm start) up to
-p = 16, daqp beyond. Wall time is the median of the whole ``step`` on this
+p = 40, daqp beyond. Wall time is the median of the whole ``step`` on this
 machine.
 """
 
@@ -112,7 +112,7 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
         notes="The dissertation counts MATLAB quadprog's operations and "
         "finds growth 'logarithmic' in p; with a dual active-set solver the count "
         "grows with p² per iteration, and the iterations with how much the active "
-        "set changes from one step to the next (the compiled solver, up to p = 16, "
+        "set changes from one step to the next (the compiled solver, up to p = 40, "
         "starts from the last step's active set; daqp runs beyond). Fig. 6.3 prints "
         "no numbers to compare.",
     )
