@@ -169,3 +169,22 @@ def test_kernel_and_daqp_paths_equal_the_reference_in_closed_loop(horizon):
         np.testing.assert_allclose(a.plan, b.plan, rtol=0, atol=1e-8)
         x = model.Ad @ x + model.Br0[:, 0] * (r[0] + du) + model.Br1[:, 0] * (r[1] + a.delta_u)
         du = a.delta_u
+
+
+@pytest.mark.parametrize("horizon", [5, 30])
+def test_kept_basis_does_not_drift_over_a_long_closed_loop(horizon):
+    """5000 steps of the 2 Hz, 60 deg duty with ρ switching every 500 (re-factor) and the
+    basis kept in between (rebuilt every 64): every move within 1e-12 rad of daqp's."""
+    fast = mpc("foh", horizon, current_limit=True)
+    ref = mpc("foh", horizon, current_limit=True)
+    model, reference = fast.model, sine()
+    x, du, worst = PLANT.steady_state([0.0]), 0.0, 0.0
+    for k in range(5000):
+        r = reference(k * TS + TS * np.arange(horizon + 1))
+        rho = 1e3 if (k // 500) % 2 == 0 else 50.0
+        a = fast.step(x, r, du_prev=du, rho=rho)
+        b = ref.step_reference(x, r, du_prev=du, rho=rho)
+        worst = max(worst, abs(a.delta_u - b.delta_u))
+        x = model.Ad @ x + model.Br0[:, 0] * (r[0] + du) + model.Br1[:, 0] * (r[1] + a.delta_u)
+        du = a.delta_u
+    assert worst < 1e-12
