@@ -151,6 +151,8 @@ class _ContinuousPlant:
         self.Sx, self.G = lift(Ad, B0, B1, ns)
         self.ref, self.load, self.n_v, self.n = reference, load, plant.n_v, plant.n_x
         self.frac = np.arange(ns + 1) / ns
+        self.steps = np.arange(ns + 1)
+        self._w = np.zeros((ns + 1, 1 + plant.n_v))
 
     def advance(
         self,
@@ -160,13 +162,19 @@ class _ContinuousPlant:
         d1: float,
         limits: tuple[float, float] | None = None,
     ) -> _Segment:
-        tf = tk + self.dt * np.arange(self.substeps + 1)
+        tf = tk + self.dt * self.steps
         r = self.ref(tf)
         v = np.asarray(self.load(tf), dtype=float).reshape(-1, self.n_v)
         d = d0 + (d1 - d0) * self.frac
-        u = r + d if limits is None else np.clip(np.clip(r, *limits) + d, *limits)
-        w = np.hstack([u[:, None], v]).reshape(-1)
-        X = (self.Sx @ x + self.G @ w).reshape(self.substeps, self.n)
+        if limits is None:
+            u = r + d
+        else:  # np.clip, without its overhead
+            lo, hi = limits
+            u = np.minimum(np.maximum(np.minimum(np.maximum(r, lo), hi) + d, lo), hi)
+        w = self._w  # [u_0, v_0, u_1, v_1, ...]
+        w[:, 0] = u
+        w[:, 1:] = v
+        X = (self.Sx @ x + self.G @ w.reshape(-1)).reshape(self.substeps, self.n)
         return _Segment(r=r[:-1], du=d[:-1], u=u[:-1], v=v[:-1], x=X)
 
 
@@ -414,8 +422,11 @@ def preview(
     r_hi = r_lo = None
     if substeps:
         fine = reference(tk + (Ts / substeps) * np.arange(p * substeps + 1))
-        seg = np.lib.stride_tricks.sliding_window_view(fine, substeps + 1)[::substeps]
-        r_hi, r_lo = seg.max(axis=1), seg.min(axis=1)
+        # interval j is fine[j ns : (j+1) ns + 1]: its first ns points, then the shared end
+        body = fine[:-1].reshape(p, substeps)
+        ends = fine[substeps::substeps]
+        r_hi = np.maximum(body.max(axis=1), ends)
+        r_lo = np.minimum(body.min(axis=1), ends)
     return reference(tkn), v_knots, r_hi, r_lo
 
 
