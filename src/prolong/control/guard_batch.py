@@ -80,7 +80,10 @@ class GuardedBatch:
         r_interval_max: ArrayLike | None = None,
         r_interval_min: ArrayLike | None = None,
     ) -> BatchStep:
-        """One sample for every controller: measurements ``Y`` (S, n_x), shared previews."""
+        """One sample for every controller: measurements ``Y`` (S, n_x), shared previews.
+
+        A row with a NaN is a missing sample for that controller (it is implausible, so
+        the guard uses its model's prediction, as for ``y = None``)."""
         S = self.size
         Ya = np.array(Y, dtype=np.float64, order="C")  # a copy: rows are kept as last samples
         if Ya.shape != self._Y_last.shape:
