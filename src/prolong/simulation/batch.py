@@ -24,10 +24,10 @@ import numpy as np
 from prolong._validation import FloatArray
 from prolong.control.guard import GuardedController
 from prolong.control.guard_batch import GuardedBatch
-from prolong.plants.ema import EMAParameterBatch, ema_matrices
-from prolong.simulation.closed_loop import preview
+from prolong.plants.ema import EMAParameterBatch, ema_plant
+from prolong.simulation.closed_loop import _ContinuousPlant, _initial_state, preview, setpoint
 from prolong.simulation.references import Reference
-from prolong.systems.discretize import Hold, hold_matrices, lift
+from prolong.systems.discretize import Hold
 
 __all__ = ["BatchResult", "run_batch"]
 
@@ -50,34 +50,20 @@ def _zero_load(t: FloatArray) -> FloatArray:
     return np.zeros_like(np.asarray(t, dtype=float))
 
 
-def _lifted(A: FloatArray, B: FloatArray, dt: float, ns: int) -> tuple[FloatArray, FloatArray]:
-    Ad, B0, B1 = hold_matrices(A, B, dt, Hold.FOH)
-    return lift(Ad, B0, B1, ns)
-
-
 def _run_chunk(args: tuple) -> BatchResult:
     (values, names, reference, load, duration, Ts, factory, rho, substeps, t_from) = args
     batch = EMAParameterBatch(names=names, values=values)
-    A, Br, Bv = ema_matrices(batch)
-    S, n = A.shape[0], A.shape[1]
-    ns = int(substeps)
-    dt = Ts / ns
-    lifted = [_lifted(A[s], np.hstack([Br[s], Bv[s]]), dt, ns) for s in range(S)]
-    Sx = np.stack([L[0] for L in lifted])  # (S, ns n, n)
-    G = np.stack([L[1] for L in lifted])  # (S, ns n, (ns+1) 2)
+    plants = [ema_plant(batch.at(s)) for s in range(batch.size)]
+    # each plant on the fine grid exactly as the single closed loop has it, stacked
+    sims = [_ContinuousPlant(pl, Ts, substeps, reference, load) for pl in plants]
+    Sx = np.stack([sim.Sx for sim in sims])  # (S, ns n, n)
+    G = np.stack([sim.G for sim in sims])  # (S, ns n, (ns+1)(1+n_v))
+    S, n, ns, dt, frac = len(plants), plants[0].n_x, sims[0].substeps, sims[0].dt, sims[0].frac
     K = round(duration / Ts)
     ctrls = GuardedBatch(factory(), S)
     first = ctrls.guards[0]
     p = first.horizon
-    frac = np.arange(ns + 1) / ns
-    x = np.stack(
-        [
-            -np.linalg.solve(
-                A[s], Br[s][:, 0] * reference(np.zeros(1))[0] + Bv[s][:, 0] * load(np.zeros(1))[0]
-            )
-            for s in range(S)
-        ]
-    )
+    x = np.stack([_initial_state(pl, reference, load, None) for pl in plants])
     xs = np.empty((S, K + 1, n))
     xs[:, 0] = x
     dus = np.zeros((S, K))
@@ -94,10 +80,9 @@ def _run_chunk(args: tuple) -> BatchResult:
         counts.update(s.value for s in st.status)
         counts["setpoint_clipped"] += int(st.clipped.sum())
         tf = tk + dt * np.arange(ns + 1)
-        r_f = np.clip(reference(tf), lim.u_min, lim.u_max)
         d0 = du if hold_zoh else du_prev
         d = d0[:, None] + (du - d0)[:, None] * frac[None, :]  # (S, ns+1)
-        u = np.clip(r_f[None, :] + d, lim.u_min, lim.u_max)
+        u = setpoint(reference(tf)[None, :], d, (lim.u_min, lim.u_max))
         v_f = np.broadcast_to(np.asarray(load(tf), dtype=float), u.shape)
         w = np.stack([u, v_f], axis=2).reshape(S, -1)
         X = (np.einsum("sij,sj->si", Sx, x) + np.einsum("sij,sj->si", G, w)).reshape(S, ns, n)

@@ -107,6 +107,16 @@ class _Segment:
     x: FloatArray  # (ns, n): states at t_k + dt, ..., t_k + Ts
 
 
+def setpoint(r: FloatArray, du: FloatArray, limits: tuple[float, float] | None) -> FloatArray:
+    """The commanded set-point ``u``: as the guard forms it, the reference saturated to the
+    limits plus Δu, saturated again (broadcasting ``r`` against ``du``); ``r + Δu`` with
+    no limits. NaN stays NaN."""
+    if limits is None:
+        return r + du
+    lo, hi = limits  # np.minimum/np.maximum: np.clip's overhead matters on the fine grid
+    return np.minimum(np.maximum(np.minimum(np.maximum(r, lo), hi) + du, lo), hi)
+
+
 class _DiscretePlant:
     """The sampled model at Ts: one grid point per sample; r and v held for ZOH."""
 
@@ -131,9 +141,7 @@ class _DiscretePlant:
         v = np.asarray(self.load(times), dtype=float).reshape(2, self.n_v)
         if self.hold is Hold.ZOH:
             r, v = np.full(2, r[0]), np.repeat(v[:1], 2, axis=0)
-        u = r + np.array([d0, d1])
-        if limits is not None:  # the guard saturates the reference, then adds Δu
-            u = np.clip(np.clip(r, *limits) + np.array([d0, d1]), *limits)
+        u = setpoint(r, np.array([d0, d1]), limits)
         m = self.m
         x1 = m.Ad @ x + m.Br0[:, 0] * u[0] + m.Br1[:, 0] * u[1] + m.Bv0 @ v[0] + m.Bv1 @ v[1]
         return _Segment(r=r[:1], du=np.array([d0]), u=u[:1], v=v[:1], x=x1[None, :])
@@ -166,11 +174,7 @@ class _ContinuousPlant:
         r = self.ref(tf)
         v = np.asarray(self.load(tf), dtype=float).reshape(-1, self.n_v)
         d = d0 + (d1 - d0) * self.frac
-        if limits is None:
-            u = r + d
-        else:  # np.clip, without its overhead
-            lo, hi = limits
-            u = np.minimum(np.maximum(np.minimum(np.maximum(r, lo), hi) + d, lo), hi)
+        u = setpoint(r, d, limits)
         w = self._w  # [u_0, v_0, u_1, v_1, ...]
         w[:, 0] = u
         w[:, 1:] = v
@@ -363,11 +367,7 @@ def run_closed_loop(
     t = np.arange(N) * (Ts / ns)
     r_out[-1] = reference(t[-1:])[0]
     du_out[-1] = du_prev
-    u_out[-1] = (  # the same limiter as on the segments: saturate r, then add Δu
-        r_out[-1] + du_prev
-        if limits is None
-        else float(np.clip(np.clip(r_out[-1], *limits) + du_prev, *limits))
-    )
+    u_out[-1] = setpoint(r_out[-1:], np.array([du_prev]), limits)[0]
     v_out[-1] = float(np.asarray(v_of(t[-1:]), dtype=float).reshape(-1)[0]) if plant.n_v else 0.0
     return ClosedLoopResult(
         mode=mode,
