@@ -147,7 +147,7 @@ def test_compiled_guard_step_equals_the_guards_own_path(plant, weights, limits, 
 
     def counting(*args):
         out = compiled(*args)
-        taken.append(out is not None)
+        taken.append(out[0] is not None)
         return out
 
     fast._step_compiled = counting
@@ -239,3 +239,20 @@ def test_compiled_step_that_overruns_its_deadline_is_discarded_like_the_guards_o
         statuses.add(a.status)
         x = x + 0.001
     assert {StepStatus.OK, StepStatus.FALLBACK_DEADLINE} <= statuses
+
+
+def test_a_step_the_kernel_cannot_answer_is_not_solved_twice(plant, weights, limits):
+    """A current limit no Δu can meet (soft rows must give way): the compiled step tries
+    the kernel once, then the guard goes straight to the reference MPC (daqp), not back
+    through the kernel; the result is the guard's own path's."""
+    fast, slow = _guard(plant, weights, limits), _guard(plant, weights, limits)
+    slow._G = None
+    calls = []
+    step = fast.mpc.step
+    fast.mpc.step = lambda *a, **kw: calls.append(1) or step(*a, **kw)  # type: ignore[method-assign]
+    x = plant.steady_state([0.0]) + np.array([0.0, 0.0, 300.0, 0.0, 0.0])  # a violent state
+    r = 0.9 * np.sin(0.1 * np.arange(6))
+    a, b = fast.step(x, r, rho=1e3), slow.step(x, r, rho=1e3)
+    assert a.status is b.status is StepStatus.STATE_LIMIT_RELAXED
+    assert (a.delta_u, a.u_command) == (b.delta_u, b.u_command)
+    assert calls == []

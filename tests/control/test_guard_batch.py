@@ -6,6 +6,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from prolong.control.guard_batch import GuardedBatch
+from prolong.control.mpc import StepStatus
 from prolong.errors import ShapeError
 from tests.control.test_guard import _guard
 
@@ -88,3 +89,20 @@ def test_batch_never_leaves_the_envelope(plant, weights, limits, data):
         assert np.all(step >= limits.delta_min - 1e-15) and np.all(step <= limits.delta_max + 1e-15)
         assert np.all((limits.u_min <= st_.u_command) & (st_.u_command <= limits.u_max))
         prev = st_.delta_u
+
+
+def test_batch_does_not_repeat_the_compiled_attempt(plant, weights, limits):
+    """Controllers the batched call could not serve take their own path without trying
+    their own compiled step again."""
+    batch = GuardedBatch(_guard(plant, weights, limits, "foh"), 3)
+    tries = []
+    for g in batch.guards:
+        compiled = g._step_compiled
+        g._step_compiled = lambda *a, c=compiled: tries.append(1) or c(*a)
+    Y = np.tile(plant.steady_state([0.0]), (3, 1))
+    Y[1, 0] = np.nan  # missing for controller 1
+    Y[2, 2] += 300.0  # controller 2: the current limit must give way
+    st = batch.step(Y, 0.9 * np.sin(0.1 * np.arange(6)), rho=1e3)
+    assert st.status[1] is StepStatus.FALLBACK_MEASUREMENT  # no sample yet to predict from
+    assert st.status[2] is StepStatus.STATE_LIMIT_RELAXED
+    assert tries == []

@@ -31,6 +31,7 @@ __all__ = [
     "GI_INFEASIBLE",
     "GI_LIMIT",
     "GI_OPTIMAL",
+    "GUARD_PATH",
     "PREPARED",
     "KernelData",
     "guard_step",
@@ -43,6 +44,7 @@ _REFRESH = 64  # steps between rebuilds of the active-set basis from the factor
 PREPARED = 3  # mpc_step(solve=False): the QP data are ready in the work array
 UNUSUAL = 10  # mpc_step: inputs the kernel does not handle (the caller takes the reference)
 NOT_PD = 11  # mpc_step: the Hessian is not positive definite
+GUARD_PATH = 12  # guard_step: not an ordinary sample or reference (the MPC was not tried)
 
 # indices into the layout array L: sizes, then offsets into C, then offsets into W
 (_P, _NX, _NTH, _MS, _NVK, _HOLD, _MAXIT) = range(7)
@@ -344,24 +346,26 @@ def guard_step(y, y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G
 
     Handles only a plausible measurement that differs from the last one (``y_last``, if
     ``has_last``), a finite reference and an MPC step the kernel solves; returns
-    ``(code, Δu, u, clipped, iterations)`` with the envelope applied. Any other code:
-    the guard's own path decides (nothing here changes the guard's state).
+    ``(code, Δu, u, clipped, iterations)`` with the envelope applied. ``GUARD_PATH``: the
+    guard's own checks turned the step away; any other code: the MPC kernel was tried
+    and could not answer (the guard's own path then goes straight to the reference
+    MPC). Nothing here changes the guard's state.
     """
     p = L[_P]
     n = L[_NX]
     if y.size != n or r.size != p + 1:
-        return UNUSUAL, 0.0, 0.0, False, 0
+        return GUARD_PATH, 0.0, 0.0, False, 0
     has_lim = G[0] == 1.0
     same = has_last and y_last.size == n
     for i in range(n):
         if not math.isfinite(y[i]):
-            return UNUSUAL, 0.0, 0.0, False, 0
+            return GUARD_PATH, 0.0, 0.0, False, 0
         if has_lim and (y[i] < G[1 + i] or y[i] > G[1 + n + i]):
-            return UNUSUAL, 0.0, 0.0, False, 0
+            return GUARD_PATH, 0.0, 0.0, False, 0
         if same and y[i] != y_last[i]:
             same = False
     if same:  # counting toward a frozen sensor is the guard's business
-        return UNUSUAL, 0.0, 0.0, False, 0
+        return GUARD_PATH, 0.0, 0.0, False, 0
     lim = C[L[_LIM] : L[_LIM] + 7]
     u_min, u_max, du_min, du_max, dmin, dmax = lim[0], lim[1], lim[2], lim[3], lim[4], lim[5]
     o = 1 + 2 * n
@@ -369,11 +373,11 @@ def guard_step(y, y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G
     rhs = G[o + p + 1 : o + p + 1 + (p if rhi.size else 0)]
     rls = G[o + 2 * p + 1 : o + 2 * p + 1 + (p if rlo.size else 0)]
     if rhi.size not in (0, p) or rlo.size not in (0, p):
-        return UNUSUAL, 0.0, 0.0, False, 0
+        return GUARD_PATH, 0.0, 0.0, False, 0
     if not (_saturate(r, rs, u_min, u_max) and _saturate(rhi, rhs, u_min, u_max)):
-        return UNUSUAL, 0.0, 0.0, False, 0
+        return GUARD_PATH, 0.0, 0.0, False, 0
     if not _saturate(rlo, rls, u_min, u_max):
-        return UNUSUAL, 0.0, 0.0, False, 0
+        return GUARD_PATH, 0.0, 0.0, False, 0
     if not _form(y, rs, v, rhs, rls, du_prev, rho, C, L, W):
         return UNUSUAL, 0.0, 0.0, False, 0
     code, target, it = _solve(du_prev, rho, C, L, W, IW)

@@ -169,10 +169,30 @@ class GuardedController:
         compiled MPC solves) is one compiled call (:func:`prolong.control._kernel.guard_step`);
         everything else takes the path below, which is the reference (tests compare them).
         """
+        code = _kernel.GUARD_PATH
         if self._G is not None and y is not None:
-            fast = self._step_compiled(y, r_knots, v_knots, rho, r_interval_max, r_interval_min)
+            fast, code = self._step_compiled(
+                y, r_knots, v_knots, rho, r_interval_max, r_interval_min
+            )
             if fast is not None:
                 return fast
+        tried = code != _kernel.GUARD_PATH
+        return self._step_own(y, r_knots, v_knots, rho, r_interval_max, r_interval_min, tried)
+
+    def _step_own(
+        self,
+        y: ArrayLike | None,
+        r_knots: ArrayLike,
+        v_knots: ArrayLike | None,
+        rho: float,
+        r_interval_max: ArrayLike | None,
+        r_interval_min: ArrayLike | None,
+        kernel_tried: bool,
+    ) -> GuardedStep:
+        """The guard's own path. ``kernel_tried``: the compiled step already ran the MPC
+        kernel on this very problem and it could not answer, so the MPC's reference path
+        is called directly rather than through the kernel a second time."""
+        solve = self.mpc.step_reference if kernel_tried else self.mpc.step
         lim = self.mpc.limits
         r_in = np.asarray(r_knots, dtype=float).reshape(-1)
         r = _within(r_in, lim.u_min, lim.u_max)
@@ -187,7 +207,7 @@ class GuardedController:
             status = StepStatus.FALLBACK_INPUT
         else:
             t0 = self.clock()
-            raw = self.mpc.step(
+            raw = solve(
                 x, r, v_knots, du_prev=self.du_prev, rho=rho, r_interval_max=hi, r_interval_min=lo
             )
             late = self.config.deadline_s is not None and self.clock() - t0 > self.config.deadline_s
@@ -243,8 +263,9 @@ class GuardedController:
         rho: float,
         r_hi: ArrayLike | None,
         r_lo: ArrayLike | None,
-    ) -> GuardedStep | None:
-        """:func:`_kernel.guard_step`; None when the step needs the guard's own path."""
+    ) -> tuple[GuardedStep | None, int]:
+        """:func:`_kernel.guard_step` and its code; no step when the guard's own path must
+        take it."""
         k, G = self.mpc._kernel, self._G
         assert k is not None and G is not None
         try:
@@ -268,24 +289,24 @@ class GuardedController:
                 G,
             )
         except (TypeError, ValueError):
-            return None
+            return None, _kernel.GUARD_PATH
         if code != 0:
-            return None
+            return None, code
         deadline = self.config.deadline_s
         late = deadline is not None and self.clock() - t0 > deadline
         p = self.mpc.horizon
         o = G.size - 3 * p - 2
         r_sat = G[o : o + p + 1].copy()
-        status = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
+        status = StepStatus.solved(rho)
         raw = MPCStep(float(G[-1]), k.plan.copy(), status, iters)
         if late:  # discarded, not retried: the sample itself was fine
             self._missing = 0
             self._frozen = 0
             self._y_last = ya
             r_in = _f64(r_knots).reshape(-1)
-            return self._finish(ya, r_sat, r_in, v_knots, raw, StepStatus.FALLBACK_DEADLINE)
+            return self._finish(ya, r_sat, r_in, v_knots, raw, StepStatus.FALLBACK_DEADLINE), code
         self._accept(ya, r_sat, None if v_knots is None else v.copy(), du)
-        return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw)
+        return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw), code
 
     def _accept(self, y: FloatArray, r_sat: FloatArray, v: FloatArray | None, du: float) -> None:
         """The state after an ordinary step (plausible new sample ``y``, saturated preview

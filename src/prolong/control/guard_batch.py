@@ -90,7 +90,7 @@ class GuardedBatch:
             raise ShapeError(f"Y has shape {Ya.shape}; expected {self._Y_last.shape}")
         r = _f64(r_knots).reshape(-1)
         v = None if v_knots is None else np.array(v_knots, dtype=np.float64).reshape(-1)
-        codes = np.ones(S)
+        codes = np.full(S, float(_kernel.GUARD_PATH))
         k, out = self._kernel, self._out
         if k is not None:
             _kernel.guard_step_batch(
@@ -113,8 +113,7 @@ class GuardedBatch:
             codes = out[:, 0]
         du, u = out[:, 1].copy(), out[:, 2].copy()
         clipped = out[:, 3] != 0.0
-        ordinary = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
-        status = [ordinary] * S
+        status = [StepStatus.solved(rho)] * S
         p = self.guards[0].mpc.horizon
         o = self._G.shape[1] - 3 * p - 2 if k is not None else 0
         r_sat = None
@@ -124,9 +123,18 @@ class GuardedBatch:
             self.guards[s]._accept(Ya[s], r_sat, v, float(du[s]))
         for s in np.flatnonzero(codes != 0):
             g = self.guards[s]
-            st = g.step(
-                Ya[s], r, v, rho=rho, r_interval_max=r_interval_max, r_interval_min=r_interval_min
-            )
+            if k is None:
+                st = g.step(
+                    Ya[s],
+                    r,
+                    v,
+                    rho=rho,
+                    r_interval_max=r_interval_max,
+                    r_interval_min=r_interval_min,
+                )
+            else:  # the batch already made the compiled attempt: the guard's own path
+                tried = codes[s] != _kernel.GUARD_PATH
+                st = g._step_own(Ya[s], r, v, rho, r_interval_max, r_interval_min, tried)
             du[s], u[s], clipped[s], status[s] = st.delta_u, st.u_command, st.clipped, st.status
             self._has_last[s] = g._y_last is not None
             if g._y_last is not None:

@@ -91,6 +91,11 @@ class StepStatus(StrEnum):
     FALLBACK_DEADLINE = "fallback_deadline"  # the solve took longer than allowed
     PREDICTED_STATE = "predicted_state"  # a sample was missing: the model's prediction was used
 
+    @staticmethod
+    def solved(rho: float) -> StepStatus:
+        """The status of a step solved normally: ``nominal`` at ρ = 0, else ``ok``."""
+        return StepStatus.OK if rho > 0 else StepStatus.NOMINAL
+
 
 @dataclass(frozen=True, eq=False)
 class QPProblem:
@@ -429,8 +434,7 @@ class SetpointMPC:
             if code == _kernel.PREPARED:
                 code, du, iters = self._solve_prepared(k, float(du_prev), float(rho))
             if code == 0:
-                status = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
-                return MPCStep(du, k.plan.copy(), status, iters)
+                return MPCStep(du, k.plan.copy(), StepStatus.solved(rho), iters)
         return self.step_reference(
             x0,
             r_knots,
@@ -447,9 +451,7 @@ class SetpointMPC:
         """daqp on the QP the kernel formed; ``(code, Δu, iterations)`` as the kernel's."""
         solver = self._solver
         assert isinstance(solver, DaqpSolver)  # a kernel exists only with the default solver
-        if rho != self._rho:
-            solver.set_hessian(self.hessian(rho))
-            self._rho = rho
+        self._sync_hessian(rho)
         # the kernel's bounds are [box, rate rows, state rows]: daqp's packed order
         sol = solver.solve_packed(k.f, k.lower, k.upper)
         if sol.status is not QPStatus.OPTIMAL:
@@ -474,9 +476,10 @@ class SetpointMPC:
     ) -> MPCStep:
         """Solve the MPC problem at one sample: the straightforward implementation.
 
-        :meth:`step` computes the same result with preallocated buffers (tests compare
-        the two on random, infeasible and non-finite inputs); this one builds the
-        :class:`QPProblem` explicitly and is the reference. Parameters as for :meth:`step`.
+        :meth:`step` computes the same result in one compiled call (tests compare the two
+        on random, infeasible and non-finite inputs); this one builds the
+        :class:`QPProblem` with numpy, solves it with daqp and is the reference; every
+        step the compiled path does not handle ends here. Parameters as for :meth:`step`.
         """
         x, r, v = self._inputs(x0, r_knots, v_knots)
         finite = (
@@ -508,9 +511,7 @@ class SetpointMPC:
         ):
             # finite but absurd inputs (1e300 A, ρ = 1e308) overflow the problem data
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INPUT)
-        if rho != self._rho:
-            self._solver.set_hessian(qp.H)
-            self._rho = float(rho)
+        self._sync_hessian(float(rho), qp.H)
         sol = self._solver.solve(qp.f, qp.lb, qp.ub, qp.A_lb, qp.A_ub)
         if sol.status not in (QPStatus.OPTIMAL, QPStatus.SOFT_OPTIMAL):
             status = (
@@ -523,10 +524,16 @@ class SetpointMPC:
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_SOLVER)
         # the solver's tolerance aside, the applied move is exactly inside the limits
         du = self.limits.project(float(sol.z[0]), du_prev, float(qp.r_hi[0]), float(qp.r_lo[0]))
-        ok = StepStatus.OK if rho > 0 else StepStatus.NOMINAL
+        ok = StepStatus.solved(rho)
         if sol.status is QPStatus.SOFT_OPTIMAL:
             ok = StepStatus.STATE_LIMIT_RELAXED
         return MPCStep(du, sol.z, ok, sol.iterations)
+
+    def _sync_hessian(self, rho: float, H: FloatArray | None = None) -> None:
+        """Give the solver the Hessian of ``rho`` (``H`` if already formed) when ρ changed."""
+        if rho != self._rho:
+            self._solver.set_hessian(self.hessian(rho) if H is None else H)
+            self._rho = rho
 
     def _garbage(self, z: FloatArray, lb0: float, ub0: float, du_prev: float) -> bool:
         """A "solution" that is not finite, or whose first move (the one applied) breaks the
