@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Mapping, Sequence
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from prolong.errors import ConfigError, ShapeError
 
 FloatArray = NDArray[np.floating[Any]]
+T = TypeVar("T")
 
 
 def as_matrix(name: str, value: ArrayLike, shape: tuple[int, int] | None = None) -> FloatArray:
@@ -57,3 +58,12 @@ def check_names(what: str, names: Sequence[str], count: int) -> tuple[str, ...]:
     if len(set(out)) != len(out):
         raise ConfigError(f"{what} must be distinct; got {out}")
     return out
+
+
+def named(what: str, table: Mapping[str, T], name: str) -> T:
+    """``table[name]``, or a :class:`ConfigError` that lists the names there are."""
+    try:
+        return table[name]
+    except KeyError:
+        options = ", ".join(repr(k) for k in table)
+        raise ConfigError(f"unknown {what} {name!r}; choose one of {options}") from None

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from prolong.errors import ConfigError
+from prolong._validation import named
 from prolong.prognostics.hazard import HazardZone
 from prolong.prognostics.winding import PRESETS, WindingParameters
 
@@ -54,8 +54,4 @@ PROGNOSTIC_PRESETS: dict[str, PrognosticPreset] = {
 
 def prognostic_preset(name: str) -> PrognosticPreset:
     """The named preset; see :data:`PROGNOSTIC_PRESETS`."""
-    try:
-        return PROGNOSTIC_PRESETS[name]
-    except KeyError:
-        options = ", ".join(repr(k) for k in PROGNOSTIC_PRESETS)
-        raise ConfigError(f"unknown prognostic preset {name!r}; choose one of {options}") from None
+    return named("prognostic preset", PROGNOSTIC_PRESETS, name)

@@ -29,7 +29,7 @@ import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike
 
-from prolong._validation import FloatArray, check_positive
+from prolong._validation import FloatArray, check_positive, named
 from prolong.errors import ConfigError, ShapeError
 from prolong.systems.discretize import Hold, parse_hold
 
@@ -110,11 +110,7 @@ PRESETS: dict[str, WindingParameters] = {
 
 def preset(name: str) -> WindingParameters:
     """Return the named parameter preset; see :data:`PRESETS`."""
-    try:
-        return PRESETS[name]
-    except KeyError:
-        options = ", ".join(repr(k) for k in PRESETS)
-        raise ConfigError(f"unknown prognostic preset {name!r}; choose one of {options}") from None
+    return named("prognostic preset", PRESETS, name)
 
 
 class WindingState(NamedTuple):
