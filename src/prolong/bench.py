@@ -272,24 +272,20 @@ def bench_throughput(duration_s: float = 10.0) -> dict[str, Any]:
 def bench_guarded(horizon: int = 5, steps: int = 10_000) -> dict[str, Any]:
     """Latency [µs] of the whole guarded step (safety envelope around the MPC) in the
     closed loop's own use: measurement, preview with interval extremes, ρ."""
-    from prolong.simulation.closed_loop import preview
+    from prolong.simulation.closed_loop import _zero_load, preview
 
     guard = _guarded_factory()
     model, ref = guard.mpc.model, sine()
     x, du = PLANT.steady_state([0.0]), 0.0
     times = np.empty(steps)
     for k in range(steps):
-        r, v, r_hi, r_lo = preview(ref, _no_load, k * TS, TS, horizon, 20, 1)
+        r, v, r_hi, r_lo = preview(ref, _zero_load, k * TS, TS, horizon, 20, 1)
         t0 = time.perf_counter_ns()
         st = guard.step(x, r, v, rho=1e3, r_interval_max=r_hi, r_interval_min=r_lo)
         times[k] = time.perf_counter_ns() - t0
         x = model.Ad @ x + model.Br0[:, 0] * (r[0] + du) + model.Br1[:, 0] * (r[1] + st.delta_u)
         du = st.delta_u
     return {f"guarded_step_us_p{horizon}": float(np.median(times[100:])) / 1e3}
-
-
-def _no_load(t: np.ndarray) -> np.ndarray:
-    return np.zeros_like(t)
 
 
 def _guarded_factory() -> Any:

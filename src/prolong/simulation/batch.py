@@ -25,7 +25,13 @@ from prolong._validation import FloatArray
 from prolong.control.guard import GuardedController
 from prolong.control.guard_batch import GuardedBatch
 from prolong.plants.ema import EMAParameterBatch, ema_plant
-from prolong.simulation.closed_loop import _ContinuousPlant, _initial_state, preview, setpoint
+from prolong.simulation.closed_loop import (
+    _ContinuousPlant,
+    _initial_state,
+    _zero_load,
+    preview,
+    setpoint,
+)
 from prolong.simulation.references import Reference
 from prolong.systems.discretize import Hold
 
@@ -44,10 +50,6 @@ class BatchResult:
     delta_u_k: FloatArray
     mean_square_state0: FloatArray
     counts: dict[str, int]
-
-
-def _zero_load(t: FloatArray) -> FloatArray:
-    return np.zeros_like(np.asarray(t, dtype=float))
 
 
 def _run_chunk(args: tuple) -> BatchResult:
