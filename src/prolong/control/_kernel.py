@@ -38,6 +38,7 @@ __all__ = [
     "guard_step_batch",
     "mpc_step",
     "pack",
+    "saturated_preview",
 ]
 
 _REFRESH = 64  # steps between rebuilds of the active-set basis from the factor
@@ -328,6 +329,12 @@ def guard_work(n_x: int, horizon: int, limits: tuple[FloatArray, FloatArray] | N
         G[1 : 1 + n_x] = np.broadcast_to(np.asarray(limits[0], dtype=float), (n_x,))
         G[1 + n_x : 1 + 2 * n_x] = np.broadcast_to(np.asarray(limits[1], dtype=float), (n_x,))
     return G
+
+
+def saturated_preview(G: FloatArray, horizon: int) -> FloatArray:
+    """A copy of the saturated reference preview :func:`guard_step` left in ``G``."""
+    o = G.size - 3 * horizon - 2  # after the flag and the limits: [r_sat, hi, lo, target]
+    return G[o : o + horizon + 1].copy()
 
 
 @numba.njit(cache=True)

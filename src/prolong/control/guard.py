@@ -294,26 +294,26 @@ class GuardedController:
             return None, code
         deadline = self.config.deadline_s
         late = deadline is not None and self.clock() - t0 > deadline
-        p = self.mpc.horizon
-        o = G.size - 3 * p - 2
-        r_sat = G[o : o + p + 1].copy()
+        r_sat = _kernel.saturated_preview(G, self.mpc.horizon)
         status = StepStatus.solved(rho)
         raw = MPCStep(float(G[-1]), k.plan.copy(), status, iters)
         if late:  # discarded, not retried: the sample itself was fine
-            self._missing = 0
-            self._frozen = 0
-            self._y_last = ya
+            self._took_sample(ya)
             r_in = _f64(r_knots).reshape(-1)
             return self._finish(ya, r_sat, r_in, v_knots, raw, StepStatus.FALLBACK_DEADLINE), code
         self._accept(ya, r_sat, None if v_knots is None else v.copy(), du)
         return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw), code
 
-    def _accept(self, y: FloatArray, r_sat: FloatArray, v: FloatArray | None, du: float) -> None:
-        """The state after an ordinary step (plausible new sample ``y``, saturated preview
-        ``r_sat``, load preview ``v``, applied ``du``); the arrays are kept, not copied."""
+    def _took_sample(self, y: FloatArray) -> None:
+        """What a plausible sample that differs from the last one does to the counters."""
         self._missing = 0
         self._frozen = 0
         self._y_last = y
+
+    def _accept(self, y: FloatArray, r_sat: FloatArray, v: FloatArray | None, du: float) -> None:
+        """The state after an ordinary step (plausible new sample ``y``, saturated preview
+        ``r_sat``, load preview ``v``, applied ``du``); the arrays are kept, not copied."""
+        self._took_sample(y)
         self._r_last = float(r_sat[0])
         self._x_pred = None
         self._pending = (y, r_sat, v, du, self.du_prev)

@@ -115,11 +115,10 @@ class GuardedBatch:
         clipped = out[:, 3] != 0.0
         status = [StepStatus.solved(rho)] * S
         p = self.guards[0].mpc.horizon
-        o = self._G.shape[1] - 3 * p - 2 if k is not None else 0
         r_sat = None
         for s in np.flatnonzero(codes == 0):
             if r_sat is None:  # the same saturated preview for all
-                r_sat = self._G[s, o : o + p + 1].copy()
+                r_sat = _kernel.saturated_preview(self._G[s], p)
             self.guards[s]._accept(Ya[s], r_sat, v, float(du[s]))
         for s in np.flatnonzero(codes != 0):
             g = self.guards[s]
