@@ -161,11 +161,6 @@ class WindingInsulationModel:
         dT = -T_wa / p.tau_s + (p.R_0 / p.C_wa) * np.asarray(i_m2, dtype=float)
         return np.asarray(dT), self.damage_rate(T_wa, T_a)
 
-    @staticmethod
-    def feature(state: WindingState) -> FloatArray:
-        """Feature (E.8): the winding-to-ambient temperature ``T_wa`` [K]."""
-        return np.asarray(state.T_wa, dtype=float)
-
     # ------------------------------------------------------ exact stepping
     def thermal_coefficients(self, dt: float, hold: str | Hold = Hold.FOH) -> tuple[float, ...]:
         """``(a, b0, b1)`` with ``T[k+1] = a T[k] + b0 i2[k] + b1 i2[k+1]``, exact.
