@@ -12,7 +12,7 @@ from prolong.analysis.efficiency import ConstraintReport, check_constraints, eff
 from prolong.analysis.uncertainty import current_uncertainty
 from prolong.control.constraints import SetpointLimits
 from prolong.control.guard import GuardConfig, GuardedController
-from prolong.control.mpc import SetpointMPC
+from prolong.control.mpc import SetpointMPC, SolverFactory
 from prolong.control.weights import normalized_weights
 from prolong.plants.ema import EMA_PLAUSIBLE_RANGE, ema_plant
 from prolong.prognostics.hazard import delta_t_rul, pui, rli
@@ -37,7 +37,7 @@ from prolong.simulation.references import (
 )
 from prolong.supervision.adaptation import AdaptationLaw, InflectionSearch, RULTracking
 from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorRecord
-from prolong.systems.discretize import discretize
+from prolong.systems.discretize import Hold, discretize
 from prolong.systems.linear import LinearPlant
 
 __all__ = [
@@ -213,27 +213,53 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
     return out
 
 
+def ema_mpc(
+    plant: LinearPlant,
+    *,
+    Ts: float,
+    horizon: int,
+    hold: str | Hold,
+    limits: SetpointLimits,
+    i_max_A: float,
+    q_norm_A: float | None = None,
+    current_limit: bool,
+    cost: str = "samples",
+    solver_factory: SolverFactory | None = None,
+) -> SetpointMPC:
+    """The set-point MPC on the EMA (§7.2.3.2): weights (7.7) normalized by the motor
+    current ``q_norm_A`` (default ``i_max_A``, Table 7.1) and ``Δu_max``; with
+    ``current_limit``, ``|i_m| <= i_max_A`` as soft state rows."""
+    Q, R = normalized_weights(
+        np.diag([1.0, 0, 0, 0, 0]), [[1.0]], [q_norm_A or i_max_A, 0, 0, 0, 0], [limits.du_max]
+    )
+    inf = np.inf
+    rows = ([-i_max_A, -inf, -inf, -inf, -inf], [i_max_A, inf, inf, inf, inf])
+    return SetpointMPC(
+        discretize(plant, Ts, hold),
+        horizon,
+        Q,
+        float(R[0, 0]),
+        limits,
+        state_limits=rows if current_limit else None,
+        cost=cost,
+        solver_factory=solver_factory,
+    )
+
+
 def _controller(s: Scenario, plant: LinearPlant) -> tuple[GuardedController, SetpointLimits]:
     mpc_cfg, lim_cfg = s["mpc"], s["constraints"]
     limits = SetpointLimits.symmetric(
         lim_cfg["u_max_deg"] * DEG, lim_cfg["du_max_deg"] * DEG, lim_cfg["rate_max_deg"] * DEG
     )
-    i_max = lim_cfg["i_max_A"]
-    q_norm = mpc_cfg["q_norm_current_A"] or i_max
-    Q, R = normalized_weights(
-        np.diag([1.0, 0, 0, 0, 0]), [[1.0]], [q_norm, 0, 0, 0, 0], [limits.du_max]
-    )
-    state_limits = None
-    if lim_cfg["enforce_current"]:
-        inf = np.inf
-        state_limits = ([-i_max, -inf, -inf, -inf, -inf], [i_max, inf, inf, inf, inf])
-    mpc = SetpointMPC(
-        discretize(plant, mpc_cfg["Ts"], s.hold),
-        mpc_cfg["horizon"],
-        Q,
-        float(R[0, 0]),
-        limits,
-        state_limits=state_limits,
+    mpc = ema_mpc(
+        plant,
+        Ts=mpc_cfg["Ts"],
+        horizon=mpc_cfg["horizon"],
+        hold=s.hold,
+        limits=limits,
+        i_max_A=lim_cfg["i_max_A"],
+        q_norm_A=mpc_cfg["q_norm_current_A"],
+        current_limit=lim_cfg["enforce_current"],
         cost=mpc_cfg["cost"],
     )
     safety = s["safety"]

@@ -10,28 +10,19 @@ import numpy as np
 from prolong.analysis.efficiency import efficiency
 from prolong.control.constraints import SetpointLimits
 from prolong.control.mpc import SetpointMPC, SolverFactory
-from prolong.control.weights import normalized_weights
 from prolong.plants.ema import ema_plant
 from prolong.prognostics.phm import WindingPHM
 from prolong.prognostics.presets import prognostic_preset
 from prolong.prognostics.winding import WindingInsulationModel
+from prolong.runner import ema_mpc
 from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
 from prolong.simulation.references import Reference, Sine
-from prolong.systems.discretize import discretize
 
 DEG = math.pi / 180.0
 PLANT = ema_plant()
 LIMITS = SetpointLimits.symmetric(60 * DEG, 5 * DEG, 2.5 * DEG)  # Table 7.1
-CURRENT_LIMIT = ([-20.0] + [-math.inf] * 4, [20.0] + [math.inf] * 4)
+I_MAX_A = 20.0  # Table 7.1
 TS = 0.02
-
-
-def weights() -> tuple[np.ndarray, float]:
-    """(7.7) with Table 7.1: Q = diag(1/20², 0, 0, 0, 0), R = 1/(5 deg)²."""
-    Q, R = normalized_weights(
-        np.diag([1.0, 0, 0, 0, 0]), [[1.0]], [20, 0, 0, 0, 0], [LIMITS.du_max]
-    )
-    return Q, float(R[0, 0])
 
 
 def mpc(
@@ -42,14 +33,14 @@ def mpc(
     solver_factory: SolverFactory | None = None,
 ) -> SetpointMPC:
     """The set-point MPC of §7.2.3.2 (p = 5, Ts = 0.02 s, Table 7.1)."""
-    Q, R = weights()
-    return SetpointMPC(
-        discretize(PLANT, TS, hold),
-        horizon,
-        Q,
-        R,
-        LIMITS,
-        state_limits=CURRENT_LIMIT if current_limit else None,
+    return ema_mpc(
+        PLANT,
+        Ts=TS,
+        horizon=horizon,
+        hold=hold,
+        limits=LIMITS,
+        i_max_A=I_MAX_A,
+        current_limit=current_limit,
         solver_factory=solver_factory,
     )
 
