@@ -26,7 +26,7 @@ from prolong.prognostics.phm import (
 from prolong.prognostics.presets import prognostic_preset
 from prolong.prognostics.winding import WindingInsulationModel
 from prolong.scenario import Scenario
-from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
+from prolong.simulation.closed_loop import ClosedLoopResult, ConstantLoad, run_closed_loop
 from prolong.simulation.references import (
     Aperiodic,
     Ramp,
@@ -293,9 +293,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
             rng=np.random.default_rng(sup_cfg["seed"]),
         )
     torque = s["load"]["torque_inlbf"]
-
-    def load(t: np.ndarray) -> np.ndarray:
-        return np.full(np.shape(t), torque)
+    load = ConstantLoad(torque)
 
     common: dict[str, Any] = dict(
         duration=sim_cfg["duration_s"],

@@ -15,7 +15,7 @@ from prolong.prognostics.phm import WindingPHM
 from prolong.prognostics.presets import prognostic_preset
 from prolong.prognostics.winding import WindingInsulationModel
 from prolong.runner import ema_mpc
-from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
+from prolong.simulation.closed_loop import ClosedLoopResult, ConstantLoad, run_closed_loop
 from prolong.simulation.references import Reference, Sine
 
 DEG = math.pi / 180.0
@@ -68,9 +68,7 @@ def pair(
 ) -> Pair:
     """Run nominal and reconfigured; η (7.4) over ``t >= t_from``."""
 
-    def load(t: np.ndarray) -> np.ndarray:
-        return np.full(np.shape(t), torque)
-
+    load = ConstantLoad(torque)
     kw = dict(duration=duration, Ts=TS, mode=mode, load=load)
     nominal = run_closed_loop(PLANT, reference, hold=hold, **kw)  # type: ignore[arg-type]
     rec = run_closed_loop(PLANT, reference, controller=controller or mpc(hold), rho=rho, **kw)  # type: ignore[arg-type]

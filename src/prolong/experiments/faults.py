@@ -25,7 +25,7 @@ from prolong.control.guard import GuardConfig, GuardedController
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
 from prolong.experiments._common import DEG, LIMITS, PLANT, mpc
 from prolong.plants.ema import EMA_PLAUSIBLE_RANGE
-from prolong.simulation.closed_loop import run_closed_loop
+from prolong.simulation.closed_loop import ConstantLoad, run_closed_loop
 from prolong.simulation.references import Aperiodic, Reference, Sine
 
 __all__ = ["FaultCampaignConfig", "FaultCampaignResult", "FaultySolver", "run"]
@@ -164,10 +164,7 @@ def run(config: FaultCampaignConfig, rng: np.random.Generator) -> FaultCampaignR
             GuardConfig(deadline_s=0.5, measurement_limits=EMA_PLAUSIBLE_RANGE),
             clock=_JumpingClock(int(rng.integers(20, 200))),
         )
-        torque = float(rng.uniform(0.0, 60.0))
-
-        def load(t: np.ndarray, q: float = torque) -> np.ndarray:
-            return np.full(np.shape(t), q)
+        load = ConstantLoad(float(rng.uniform(0.0, 60.0)))
 
         rho = float(10 ** rng.uniform(0, 5)) if rng.uniform() < 0.95 else float("nan")
         res = run_closed_loop(

@@ -1,6 +1,11 @@
 """References, the sampled-data closed loop and its results."""
 
-from prolong.simulation.closed_loop import ClosedLoopResult, PlantMode, run_closed_loop
+from prolong.simulation.closed_loop import (
+    ClosedLoopResult,
+    ConstantLoad,
+    PlantMode,
+    run_closed_loop,
+)
 from prolong.simulation.references import (
     Aperiodic,
     Ramp,
@@ -13,6 +18,7 @@ from prolong.simulation.references import (
 __all__ = [
     "Aperiodic",
     "ClosedLoopResult",
+    "ConstantLoad",
     "PlantMode",
     "Ramp",
     "Reference",

@@ -231,8 +231,17 @@ class _Supervision:
         return self.sup.rho
 
 
-def _zero_load(t: FloatArray) -> FloatArray:
-    return np.zeros_like(np.asarray(t, dtype=float))
+@dataclass(frozen=True)
+class ConstantLoad:
+    """A measured disturbance that stays at ``value`` (the EMA: a load torque [in*lbf])."""
+
+    value: float
+
+    def __call__(self, t: FloatArray) -> FloatArray:
+        return np.full(np.shape(t), float(self.value))
+
+
+_zero_load = ConstantLoad(0.0)
 
 
 def _checked(
