@@ -41,7 +41,10 @@ def test_thermal_trajectory_matches_solve_ivp():
     def rhs(tt, y):  # i^2 linear between samples: what the FOH assumes, exactly
         return [-y[0] / p.tau_s + p.R_0 / p.C_wa * np.interp(tt, t, i2)]
 
-    ref = solve_ivp(rhs, (0, 40), [1.0], t_eval=t, rtol=1e-12, atol=1e-12, max_step=0.005).y[0]
+    # DOP853: RK45 at these tolerances leaves ~2e-8 of its own error at the forcing's kinks
+    ref = solve_ivp(
+        rhs, (0, 40), [1.0], method="DOP853", t_eval=t, rtol=1e-12, atol=1e-12, max_step=0.005
+    ).y[0]
     np.testing.assert_allclose(T, ref, rtol=1e-8, atol=1e-9)
 
 

@@ -82,6 +82,11 @@ class WindingParameters:
         return self.R_wa * self.R_0
 
     @property
+    def heating_per_unit2(self) -> float:
+        """Heating term of (E.2), ``R_0 / C_wa`` [K/(s A^2)]."""
+        return self.R_0 / self.C_wa
+
+    @property
     def activation_temperature(self) -> float:
         """``E_a / k_B`` [K]."""
         return self.E_a / self.k_B
@@ -140,7 +145,9 @@ class WindingInsulationModel:
     Parameters
     ----------
     params : WindingParameters
-        Table E.1 constants (a preset from :data:`PRESETS` or your own).
+        Table E.1 constants (a preset from :data:`PRESETS` or your own); any object with
+        ``tau_s``, ``thermal_gain``, ``heating_per_unit2``, ``activation_temperature`` and
+        ``c0_s`` will do (:class:`prolong.prognostics.faults.ArrheniusThermal` passes its own).
     """
 
     params: WindingParameters = field(default_factory=WindingParameters)
@@ -158,7 +165,7 @@ class WindingInsulationModel:
         """Right-hand side of (E.9): ``(dT_wa/dt [K/s], dL/dt [1/s])``."""
         p = self.params
         T_wa = np.asarray(state.T_wa, dtype=float)
-        dT = -T_wa / p.tau_s + (p.R_0 / p.C_wa) * np.asarray(i_m2, dtype=float)
+        dT = -T_wa / p.tau_s + p.heating_per_unit2 * np.asarray(i_m2, dtype=float)
         return np.asarray(dT), self.damage_rate(T_wa, T_a)
 
     # ------------------------------------------------------ exact stepping
@@ -264,7 +271,7 @@ class WindingInsulationModel:
         """
         p = self.params
         T0 = np.asarray(state.T_wa, dtype=float)
-        T1 = (1.0 - dt / p.tau_s) * T0 + dt * p.R_0 / p.C_wa * np.asarray(i2_k, dtype=float)
+        T1 = (1.0 - dt / p.tau_s) * T0 + dt * p.heating_per_unit2 * np.asarray(i2_k, dtype=float)
         L1 = np.asarray(state.L, dtype=float) + dt * self.damage_rate(T0, T_a)
         return WindingState(np.asarray(T1), np.asarray(L1))
 
