@@ -1,6 +1,17 @@
-"""Fault-growth models (Appendix E), damage integration, hazard zone, RUL bounds, RLI/PUI."""
+"""Fault models as data (Arrhenius-thermal, power-law wear, plug-ins; Appendix E), damage integration, hazard zone, RUL bounds, RLI/PUI."""
 
 from prolong.prognostics.calibration import calibrate_c0, calibrate_table_7_3
+from prolong.prognostics.faults import (
+    IEC_60085_CLASSES,
+    ArrheniusThermal,
+    FaultModel,
+    LifeCurve,
+    PowerLawWear,
+    RateModel,
+    arrhenius_preset,
+    insulation_class,
+    life_from_rate,
+)
 from prolong.prognostics.hazard import (
     HazardZone,
     RULEstimate,
@@ -21,6 +32,8 @@ from prolong.prognostics.periodic import (
 )
 from prolong.prognostics.phm import (
     DISSERTATION_CURRENT_SIGMA,
+    FaultPHM,
+    ModePrediction,
     PHMModule,
     PrognosticInput,
     RULPrediction,
@@ -41,20 +54,29 @@ from prolong.prognostics.winding import (
 __all__ = [
     "DISSERTATION_CURRENT_SIGMA",
     "HOUR",
+    "IEC_60085_CLASSES",
     "PRESETS",
     "PROGNOSTIC_PRESETS",
+    "ArrheniusThermal",
+    "FaultModel",
+    "FaultPHM",
     "HazardZone",
+    "LifeCurve",
     "MeasurementNoise",
+    "ModePrediction",
     "PHMModule",
+    "PowerLawWear",
     "PrognosticInput",
     "PrognosticPreset",
     "RULEstimate",
     "RULPrediction",
     "RULStatus",
+    "RateModel",
     "WindingInsulationModel",
     "WindingPHM",
     "WindingParameters",
     "WindingState",
+    "arrhenius_preset",
     "calibrate_c0",
     "calibrate_table_7_3",
     "confidence_level",
@@ -62,6 +84,8 @@ __all__ = [
     "delta_t_rul",
     "error_bound",
     "failure_probability",
+    "insulation_class",
+    "life_from_rate",
     "life_under_periodic_duty_h",
     "periodic_damage_rate",
     "periodic_thermal_orbit",

@@ -6,19 +6,25 @@ the damage already accumulated. The window is taken as the duty that repeats unt
 failure (a periodic reference, or a profile played in a loop as in Fig. 7.13), so the
 prediction over any horizon follows from one period (:mod:`prolong.prognostics.periodic`).
 
+The module is fault-agnostic: :class:`FaultPHM` holds one or more fault modes
+(:mod:`prolong.prognostics.faults`), each naming the state that drives it; a prediction
+carries, for each mode, the life-consumed curves of the worst, expected and best case, and
+the RUL of the plant is that of the first mode to fail.
+
 Uncertainty follows §5.4-5.5: the modeling error of the fault-driving state is
 bounded by ``|e_m| <= z_(1-β) σ |x̂|`` (7.12) with ``σ`` the relative spread of the model's
 prediction and ``β`` the type-II error, so the worst case is ``(1 + e) x̂`` and the best
 ``(1 - e) x̂`` (5.31)-(5.34). The worst case reaching ``H_lb`` gives ``t_RUL(lb)``, the best
 case reaching ``H_ub`` gives ``t_RUL(ub)`` (5.35)-(5.36).
 
-:class:`PHMModule` is the protocol other fault-growth models implement;
-:class:`WindingPHM` is the winding-insulation model of Appendix E.
+:class:`PHMModule` is the protocol a PHM implements; :func:`WindingPHM` builds the
+winding-insulation PHM of Appendix E.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -27,13 +33,15 @@ from scipy.stats import norm
 
 from prolong._validation import FloatArray, check_positive
 from prolong.errors import ConfigError, ShapeError
+from prolong.prognostics.faults import ArrheniusThermal, FaultModel, LifeCurve
 from prolong.prognostics.hazard import HazardZone, RULEstimate, RULStatus
-from prolong.prognostics.periodic import periodic_damage_rate
 from prolong.prognostics.state_bounds import adjustment_bounds, boundary_states
-from prolong.prognostics.winding import HOUR, WindingInsulationModel
+from prolong.prognostics.winding import WindingInsulationModel
 
 __all__ = [
     "DISSERTATION_CURRENT_SIGMA",
+    "FaultPHM",
+    "ModePrediction",
     "PHMModule",
     "PrognosticInput",
     "RULPrediction",
@@ -68,8 +76,9 @@ class PrognosticInput:
         Modeled (estimated) plant state.
     feature : float or None
         Measured feature now (the winding temperature rise ``T_wa`` [K]); None if unknown.
-    damage : float
-        Fault dimension accumulated so far, ``L0``.
+    damage : float or sequence of float
+        Fault dimension accumulated so far, ``L0``: one value for every fault mode, or one
+        per mode in the PHM's order.
     steady_offset : ndarray, shape (n_x,)
         Part of the state that a constant disturbance explains (e.g. the load current
         0.151 A per in*lbf, (7.19)); it is taken as known, the modeling-error bound applies
@@ -81,14 +90,14 @@ class PrognosticInput:
     delta_u: FloatArray
     x_m: FloatArray
     feature: float | None = None
-    damage: float = 0.0
+    damage: float | Sequence[float] = 0.0
     steady_offset: FloatArray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
     def from_current(
         cls, current: FloatArray, dt: float, *, n_x: int = 5, index: int = 0, offset: float = 0.0
     ) -> PrognosticInput:
-        """A window in which only the fault-driving state (the motor current) is known.
+        """A window in which only the fault-driving state (state ``index`` of ``n_x``) is known.
 
         ``offset`` is the part of it a steady load explains (see ``steady_offset``).
         """
@@ -112,21 +121,38 @@ class PrognosticInput:
 
 
 @dataclass(frozen=True)
-class RULPrediction:
-    """RUL bounds and the damage rates behind them (times in hours).
+class ModePrediction:
+    """RUL of one fault mode: bounds, and life consumed against horizon for three cases.
 
-    ``estimate`` holds ``t_RUL(lb)`` and ``t_RUL(ub)``; ``t_expected_h`` is the RUL of the
-    estimated state without modeling error; the rates are the mean damage rates [1/h] of
-    the worst, expected and best case on the periodic orbit.
+    ``worst``, ``expected`` and ``best`` are the life curves of the driver at the upper
+    bound of the modeling error, without error, and at the lower bound (§5.5.1).
+    """
+
+    name: str
+    driver: str
+    estimate: RULEstimate
+    t_expected_h: float
+    worst: LifeCurve
+    expected: LifeCurve
+    best: LifeCurve
+    damage: float
+    zone: HazardZone
+
+
+@dataclass(frozen=True)
+class RULPrediction:
+    """RUL bounds of the plant (times in hours): the first fault mode to fail.
+
+    ``estimate`` holds ``t_RUL(lb)`` and ``t_RUL(ub)``. With several modes the plant fails
+    at the first mode's failure time ``min_i T_i``, and ``T_i`` in ``[lb_i, ub_i]`` gives
+    ``[min lb_i, min ub_i]``; ``modes`` holds each mode's own prediction and ``limiting``
+    the index of the one with the smallest lower bound.
     """
 
     estimate: RULEstimate
     t_expected_h: float
-    rate_worst_per_h: float
-    rate_expected_per_h: float
-    rate_best_per_h: float
-    damage: float
-    zone: HazardZone
+    modes: tuple[ModePrediction, ...]
+    limiting: int = 0
 
     @property
     def t_lb_h(self) -> float:
@@ -138,94 +164,198 @@ class RULPrediction:
         """``t_RUL(ub)`` [h]."""
         return self.estimate.t_ub
 
+    @property
+    def first(self) -> ModePrediction:
+        """The mode that limits the life."""
+        return self.modes[self.limiting]
+
+    @property
+    def zone(self) -> HazardZone:
+        """Hazard zone of the limiting mode."""
+        return self.first.zone
+
+    @property
+    def damage(self) -> float:
+        """Damage of the limiting mode now."""
+        return self.first.damage
+
     def life_consumed(self, horizon_h: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Fault dimension vs prognostic horizon (Fig. 7.11): worst, expected, best case."""
-        h = np.asarray(horizon_h, dtype=float)
-        return (
-            self.damage + self.rate_worst_per_h * h,
-            self.damage + self.rate_expected_per_h * h,
-            self.damage + self.rate_best_per_h * h,
-        )
+        """Life consumed of the limiting mode vs horizon (Fig. 7.11): worst, expected, best."""
+        m = self.first
+        return m.worst.at(horizon_h), m.expected.at(horizon_h), m.best.at(horizon_h)
 
 
 class PHMModule(Protocol):
-    """A fault-growth model that turns operating conditions into RUL bounds."""
+    """What the supervisor and the runner need of a PHM module."""
 
     def predict(self, u_f: PrognosticInput) -> RULPrediction:
         """RUL bounds if the window of ``u_f`` repeats until failure."""
         ...
 
 
-@dataclass(frozen=True)
-class WindingPHM:
-    """PHM module of the winding-insulation fault (Appendix E).
+_RULES = ("gain", "envelope")
+
+
+@dataclass(frozen=True, eq=False)
+class FaultPHM:
+    """PHM module for any fault modes of a plant whose states are named.
+
+    Parameters
+    ----------
+    modes : sequence of FaultModel
+        The fault modes (:class:`~prolong.prognostics.faults.ArrheniusThermal`,
+        :class:`~prolong.prognostics.faults.PowerLawWear`, a plug-in, a ProgPy adapter).
+    state_names : sequence of str
+        Names of the columns of ``x_m``; each mode's ``driver`` must be one of them.
+    error : float
+        Relative modeling-error bound of the drivers, ``e`` of (7.12) (0.395 in §7.6); in
+        [0, 1).
+    rule : {"gain", "envelope"}
+        How the bound makes the worst and best case. ``gain`` (default): the part of the
+        driver not explained by the steady disturbance is scaled by ``1 ± e`` (a gain error
+        of the model, the disturbance's share taken as known); this reproduces Table 7.3.
+        ``envelope``: (5.32)-(5.34) literally with ``|e_m| = e |x̂|`` (7.12), which under a
+        large disturbance puts the whole offset inside the error band.
+
+    Raises
+    ------
+    ConfigError
+        If a driver is not a state, two modes share a name, or ``error``/``rule`` is invalid.
+    """
+
+    modes: tuple[FaultModel, ...]
+    state_names: tuple[str, ...]
+    error: float = 0.0
+    rule: str = "gain"
+    _index: tuple[int, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        modes, names = tuple(self.modes), tuple(self.state_names)
+        if not modes:
+            raise ConfigError("a PHM module needs at least one fault mode")
+        if self.rule not in _RULES:
+            raise ConfigError(f"rule must be 'gain' or 'envelope'; got {self.rule!r}")
+        err = float(self.error)
+        if not (math.isfinite(err) and 0.0 <= err < 1.0):
+            raise ConfigError(f"the relative error bound must lie in [0, 1); got {self.error!r}")
+        seen: set[str] = set()
+        index = []
+        for m in modes:
+            if m.driver not in names:
+                raise ConfigError(
+                    f"fault mode {m.name!r}: driver {m.driver!r} is not a state of the plant; "
+                    f"states: {', '.join(names)}"
+                )
+            if m.name in seen:
+                raise ConfigError(f"two fault modes are named {m.name!r}; names must be unique")
+            seen.add(m.name)
+            index.append(names.index(m.driver))
+        object.__setattr__(self, "modes", modes)
+        object.__setattr__(self, "state_names", names)
+        object.__setattr__(self, "error", err)
+        object.__setattr__(self, "_index", tuple(index))
+
+    @property
+    def driver_indices(self) -> tuple[int, ...]:
+        """Column of ``x_m`` that drives each mode."""
+        return self._index
+
+    def _damages(self, damage: float | Sequence[float]) -> tuple[float, ...]:
+        if isinstance(damage, int | float):
+            return (float(damage),) * len(self.modes)
+        out = tuple(float(d) for d in damage)
+        if len(out) != len(self.modes):
+            raise ShapeError(
+                f"damage has {len(out)} entries; expected one per mode ({len(self.modes)})"
+            )
+        return out
+
+    def _cases(self, x: FloatArray, offset: float) -> tuple[FloatArray, FloatArray]:
+        if self.rule == "envelope":  # (7.12) and (5.32)-(5.34) as printed
+            dx_lb, dx_ub = adjustment_bounds(np.zeros_like(x), self.error * np.abs(x))
+            return boundary_states(x, dx_lb, dx_ub)
+        # a gain error on the part the reference drives; the disturbance's share is known
+        return offset + (1.0 + self.error) * (x - offset), offset + (1.0 - self.error) * (
+            x - offset
+        )
+
+    def predict(self, u_f: PrognosticInput) -> RULPrediction:
+        """RUL bounds (5.35)-(5.36) of every mode for the repeated window of ``u_f``."""
+        x_m = np.asarray(u_f.x_m, dtype=float)
+        if x_m.ndim != 2 or x_m.shape[1] != len(self.state_names):
+            raise ShapeError(
+                f"x_m has shape {x_m.shape}; expected (N, {len(self.state_names)}) for the "
+                f"states {', '.join(self.state_names)}"
+            )
+        damages = self._damages(u_f.damage)
+        preds = []
+        for mode, j, L0 in zip(self.modes, self._index, damages, strict=True):
+            d = x_m[:, j]
+            offset = float(u_f.steady_offset[j]) if u_f.steady_offset.size else 0.0
+            worst, best = self._cases(d, offset)
+            cw, cx, cb = (mode.life(c, u_f.dt, L0) for c in (worst, d, best))
+            lb, ub = cw.time_to(mode.zone.lower), cb.time_to(mode.zone.upper)
+            est = RULEstimate(
+                t_lb=max(lb, 0.0),
+                t_ub=max(ub, 0.0),
+                beta=math.nan,
+                status=RULStatus.OK
+                if math.isfinite(lb) and math.isfinite(ub)
+                else (RULStatus.BEYOND_HORIZON),
+            )
+            expected = max(cx.time_to(mode.zone.lower), 0.0)
+            preds.append(
+                ModePrediction(mode.name, mode.driver, est, expected, cw, cx, cb, L0, mode.zone)
+            )
+        first = min(range(len(preds)), key=lambda i: preds[i].estimate.t_lb)
+        lb = min(p.estimate.t_lb for p in preds)
+        ub = min(p.estimate.t_ub for p in preds)
+        ok = math.isfinite(lb) and math.isfinite(ub)
+        est = RULEstimate(
+            t_lb=lb, t_ub=ub, beta=math.nan, status=RULStatus.OK if ok else RULStatus.BEYOND_HORIZON
+        )
+        return RULPrediction(
+            estimate=est,
+            t_expected_h=min(p.t_expected_h for p in preds),
+            modes=tuple(preds),
+            limiting=first,
+        )
+
+
+def WindingPHM(  # the name it had as a class; it builds a FaultPHM now
+    model: WindingInsulationModel,
+    zone: HazardZone,
+    ambient_K: float = 300.0,
+    *,
+    error: float = 1.96 * DISSERTATION_CURRENT_SIGMA,
+    current_index: int = 0,
+    rule: str = "gain",
+    state_names: Sequence[str] | None = None,
+) -> FaultPHM:
+    """The PHM module of the winding-insulation fault (Appendix E).
 
     Parameters
     ----------
     model : WindingInsulationModel
+        Table E.1's constants.
     zone : HazardZone
         Failure when the consumed life enters ``[H_lb, H_ub]``.
     ambient_K : float
         Ambient temperature ``T_a`` [K].
     error : float
-        Relative modeling-error bound of the current, ``e`` of (7.12) (0.395 in §7.6).
+        Relative modeling-error bound of the current, ``e`` of (7.12).
     current_index : int
-        Index of the motor current in ``x_m``.
+        Column of the motor current in ``x_m``.
     rule : {"gain", "envelope"}
-        How the error bound makes the worst and best case. ``gain`` (default): the part of
-        the current not explained by the steady load is scaled by ``1 ± e`` (the modeling
-        error of §7.5 is a gain error measured on load-free sines; the load current
-        ``T/(8 k_t)`` is known to k_t's 5%); this reproduces Table 7.3. ``envelope``:
-        (5.32)-(5.34) literally with ``|e_m| = e |î|`` (7.12), which under a large load puts
-        the whole offset inside the error band (60 h instead of Table 7.3's 453 h at
-        100 in*lbf).
+        See :class:`FaultPHM`.
+    state_names : sequence of str, optional
+        Names of the columns of ``x_m`` (default: five, ``x0 ... x4``, as the EMA has).
     """
-
-    model: WindingInsulationModel
-    zone: HazardZone
-    ambient_K: float = 300.0
-    error: float = 1.96 * DISSERTATION_CURRENT_SIGMA
-    current_index: int = 0
-    rule: str = "gain"
-
-    def __post_init__(self) -> None:
-        check_positive("ambient_K", self.ambient_K)
-        if self.rule not in ("gain", "envelope"):
-            raise ConfigError(f"rule must be 'gain' or 'envelope'; got {self.rule!r}")
-        if not 0.0 <= self.error < 1.0:
-            raise ConfigError(f"the relative error bound must lie in [0, 1); got {self.error!r}")
-
-    def _rate_per_h(self, current: FloatArray, dt: float) -> float:
-        return periodic_damage_rate(self.model, current**2, dt, self.ambient_K) * HOUR
-
-    def predict(self, u_f: PrognosticInput) -> RULPrediction:
-        """RUL bounds (5.35)-(5.36) for the repeated window of ``u_f``."""
-        i = np.asarray(u_f.x_m, dtype=float)[:, self.current_index]
-        offset = float(u_f.steady_offset[self.current_index]) if u_f.steady_offset.size else 0.0
-        if self.rule == "envelope":  # (7.12) and (5.32)-(5.34) as printed
-            dx_lb, dx_ub = adjustment_bounds(np.zeros_like(i), self.error * np.abs(i))
-            worst, best = boundary_states(i, dx_lb, dx_ub)
-        else:  # a gain error on the current the reference drives; the load's share is known
-            worst = offset + (1.0 + self.error) * (i - offset)
-            best = offset + (1.0 - self.error) * (i - offset)
-        r_w, r_x, r_b = (self._rate_per_h(c, u_f.dt) for c in (worst, i, best))
-        L0 = float(u_f.damage)
-        lb = (self.zone.lower - L0) / r_w
-        ub = (self.zone.upper - L0) / r_b
-        expected = (self.zone.lower - L0) / r_x
-        ok = all(math.isfinite(v) for v in (lb, ub))
-        est = RULEstimate(
-            t_lb=max(lb, 0.0),
-            t_ub=max(ub, 0.0),
-            beta=math.nan,
-            status=RULStatus.OK if ok else RULStatus.BEYOND_HORIZON,
-        )
-        return RULPrediction(
-            estimate=est,
-            t_expected_h=max(expected, 0.0),
-            rate_worst_per_h=r_w,
-            rate_expected_per_h=r_x,
-            rate_best_per_h=r_b,
-            damage=L0,
-            zone=self.zone,
-        )
+    check_positive("ambient_K", ambient_K)
+    names = tuple(state_names) if state_names is not None else tuple(f"x{i}" for i in range(5))
+    if not 0 <= int(current_index) < len(names):
+        raise ConfigError(f"current_index {current_index} is not a column of {len(names)} states")
+    fault = ArrheniusThermal.from_winding(
+        model.params, driver=names[int(current_index)], ambient_K=ambient_K, zone=zone
+    )
+    return FaultPHM(modes=(fault,), state_names=names, error=error, rule=rule)
