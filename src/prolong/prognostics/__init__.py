@@ -1,4 +1,4 @@
-"""Fault models as data (Arrhenius-thermal, power-law wear, plug-ins; Appendix E), damage integration, hazard zone, RUL bounds, RLI/PUI."""
+"""Fault models as data (Arrhenius-thermal, power-law wear, plug-ins), damage, RUL, RLI/PUI."""
 
 from prolong.prognostics.calibration import calibrate_c0, calibrate_table_7_3
 from prolong.prognostics.faults import (
