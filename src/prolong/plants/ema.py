@@ -14,6 +14,8 @@ load speed [rad/s]).
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field, fields
 from typing import Literal
 
@@ -22,6 +24,7 @@ import numpy as np
 from prolong._validation import FloatArray, check_positive
 from prolong.errors import ConfigError
 from prolong.systems.linear import LinearPlant
+from prolong.systems.roles import DisplayUnit, PlantRoles, System
 
 __all__ = [
     "EMA_PLAUSIBLE_RANGE",
@@ -30,6 +33,7 @@ __all__ = [
     "EMAParameters",
     "ema_matrices",
     "ema_plant",
+    "ema_system",
     "sample_parameters",
 ]
 
@@ -189,6 +193,42 @@ def ema_plant(p: EMAParameters | None = None) -> LinearPlant:
         reference_names=("theta_ref",),
         disturbance_names=("T_load",),
         output_names=EMA_STATE_NAMES,
+    )
+
+
+EMA_LONG_NAMES = {
+    "i_m": "motor current",
+    "theta_m": "motor position",
+    "omega_m": "motor speed",
+    "theta_l": "load (rudder) position",
+    "omega_l": "load speed",
+    "theta_ref": "position set-point",
+    "T_load": "load torque",
+}
+
+
+def ema_system(p: EMAParameters | None = None) -> System:
+    """The EMA with its roles: ``theta_l`` follows the set-point, units as above, the
+    plausible measurement range :data:`EMA_PLAUSIBLE_RANGE`, radians shown in degrees."""
+    lo, hi = EMA_PLAUSIBLE_RANGE
+    units = dict(zip(EMA_STATE_NAMES, EMA_STATE_UNITS, strict=True))
+    units.update(theta_ref="rad", T_load="in*lbf")
+    return System(
+        name="x38_ema",
+        plant=ema_plant(p),
+        roles=PlantRoles(
+            tracked="theta_l",
+            units=units,
+            long_names=EMA_LONG_NAMES,
+            plausible_range={
+                n: (float(a), float(b)) for n, a, b in zip(EMA_STATE_NAMES, lo, hi, strict=True)
+            },
+            display={
+                "rad": DisplayUnit("deg", 180.0 / math.pi),
+                "rad/s": DisplayUnit("deg/s", 180.0 / math.pi),
+            },
+        ),
+        description="X-38 rudder electro-mechanical actuator (Appendix D, Table D.1)",
     )
 
 

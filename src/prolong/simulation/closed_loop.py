@@ -16,9 +16,10 @@ The plant is driven by ``u = r + Δu`` (5.4); the MPC samples it every ``Ts``.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from prolong.simulation.references import Reference
 from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorWindow
 from prolong.systems.discretize import Hold, discretize, hold_matrices, lift
 from prolong.systems.linear import LinearPlant
+from prolong.systems.roles import System, as_plant
 
 __all__ = ["ClosedLoopResult", "PlantMode", "Sensor", "run_closed_loop"]
 
@@ -46,11 +48,13 @@ class PlantMode(StrEnum):
 
 @dataclass(frozen=True, eq=False)
 class ClosedLoopResult:
-    """Trajectories of one closed-loop run (time-major).
+    """Trajectories of one closed-loop run (time-major), with the names of its signals.
 
     ``t, x, r, delta_u, u, v`` are on the simulation grid (the samples in ``discrete``
-    mode, the fine grid in ``continuous`` mode); ``t_k, delta_u_k, status`` are per
-    MPC sample.
+    mode, the fine grid in ``continuous`` mode); ``x`` is (N, n_x), ``v`` (N, n_v) (every
+    disturbance); ``t_k, delta_u_k, status`` are per MPC sample. ``state_names``,
+    ``disturbance_names``, ``units`` and ``tracked`` (the state that follows the set-point,
+    when the run was given a :class:`~prolong.systems.roles.System`) say what the columns are.
     """
 
     mode: PlantMode
@@ -68,6 +72,31 @@ class ClosedLoopResult:
     iterations: np.ndarray
     rho_k: FloatArray
     clipped: np.ndarray  # per sample: the commanded set-point hit [u_min, u_max]
+    state_names: tuple[str, ...] = ()
+    disturbance_names: tuple[str, ...] = ()
+    units: Mapping[str, str] = field(default_factory=dict)
+    tracked: str | None = None
+
+    def state(self, name: str) -> FloatArray:
+        """The trajectory of state ``name`` on the simulation grid, shape (N,)."""
+        return np.asarray(self.x[:, self._column(name, self.state_names, "state")])
+
+    def disturbance(self, name: str) -> FloatArray:
+        """The trajectory of disturbance ``name``, shape (N,)."""
+        return np.asarray(self.v[:, self._column(name, self.disturbance_names, "disturbance")])
+
+    @staticmethod
+    def _column(name: str, names: Sequence[str], what: str) -> int:
+        try:
+            return list(names).index(name)
+        except ValueError:
+            raise ConfigError(
+                f"{name!r} is not a {what} of this run; {what}s: {', '.join(names) or 'none'}"
+            ) from None
+
+    def index(self, name: str) -> int:
+        """Column of state ``name`` in ``x``."""
+        return self._column(name, self.state_names, "state")
 
     def status_counts(self) -> dict[str, int]:
         """How many MPC steps ended in each status (and how many set-points were clipped)."""
@@ -76,8 +105,8 @@ class ClosedLoopResult:
             counts["setpoint_clipped"] = int(np.count_nonzero(self.clipped))
         return counts
 
-    def mean_square(self, state: int, t_from: float = 0.0) -> float:
-        """Time average of ``x[:, state]²`` from ``t_from`` on.
+    def mean_square(self, state: int | str, t_from: float = 0.0) -> float:
+        """Time average of ``x[:, state]²`` (a column or a state's name) from ``t_from`` on.
 
         Continuous mode: the trapezoidal integral over the fine grid divided by the time
         span; discrete mode: the mean over the samples (the sampled cost of (7.2)).
@@ -85,7 +114,8 @@ class ClosedLoopResult:
         keep = self.t >= t_from - 1e-12
         if np.count_nonzero(keep) < 2:
             raise ConfigError(f"no samples after t = {t_from} s; run longer")
-        sq = self.x[keep, state] ** 2
+        j = self.index(state) if isinstance(state, str) else state
+        sq = self.x[keep, j] ** 2
         if self.mode is PlantMode.DISCRETE:
             return float(np.mean(sq))
         tt = self.t[keep]
@@ -138,7 +168,7 @@ class _DiscretePlant:
     ) -> _Segment:
         times = np.array([tk, tk + self.Ts])
         r = self.ref(times)
-        v = np.asarray(self.load(times), dtype=float).reshape(2, self.n_v)
+        v = _load_at(self.load, times, self.n_v)
         if self.hold is Hold.ZOH:
             r, v = np.full(2, r[0]), np.repeat(v[:1], 2, axis=0)
         u = setpoint(r, np.array([d0, d1]), limits)
@@ -172,7 +202,7 @@ class _ContinuousPlant:
     ) -> _Segment:
         tf = tk + self.dt * self.steps
         r = self.ref(tf)
-        v = np.asarray(self.load(tf), dtype=float).reshape(-1, self.n_v)
+        v = _load_at(self.load, tf, self.n_v)
         d = d0 + (d1 - d0) * self.frac
         u = setpoint(r, d, limits)
         w = self._w  # [u_0, v_0, u_1, v_1, ...]
@@ -216,7 +246,7 @@ class _Supervision:
         N = self.sup.period
         if k > 0 and k % N == 0:
             sl = slice(k - N, k)
-            v = np.asarray(self.load(np.array([tk])), dtype=float).reshape(-1)
+            v = _load_at(self.load, np.array([tk]), self.gain_v.shape[1])[0]
             self.sup.evaluate(
                 SupervisorWindow(
                     t_end=tk,
@@ -231,14 +261,25 @@ class _Supervision:
         return self.sup.rho
 
 
+def _load_at(load: Load, t: FloatArray, n_v: int) -> FloatArray:
+    """The disturbances at the times ``t`` as (len(t), n_v) (a plant may have none)."""
+    if n_v == 0:
+        return np.zeros((np.size(t), 0))
+    return np.asarray(load(t), dtype=float).reshape(np.size(t), n_v)
+
+
 @dataclass(frozen=True)
 class ConstantLoad:
-    """A measured disturbance that stays at ``value`` (the EMA: a load torque [in*lbf])."""
+    """Measured disturbances that stay at ``value``: one number (a plant with one
+    disturbance, e.g. the EMA's load torque [in*lbf]) or one per disturbance."""
 
-    value: float
+    value: float | tuple[float, ...]
 
     def __call__(self, t: FloatArray) -> FloatArray:
-        return np.full(np.shape(t), float(self.value))
+        if isinstance(self.value, int | float):
+            return np.full(np.shape(t), float(self.value))
+        vals = np.asarray(self.value, dtype=float)
+        return np.broadcast_to(vals, (*np.shape(t), vals.size)).copy()
 
 
 _zero_load = ConstantLoad(0.0)
@@ -263,7 +304,7 @@ def _checked(
 
 
 def run_closed_loop(
-    plant: LinearPlant,
+    plant: LinearPlant | System | Any,
     reference: Reference,
     *,
     duration: float,
@@ -282,8 +323,10 @@ def run_closed_loop(
 
     Parameters
     ----------
-    plant : LinearPlant
-        The plant with its production controller, continuous time.
+    plant : LinearPlant, System or control.StateSpace
+        The plant with its production controller, continuous time; a
+        :class:`~prolong.systems.roles.System` also names the tracked state and the units
+        in the result.
     reference : Reference
         Set-point ``r(t)``.
     duration, Ts : float
@@ -311,6 +354,8 @@ def run_closed_loop(
         ``sensor(k, x) -> y or None``: what the controller measures at sample ``k``
         (default: the true state). For fault injection: dropouts, NaN bursts, stale data.
     """
+    system = plant if isinstance(plant, System) else None
+    plant = system.plant if system is not None else as_plant(plant)
     guard = (
         controller
         if isinstance(controller, GuardedController) or controller is None
@@ -326,7 +371,7 @@ def run_closed_loop(
     ns = sim.substeps
     n, N = plant.n_x, K * ns + 1
     x_out, r_out, du_out, u_out = np.zeros((N, n)), np.zeros(N), np.zeros(N), np.zeros(N)
-    v_out = np.zeros(N)
+    v_out = np.zeros((N, plant.n_v))
     du_k, iters, rho_k = np.zeros(K), np.zeros(K, dtype=int), np.full(K, float(rho))
     clipped = np.zeros(K, dtype=bool)
     status: list[StepStatus] = []
@@ -370,14 +415,14 @@ def run_closed_loop(
         seg = sim.advance(x, tk, d0, du, limits)
         sl = slice(k * ns, (k + 1) * ns)
         r_out[sl], du_out[sl], u_out[sl] = seg.r, seg.du, seg.u
-        v_out[sl] = seg.v[:, 0] if plant.n_v else 0.0
+        v_out[sl] = seg.v
         x_out[k * ns + 1 : (k + 1) * ns + 1] = seg.x
         x, du_prev = seg.x[-1], du
     t = np.arange(N) * (Ts / ns)
     r_out[-1] = reference(t[-1:])[0]
     du_out[-1] = du_prev
     u_out[-1] = setpoint(r_out[-1:], np.array([du_prev]), limits)[0]
-    v_out[-1] = float(np.asarray(v_of(t[-1:]), dtype=float).reshape(-1)[0]) if plant.n_v else 0.0
+    v_out[-1] = _load_at(v_of, t[-1:], plant.n_v)[0]
     return ClosedLoopResult(
         mode=mode,
         hold=h,
@@ -394,6 +439,10 @@ def run_closed_loop(
         iterations=iters,
         rho_k=rho_k,
         clipped=clipped,
+        state_names=plant.state_names,
+        disturbance_names=plant.disturbance_names,
+        units=dict(system.roles.units) if system is not None else {},
+        tracked=system.roles.tracked if system is not None else None,
     )
 
 
@@ -416,7 +465,7 @@ def _initial_state(
 ) -> FloatArray:
     if x0 is not None:
         return np.asarray(x0, dtype=float).copy()
-    v0 = np.asarray(load(np.zeros(1)), dtype=float).reshape(-1)[: plant.n_v]
+    v0 = _load_at(load, np.zeros(1), plant.n_v)[0]
     return plant.steady_state(reference(np.zeros(1)), v0)
 
 
@@ -427,7 +476,7 @@ def preview(
     simulated on a fine grid of ``substeps`` per sample) the reference's extremes on each
     interval, which keep ``u`` inside its box between samples."""
     tkn = _knots(Ts, p, tk)
-    v_knots = np.asarray(load(tkn), dtype=float).reshape(p + 1, n_v)
+    v_knots = _load_at(load, tkn, n_v)
     r_hi = r_lo = None
     if substeps:
         fine = reference(tk + (Ts / substeps) * np.arange(p * substeps + 1))
