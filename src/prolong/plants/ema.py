@@ -15,7 +15,6 @@ load speed [rad/s]).
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass, field, fields
 from typing import Literal
 

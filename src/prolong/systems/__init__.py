@@ -1,4 +1,4 @@
-"""Linear plant objects, exact discretization, steady state, controllability/observability."""
+"""Linear plant objects and their roles, exact discretization, steady state, controllability/observability."""
 
 from prolong.systems.discretize import (
     DiscreteLinearPlant,
@@ -8,5 +8,17 @@ from prolong.systems.discretize import (
     simulate,
 )
 from prolong.systems.linear import LinearPlant
+from prolong.systems.roles import DisplayUnit, PlantRoles, System, as_plant
 
-__all__ = ["DiscreteLinearPlant", "Hold", "LinearPlant", "discretize", "hold_matrices", "simulate"]
+__all__ = [
+    "DiscreteLinearPlant",
+    "DisplayUnit",
+    "Hold",
+    "LinearPlant",
+    "PlantRoles",
+    "System",
+    "as_plant",
+    "discretize",
+    "hold_matrices",
+    "simulate",
+]
