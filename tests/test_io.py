@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from prolong._io import atomic_write, manifest, write_json
+from prolong.app.runner import run_scenario
+from prolong.app.scenario import parse_scenario
 from prolong.experiments import faults
-from prolong.runner import run_scenario
-from prolong.scenario import parse_scenario
 
 
 def test_interrupted_write_leaves_nothing_behind(tmp_path):

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from prolong.app.runner import build_reference, run_scenario
+from prolong.app.scenario import default_scenario, load_scenario, parse_scenario
 from prolong.errors import ConfigError
-from prolong.runner import build_reference, run_scenario
-from prolong.scenario import default_scenario, load_scenario, parse_scenario
 from prolong.simulation import Sine
 
 
@@ -107,7 +107,7 @@ def test_nyquist_warning():
 def test_prognostics_uncertainty_choices():
     """[prognostics] uncertainty: the dissertation's σ = 0.2014 (|e_m| <= 0.395 î) or Table D.1's
     Monte Carlo (about a third of it); current_sigma overrides both."""
-    from prolong.runner import build_phm
+    from prolong.app.runner import build_phm
 
     base = {"prognostics": {"beta": 0.025}}
     assert build_phm(parse_scenario(base)).error == pytest.approx(0.395, abs=1e-3)
@@ -124,7 +124,7 @@ def test_prognostics_uncertainty_choices():
 from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from prolong.scenario import SCHEMA  # noqa: E402
+from prolong.app.scenario import SCHEMA  # noqa: E402
 
 _values = st.one_of(
     st.none(),

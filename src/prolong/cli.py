@@ -41,31 +41,54 @@ def _root(
     """prolong: set-point reconfiguration MPC with a PHM supervisor."""
 
 
-def _model_report() -> dict[str, Any]:
-    from prolong.plants.ema import EMA_STATE_UNITS, ema_plant
+ScenarioArg = Annotated[
+    str | None, typer.Argument(help="Scenario TOML file (default: the X-38 EMA case).")
+]
 
-    plant = ema_plant()
-    per_rad, per_inlbf = plant.steady_state_gains()
+
+def _scenario(path: str | None) -> Any:
+    from prolong.app.scenario import default_scenario, load_scenario
+
+    return load_scenario(path) if path else default_scenario()
+
+
+def _model_report(sc: Any) -> dict[str, Any]:
+    system = sc.system
+    plant = system.plant
+    per_r, per_v = plant.steady_state_gains()
     lam = plant.eigenvalues()
-    return {
-        "model": "X-38 rudder EMA (Appendix D, Table D.1)",
+    rep: dict[str, Any] = {
+        "model": system.description or system.name,
+        "plant": system.name,
         "states": list(plant.state_names),
-        "state_units": list(EMA_STATE_UNITS),
+        "state_units": [system.unit(n) for n in plant.state_names],
+        "tracked": system.roles.tracked,
         "inputs": {
             "reference": list(plant.reference_names),
             "disturbance": list(plant.disturbance_names),
         },
+        "units": {n: system.unit(n) for n in system.signal_names},
         "A": plant.A.tolist(),
         "B_r": plant.B_r.tolist(),
         "B_v": plant.B_v.tolist(),
         "C": plant.C.tolist(),
         "eigenvalues": [[float(z.real), float(z.imag)] for z in lam],
         "stable": plant.is_stable(),
-        "steady_state_per_rad": per_rad[:, 0].tolist(),
-        "steady_state_per_inlbf": per_inlbf[:, 0].tolist(),
+        "steady_state_per_setpoint": per_r[:, 0].tolist(),
+        "steady_state_per_disturbance": {
+            n: per_v[:, i].tolist() for i, n in enumerate(plant.disturbance_names)
+        },
         "controllable": plant.is_controllable(),
         "observable": plant.is_observable(),
+        "faults": [
+            {"name": f.name, "model": type(f).__name__, "driver": f.driver} for f in sc.faults
+        ],
     }
+    if system.name == "x38_ema":  # the keys of earlier versions
+        rep["model"] = "X-38 rudder EMA (Appendix D, Table D.1)"
+        rep["steady_state_per_rad"] = rep["steady_state_per_setpoint"]
+        rep["steady_state_per_inlbf"] = per_v[:, 0].tolist()
+    return rep
 
 
 def _matrix_table(title: str, M: np.ndarray, rows: list[str], cols: list[str]) -> Table:
@@ -78,54 +101,76 @@ def _matrix_table(title: str, M: np.ndarray, rows: list[str], cols: list[str]) -
     return table
 
 
+def _console() -> Console:
+    return Console() if sys.stdout.isatty() else Console(width=120)
+
+
 @app.command()
-def model(as_json: JsonFlag = False) -> None:
-    """Print the X-38 EMA model: matrices, eigenvalues, steady state, controllability."""
-    rep = _model_report()
+def model(scenario: ScenarioArg = None, as_json: JsonFlag = False) -> None:
+    """Print a scenario's plant: matrices, eigenvalues, steady state, controllability."""
+    rep = _model_report(_scenario(scenario))
     if as_json:
         typer.echo(json.dumps(rep, indent=2))
         return
-    con = Console() if sys.stdout.isatty() else Console(width=120)
-    states = [f"{s} \\[{u}]" for s, u in zip(rep["states"], rep["state_units"], strict=True)]
+    con = _console()
+    units = rep["units"]
+    states = [
+        f"{s} \\[{u}]" if u else s for s, u in zip(rep["states"], rep["state_units"], strict=True)
+    ]
     con.print(f"[bold]{rep['model']}[/bold]", f"x = \\[{', '.join(rep['states'])}]")
-    con.print(_matrix_table("A_m (D.1)", np.array(rep["A"]), states, rep["states"]))
-    B = np.hstack([np.array(rep["B_r"]), np.array(rep["B_v"])])
-    con.print(_matrix_table("B_m,r | B_m,v", B, states, ["theta_ref [rad]", "T_load [in*lbf]"]))
+    con.print(f"tracked state: {rep['tracked']}")
+    con.print(_matrix_table("A_m (5.2)", np.array(rep["A"]), states, rep["states"]))
+    inputs = rep["inputs"]["reference"] + rep["inputs"]["disturbance"]
+    cols = [f"{n} \\[{units.get(n, '')}]" if units.get(n) else n for n in inputs]
+    B = np.hstack([np.array(rep["B_r"]), np.array(rep["B_v"]).reshape(len(states), -1)])
+    con.print(_matrix_table("B_m,r | B_m,v", B, states, cols))
     eig = Table(title="Eigenvalues of A_m \\[rad/s]", title_justify="left")
     eig.add_column("real", justify="right")
     eig.add_column("imag", justify="right")
     for re, im in rep["eigenvalues"]:
         eig.add_row(f"{re:.6g}", f"{im:.6g}")
     con.print(eig)
-    G = np.column_stack([rep["steady_state_per_rad"], rep["steady_state_per_inlbf"]])
+    G = np.column_stack(
+        [rep["steady_state_per_setpoint"], *rep["steady_state_per_disturbance"].values()]
+    )
     G[np.abs(G) < 1e-12] = 0.0
     con.print(
         _matrix_table(
-            "Steady state (7.18): x per unit input",
-            G,
-            states,
-            ["per rad of theta_ref", "per in*lbf of T_load"],
+            "Steady state (7.18): x per unit input", G, states, [f"per unit of {c}" for c in inputs]
         )
     )
     con.print(
         f"stable: {rep['stable']}   controllable (B.1): {rep['controllable']}   "
         f"observable (B.2): {rep['observable']}"
     )
+    for f in rep["faults"]:
+        con.print(f"fault mode {f['name']} ({f['model']}), driven by {f['driver']}")
 
 
 def _print_run(outcome: Any, files: list[str]) -> None:
+    from prolong.plotting.closed_loop import SignalLabels
+
     m = outcome.metrics
-    con = Console() if sys.stdout.isatty() else Console(width=120)
+    con = _console()
     s = outcome.scenario
+    system = s.system
+    lab = SignalLabels.of(outcome.reconfigured, system)
+    sp, sp_unit = lab.setpoint()
+    driver = s.driver
+    dv, d_unit = lab.scale(system.unit(driver))
     ref = s["reference"]
     what = (
-        f"{ref['kind']} {ref['frequency_hz']:g} Hz, {ref['amplitude_deg']:g} deg"
+        f"{ref['kind']} {ref['frequency_hz']:g} Hz, {ref['amplitude'] * sp:g} {sp_unit}"
         if ref["kind"] == "sine"
         else ref["kind"]
     )
+    loads = ", ".join(
+        f"{n} {v * lab.scale(system.unit(n))[0]:g} {lab.scale(system.unit(n))[1]}".rstrip()
+        for n, v in s["load"].items()
+    )
     con.print(
-        f"[bold]Scenario[/bold] {s.source}: {what}, load {s['load']['torque_inlbf']:g} "
-        f"in*lbf, p = {s['mpc']['horizon']}, Ts = {s['mpc']['Ts']:g} s, "
+        f"[bold]Scenario[/bold] {s.source} ({system.name}): {what}, load {loads or 'none'}, "
+        f"p = {s['mpc']['horizon']}, Ts = {s['mpc']['Ts']:g} s, "
         f"rho = {s['mpc']['rho']:g}, {outcome.reconfigured.mode.value} plant, "
         f"hold {outcome.reconfigured.hold.value}, cost {s['mpc']['cost']}"
     )
@@ -135,31 +180,35 @@ def _print_run(outcome: Any, files: list[str]) -> None:
     table.add_column("reconfigured", justify="right")
     table.add_column("limit", justify="right")
     lim = s["constraints"]
+    u = f" \\[{sp_unit}]" if sp_unit else ""
+    dlim = lim["state_max"].get(driver)
+    head = lab.head(driver)
+    du_ = f" \\[{d_unit}]" if d_unit else ""
     table.add_row(
-        "RMS motor current \\[A]",
-        f"{m.rms_current_nominal_A:.3f}",
-        f"{m.rms_current_reconfigured_A:.3f}",
+        f"RMS {head}{du_}",
+        f"{m.rms_driver_nominal * dv:.3f}",
+        f"{m.rms_driver_reconfigured * dv:.3f}",
         "",
     )
     table.add_row(
-        "max |motor current| \\[A]",
-        f"{m.max_abs_current_nominal_A:.2f}",
-        f"{m.max_abs_current_reconfigured_A:.2f}",
-        f"{lim['i_max_A']:g}",
+        f"max |{head}|{du_}",
+        f"{m.max_abs_driver_nominal * dv:.2f}",
+        f"{m.max_abs_driver_reconfigured * dv:.2f}",
+        "" if dlim is None else f"{dlim * dv:g}",
     )
     table.add_row(
-        "max |tracking error| \\[deg]",
-        f"{m.tracking_error_max_nominal_deg:.2f}",
-        f"{m.tracking_error_max_deg:.2f}",
+        f"max |tracking error| ({system.roles.tracked}){u}",
+        f"{m.tracking_error_max_nominal * sp:.2f}",
+        f"{m.tracking_error_max * sp:.2f}",
         "",
     )
-    table.add_row("max |u| \\[deg]", "", f"{m.max_abs_u_deg:.2f}", f"{lim['u_max_deg']:g}")
-    table.add_row("max |Δu| \\[deg]", "0", f"{m.max_abs_delta_u_deg:.2f}", f"{lim['du_max_deg']:g}")
+    table.add_row(f"max |u|{u}", "", f"{m.max_abs_u * sp:.2f}", f"{lim['setpoint_max'] * sp:g}")
+    table.add_row(f"max |Δu|{u}", "0", f"{m.max_abs_delta_u * sp:.2f}", f"{lim['du_max'] * sp:g}")
     table.add_row(
-        "max |Δu change per sample| \\[deg]",
+        f"max |Δu change per sample|{u}",
         "0",
-        f"{m.max_abs_delta_u_step_deg:.2f}",
-        f"{lim['rate_max_deg']:g}",
+        f"{m.max_abs_delta_u_step * sp:.2f}",
+        f"{lim['rate_max'] * sp:g}",
     )
     con.print(table)
     counts = ", ".join(f"{k} {v}" for k, v in outcome.reconfigured.status_counts().items())
@@ -178,10 +227,11 @@ def _print_run(outcome: Any, files: list[str]) -> None:
 
 def _print_rul(con: Console, outcome: Any) -> None:
     s, g, m = outcome.scenario, outcome.prognostics, outcome.metrics
-    pcfg = s["prognostics"]
+    faults = ", ".join(f"{f.name} ({f.driver})" for f in s.faults)
+    extra = f", {s['prognostics']['preset']}" if "preset" in s["prognostics"] else ""
     rul = Table(
-        title=f"Remaining useful life ({pcfg['preset']}, |e_m| <= {g.current_error_bound:.3f} "
-        f"i_m, T_a = {pcfg['ambient_K']:g} K)",
+        title=f"Remaining useful life ({faults}{extra}, |e| <= {g.driver_error_bound:.3f} x "
+        f"{s.driver})",
         title_justify="left",
     )
     rul.add_column("")
@@ -192,6 +242,15 @@ def _print_rul(con: Console, outcome: Any) -> None:
         ("t_RUL(ub) \\[h]", g.t_rul_ub_nominal_h, g.t_rul_ub_reconfigured_h),
         ("eps_RUL \\[h]", g.eps_rul_nominal_h, g.eps_rul_reconfigured_h),
     ]
+    if len(outcome.modes) > 1:
+        for mode in outcome.modes:
+            rows.append(
+                (
+                    f"  {mode.name}: t_RUL(lb) \\[h]",
+                    mode.t_rul_lb_nominal_h,
+                    mode.t_rul_lb_reconfigured_h,
+                )
+            )
     for name, a, b in rows:
         rul.add_row(name, f"{a:,.0f}", f"{b:,.0f}")
     rul.add_row(
@@ -210,9 +269,7 @@ def _print_rul(con: Console, outcome: Any) -> None:
 
 @app.command()
 def run(
-    scenario: Annotated[
-        str | None, typer.Argument(help="Scenario TOML file (default: the X-38 EMA case).")
-    ] = None,
+    scenario: ScenarioArg = None,
     as_json: JsonFlag = False,
     out: Annotated[
         str, typer.Option("--out", help="Folder for plots and results.")
@@ -223,50 +280,22 @@ def run(
     from pathlib import Path
 
     from prolong._io import manifest, write_json
-    from prolong.runner import run_scenario
-    from prolong.scenario import default_scenario, load_scenario
+    from prolong.app.runner import run_scenario
 
-    sc = load_scenario(scenario) if scenario else default_scenario()
+    sc = _scenario(scenario)
     outcome = run_scenario(sc)
     for w in outcome.warnings:
         typer.echo(f"prolong: warning: {w}", err=True)
     outdir = Path(out)
     files = [str(write_json(outdir / "results.json", outcome.to_json()))]
     if plots:
-        from prolong.plotting import (
-            plot_adaptation,
-            plot_life_consumed,
-            plot_reconfiguration,
-            save_figure,
-        )
-
-        lim = sc["constraints"]
-        fig = plot_reconfiguration(
-            outcome.nominal,
-            outcome.reconfigured,
-            title=f"{sc.source}: eta = {outcome.metrics.eta:.3f}",
-            u_limit_deg=lim["u_max_deg"],
-            du_limit_deg=lim["du_max_deg"],
-        )
-        files.append(str(save_figure(fig, outdir / "reconfiguration.png")))
-        fig = plot_life_consumed(
-            outcome.rul_nominal,
-            outcome.rul_reconfigured,
-            t_mission_h=outcome.prognostics.t_mission_h,
-        )
-        files.append(str(save_figure(fig, outdir / "life_consumed.png")))
-        if outcome.supervisor_history:
-            fig = plot_adaptation(
-                outcome.reconfigured,
-                outcome.supervisor_history,
-                title=f"supervisor: {sc['supervisor']['law']}",
-            )
-            files.append(str(save_figure(fig, outdir / "adaptation.png")))
+        files += _write_plots(outcome, outdir)
     seeds = {
         "reference": sc["reference"]["seed"],
         "supervisor": sc["supervisor"]["seed"],
-        "prognostics": sc["prognostics"]["seed"],
     }
+    if "seed" in sc["prognostics"]:
+        seeds["prognostics"] = sc["prognostics"]["seed"]
     files.append(
         str(
             write_json(
@@ -278,6 +307,46 @@ def run(
         typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
         return
     _print_run(outcome, files)
+
+
+def _write_plots(outcome: Any, outdir: Any) -> list[str]:
+    from prolong.plotting import (
+        plot_adaptation,
+        plot_life_consumed,
+        plot_reconfiguration,
+        save_figure,
+    )
+
+    sc = outcome.scenario
+    lim = sc["constraints"]
+    files = []
+    fig = plot_reconfiguration(
+        outcome.nominal,
+        outcome.reconfigured,
+        driver=sc.driver,
+        system=sc.system,
+        title=f"{sc.source}: eta = {outcome.metrics.eta:.3f}",
+        setpoint_limit=lim["setpoint_max"],
+        du_limit=lim["du_max"],
+        driver_limit=lim["state_max"].get(sc.driver),
+    )
+    files.append(str(save_figure(fig, outdir / "reconfiguration.png")))
+    fig = plot_life_consumed(
+        outcome.rul_nominal,
+        outcome.rul_reconfigured,
+        t_mission_h=outcome.prognostics.t_mission_h,
+        error=outcome.prognostics.driver_error_bound,
+    )
+    files.append(str(save_figure(fig, outdir / "life_consumed.png")))
+    if outcome.supervisor_history:
+        fig = plot_adaptation(
+            outcome.reconfigured,
+            outcome.supervisor_history,
+            system=sc.system,
+            title=f"supervisor: {sc['supervisor']['law']}",
+        )
+        files.append(str(save_figure(fig, outdir / "adaptation.png")))
+    return files
 
 
 @app.command()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,14 +53,16 @@ def check_constraints(
     *,
     state: int | None = None,
     state_limit: float = np.inf,
+    state_limits: Mapping[int, float] | None = None,
     tol: float = 1e-9,
 ) -> ConstraintReport:
     """Check Table 7.1's limits at every grid point of ``result``.
 
     ``u = r + Δu`` in ``[u_min, u_max]``, ``Δu`` in ``[du_min, du_max]``, the change of
     ``Δu`` between samples in ``[delta_min, delta_max]`` and, if ``state`` is given,
-    ``|x_state| <= state_limit`` (the motor current). Excesses up to ``tol`` (rounding)
-    are not counted.
+    ``|x_state| <= state_limit`` (the motor current), and ``|x_j| <= lim`` for every
+    ``j: lim`` of ``state_limits``. ``max_abs_state`` reports ``state``. Excesses up to
+    ``tol`` (rounding) are not counted.
     """
     steps = np.diff(np.concatenate([[0.0], result.delta_u_k]))
     excess = [
@@ -72,6 +75,8 @@ def check_constraints(
     ]
     max_state = float(np.abs(result.x[:, state]).max()) if state is not None else 0.0
     excess.append(max_state - state_limit)
+    for j, lim in (state_limits or {}).items():
+        excess.append(float(np.abs(result.x[:, j]).max()) - lim)
     worst = max(excess)
     return ConstraintReport(
         max_abs_u=float(np.abs(result.u).max()),

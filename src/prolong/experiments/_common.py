@@ -8,18 +8,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from prolong.analysis.efficiency import efficiency
+from prolong.control.builder import setpoint_mpc
 from prolong.control.constraints import SetpointLimits
 from prolong.control.mpc import SetpointMPC, SolverFactory
-from prolong.plants.ema import ema_plant
-from prolong.prognostics.phm import WindingPHM
+from prolong.plants.ema import ema_system
+from prolong.prognostics.phm import FaultPHM, WindingPHM
 from prolong.prognostics.presets import prognostic_preset
 from prolong.prognostics.winding import WindingInsulationModel
-from prolong.runner import ema_mpc
 from prolong.simulation.closed_loop import ClosedLoopResult, ConstantLoad, run_closed_loop
 from prolong.simulation.references import Reference, Sine
 
 DEG = math.pi / 180.0
-PLANT = ema_plant()
+SYSTEM = ema_system()
+PLANT = SYSTEM.plant
 LIMITS = SetpointLimits.symmetric(60 * DEG, 5 * DEG, 2.5 * DEG)  # Table 7.1
 I_MAX_A = 20.0  # Table 7.1
 TS = 0.02
@@ -32,15 +33,17 @@ def mpc(
     current_limit: bool = False,
     solver_factory: SolverFactory | None = None,
 ) -> SetpointMPC:
-    """The set-point MPC of §7.2.3.2 (p = 5, Ts = 0.02 s, Table 7.1)."""
-    return ema_mpc(
-        PLANT,
+    """The set-point MPC of §7.2.3.2 (p = 5, Ts = 0.02 s, Table 7.1): weights (7.7) on the
+    motor current normalized by Table 7.1's 20 A, optionally that limit as soft rows."""
+    return setpoint_mpc(
+        SYSTEM,
         Ts=TS,
         horizon=horizon,
         hold=hold,
         limits=LIMITS,
-        i_max_A=I_MAX_A,
-        current_limit=current_limit,
+        weights={"i_m": 1.0},
+        state_max={"i_m": I_MAX_A},
+        enforce_state_limits=current_limit,
         solver_factory=solver_factory,
     )
 
@@ -80,10 +83,12 @@ def sine(frequency_hz: float = 2.0, amplitude_deg: float = 60.0, phase: float = 
     return Sine(amplitude=amplitude_deg * DEG, frequency_hz=frequency_hz, phase=phase)
 
 
-def phm(error: float = 0.395) -> WindingPHM:
+def phm(error: float = 0.395) -> FaultPHM:
     """The PHM module with the dissertation_table_7_3 preset at T_a = 300 K (§7.7.1)."""
     p = prognostic_preset("dissertation_table_7_3")
-    return WindingPHM(WindingInsulationModel(p.params), p.zone, 300.0, error=error)
+    return WindingPHM(
+        WindingInsulationModel(p.params), p.zone, 300.0, error=error, state_names=PLANT.state_names
+    )
 
 
 def window(result: ClosedLoopResult, t_from: float) -> slice:

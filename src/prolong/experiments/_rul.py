@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
+from prolong.app.runner import predict_rul
 from prolong.experiments._common import PLANT, Pair, phm
 from prolong.prognostics.calibration import section_7_7_1_current
 from prolong.prognostics.hazard import pui, rli
 from prolong.prognostics.phm import PrognosticInput, RULPrediction
-from prolong.runner import predict_rul
 from prolong.simulation.closed_loop import ClosedLoopResult
 
 

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from prolong.runner import run_scenario
-from prolong.scenario import parse_scenario
+from prolong.app.runner import run_scenario
+from prolong.app.scenario import parse_scenario
 
 __all__ = ["LoadSweepConfig", "LoadSweepResult", "run"]
 

@@ -1,49 +1,108 @@
-"""Fig. 7.5-style plots: actuator position and motor current before and after reconfiguration."""
+"""Fig. 7.5-style plots: the tracked state and the fault driver before and after reconfiguration."""
 
 from __future__ import annotations
 
-import math
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from prolong._io import atomic_write
+from prolong.errors import ConfigError
 from prolong.simulation.closed_loop import ClosedLoopResult
+from prolong.systems.roles import DisplayUnit, System
 
-__all__ = ["plot_reconfiguration", "save_figure"]
+__all__ = ["SignalLabels", "plot_reconfiguration", "save_figure"]
 
-DEG = 180.0 / math.pi
+
+@dataclass(frozen=True)
+class SignalLabels:
+    """How to label and scale the signals of a run for people: from a system's roles when
+    one is given, else from the run's own names and units."""
+
+    units: Mapping[str, str]
+    long_names: Mapping[str, str]
+    display: Mapping[str, DisplayUnit]
+    setpoint_unit: str
+
+    @classmethod
+    def of(cls, result: ClosedLoopResult, system: System | None = None) -> SignalLabels:
+        """Labels for ``result`` (and ``system``'s roles, when given)."""
+        if system is not None:
+            r = system.roles
+            return cls(r.units, r.long_names, r.display, system.setpoint_unit)
+        unit = result.units.get(result.tracked or "", "")
+        return cls(result.units, {}, {}, unit)
+
+    def scale(self, unit: str) -> tuple[float, str]:
+        """``(factor, shown unit)`` for values in ``unit``."""
+        d = self.display.get(unit)
+        return (d.factor, d.unit) if d is not None else (1.0, unit)
+
+    def head(self, name: str) -> str:
+        """``long name name`` (just the name when it has no long name)."""
+        text = self.long_names.get(name, "")
+        return f"{text} {name}" if text and text != name else name
+
+    def label(self, name: str) -> str:
+        """``long name name [unit]`` with the displayed unit."""
+        _, unit = self.scale(self.units.get(name, ""))
+        return f"{self.head(name)} [{unit}]" if unit else self.head(name)
+
+    def setpoint(self) -> tuple[float, str]:
+        """Scale and shown unit of the set-point."""
+        return self.scale(self.setpoint_unit)
+
+
+def _limit_lines(ax: Axes, limit: float | None, factor: float) -> None:
+    if limit is not None:
+        for sgn in (-1, 1):
+            ax.axhline(sgn * limit * factor, color="k", lw=0.8, ls="-.")
 
 
 def plot_reconfiguration(
     nominal: ClosedLoopResult,
     reconfigured: ClosedLoopResult,
     *,
+    driver: str,
+    system: System | None = None,
     title: str = "",
-    u_limit_deg: float | None = None,
-    du_limit_deg: float | None = None,
+    setpoint_limit: float | None = None,
+    du_limit: float | None = None,
+    driver_limit: float | None = None,
     t_window: tuple[float, float] | None = None,
 ) -> Figure:
-    """Three panels: (a) position, (b) set-point adjustment, (c) motor current.
+    """Three panels (Fig. 7.5): (a) the tracked state and the set-point, (b) the set-point
+    adjustment, (c) the fault's driver, nominal and reconfigured.
 
-    Angles in degrees, current in amperes, time in seconds. ``t_window`` limits the
-    time axis (default: the last second of the run, after the start-up transient).
+    Limits are in the plant's units; labels and display units come from ``system``'s roles
+    (the EMA's radians are shown in degrees) or the runs' own names and units. ``t_window``
+    limits the time axis (default: the last second of the run, after the start-up transient).
     """
+    tracked = reconfigured.tracked or (system.roles.tracked if system is not None else None)
+    if tracked is None:
+        raise ConfigError("plot_reconfiguration needs the tracked state: pass system=")
+    lab = SignalLabels.of(reconfigured, system)
+    k, j = reconfigured.index(tracked), reconfigured.index(driver)
+    sp, sp_unit = lab.setpoint()
+    dv, _ = lab.scale(lab.units.get(driver, ""))
     t_end = float(reconfigured.t[-1])
     lo, hi = t_window or (max(0.0, t_end - 1.0), t_end)
     fig, axes = plt.subplots(
         3, 1, figsize=(11.5, 8.5), sharex=True, gridspec_kw={"height_ratios": [3, 1.4, 3]}
     )
     a, b, c = axes
-    a.plot(nominal.t, nominal.r * DEG, color="0.55", lw=1.2, ls="--", label="reference r")
-    a.plot(nominal.t, nominal.x[:, 3] * DEG, color="C0", lw=1.5, label="position θ_ℓ, nominal")
+    a.plot(nominal.t, nominal.r * sp, color="0.55", lw=1.2, ls="--", label="reference r")
+    a.plot(nominal.t, nominal.x[:, k] * sp, color="C0", lw=1.5, label=f"{tracked}, nominal")
     a.plot(
         reconfigured.t,
-        reconfigured.u * DEG,
+        reconfigured.u * sp,
         color="C3",
         lw=1.0,
         ls=":",
@@ -51,42 +110,39 @@ def plot_reconfiguration(
     )
     a.plot(
         reconfigured.t,
-        reconfigured.x[:, 3] * DEG,
+        reconfigured.x[:, k] * sp,
         color="C1",
         lw=1.5,
-        label="position θ_ℓ, reconfigured",
+        label=f"{tracked}, reconfigured",
     )
-    if u_limit_deg is not None:
-        for sgn in (-1, 1):
-            a.axhline(sgn * u_limit_deg, color="k", lw=0.8, ls="-.")
-    a.set_ylabel("actuator position [deg]")
+    _limit_lines(a, setpoint_limit, sp)
+    a.set_ylabel(lab.label(tracked))
     a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    a.set_title("(a) actuator position", loc="left", fontsize=10)
-    b.plot(reconfigured.t, reconfigured.delta_u * DEG, color="C3", lw=1.3)
-    if du_limit_deg is not None:
-        for sgn in (-1, 1):
-            b.axhline(sgn * du_limit_deg, color="k", lw=0.8, ls="-.")
-    b.set_ylabel("Δu [deg]")
+    a.set_title(f"(a) {lab.long_names.get(tracked, tracked)}", loc="left", fontsize=10)
+    b.plot(reconfigured.t, reconfigured.delta_u * sp, color="C3", lw=1.3)
+    _limit_lines(b, du_limit, sp)
+    b.set_ylabel(f"Δu [{sp_unit}]" if sp_unit else "Δu")
     b.set_title(
         f"(b) set-point adjustment ({reconfigured.hold.value.upper()} between samples)",
         loc="left",
         fontsize=10,
     )
-    c.plot(nominal.t, nominal.x[:, 0], color="C0", lw=1.3, label="nominal (Δu = 0)")
-    c.plot(reconfigured.t, reconfigured.x[:, 0], color="C1", lw=1.3, label="reconfigured")
-    c.set_ylabel("motor current i_m [A]")
+    c.plot(nominal.t, nominal.x[:, j] * dv, color="C0", lw=1.3, label="nominal (Δu = 0)")
+    c.plot(reconfigured.t, reconfigured.x[:, j] * dv, color="C1", lw=1.3, label="reconfigured")
+    _limit_lines(c, driver_limit, dv)
+    c.set_ylabel(lab.label(driver))
     c.set_xlabel("time [s]")
     c.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    c.set_title("(c) motor current", loc="left", fontsize=10)
+    c.set_title(f"(c) fault driver: {lab.long_names.get(driver, driver)}", loc="left", fontsize=10)
     for ax in axes:
         ax.grid(True, lw=0.4, alpha=0.6)
         ax.set_xlim(lo, hi)
     window = (reconfigured.t >= lo) & (reconfigured.t <= hi)
     wn = (nominal.t >= lo) & (nominal.t <= hi)
-    i_all = [nominal.x[wn, 0], reconfigured.x[window, 0]]
-    i_lo, i_hi = min(v.min() for v in i_all), max(v.max() for v in i_all)
-    pad = 0.08 * (i_hi - i_lo or 1.0)
-    c.set_ylim(i_lo - pad, i_hi + pad)
+    d_all = [nominal.x[wn, j] * dv, reconfigured.x[window, j] * dv]
+    d_lo, d_hi = min(v.min() for v in d_all), max(v.max() for v in d_all)
+    pad = 0.08 * (d_hi - d_lo or 1.0)
+    c.set_ylim(d_lo - pad, d_hi + pad)
     if title:
         fig.suptitle(title, fontsize=11)
     fig.tight_layout()

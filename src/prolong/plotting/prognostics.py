@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import matplotlib
@@ -12,13 +11,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+from prolong.plotting.closed_loop import SignalLabels
 from prolong.prognostics.phm import RULPrediction
 from prolong.simulation.closed_loop import ClosedLoopResult
 from prolong.supervision.supervisor import SupervisorRecord
+from prolong.systems.roles import System
 
 __all__ = ["plot_adaptation", "plot_life_consumed"]
-
-DEG = 180.0 / math.pi
 
 
 def plot_life_consumed(
@@ -26,12 +25,15 @@ def plot_life_consumed(
     reconfigured: RULPrediction,
     *,
     t_mission_h: float | None = None,
+    error: float | None = None,
     title: str = "",
 ) -> Figure:
-    """Fault dimension (life consumed) vs prognostic horizon, before and after (Fig. 7.11).
+    """Fault dimension (life consumed) vs prognostic horizon, before and after (Fig. 7.11),
+    for the fault mode that limits the life.
 
-    Solid: the worst case (upper current bound), dashed: the best case; the hazard zone is
-    shaded and the RUL bounds are marked where the curves enter and leave it.
+    Solid: the worst case (the driver at the upper bound of the modeling error ``error``),
+    dashed: the best case; the hazard zone is shaded and the RUL bounds are marked where
+    the curves enter and leave it.
     """
     zone = nominal.zone
     t_max = 1.15 * max(nominal.t_ub_h, reconfigured.t_ub_h, t_mission_h or 0.0)
@@ -45,9 +47,10 @@ def plot_life_consumed(
         label=f"hazard zone [{zone.lower:g}, {zone.upper:.3g}]",
     )
     cases = ((nominal, "C0", "nominal", (-58, 6)), (reconfigured, "C1", "reconfigured", (6, -14)))
+    bound = f"driver x (1 + {error:.3g})" if error is not None else "upper driver bound"
     for pred, color, name, offset in cases:
         worst, expected, best = pred.life_consumed(h)
-        ax.plot(h, worst, color=color, lw=1.8, label=f"{name}: worst case (95% upper current)")
+        ax.plot(h, worst, color=color, lw=1.8, label=f"{name}: worst case ({bound})")
         ax.plot(h, best, color=color, lw=1.4, ls="--", label=f"{name}: best case")
         ax.plot(
             h,
@@ -55,7 +58,7 @@ def plot_life_consumed(
             color=color,
             lw=0.8,
             ls=":",
-            label=f"{name}: estimated current (no modeling error)",
+            label=f"{name}: estimated {pred.first.driver} (no modeling error)",
         )
         for t, y in ((pred.t_lb_h, zone.lower), (pred.t_ub_h, zone.upper)):
             ax.plot([t], [y], "o", color=color, ms=5)
@@ -75,22 +78,31 @@ def plot_life_consumed(
     ax.set_ylabel("life consumed L [-]")
     ax.grid(True, lw=0.4, alpha=0.6)
     ax.legend(loc="upper left", fontsize=8)
-    ax.set_title(title or "Life consumed vs prognostic horizon (Fig. 7.11)", fontsize=11)
+    mode = nominal.first.name
+    ax.set_title(title or f"Life consumed vs prognostic horizon (Fig. 7.11): {mode}", fontsize=11)
     fig.tight_layout()
     return fig
 
 
 def plot_adaptation(
-    result: ClosedLoopResult, history: Sequence[SupervisorRecord], *, title: str = ""
+    result: ClosedLoopResult,
+    history: Sequence[SupervisorRecord],
+    *,
+    system: System | None = None,
+    title: str = "",
 ) -> Figure:
-    """(a) ρ over time, (b) the applied adjustment Δu, (c) predicted RUL bound and η (Fig. 7.7)."""
+    """(a) ρ over time, (b) the applied adjustment Δu, (c) predicted RUL bound and η (Fig. 7.7).
+
+    Δu is shown in the set-point's display unit (``system``'s roles, else the run's units).
+    """
+    sp, sp_unit = SignalLabels.of(result, system).setpoint()
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     a, b, c = axes
     a.plot(result.t_k, result.rho_k, color="C2", lw=1.5)
     a.set_ylabel("adaptation parameter ρ [-]")
     a.set_title("(a) adaptation parameter", loc="left", fontsize=10)
-    b.plot(result.t, result.delta_u * DEG, color="C3", lw=0.8)
-    b.set_ylabel("Δu [deg]")
+    b.plot(result.t, result.delta_u * sp, color="C3", lw=0.8)
+    b.set_ylabel(f"Δu [{sp_unit}]" if sp_unit else "Δu")
     b.set_title("(b) applied set-point adjustment", loc="left", fontsize=10)
     if history:
         t = [h.t for h in history]

@@ -1,4 +1,4 @@
-"""Linear plant objects and their roles, exact discretization, steady state, controllability/observability."""
+"""Linear plants and their roles, exact discretization, steady state, controllability."""
 
 from prolong.systems.discretize import (
     DiscreteLinearPlant,

@@ -1,0 +1,19 @@
+"""The application layer: scenario files in, systems, fault modes and runs out.
+
+``prolong.app.scenario`` reads and checks a TOML scenario against the plant it names,
+``prolong.app.systems`` holds the systems a scenario can name, ``prolong.app.faults`` the
+fault models of ``[fault]``, and ``prolong.app.runner`` runs the nominal and the
+reconfigured loop side by side.
+"""
+
+from prolong.app.runner import ScenarioOutcome, run_scenario
+from prolong.app.scenario import Scenario, default_scenario, load_scenario, parse_scenario
+
+__all__ = [
+    "Scenario",
+    "ScenarioOutcome",
+    "default_scenario",
+    "load_scenario",
+    "parse_scenario",
+    "run_scenario",
+]

@@ -1,0 +1,397 @@
+"""Run a scenario on any plant: the nominal and the reconfigured loop, side by side.
+
+Everything plant-specific comes from the scenario's system and its roles: the tracked
+state (tracking error), the first fault's driver (η, the RMS driver, the supervisor's cost
+state), the state limits, the plausible measurement range, the units.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from prolong.analysis.efficiency import ConstraintReport, check_constraints, efficiency
+from prolong.app.scenario import Scenario
+from prolong.app.systems import plant_spec
+from prolong.control.builder import setpoint_mpc
+from prolong.control.constraints import SetpointLimits
+from prolong.control.guard import GuardConfig, GuardedController
+from prolong.prognostics.hazard import delta_t_rul, pui, rli
+from prolong.prognostics.phm import FaultPHM, PrognosticInput, RULPrediction, error_bound
+from prolong.simulation.closed_loop import ClosedLoopResult, ConstantLoad, run_closed_loop
+from prolong.simulation.references import (
+    Aperiodic,
+    Ramp,
+    Reference,
+    Sine,
+    Tabulated,
+    nyquist_bound_hz,
+)
+from prolong.supervision.adaptation import AdaptationLaw, InflectionSearch, RULTracking
+from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorRecord
+from prolong.systems.linear import LinearPlant
+
+__all__ = [
+    "ModeMetrics",
+    "PrognosticMetrics",
+    "ScenarioMetrics",
+    "ScenarioOutcome",
+    "build_controller",
+    "build_phm",
+    "build_reference",
+    "phm_error",
+    "predict_rul",
+    "run_scenario",
+]
+
+DEG = math.pi / 180.0
+
+# The X-38 EMA's JSON keys of earlier versions: (key, generic key, divisor).
+_EMA_JSON = (
+    ("rms_current_nominal_A", "rms_driver_nominal", 1.0),
+    ("rms_current_reconfigured_A", "rms_driver_reconfigured", 1.0),
+    ("max_abs_current_nominal_A", "max_abs_driver_nominal", 1.0),
+    ("max_abs_current_reconfigured_A", "max_abs_driver_reconfigured", 1.0),
+    ("max_abs_delta_u_deg", "max_abs_delta_u", DEG),
+    ("max_abs_delta_u_step_deg", "max_abs_delta_u_step", DEG),
+    ("max_abs_u_deg", "max_abs_u", DEG),
+    ("tracking_error_max_deg", "tracking_error_max", DEG),
+    ("tracking_error_max_nominal_deg", "tracking_error_max_nominal", DEG),
+    ("current_error_bound", "driver_error_bound", 1.0),
+)
+
+
+def build_reference(s: Scenario) -> Reference:
+    """The reference of ``[reference]`` in the plant's units."""
+    ref = s["reference"]
+    kind = ref["kind"]
+    if kind == "sine":
+        return Sine(
+            amplitude=ref["amplitude"],
+            frequency_hz=ref["frequency_hz"],
+            phase=ref["phase_deg"] * DEG,
+            offset=ref["offset"],
+        )
+    if kind == "ramp":
+        return Ramp(slope=ref["slope"], offset=ref["offset"])
+    if kind == "aperiodic":
+        return Aperiodic(
+            amplitude=ref["amplitude"],
+            bandwidth_hz=ref["bandwidth_hz"],
+            seed=ref["seed"],
+            rolloff=ref["rolloff"],
+        )
+    return Tabulated.from_csv(s.base_dir / ref["path"], scale=plant_spec(s.model).csv_scale)
+
+
+def phm_error(s: Scenario) -> float:
+    """Relative driver error bound ``e`` (7.12): ``driver_error_bound``, else
+    ``z_(1-β) driver_sigma``, else the system's own rule (the EMA: σ of §7.5 or Table D.1),
+    else 0 (the model taken as exact)."""
+    prog = s["prognostics"]
+    if prog["driver_error_bound"] is not None:
+        return float(prog["driver_error_bound"])
+    if prog["driver_sigma"] is not None:
+        return error_bound(prog["driver_sigma"], prog["beta"])
+    rule = plant_spec(s.model).error_bound
+    e = rule(s.values) if rule is not None else None
+    return 0.0 if e is None else float(e)
+
+
+def build_phm(s: Scenario) -> FaultPHM:
+    """The PHM module: the scenario's fault modes, the error bound, the bound rule."""
+    return FaultPHM(
+        modes=s.faults,
+        state_names=s.system.plant.state_names,
+        error=phm_error(s),
+        rule=s["prognostics"]["bound_rule"],
+    )
+
+
+def _build_law(cfg: Any) -> AdaptationLaw:
+    if cfg["law"] == "inflection":
+        return InflectionSearch(
+            rho_min=cfg["rho_min"],
+            rho_max=cfg["rho_max"],
+            gain=cfg["gain"],
+            variance=cfg["variance"],
+            threshold=cfg["threshold"],
+        )
+    return RULTracking(rho_min=cfg["rho_min"], rho_max=cfg["rho_max"], factor=cfg["factor"])
+
+
+@dataclass(frozen=True)
+class ScenarioMetrics:
+    """Control figures of merit of a run, in the plant's units (the driver is the first
+    fault mode's, the tracking error the tracked state's)."""
+
+    eta: float
+    rms_driver_nominal: float
+    rms_driver_reconfigured: float
+    max_abs_driver_nominal: float
+    max_abs_driver_reconfigured: float
+    max_abs_delta_u: float
+    max_abs_delta_u_step: float
+    max_abs_u: float
+    tracking_error_max: float
+    tracking_error_max_nominal: float
+    constraint_violation: float
+    nyquist_bound_hz: float
+    rho_final: float
+
+
+@dataclass(frozen=True)
+class ModeMetrics:
+    """RUL bounds of one fault mode before and after reconfiguration [h]."""
+
+    name: str
+    driver: str
+    t_rul_lb_nominal_h: float
+    t_rul_ub_nominal_h: float
+    t_rul_lb_reconfigured_h: float
+    t_rul_ub_reconfigured_h: float
+
+
+@dataclass(frozen=True)
+class PrognosticMetrics:
+    """RUL before and after reconfiguration (hours), with the metrics of §5.5.2."""
+
+    t_mission_h: float
+    t_rul_lb_nominal_h: float
+    t_rul_ub_nominal_h: float
+    t_rul_lb_reconfigured_h: float
+    t_rul_ub_reconfigured_h: float
+    delta_t_rul_h: float
+    eps_rul_nominal_h: float
+    eps_rul_reconfigured_h: float
+    rli: float
+    pui: float
+    driver_error_bound: float
+    mission_met: bool
+    mission_met_nominal: bool
+
+
+@dataclass(frozen=True, eq=False)
+class ScenarioOutcome:
+    """Both runs of a scenario, their metrics and predictions, and warnings for the user."""
+
+    scenario: Scenario
+    nominal: ClosedLoopResult
+    reconfigured: ClosedLoopResult
+    metrics: ScenarioMetrics
+    prognostics: PrognosticMetrics
+    modes: tuple[ModeMetrics, ...]
+    rul_nominal: RULPrediction
+    rul_reconfigured: RULPrediction
+    supervisor_history: tuple[SupervisorRecord, ...]
+    constraints: ConstraintReport
+    warnings: tuple[str, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """One JSON-ready object: the metrics, each fault mode, status counts, warnings,
+        the scenario (the X-38 EMA also keeps its keys in degrees and amperes)."""
+        flat: dict[str, Any] = {**asdict(self.metrics), **asdict(self.prognostics)}
+        out: dict[str, Any] = {k: (v if isinstance(v, bool) else float(v)) for k, v in flat.items()}
+        if self.scenario.model == "x38_ema":
+            for legacy, key, divisor in _EMA_JSON:
+                out[legacy] = out[key] / divisor if divisor != 1.0 else out[key]
+        system = self.scenario.system
+        return {
+            **out,
+            "plant": system.name,
+            "tracked": system.roles.tracked,
+            "driver": self.scenario.driver,
+            "units": {
+                "setpoint": system.setpoint_unit,
+                "driver": system.unit(self.scenario.driver),
+            },
+            "fault_modes": [asdict(m) for m in self.modes],
+            "status_counts": self.reconfigured.status_counts(),
+            "hold": self.reconfigured.hold.value,
+            "plant_mode": self.reconfigured.mode.value,
+            "supervisor": [asdict(h) for h in self.supervisor_history],
+            "warnings": list(self.warnings),
+            "scenario": self.scenario.as_dict(),
+        }
+
+
+def predict_rul(
+    phm: FaultPHM,
+    plant: LinearPlant,
+    result: ClosedLoopResult,
+    t_from: float,
+    load: float | np.ndarray,
+) -> RULPrediction:
+    """RUL if the steady part of ``result`` repeats until failure; ``load`` holds the
+    constant disturbances (one per disturbance of the plant)."""
+    keep = result.t >= t_from - 1e-12
+    dt = float(result.t[1] - result.t[0])
+    offset = plant.steady_state_gains()[1] @ np.atleast_1d(np.asarray(load, dtype=float))
+    return phm.predict(
+        PrognosticInput(
+            dt=dt,
+            r=result.r[keep],
+            delta_u=result.delta_u[keep],
+            x_m=result.x[keep],
+            steady_offset=offset,
+        )
+    )
+
+
+def _warnings(s: Scenario, reference: Reference) -> list[str]:
+    out: list[str] = []
+    f_ub = nyquist_bound_hz(s["mpc"]["Ts"])
+    if reference.max_frequency_hz > f_ub:
+        out.append(
+            f"reference frequency {reference.max_frequency_hz:g} Hz exceeds the aliasing bound "
+            f"f_ub = 1/(2 Ts) = {f_ub:g} Hz (6.8): the adjustment cannot follow it"
+        )
+    if isinstance(reference, Tabulated) and reference.end_s < s["simulation"]["duration_s"]:
+        out.append(f"reference table ends at {reference.end_s:g} s; its last value is held")
+    return out
+
+
+def build_limits(s: Scenario) -> SetpointLimits:
+    """Table 7.1's set-point limits of ``[constraints]`` (plant units)."""
+    c = s["constraints"]
+    return SetpointLimits.symmetric(c["setpoint_max"], c["du_max"], c["rate_max"])
+
+
+def build_controller(s: Scenario) -> tuple[GuardedController, SetpointLimits]:
+    """The guarded set-point MPC of the scenario and its limits."""
+    mpc_cfg, lim = s["mpc"], s["constraints"]
+    limits = build_limits(s)
+    weights = mpc_cfg["weights"] or {m.driver: 1.0 for m in s.faults}
+    mpc = setpoint_mpc(
+        s.system,
+        Ts=mpc_cfg["Ts"],
+        horizon=mpc_cfg["horizon"],
+        hold=s.hold,
+        limits=limits,
+        weights=weights,
+        normalize=mpc_cfg["normalize"],
+        state_max=lim["state_max"],
+        enforce_state_limits=lim["enforce_state_limits"],
+        cost=mpc_cfg["cost"],
+    )
+    safety = s["safety"]
+    deadline = safety["deadline_ms"]
+    config = GuardConfig(
+        max_missing=safety["max_missing"],
+        max_frozen=safety["max_frozen"],
+        deadline_s=None if deadline is None else deadline / 1000.0,
+        measurement_limits=s.system.measurement_limits(),
+    )
+    return GuardedController(mpc, config), limits
+
+
+def _loads(s: Scenario) -> tuple[float, ...]:
+    return tuple(float(s["load"][n]) for n in s.system.plant.disturbance_names)
+
+
+def _load(values: tuple[float, ...]) -> ConstantLoad:
+    return ConstantLoad(values[0] if len(values) == 1 else values)
+
+
+def run_scenario(s: Scenario) -> ScenarioOutcome:
+    """Run the nominal loop (Δu ≡ 0) and the reconfigured loop of scenario ``s``."""
+    system = s.system
+    plant = system.plant
+    reference = build_reference(s)
+    sim_cfg, sup_cfg = s["simulation"], s["supervisor"]
+    warnings = _warnings(s, reference)
+    mpc, limits = build_controller(s)
+    phm = build_phm(s)
+    t_mission = s["mission"]["t_mission_h"]
+    j = system.index(s.driver)
+    supervisor = None
+    if sup_cfg["law"] != "off":
+        supervisor = LowLevelSupervisor(
+            law=_build_law(sup_cfg),
+            phm=phm,
+            t_mission_h=t_mission,
+            period=sup_cfg["period"],
+            rho0=sup_cfg["rho0"],
+            cost_state=j,
+            rng=np.random.default_rng(sup_cfg["seed"]),
+        )
+    loads = _loads(s)
+    common: dict[str, Any] = dict(
+        duration=sim_cfg["duration_s"],
+        Ts=s["mpc"]["Ts"],
+        mode=s["plant"]["mode"],
+        load=_load(loads),
+        substeps=s["plant"]["substeps"],
+    )
+    nominal = run_closed_loop(system, reference, hold=s.hold, **common)
+    reconf = run_closed_loop(
+        system, reference, controller=mpc, rho=s["mpc"]["rho"], supervisor=supervisor, **common
+    )
+    t0 = sim_cfg["steady_from_s"]
+    state_max = {system.index(n): v for n, v in s["constraints"]["state_max"].items()}
+    report = check_constraints(
+        reconf, limits, state=j, state_limit=state_max.get(j, np.inf), state_limits=state_max
+    )
+    if report.violation > 0:
+        warnings.append(f"a limit of Table 7.1 was exceeded by {report.violation:.3g}")
+    k = system.tracked_index
+    metrics = ScenarioMetrics(
+        eta=efficiency(nominal, reconf, state=j, t_from=t0),
+        rms_driver_nominal=math.sqrt(nominal.mean_square(j, t0)),
+        rms_driver_reconfigured=math.sqrt(reconf.mean_square(j, t0)),
+        max_abs_driver_nominal=float(np.abs(nominal.x[:, j]).max()),
+        max_abs_driver_reconfigured=float(np.abs(reconf.x[:, j]).max()),
+        max_abs_delta_u=report.max_abs_delta_u,
+        max_abs_delta_u_step=report.max_abs_delta_u_step,
+        max_abs_u=report.max_abs_u,
+        tracking_error_max=float(np.abs(reconf.r - reconf.x[:, k]).max()),
+        tracking_error_max_nominal=float(np.abs(nominal.r - nominal.x[:, k]).max()),
+        constraint_violation=report.violation,
+        nyquist_bound_hz=nyquist_bound_hz(s["mpc"]["Ts"]),
+        rho_final=float(reconf.rho_k[-1]),
+    )
+    before = predict_rul(phm, plant, nominal, t0, np.array(loads))
+    after = predict_rul(phm, plant, reconf, t0, np.array(loads))
+    prog = PrognosticMetrics(
+        t_mission_h=t_mission,
+        t_rul_lb_nominal_h=before.t_lb_h,
+        t_rul_ub_nominal_h=before.t_ub_h,
+        t_rul_lb_reconfigured_h=after.t_lb_h,
+        t_rul_ub_reconfigured_h=after.t_ub_h,
+        delta_t_rul_h=delta_t_rul(before.estimate, after.estimate),
+        eps_rul_nominal_h=before.estimate.width,
+        eps_rul_reconfigured_h=after.estimate.width,
+        rli=rli(before.estimate, after.estimate),
+        pui=pui(before.estimate, after.estimate),
+        driver_error_bound=phm.error,
+        mission_met=after.t_lb_h >= t_mission,
+        mission_met_nominal=before.t_lb_h >= t_mission,
+    )
+    modes = tuple(
+        ModeMetrics(
+            name=b.name,
+            driver=b.driver,
+            t_rul_lb_nominal_h=b.estimate.t_lb,
+            t_rul_ub_nominal_h=b.estimate.t_ub,
+            t_rul_lb_reconfigured_h=a.estimate.t_lb,
+            t_rul_ub_reconfigured_h=a.estimate.t_ub,
+        )
+        for b, a in zip(before.modes, after.modes, strict=True)
+    )
+    history = tuple(supervisor.history) if supervisor is not None else ()
+    return ScenarioOutcome(
+        scenario=s,
+        nominal=nominal,
+        reconfigured=reconf,
+        metrics=metrics,
+        prognostics=prog,
+        modes=modes,
+        rul_nominal=before,
+        rul_reconfigured=after,
+        supervisor_history=history,
+        constraints=report,
+        warnings=tuple(warnings),
+    )

@@ -1,0 +1,211 @@
+"""The scenario schema: keys, their types, defaults and checks, and the typed reader.
+
+A key is a :class:`Key` (a scalar of one type with an optional check), a :class:`Table`
+(a sub-table ``[section.name]`` whose keys are signal names of the plant, each mapped to a
+number or a pair), or a :class:`Matrix`/:class:`Names` (the arrays of a state-space plant).
+Every error names the key and, shortened, its value.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from prolong.errors import ConfigError
+
+__all__ = [
+    "Check",
+    "Key",
+    "Names",
+    "Table",
+    "at_most",
+    "non_negative",
+    "one_of",
+    "open_unit_half",
+    "positive",
+    "shown",
+    "typed",
+    "unit_interval",
+    "where",
+]
+
+Check = Callable[[Any], str | None]  # returns an error text, or None when fine
+
+
+def positive(v: Any) -> str | None:
+    """``v > 0``."""
+    return None if v > 0 else "must be > 0"
+
+
+def non_negative(v: Any) -> str | None:
+    """``v >= 0``."""
+    return None if v >= 0 else "must be >= 0"
+
+
+def one_of(*options: str) -> Check:
+    """``v`` is one of ``options``."""
+
+    def check(v: Any) -> str | None:
+        return None if v in options else "must be one of " + ", ".join(repr(o) for o in options)
+
+    return check
+
+
+def open_unit_half(v: Any) -> str | None:
+    """``0 < v < 0.5`` (a type-II error β)."""
+    return None if 0 < v < 0.5 else "must lie in (0, 0.5)"
+
+
+def unit_interval(v: Any) -> str | None:
+    """``0 <= v < 1`` (a relative error bound)."""
+    return None if 0 <= v < 1 else "must lie in [0, 1)"
+
+
+def at_most(limit: float) -> Check:
+    """``0 < v <= limit``."""
+
+    def check(v: Any) -> str | None:
+        return None if 0 < v <= limit else f"must lie in (0, {limit:g}]"
+
+    return check
+
+
+def shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, cut to ``limit`` characters."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def where(section: str, key: str, value: Any = None, *, with_value: bool = True) -> str:
+    """``scenario key [section] key = value`` for messages."""
+    if not with_value:
+        return f"scenario key [{section}] {key}"
+    return f"scenario key [{section}] {key} = {shown(value)}"
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scalar key: its type, default (``None``: required or context-dependent), check."""
+
+    kind: type
+    default: Any = None
+    check: Check | None = None
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Table:
+    """A sub-table ``[section.key]`` whose keys are signal names of the plant.
+
+    ``names`` says which: ``"states"`` or ``"disturbances"``; ``pair`` makes each value a
+    ``[lo, hi]`` pair instead of a number; ``check`` applies to each number.
+    """
+
+    names: str
+    check: Check | None = None
+    pair: bool = False
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Names:
+    """A list of distinct signal names (``[plant] states``)."""
+
+    doc: str = ""
+
+
+def _number(section: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"{where(section, key, value)}: expected a number")
+    out = float(value)
+    if not math.isfinite(out):
+        raise ConfigError(f"{where(section, key, value)}: must be finite")
+    return out
+
+
+def typed(section: str, key: str, spec: Key, value: Any) -> Any:
+    """``value`` checked against ``spec``; a :class:`ConfigError` naming the key otherwise."""
+    if spec.kind is float:
+        value = _number(section, key, value)
+    elif spec.kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where(section, key, value)}: expected an integer")
+    elif spec.kind is list:
+        if not isinstance(value, list):
+            raise ConfigError(f"{where(section, key, value)}: expected a list")
+    elif not isinstance(value, spec.kind):
+        raise ConfigError(f"{where(section, key, value)}: expected a {spec.kind.__name__}")
+    if spec.check is not None:
+        problem = spec.check(value)
+        if problem:
+            raise ConfigError(f"{where(section, key, value)}: {problem}")
+    return value
+
+
+def typed_table(
+    section: str, key: str, spec: Table, value: Any, allowed: Sequence[str]
+) -> dict[str, Any]:
+    """A sub-table of numbers (or pairs) keyed by the names in ``allowed``."""
+    label = f"{section}.{key}"
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{where(section, key, value)}: expected a table [{label}]")
+    out: dict[str, Any] = {}
+    for name, v in value.items():
+        if name not in allowed:
+            raise ConfigError(
+                f"{where(label, name, v)}: {name!r} is not one of the plant's {spec.names}: "
+                f"{', '.join(allowed) or 'none'}"
+            )
+        if spec.pair:
+            if not isinstance(v, list) or len(v) != 2:
+                raise ConfigError(f"{where(label, name, v)}: expected a pair [lo, hi]")
+            lo, hi = (_number(label, name, x) for x in v)
+            if not lo < hi:
+                raise ConfigError(f"{where(label, name, v)}: needs lo < hi")
+            out[name] = (lo, hi)
+            continue
+        num = _number(label, name, v)
+        if spec.check is not None:
+            problem = spec.check(num)
+            if problem:
+                raise ConfigError(f"{where(label, name, v)}: {problem}")
+        out[name] = num
+    return out
+
+
+def typed_names(section: str, key: str, value: Any) -> tuple[str, ...]:
+    """A list of distinct, non-empty names."""
+    if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+        raise ConfigError(f"{where(section, key, value)}: expected a list of names")
+    if len(set(value)) != len(value):
+        raise ConfigError(f"{where(section, key, value)}: names must be distinct")
+    return tuple(value)
+
+
+def typed_matrix(section: str, key: str, value: Any, rows: int, cols: int | None) -> np.ndarray:
+    """A ``rows x cols`` matrix of finite numbers (a list of rows; a flat list of ``rows``
+    numbers is one column). ``cols=None`` accepts any column count (at least one)."""
+    bad = f"{where(section, key, value)}: expected a {rows} x {cols or 'k'} matrix of numbers"
+    if not isinstance(value, list):
+        raise ConfigError(bad)
+    if value and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+        value = [[v] for v in value]
+    if len(value) != rows or not all(isinstance(r, list) for r in value):
+        raise ConfigError(f"{bad}; got {len(value)} rows")
+    widths = {len(r) for r in value}
+    if len(widths) != 1 or (cols is not None and widths != {cols}) or widths == {0}:
+        raise ConfigError(f"{bad}; got rows of lengths {sorted(widths)}")
+    out = np.empty((rows, widths.pop()))
+    for i, row in enumerate(value):
+        for j, v in enumerate(row):
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ConfigError(
+                    f"{where(section, key, value)}: entry ({i}, {j}) = "
+                    f"{shown(v)} is not a finite number"
+                )
+            out[i, j] = float(v)
+    return out

@@ -1,0 +1,460 @@
+"""The systems a scenario can name in ``[plant] model``, and how each is built.
+
+* ``x38_ema`` (the default): the X-38 rudder EMA of Appendix D with the winding-insulation
+  fault of Appendix E; it keeps its scenario keys in degrees, in*lbf and amperes
+  (:data:`EMA_ALIASES`), which are read into the generic keys.
+* ``statespace``: a plant written in the scenario: ``states``, ``A``, ``B_r``, optional
+  ``B_v`` with ``disturbances``, ``tracked``, optional ``units``, ``long_names``,
+  ``plausible_range``.
+* ``python``: ``factory = "package.module:function"`` (or ``"file.py:function"`` next to
+  the scenario) returning a :class:`~prolong.systems.roles.System`, or a
+  :class:`~prolong.systems.linear.LinearPlant` / python-control ``StateSpace`` whose roles
+  the ``[plant]`` keys give; ``parameters = {...}`` are passed to it as keyword arguments.
+* further registered systems (:data:`SYSTEMS`), e.g. ``dc_motor`` and ``ball_screw``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from prolong.app.schema import Key, Names, Table, typed_matrix, typed_names, typed_table, where
+from prolong.errors import ConfigError, ProlongError
+from prolong.prognostics.faults import FaultModel
+from prolong.systems.linear import LinearPlant
+from prolong.systems.roles import PlantRoles, System, as_plant
+
+__all__ = ["SYSTEMS", "Alias", "SystemSpec", "load_factory", "plant_spec"]
+
+DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class Alias:
+    """A key of a system's own vocabulary read into a generic key: ``target = scale * value``.
+
+    ``target`` is ``(section, key)`` or ``(section, table, name)`` for an entry of a
+    sub-table (``("constraints", "state_max", "i_m")``).
+    """
+
+    section: str
+    key: str
+    target: tuple[str, ...]
+    spec: Key
+    scale: float = 1.0
+
+    def apply(self, values: dict[str, dict[str, Any]]) -> None:
+        """Move the aliased value (if given) to its target; both given is an error."""
+        sec = values[self.section]
+        if self.key not in sec:
+            return
+        raw = sec.pop(self.key)
+        tsec = values[self.target[0]]
+        holder = tsec if len(self.target) == 2 else tsec.setdefault(self.target[1], {})
+        name = self.target[-1]
+        if name in holder:
+            tgt = ".".join(self.target[:-1]) + " " + name
+            raise ConfigError(
+                f"{where(self.section, self.key, raw)}: also given as [{tgt}]; give one of them"
+            )
+        holder[name] = raw * self.scale if isinstance(raw, float) and self.scale != 1.0 else raw
+
+
+Builder = Callable[[Mapping[str, Any], Path], System]
+FaultBuilder = Callable[[Mapping[str, Mapping[str, Any]], System], tuple[FaultModel, ...]]
+ErrorRule = Callable[[Mapping[str, Mapping[str, Any]]], float | None]
+
+
+@dataclass(frozen=True)
+class SystemSpec:
+    """How to build one kind of ``[plant]`` and what it adds to the scenario.
+
+    Attributes
+    ----------
+    name : str
+    build : callable
+        ``build(plant_values, base_dir) -> System``.
+    plant_keys : mapping
+        ``[plant]`` keys it reads beyond ``model``, ``mode`` and ``substeps``.
+    aliases : tuple of Alias
+        Keys of its own vocabulary (units in the key name).
+    defaults : mapping
+        Defaults of generic keys, in the plant's units: ``{(section, key): value}``.
+    extra_keys : mapping
+        Keys only this system has, per section.
+    builtin_faults : callable, optional
+        The fault modes it comes with when the scenario has no ``[fault]``.
+    error_bound : callable, optional
+        The relative driver error bound it uses when ``[prognostics]`` gives none.
+    csv_scale : float
+        What a CSV reference's values are multiplied by (the EMA's CSV is in degrees).
+    description : str
+    """
+
+    name: str
+    build: Builder
+    plant_keys: Mapping[str, Any] = field(default_factory=dict)
+    aliases: tuple[Alias, ...] = ()
+    defaults: Mapping[tuple[str, str], Any] = field(default_factory=dict)
+    extra_keys: Mapping[str, Mapping[str, Key]] = field(default_factory=dict)
+    builtin_faults: FaultBuilder | None = None
+    error_bound: ErrorRule | None = None
+    csv_scale: float = 1.0
+    description: str = ""
+
+
+# ----------------------------------------------------------------------------- statespace
+_ROLE_KEYS: dict[str, Any] = {
+    "tracked": Key(str, None, None, "the state that follows the set-point"),
+    "units": "table",
+    "long_names": "table",
+    "plausible_range": Table("states", pair=True, doc="[lo, hi] per state"),
+}
+_STATESPACE_KEYS: dict[str, Any] = {
+    "states": Names("state names"),
+    "A": "matrix",
+    "B_r": "matrix",
+    "B_v": "matrix",
+    "disturbances": Names("disturbance names"),
+    "setpoint": Key(str, "r", None, "name of the set-point input"),
+    **_ROLE_KEYS,
+}
+_PYTHON_KEYS: dict[str, Any] = {
+    "factory": Key(str, None, None, "package.module:function or file.py:function"),
+    "parameters": "table",
+    **_ROLE_KEYS,
+}
+
+
+def _strings(section: str, key: str, value: Any, allowed: tuple[str, ...]) -> dict[str, str]:
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{where(section, key, value)}: expected a table of names = text")
+    out = {}
+    for name, text in value.items():
+        if name not in allowed:
+            raise ConfigError(
+                f"{where(section + '.' + key, name, text)}: {name!r} is not a signal of the "
+                f"plant; signals: {', '.join(allowed)}"
+            )
+        if not isinstance(text, str):
+            raise ConfigError(f"{where(section + '.' + key, name, text)}: expected a text")
+        out[name] = text
+    return out
+
+
+def _roles(
+    p: Mapping[str, Any], plant: LinearPlant, *, tracked_default: str | None = None
+) -> PlantRoles:
+    signals = plant.state_names + plant.reference_names + plant.disturbance_names
+    tracked = p.get("tracked") or tracked_default
+    if tracked is None:
+        raise ConfigError(
+            "scenario key [plant] tracked: required (the state that follows the set-point; "
+            f"states: {', '.join(plant.state_names)})"
+        )
+    if tracked not in plant.state_names:
+        raise ConfigError(
+            f"{where('plant', 'tracked', tracked)}: not a state of the plant; states: "
+            f"{', '.join(plant.state_names)}"
+        )
+    rng = p.get("plausible_range", {})
+    return PlantRoles(
+        tracked=tracked,
+        units=_strings("plant", "units", p.get("units", {}), signals),
+        long_names=_strings("plant", "long_names", p.get("long_names", {}), signals),
+        plausible_range=typed_table(
+            "plant", "plausible_range", _ROLE_KEYS["plausible_range"], rng, plant.state_names
+        ),
+    )
+
+
+def _hurwitz(A: np.ndarray, key: str) -> None:
+    lam = np.linalg.eigvals(A)
+    worst = lam[np.argmax(lam.real)]
+    if not worst.real < 0:
+        raise ConfigError(
+            f"scenario key [plant] {key}: not Hurwitz (eigenvalue {worst.real:.4g}"
+            f"{worst.imag:+.4g}j): the production loop must be stable (Eq. 5.2)"
+        )
+
+
+def _statespace(p: Mapping[str, Any], base: Path) -> System:
+    for key in ("states", "A", "B_r"):
+        if key not in p:
+            raise ConfigError(f"scenario key [plant] {key}: required for model = 'statespace'")
+    states = typed_names("plant", "states", p["states"])
+    n = len(states)
+    A = typed_matrix("plant", "A", p["A"], n, n)
+    _hurwitz(A, "A")
+    B_r = typed_matrix("plant", "B_r", p["B_r"], n, 1)
+    dist = typed_names("plant", "disturbances", p.get("disturbances", []))
+    if "B_v" in p:
+        B_v = typed_matrix("plant", "B_v", p["B_v"], n, len(dist) or None)
+        if B_v.shape[1] != len(dist):
+            raise ConfigError(
+                f"scenario key [plant] B_v: has {B_v.shape[1]} columns but "
+                f"disturbances names {len(dist)}"
+            )
+    elif dist:
+        raise ConfigError("scenario key [plant] B_v: required when disturbances are named")
+    else:
+        B_v = np.zeros((n, 0))
+    setpoint = p.get("setpoint", "r")
+    if setpoint in states or setpoint in dist:
+        raise ConfigError(
+            f"{where('plant', 'setpoint', setpoint)}: also names a state or disturbance"
+        )
+    plant = LinearPlant(
+        A=A,
+        B_r=B_r,
+        B_v=B_v,
+        C=np.eye(n),
+        D_v=np.zeros((n, len(dist))),
+        state_names=states,
+        reference_names=(setpoint,),
+        disturbance_names=dist,
+        output_names=states,
+    )
+    return System(
+        name="statespace",
+        plant=plant,
+        roles=_roles(p, plant),
+        description="state-space plant of the scenario",
+    )
+
+
+def load_factory(spec: str, base: Path, key: str) -> Callable[..., Any]:
+    """The callable named by ``"package.module:function"`` or ``"file.py:function"`` (a file
+    relative to ``base``, the scenario's folder)."""
+    label = where(*key.split(" ", 1), spec)
+    module_name, sep, func = spec.partition(":")
+    if not sep or not module_name or not func:
+        raise ConfigError(f"{label}: expected 'package.module:function' or 'file.py:function'")
+    try:
+        if module_name.endswith(".py"):
+            path = (base / module_name).resolve()
+            if not path.is_file():
+                raise ConfigError(f"{label}: file {str(path)!r} does not exist")
+            mspec = importlib.util.spec_from_file_location(f"prolong_user_{path.stem}", path)
+            if mspec is None or mspec.loader is None:
+                raise ConfigError(f"{label}: cannot load {str(path)!r} as Python")
+            module = importlib.util.module_from_spec(mspec)
+            mspec.loader.exec_module(module)
+        else:
+            module = importlib.import_module(module_name)
+    except ProlongError:
+        raise
+    except Exception as exc:  # the user's module: any failure to import is their error
+        raise ConfigError(
+            f"{label}: cannot import {module_name!r} ({type(exc).__name__}: {exc})"
+        ) from None
+    target = getattr(module, func, None)
+    if not callable(target):
+        raise ConfigError(f"{label}: {module_name!r} has no function {func!r}")
+    return target
+
+
+def call_factory(factory: Callable[..., Any], params: Mapping[str, Any], label: str) -> Any:
+    """``factory(**params)``; anything it raises becomes a ConfigError naming the key."""
+    try:
+        return factory(**params)
+    except ProlongError as exc:
+        raise ConfigError(f"{label}: {exc}") from None
+    except Exception as exc:  # the user's code
+        raise ConfigError(f"{label}: the factory raised {type(exc).__name__}: {exc}") from None
+
+
+def _python(p: Mapping[str, Any], base: Path) -> System:
+    if not p.get("factory"):
+        raise ConfigError("scenario key [plant] factory: required for model = 'python'")
+    label = where("plant", "factory", p["factory"])
+    params = p.get("parameters", {})
+    if not isinstance(params, Mapping):
+        raise ConfigError(f"{where('plant', 'parameters', params)}: expected a table")
+    made = call_factory(load_factory(p["factory"], base, "plant factory"), params, label)
+    if isinstance(made, System):
+        if any(k in p for k in _ROLE_KEYS):
+            raise ConfigError(
+                f"{label}: returned a System with its roles; drop the [plant] role keys"
+            )
+        return made
+    try:
+        plant = as_plant(made)
+    except ProlongError as exc:
+        raise ConfigError(f"{label}: {exc}") from None
+    for i, (re, im) in enumerate((z.real, z.imag) for z in np.linalg.eigvals(plant.A)):
+        if not re < 0:
+            raise ConfigError(
+                f"{label}: the plant is not Hurwitz (eigenvalue {i}: {re:.4g}{im:+.4g}j)"
+            )
+    return System(
+        name="python", plant=plant, roles=_roles(p, plant), description=f"from {p['factory']}"
+    )
+
+
+# -------------------------------------------------------------------------------- X-38 EMA
+def _ema(p: Mapping[str, Any], base: Path) -> System:
+    from prolong.plants.ema import ema_system
+
+    return ema_system()
+
+
+EMA_ALIASES: tuple[Alias, ...] = (
+    Alias(
+        "reference",
+        "amplitude_deg",
+        ("reference", "amplitude"),
+        Key(float, None, lambda v: None if v >= 0 else "must be >= 0", "[deg]"),
+        DEG,
+    ),
+    Alias("reference", "offset_deg", ("reference", "offset"), Key(float, None, None, "[deg]"), DEG),
+    Alias(
+        "reference", "slope_deg_s", ("reference", "slope"), Key(float, None, None, "[deg/s]"), DEG
+    ),
+    Alias(
+        "load", "torque_inlbf", ("load", "T_load"), Key(float, None, None, "load torque [in*lbf]")
+    ),
+    Alias(
+        "constraints",
+        "u_max_deg",
+        ("constraints", "setpoint_max"),
+        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[deg]"),
+        DEG,
+    ),
+    Alias(
+        "constraints",
+        "du_max_deg",
+        ("constraints", "du_max"),
+        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[deg]"),
+        DEG,
+    ),
+    Alias(
+        "constraints",
+        "rate_max_deg",
+        ("constraints", "rate_max"),
+        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[deg]"),
+        DEG,
+    ),
+    Alias(
+        "constraints",
+        "i_max_A",
+        ("constraints", "state_max", "i_m"),
+        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[A]"),
+    ),
+    Alias(
+        "constraints",
+        "enforce_current",
+        ("constraints", "enforce_state_limits"),
+        Key(bool, None, None, ""),
+    ),
+    Alias(
+        "mpc",
+        "q_norm_current_A",
+        ("mpc", "normalize", "i_m"),
+        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[A]"),
+    ),
+    Alias(
+        "prognostics",
+        "current_sigma",
+        ("prognostics", "driver_sigma"),
+        Key(float, None, lambda v: None if v >= 0 else "must be >= 0", ""),
+    ),
+)
+_EMA_PROGNOSTICS: dict[str, Key] = {
+    "preset": Key(
+        str,
+        "dissertation_table_7_3",
+        lambda v: (
+            None
+            if v in ("dissertation_table_7_3", "as_printed", "as_printed_seconds")
+            else "must be one of 'dissertation_table_7_3', 'as_printed', 'as_printed_seconds'"
+        ),
+        "winding-insulation preset",
+    ),
+    "ambient_K": Key(
+        float, 300.0, lambda v: None if v > 0 else "must be > 0", "ambient temperature T_a [K]"
+    ),
+    "uncertainty": Key(
+        str,
+        "dissertation",
+        lambda v: (
+            None
+            if v in ("dissertation", "table_d1")
+            else "must be one of 'dissertation', 'table_d1'"
+        ),
+        "sigma = 0.2014 (§7.5) | table_d1",
+    ),
+    "seed": Key(
+        int, 0, lambda v: None if v >= 0 else "must be >= 0", "seed of the Table D.1 Monte Carlo"
+    ),
+}
+
+
+def _ema_faults(values: Mapping[str, Mapping[str, Any]], system: System) -> tuple[FaultModel, ...]:
+    from prolong.prognostics.faults import arrhenius_preset
+
+    prog = values["prognostics"]
+    return (arrhenius_preset(prog["preset"], driver="i_m", ambient_K=prog["ambient_K"]),)
+
+
+def _ema_error(values: Mapping[str, Mapping[str, Any]]) -> float | None:
+    from prolong.prognostics.phm import DISSERTATION_CURRENT_SIGMA, error_bound
+
+    prog = values["prognostics"]
+    if prog["uncertainty"] == "dissertation":
+        return error_bound(DISSERTATION_CURRENT_SIGMA, prog["beta"])
+    from prolong.analysis.uncertainty import current_uncertainty
+
+    study = current_uncertainty(np.random.default_rng(prog["seed"]), samples=2000)
+    return error_bound(float(study.sigma.max()), prog["beta"])
+
+
+_X38 = SystemSpec(
+    name="x38_ema",
+    build=_ema,
+    aliases=EMA_ALIASES,
+    defaults={
+        ("reference", "amplitude"): 60.0 * DEG,
+        ("reference", "slope"): 20.0 * DEG,
+        ("constraints", "setpoint_max"): 60.0 * DEG,
+        ("constraints", "du_max"): 5.0 * DEG,
+        ("constraints", "rate_max"): 2.5 * DEG,
+        ("constraints", "state_max"): {"i_m": 20.0},
+        ("mpc", "weights"): {"i_m": 1.0},
+    },
+    extra_keys={"prognostics": _EMA_PROGNOSTICS},
+    builtin_faults=_ema_faults,
+    error_bound=_ema_error,
+    csv_scale=DEG,
+    description="X-38 rudder EMA (Appendix D) with winding insulation (Appendix E)",
+)
+
+SYSTEMS: dict[str, SystemSpec] = {
+    "x38_ema": _X38,
+    "statespace": SystemSpec(
+        name="statespace",
+        build=_statespace,
+        plant_keys=_STATESPACE_KEYS,
+        description="matrices in the scenario",
+    ),
+    "python": SystemSpec(
+        name="python", build=_python, plant_keys=_PYTHON_KEYS, description="a Python factory"
+    ),
+}
+
+
+def plant_spec(model: str) -> SystemSpec:
+    """The registered system ``model``."""
+    if model not in SYSTEMS:
+        raise ConfigError(
+            f"scenario key [plant] model = {model!r}: unknown; choose one of "
+            f"{', '.join(repr(k) for k in SYSTEMS)}"
+        )
+    return SYSTEMS[model]
