@@ -41,7 +41,7 @@ def test_model_json_has_the_documented_keys_and_values():
 def test_model_readable_output():
     out = _run("model")
     assert out.returncode == 0, out.stderr
-    for text in ("A_m (D.1)", "Eigenvalues", "Steady state", "controllable (B.1): True"):
+    for text in ("A_m (5.2)", "Eigenvalues", "Steady state", "controllable (B.1): True"):
         assert text in out.stdout
 
 

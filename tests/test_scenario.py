@@ -11,16 +11,17 @@ from prolong.simulation import Sine
 
 def test_default_scenario_is_section_7_2_3_2():
     s = default_scenario()
+    assert s.model == "x38_ema" and s.system.roles.tracked == "theta_l" and s.driver == "i_m"
     assert s["reference"]["kind"] == "sine" and s["reference"]["frequency_hz"] == 2.0
-    assert s["reference"]["amplitude_deg"] == 60.0
+    assert s["reference"]["amplitude"] == pytest.approx(np.deg2rad(60.0), rel=1e-15)
     assert s["mpc"]["horizon"] == 5 and s["mpc"]["Ts"] == 0.02
     assert s["plant"]["mode"] == "continuous" and s.hold == "foh"
-    assert (
-        s["constraints"]["u_max_deg"],
-        s["constraints"]["du_max_deg"],
-        s["constraints"]["rate_max_deg"],
-        s["constraints"]["i_max_A"],
-    ) == (60, 5, 2.5, 20)
+    c = s["constraints"]
+    np.testing.assert_allclose(
+        np.rad2deg([c["setpoint_max"], c["du_max"], c["rate_max"]]), [60, 5, 2.5], rtol=1e-14
+    )
+    assert c["state_max"] == {"i_m": 20.0}
+    assert s.as_dict()["constraints"]["u_max_deg"] == 60.0  # the file's own vocabulary
     ref = build_reference(s)
     assert isinstance(ref, Sine)
     assert ref(np.array([0.125]))[0] == pytest.approx(np.deg2rad(60.0))
@@ -125,6 +126,7 @@ from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from prolong.app.scenario import SCHEMA  # noqa: E402
+from prolong.app.systems import EMA_ALIASES  # noqa: E402
 
 _values = st.one_of(
     st.none(),
@@ -134,7 +136,10 @@ _values = st.one_of(
     st.text(max_size=8),
     st.lists(st.integers(), max_size=3),
 )
-_keys = st.one_of(st.sampled_from([k for sec in SCHEMA.values() for k in sec]), st.text(max_size=6))
+_keys = st.one_of(
+    st.sampled_from([k for sec in SCHEMA.values() for k in sec] + [a.key for a in EMA_ALIASES]),
+    st.text(max_size=6),
+)
 _sections = st.one_of(st.sampled_from(list(SCHEMA)), st.text(max_size=6))
 
 
@@ -152,4 +157,5 @@ def test_loader_accepts_or_names_the_problem(data):
         assert str(exc)
     else:
         for section, keys in SCHEMA.items():
-            assert set(s[section]) == set(keys)
+            assert set(keys) <= set(s[section])  # every generic key, in the plant's units
+        assert set(s["load"]) == {"T_load"}

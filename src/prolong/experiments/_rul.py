@@ -115,7 +115,7 @@ def render_life(
     """Fig. 7.11 / 7.13: life consumed vs horizon with the hazard zone, as PNG and SVG."""
     from prolong.plotting.figures import line_figure, save_png_svg
 
-    zone = phm().zone
+    zone = phm().modes[0].zone
     fig = line_figure(
         life_panels(table, (zone.lower, zone.upper), subtitle), title=title, panel_height=4.5
     )
