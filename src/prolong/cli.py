@@ -261,9 +261,11 @@ def _print_rul(con: Console, outcome: Any) -> None:
     con.print(rul)
     law = s["supervisor"]["law"]
     how = "fixed" if law == "off" else f"supervisor ({law})"
+    rli_ = "undefined" if g.rli is None else f"{g.rli:.3f}"
+    pui_ = "undefined" if g.pui is None else f"{g.pui:.3f}"
     con.print(
-        f"delta t_RUL = {g.delta_t_rul_h:,.0f} h   RLI = [bold]{g.rli:.3f}[/bold]   "
-        f"PUI = {g.pui:.3f}   rho {how}, final {m.rho_final:.4g}"
+        f"delta t_RUL = {g.delta_t_rul_h:,.0f} h   RLI = [bold]{rli_}[/bold]   "
+        f"PUI = {pui_}   rho {how}, final {m.rho_final:.4g}"
     )
 
 

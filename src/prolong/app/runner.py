@@ -19,6 +19,7 @@ from prolong.app.systems import plant_spec
 from prolong.control.builder import setpoint_mpc
 from prolong.control.constraints import SetpointLimits
 from prolong.control.guard import GuardConfig, GuardedController
+from prolong.errors import ConfigError
 from prolong.prognostics.hazard import delta_t_rul, pui, rli
 from prolong.prognostics.phm import FaultPHM, PrognosticInput, RULPrediction, error_bound
 from prolong.simulation.closed_loop import ClosedLoopResult, ConstantLoad, run_closed_loop
@@ -167,8 +168,8 @@ class PrognosticMetrics:
     delta_t_rul_h: float
     eps_rul_nominal_h: float
     eps_rul_reconfigured_h: float
-    rli: float
-    pui: float
+    rli: float | None  # None when t_RUL(lb) is 0 or infinite (undefined)
+    pui: float | None  # None when eps_RUL is 0 or infinite (no uncertainty: undefined)
     driver_error_bound: float
     mission_met: bool
     mission_met_nominal: bool
@@ -194,7 +195,9 @@ class ScenarioOutcome:
         """One JSON-ready object: the metrics, each fault mode, status counts, warnings,
         the scenario (the X-38 EMA also keeps its keys in degrees and amperes)."""
         flat: dict[str, Any] = {**asdict(self.metrics), **asdict(self.prognostics)}
-        out: dict[str, Any] = {k: (v if isinstance(v, bool) else float(v)) for k, v in flat.items()}
+        out: dict[str, Any] = {
+            k: (v if isinstance(v, bool) or v is None else float(v)) for k, v in flat.items()
+        }
         if self.scenario.model == "x38_ema":
             for legacy, key, divisor in _EMA_JSON:
                 out[legacy] = out[key] / divisor if divisor != 1.0 else out[key]
@@ -296,6 +299,22 @@ def _load(values: tuple[float, ...]) -> ConstantLoad:
     return ConstantLoad(values[0] if len(values) == 1 else values)
 
 
+def _defined(
+    metric: Any,
+    before: RULPrediction,
+    after: RULPrediction,
+    warnings: list[str],
+    name: str,
+    what: str,
+) -> float | None:
+    """A relative metric of §5.5.2, or None (with a warning) when its base is 0 or infinite."""
+    try:
+        return float(metric(before.estimate, after.estimate))
+    except ConfigError:
+        warnings.append(f"{name} is undefined: {what} is 0 or infinite, nothing to divide by")
+        return None
+
+
 def run_scenario(s: Scenario) -> ScenarioOutcome:
     """Run the nominal loop (Δu ≡ 0) and the reconfigured loop of scenario ``s``."""
     system = s.system
@@ -364,8 +383,8 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         delta_t_rul_h=delta_t_rul(before.estimate, after.estimate),
         eps_rul_nominal_h=before.estimate.width,
         eps_rul_reconfigured_h=after.estimate.width,
-        rli=rli(before.estimate, after.estimate),
-        pui=pui(before.estimate, after.estimate),
+        rli=_defined(rli, before, after, warnings, "RLI", "the nominal t_RUL(lb)"),
+        pui=_defined(pui, before, after, warnings, "PUI", "the nominal width eps_RUL"),
         driver_error_bound=phm.error,
         mission_met=after.t_lb_h >= t_mission,
         mission_met_nominal=before.t_lb_h >= t_mission,

@@ -311,7 +311,7 @@ def _fill_defaults(
             elif isinstance(spec, Key):
                 sec[key] = spec.default
     for name in system.plant.disturbance_names:
-        values["load"].setdefault(name, 0.0)
+        values["load"].setdefault(name, defaults.get(("load", name), 0.0))
 
 
 def _require(

@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import importlib.util
 import math
@@ -436,8 +437,104 @@ _X38 = SystemSpec(
     description="X-38 rudder EMA (Appendix D) with winding insulation (Appendix E)",
 )
 
+
+def _parameters(cls: type, p: Mapping[str, Any]) -> Any:
+    """``cls(**[plant] parameters)`` with errors that name the key."""
+    params = p.get("parameters", {})
+    if not isinstance(params, Mapping):
+        raise ConfigError(f"{where('plant', 'parameters', params)}: expected a table")
+    known = {f.name for f in dataclasses.fields(cls)}
+    for key, value in params.items():
+        if key not in known:
+            raise ConfigError(
+                f"scenario has an unknown key [plant.parameters] {key} = {value!r:.60}; "
+                f"known: {', '.join(sorted(known))}"
+            )
+    try:
+        return cls(**params)
+    except ProlongError as exc:
+        raise ConfigError(f"scenario key [plant] parameters: {exc}") from None
+    except TypeError as exc:
+        raise ConfigError(f"scenario key [plant] parameters: {exc}") from None
+
+
+def _dc_motor(p: Mapping[str, Any], base: Path) -> System:
+    from prolong.plants.dc_motor import DCMotorParameters, dc_motor_system
+
+    return dc_motor_system(_parameters(DCMotorParameters, p))
+
+
+def _dc_motor_faults(
+    values: Mapping[str, Mapping[str, Any]], system: System
+) -> tuple[FaultModel, ...]:
+    from prolong.plants.dc_motor import DCMotorParameters, dc_motor_fault
+
+    return (dc_motor_fault(_parameters(DCMotorParameters, values["plant"])),)
+
+
+def _ball_screw(p: Mapping[str, Any], base: Path) -> System:
+    from prolong.plants.ball_screw import BallScrewParameters, ball_screw_system
+
+    return ball_screw_system(_parameters(BallScrewParameters, p))
+
+
+def _ball_screw_faults(
+    values: Mapping[str, Mapping[str, Any]], system: System
+) -> tuple[FaultModel, ...]:
+    from prolong.plants.ball_screw import BallScrewParameters, ball_screw_fault
+
+    return (ball_screw_fault(_parameters(BallScrewParameters, values["plant"])),)
+
+
+_PARAMETER_KEYS = {"parameters": "table"}
+
 SYSTEMS: dict[str, SystemSpec] = {
     "x38_ema": _X38,
+    "dc_motor": SystemSpec(
+        name="dc_motor",
+        build=_dc_motor,
+        plant_keys=_PARAMETER_KEYS,
+        defaults={
+            ("load", "T_load"): 0.35,
+            ("reference", "amplitude"): 100.0,
+            ("reference", "offset"): 200.0,
+            ("reference", "frequency_hz"): 1.0,
+            ("reference", "slope"): 50.0,
+            ("constraints", "setpoint_max"): 320.0,
+            ("constraints", "du_max"): 8.0,
+            ("constraints", "rate_max"): 1.0,
+            ("constraints", "state_max"): {"i": 8.0},
+            ("mpc", "weights"): {"i": 1.0},
+            ("mpc", "Ts"): 0.01,
+            ("mpc", "horizon"): 20,
+            ("mission", "t_mission_h"): 13_000.0,
+        },
+        builtin_faults=_dc_motor_faults,
+        description="DC motor speed loop, PI controller, IEC 60085 class F insulation",
+    ),
+    "ball_screw": SystemSpec(
+        name="ball_screw",
+        build=_ball_screw,
+        plant_keys=_PARAMETER_KEYS,
+        defaults={
+            ("load", "F_ext"): 500.0,
+            ("reference", "amplitude"): 0.03,
+            ("reference", "phase_deg"): -90.0,
+            ("reference", "offset"): 0.15,
+            ("reference", "frequency_hz"): 2.0,
+            ("reference", "slope"): 0.05,
+            ("constraints", "setpoint_max"): 0.3,
+            ("constraints", "du_max"): 0.0024,
+            ("constraints", "rate_max"): 0.0004,
+            ("constraints", "state_max"): {"F": 2000.0},
+            ("mpc", "weights"): {"F": 1.0},
+            ("mpc", "Ts"): 0.01,
+            ("mpc", "horizon"): 25,
+            ("mission", "t_mission_h"): 8300.0,
+        },
+        builtin_faults=_ball_screw_faults,
+        description="ball-screw feed axis, ISO 3408-5 rolling-contact fatigue",
+    ),
     "statespace": SystemSpec(
         name="statespace",
         build=_statespace,

@@ -10,6 +10,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
@@ -66,6 +67,17 @@ def _limit_lines(ax: Axes, limit: float | None, factor: float) -> None:
             ax.axhline(sgn * limit * factor, color="k", lw=0.8, ls="-.")
 
 
+def _fit_limits(ax: Axes, limit: float | None, factor: float, series: list[np.ndarray]) -> None:
+    """Limit lines where they are near the data; the axis fitted to the data otherwise."""
+    lo = min(float(np.min(v)) for v in series)
+    hi = max(float(np.max(v)) for v in series)
+    span = hi - lo or 1.0
+    if limit is not None and limit * factor <= max(abs(lo), abs(hi)) + 0.5 * span:
+        _limit_lines(ax, limit, factor)
+    else:
+        ax.set_ylim(lo - 0.08 * span, hi + 0.08 * span)
+
+
 def plot_reconfiguration(
     nominal: ClosedLoopResult,
     reconfigured: ClosedLoopResult,
@@ -115,10 +127,11 @@ def plot_reconfiguration(
         lw=1.5,
         label=f"{tracked}, reconfigured",
     )
-    _limit_lines(a, setpoint_limit, sp)
+    _fit_limits(a, setpoint_limit, sp, [nominal.r * sp, reconfigured.u * sp, nominal.x[:, k] * sp])
     a.set_ylabel(lab.label(tracked))
     a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    a.set_title(f"(a) {lab.long_names.get(tracked, tracked)}", loc="left", fontsize=10)
+    shown = "" if setpoint_limit is None else f" (|u| <= {setpoint_limit * sp:.3g} {sp_unit})"
+    a.set_title(f"(a) {lab.long_names.get(tracked, tracked)}{shown}", loc="left", fontsize=10)
     b.plot(reconfigured.t, reconfigured.delta_u * sp, color="C3", lw=1.3)
     _limit_lines(b, du_limit, sp)
     b.set_ylabel(f"Δu [{sp_unit}]" if sp_unit else "Δu")
