@@ -48,7 +48,7 @@ def _aitken(d1: FloatArray, d2: FloatArray, v2: FloatArray) -> FloatArray | None
 
 
 class ProgPyFault:
-    """A ProgPy model driven by one plant state, as a :class:`~prolong.prognostics.faults.FaultModel`.
+    """A ProgPy model driven by one plant state, as a prolong fault mode (``FaultModel``).
 
     Parameters
     ----------
@@ -82,7 +82,7 @@ class ProgPyFault:
         model: Any,
         *,
         driver: str,
-        input: str,  # noqa: A002 - ProgPy's own word
+        input: str,
         event: str | None = None,
         zone: HazardZone = HazardZone(1.0, 1.0),  # noqa: B008 - frozen value
         name: str | None = None,
