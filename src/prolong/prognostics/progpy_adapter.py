@@ -65,8 +65,8 @@ class ProgPyFault:
     name : str, optional
     other_inputs : mapping of str to float
         Constant values of the model's other inputs (default 0).
-    samples_per_period : int
-        The window is resampled to at most this many model steps per period.
+    samples_per_window : int
+        The window (one or more periods of the duty) is resampled to at most this many model steps.
     warmup_periods : int
         Periods simulated before the first measurement (the fast states settle).
     max_step : float
@@ -87,7 +87,7 @@ class ProgPyFault:
         zone: HazardZone = HazardZone(1.0, 1.0),  # noqa: B008 - frozen value
         name: str | None = None,
         other_inputs: Mapping[str, float] | None = None,
-        samples_per_period: int = 200,
+        samples_per_window: int = 200,
         warmup_periods: int = 3,
         max_step: float = 0.02,
         max_jumps: int = 2000,
@@ -117,9 +117,9 @@ class ProgPyFault:
                 f"a ProgPy event state lies in [0, 1], so the hazard zone must too; got "
                 f"[{zone.lower}, {zone.upper}]"
             )
-        if int(samples_per_period) != samples_per_period or samples_per_period < 4:
+        if int(samples_per_window) != samples_per_window or samples_per_window < 4:
             raise ConfigError(
-                f"samples_per_period must be an integer >= 4; got {samples_per_period}"
+                f"samples_per_window must be an integer >= 4; got {samples_per_window}"
             )
         check_positive("max_step", max_step)
         self.model = model
@@ -129,7 +129,7 @@ class ProgPyFault:
         self.zone = zone
         self.name = name or type(model).__name__
         self.other_inputs = others
-        self.samples_per_period = int(samples_per_period)
+        self.samples_per_window = int(samples_per_window)
         self.warmup_periods = int(warmup_periods)
         self.max_step = float(max_step)
         self.max_jumps = int(max_jumps)
@@ -174,7 +174,7 @@ class ProgPyFault:
         """Life consumed from ``L0`` under the repeated window, by cycle jumping."""
         d = _window(driver)
         period = d.size * check_positive("dt", dt)
-        m = min(d.size, self.samples_per_period)
+        m = min(d.size, self.samples_per_window)
         t = np.arange(m) * (period / m)
         samples = np.interp(t, np.arange(d.size) * dt, d, period=period)
         inputs = [self._inputs(v) for v in samples]
