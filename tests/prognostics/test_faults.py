@@ -173,3 +173,28 @@ def test_winding_phm_is_a_fault_phm_with_the_winding_preset():
     )
     u = PrognosticInput.from_current(_sine(0.0, 8.3, 2.0)[0], 0.5 / 400)
     assert old.predict(u).estimate == new.predict(u).estimate
+
+
+def test_gain_rule_worst_case_is_the_faster_scaling_even_against_the_offset():
+    """A reference part opposing a larger steady offset: (1 - e) is then the worse gain; the
+    interval must not invert (t_lb <= t_expected <= t_ub)."""
+    wear = PowerLawWear(driver="F", k_per_s=1e-6)
+    phm = FaultPHM(modes=(wear,), state_names=("F",), error=0.3)
+    t = np.arange(200) * 0.005
+    x = (3.0 + 0.5 * np.sin(2 * np.pi * t))[:, None]
+    u = PrognosticInput(
+        dt=0.005, r=np.zeros(200), delta_u=np.zeros(200), x_m=x, steady_offset=np.array([5.0])
+    )
+    pred = phm.predict(u)
+    assert pred.t_lb_h <= pred.t_expected_h <= pred.t_ub_h
+    lives = [
+        FaultPHM(modes=(wear,), state_names=("F",))
+        .predict(
+            PrognosticInput(
+                dt=0.005, r=np.zeros(200), delta_u=np.zeros(200), x_m=5.0 + g * (x - 5.0)
+            )
+        )
+        .t_lb_h
+        for g in (0.7, 1.3)
+    ]
+    assert pred.t_lb_h == pytest.approx(min(lives)) and pred.t_ub_h == pytest.approx(max(lives))

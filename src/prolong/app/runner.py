@@ -257,6 +257,31 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
     return out
 
 
+def _steady_start(s: Scenario, reference: Reference, warnings: list[str]) -> float:
+    """Start of the steady window: ``steady_from_s``, moved later for a sine so that the
+    window holds whole periods (η, RMS values and the RUL take the window as the duty that
+    repeats: 1.5 periods would bias them)."""
+    t0, end = s["simulation"]["steady_from_s"], s["simulation"]["duration_s"]
+    if not isinstance(reference, Sine):
+        return float(t0)
+    periods = (end - t0) * reference.frequency_hz
+    whole = math.floor(periods + 1e-9)
+    if whole < 1:
+        warnings.append(
+            f"the steady window [{t0:g}, {end:g}] s is shorter than one period of the "
+            f"{reference.frequency_hz:g} Hz reference: eta, RMS values and the RUL are biased"
+        )
+        return float(t0)
+    if abs(periods - whole) <= 1e-9 * max(1.0, periods):
+        return float(t0)
+    start = end - whole / reference.frequency_hz
+    warnings.append(
+        f"steady window [{t0:g}, {end:g}] s holds {periods:.3g} periods of the reference; "
+        f"eta, RMS values and the RUL are taken over whole periods, t >= {start:.6g} s"
+    )
+    return float(start)
+
+
 def build_limits(s: Scenario) -> SetpointLimits:
     """Table 7.1's set-point limits of ``[constraints]`` (plant units)."""
     c = s["constraints"]
@@ -349,7 +374,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
     reconf = run_closed_loop(
         system, reference, controller=mpc, rho=s["mpc"]["rho"], supervisor=supervisor, **common
     )
-    t0 = sim_cfg["steady_from_s"]
+    t0 = _steady_start(s, reference, warnings)
     state_max = {system.index(n): v for n, v in s["constraints"]["state_max"].items()}
     report = check_constraints(
         reconf, limits, state=j, state_limit=state_max.get(j, np.inf), state_limits=state_max

@@ -9,7 +9,7 @@ level, which may depend on the damage (crack growth, accelerating wear); the cur
 follows from ``t(L) = ∫ dL / rate(L)`` — one quadrature, since the averaged rate depends on
 ``L`` only.
 
-Two models ship, both (E.9)-like:
+Two models ship:
 
 * :class:`ArrheniusThermal`: a first-order thermal state heated by the square of the
   driver, ``tau_s dT/dt = -(T - ambient_K) + gain_K_per_unit2 * driver²``, and an
@@ -299,10 +299,13 @@ def insulation_class(
 ) -> tuple[float, float]:
     """``(activation_K, c0_s)`` of an IEC 60085 thermal class.
 
-    The class temperature ``T_c`` is the temperature at which the insulation lasts
-    ``life_h`` (20,000 h, the customary reference); the life halves every ``halving_K``
-    kelvin above it (the 10 K rule of thumb of IEC 60216), so the activation temperature is
-    ``ln 2 · T_c (T_c + Δ) / Δ`` and ``c0 = life_h · 3600 / exp(T_act / T_c)``.
+    The class temperature ``T_c`` is taken as the temperature at which the insulation lasts
+    ``life_h`` (20,000 h: the temperature-index convention of IEC 60216 for materials, an
+    assumption for an insulation system), and the life halves from ``T_c`` to
+    ``T_c + halving_K`` (the 10 K rule of thumb; IEC 60216 measures a halving interval per
+    material). With Arrhenius ageing the activation temperature is then
+    ``ln 2 · T_c (T_c + Δ) / Δ`` and ``c0 = life_h · 3600 / exp(T_act / T_c)``; further
+    10 K steps change the life by slightly less (1.93 from ``T_c + 10`` to ``T_c + 20``).
     """
     if name not in IEC_60085_CLASSES:
         known = ", ".join(repr(k) for k in IEC_60085_CLASSES)

@@ -292,8 +292,13 @@ class FaultPHM:
         for mode, j, L0 in zip(self.modes, self._index, damages, strict=True):
             d = x_m[:, j]
             offset = float(u_f.steady_offset[j]) if u_f.steady_offset.size else 0.0
-            worst, best = self._cases(d, offset)
-            cw, cx, cb = (mode.life(c, u_f.dt, L0) for c in (worst, d, best))
+            hi, lo = self._cases(d, offset)
+            cw, cx, cb = (mode.life(c, u_f.dt, L0) for c in (hi, d, lo))
+            if cb.time_to(mode.zone.lower) < cw.time_to(mode.zone.lower):
+                cw, cb = (
+                    cb,
+                    cw,
+                )  # the smaller gain is the faster one (the AC part opposes the offset)
             lb, ub = cw.time_to(mode.zone.lower), cb.time_to(mode.zone.upper)
             est = RULEstimate(
                 t_lb=max(lb, 0.0),
