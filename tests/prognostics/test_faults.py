@@ -66,7 +66,10 @@ def test_insulation_classes_of_iec_60085():
     assert IEC_60085_CLASSES["F"] == 155.0 and IEC_60085_CLASSES["H"] == 180.0
     for name, T_c in IEC_60085_CLASSES.items():
         act, c0 = insulation_class(name)
-        life = lambda T: c0 * math.exp(act / T) / HOUR  # noqa: E731
+
+        def life(T, act=act, c0=c0):
+            return c0 * math.exp(act / T) / HOUR
+
         assert life(T_c + 273.15) == pytest.approx(20_000.0, rel=1e-12)
         assert life(T_c + 283.15) == pytest.approx(10_000.0, rel=1e-12)  # the 10 K rule
     with pytest.raises(ConfigError, match="unknown IEC 60085 insulation class 'Q'"):

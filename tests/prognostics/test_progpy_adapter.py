@@ -9,9 +9,9 @@ import pytest
 
 pytest.importorskip("progpy")
 
-from prolong.errors import ConfigError  # noqa: E402
-from prolong.prognostics import HazardZone, arrhenius_preset  # noqa: E402
-from prolong.prognostics.progpy_adapter import ProgPyFault  # noqa: E402
+from prolong.errors import ConfigError
+from prolong.prognostics import HazardZone, arrhenius_preset
+from prolong.prognostics.progpy_adapter import ProgPyFault
 
 EXAMPLE = Path(__file__).parents[2] / "examples" / "progpy"
 
