@@ -147,6 +147,11 @@ def model(scenario: ScenarioArg = None, as_json: JsonFlag = False) -> None:
         con.print(f"fault mode {f['name']} ({f['model']}), driven by {f['driver']}")
 
 
+def _fixed(value: float, scale: float) -> str:
+    """Two decimals for quantities of order one and more, three significant digits below."""
+    return f"{value:.2f}" if abs(scale) >= 1.0 else f"{value:.3g}"
+
+
 def _print_run(outcome: Any, files: list[str]) -> None:
     from prolong.plotting.closed_loop import SignalLabels
 
@@ -192,22 +197,34 @@ def _print_run(outcome: Any, files: list[str]) -> None:
     )
     table.add_row(
         f"max |{head}|{du_}",
-        f"{m.max_abs_driver_nominal * dv:.2f}",
-        f"{m.max_abs_driver_reconfigured * dv:.2f}",
+        _fixed(m.max_abs_driver_nominal * dv, dlim * dv if dlim else m.max_abs_driver_nominal * dv),
+        _fixed(
+            m.max_abs_driver_reconfigured * dv, dlim * dv if dlim else m.max_abs_driver_nominal * dv
+        ),
         "" if dlim is None else f"{dlim * dv:g}",
     )
     table.add_row(
         f"max |tracking error| ({system.roles.tracked}){u}",
-        f"{m.tracking_error_max_nominal * sp:.2f}",
-        f"{m.tracking_error_max * sp:.2f}",
+        _fixed(m.tracking_error_max_nominal * sp, lim["setpoint_max"] * sp),
+        _fixed(m.tracking_error_max * sp, lim["setpoint_max"] * sp),
         "",
     )
-    table.add_row(f"max |u|{u}", "", f"{m.max_abs_u * sp:.2f}", f"{lim['setpoint_max'] * sp:g}")
-    table.add_row(f"max |Δu|{u}", "0", f"{m.max_abs_delta_u * sp:.2f}", f"{lim['du_max'] * sp:g}")
+    table.add_row(
+        f"max |u|{u}",
+        "",
+        _fixed(m.max_abs_u * sp, lim["setpoint_max"] * sp),
+        f"{lim['setpoint_max'] * sp:g}",
+    )
+    table.add_row(
+        f"max |Δu|{u}",
+        "0",
+        _fixed(m.max_abs_delta_u * sp, lim["du_max"] * sp),
+        f"{lim['du_max'] * sp:g}",
+    )
     table.add_row(
         f"max |Δu change per sample|{u}",
         "0",
-        f"{m.max_abs_delta_u_step * sp:.2f}",
+        _fixed(m.max_abs_delta_u_step * sp, lim["rate_max"] * sp),
         f"{lim['rate_max'] * sp:g}",
     )
     con.print(table)
@@ -229,6 +246,11 @@ def _print_rul(con: Console, outcome: Any) -> None:
     s, g, m = outcome.scenario, outcome.prognostics, outcome.metrics
     faults = ", ".join(f"{f.name} ({f.driver})" for f in s.faults)
     extra = f", {s['prognostics']['preset']}" if "preset" in s["prognostics"] else ""
+    ambient = sorted(
+        {f.ambient_K for f in s.faults if isinstance(getattr(f, "ambient_K", None), float)}
+    )
+    if ambient:
+        extra += ", T_a = " + ", ".join(f"{a:g}" for a in ambient) + " K"
     rul = Table(
         title=f"Remaining useful life ({faults}{extra}, |e| <= {g.driver_error_bound:.3f} x "
         f"{s.driver})",
