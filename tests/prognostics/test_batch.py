@@ -38,3 +38,25 @@ def test_monte_carlo_equals_a_loop_over_samples():
         life = life_under_periodic_duty_h(WindingInsulationModel(ps), i**2, 0.5 / 128, 300.0)
         assert res.lives_h[s] == pytest.approx(life, rel=1e-5)
     assert res.estimate.t_lb < np.median(res.lives_h) < res.estimate.t_ub
+
+
+def test_fleet_rul_of_any_plant_and_fault_equals_the_closed_form():
+    """Ball screws of varying stiffness wearing by the power law: each life is the
+    frequency-response sinusoid's closed form (tests/_independent.py)."""
+    from prolong.analysis.rul_mc import fleet_rul
+    from prolong.plants.ball_screw import BallScrewParameters, ball_screw_fault, ball_screw_plant
+    from tests._independent import power_law_life_h, sine_response
+
+    plants = [ball_screw_plant(BallScrewParameters(k_s=k)) for k in (1.0e8, 1.5e8, 2.0e8)]
+    fault = ball_screw_fault()
+    res = fleet_rul(
+        plants, fault, frequency_hz=2.0, amplitude=0.03, offset=0.15, load=[500.0], points=2000
+    )
+    for s, p in enumerate(plants):
+        dc, c = sine_response(
+            p.A, p.B_r, p.B_v, 2, offset=0.15, amplitude=0.03, frequency_hz=2.0, v=[500.0]
+        )
+        assert res.lives_h[s] == pytest.approx(
+            power_law_life_h(dc, c, 2.0, k_per_s=fault.k_per_s, exponent=3.0), rel=1e-4
+        )
+    assert res.estimate.t_lb <= np.median(res.lives_h) <= res.estimate.t_ub

@@ -50,5 +50,63 @@ def test_batch_equals_one_plant_at_a_time(workers):
         )
         np.testing.assert_allclose(res.x_k[s], one.x[::20], rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(res.delta_u_k[s], one.delta_u_k, rtol=1e-9, atol=1e-15)
-        assert res.mean_square_state0[s] == pytest.approx(one.mean_square(0, 0.2), rel=1e-9)
+        assert res.mean_square[s] == pytest.approx(one.mean_square(0, 0.2), rel=1e-9)
     assert sum(res.counts.get(k, 0) for k in ("ok", "state_limit_relaxed")) == 3 * 30
+
+
+def _dc_factory():
+    from prolong.control.builder import setpoint_mpc
+    from prolong.control.constraints import SetpointLimits
+    from prolong.plants.dc_motor import dc_motor_system
+
+    return GuardedController(
+        setpoint_mpc(
+            dc_motor_system(),
+            Ts=0.01,
+            horizon=10,
+            hold="foh",
+            limits=SetpointLimits.symmetric(320.0, 8.0, 1.0),
+            weights={"z": 0.0, "omega": 0.0, "i": 1.0},
+            state_max={"i": 8.0},
+        )
+    )
+
+
+def test_batch_of_any_plant_reports_the_named_state():
+    """Perturbed DC motors (another plant, two of its states unweighted) with a load vector."""
+    from prolong.plants.dc_motor import DCMotorParameters, dc_motor_plant
+    from prolong.simulation import ConstantLoad
+
+    plants = [dc_motor_plant(DCMotorParameters(R=R)) for R in (1.0, 1.2, 1.4)]
+    ref = Sine(100.0, 1.0, offset=200.0)
+    load = ConstantLoad((0.35,))
+    res = run_batch(
+        plants,
+        ref,
+        duration=0.5,
+        Ts=0.01,
+        controller_factory=_dc_factory,
+        rho=1e4,
+        load=load,
+        substeps=10,
+        t_from=0.2,
+        state="i",
+    )
+    assert res.state == 0
+    for s, plant in enumerate(plants):
+        one = run_closed_loop(
+            plant,
+            ref,
+            duration=0.5,
+            Ts=0.01,
+            controller=_dc_factory(),
+            rho=1e4,
+            load=load,
+            substeps=10,
+        )
+        np.testing.assert_allclose(res.x_k[s], one.x[::10], rtol=1e-9, atol=1e-9)
+        assert res.mean_square[s] == pytest.approx(one.mean_square("i", 0.2), rel=1e-9)
+    with pytest.raises(Exception, match="not a state of the plants"):
+        run_batch(
+            plants, ref, duration=0.1, Ts=0.01, controller_factory=_dc_factory, rho=1.0, state="q"
+        )
