@@ -182,9 +182,7 @@ def _python(label: str, cfg: dict[str, Any], base: Path) -> FaultModel:
 
     _required(label, cfg, "factory")
     tag = where(label, "factory", cfg["factory"])
-    made = call_factory(
-        load_factory(cfg["factory"], base, f"{label} factory"), cfg.get("parameters") or {}, tag
-    )
+    made = call_factory(load_factory(cfg["factory"], base, label), cfg.get("parameters") or {}, tag)
     if _is_progpy(made):
         from prolong.prognostics.progpy_adapter import ProgPyFault
 

@@ -231,10 +231,10 @@ def _statespace(p: Mapping[str, Any], base: Path) -> System:
     )
 
 
-def load_factory(spec: str, base: Path, key: str) -> Callable[..., Any]:
+def load_factory(spec: str, base: Path, section: str) -> Callable[..., Any]:
     """The callable named by ``"package.module:function"`` or ``"file.py:function"`` (a file
-    relative to ``base``, the scenario's folder)."""
-    label = where(*key.split(" ", 1), spec)
+    relative to ``base``, the scenario's folder), for the key ``[section] factory``."""
+    label = where(section, "factory", spec)
     module_name, sep, func = spec.partition(":")
     if not sep or not module_name or not func:
         raise ConfigError(f"{label}: expected 'package.module:function' or 'file.py:function'")
@@ -279,7 +279,7 @@ def _python(p: Mapping[str, Any], base: Path) -> System:
     params = p.get("parameters", {})
     if not isinstance(params, Mapping):
         raise ConfigError(f"{where('plant', 'parameters', params)}: expected a table")
-    made = call_factory(load_factory(p["factory"], base, "plant factory"), params, label)
+    made = call_factory(load_factory(p["factory"], base, "plant"), params, label)
     if isinstance(made, System):
         if any(k in p for k in _ROLE_KEYS):
             raise ConfigError(

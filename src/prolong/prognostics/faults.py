@@ -127,9 +127,20 @@ class FaultModel(Protocol):
         Failure when the damage enters ``[H_lb, H_ub]``.
     """
 
-    name: str
-    driver: str
-    zone: HazardZone
+    @property
+    def name(self) -> str:
+        """Name of the fault mode."""
+        ...
+
+    @property
+    def driver(self) -> str:
+        """Name of the state that drives it."""
+        ...
+
+    @property
+    def zone(self) -> HazardZone:
+        """Hazard zone of the damage."""
+        ...
 
     def life(self, driver: FloatArray, dt: float, L0: float) -> LifeCurve:
         """Life consumed from ``L0`` if the window ``driver`` (M samples at ``dt`` [s],
@@ -170,8 +181,7 @@ def life_from_rate(
     """
     d = _window(driver)
     if not model.damage_dependent:
-        rate = float(model.mean_rate(d, dt, np.array([L0]))[0]) * HOUR
-        return LifeCurve.constant(L0, rate)
+        return LifeCurve.constant(L0, float(model.mean_rate(d, dt, np.array([L0]))[0]) * HOUR)
     top = max(float(L_end), float(L0) + 1e-9)
     s = np.linspace(0.0, 1.0, int(points)) ** 2
     L = float(L0) + (top - float(L0)) * s
