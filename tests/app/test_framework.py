@@ -205,6 +205,12 @@ def test_python_factory_plant_and_control_statespace(tmp_path):
     assert res.x.shape[1] == 3 and res.v.shape[1] == 1
     with pytest.raises(ConfigError, match="discrete-time"):
         as_plant(control.ss(0.5, 1.0, 1.0, 0.0, dt=0.1))
+    from prolong.systems import discretize
+
+    ours = discretize(sys_, 0.005, "zoh")
+    theirs = control.c2d(sys_, 0.005, method="zoh")  # python-control's own discretization
+    np.testing.assert_allclose(ours.Ad, theirs.A, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ours.Br0[:, 0], np.asarray(theirs.B)[:, 0], rtol=1e-9, atol=1e-12)
 
 
 def test_ema_unit_keys_and_generic_keys_are_the_same_scenario():

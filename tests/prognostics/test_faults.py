@@ -174,7 +174,7 @@ def test_winding_phm_is_a_fault_phm_with_the_winding_preset():
         state_names=tuple(f"x{i}" for i in range(5)),
         error=0.395,
     )
-    u = PrognosticInput.from_current(_sine(0.0, 8.3, 2.0)[0], 0.5 / 400)
+    u = PrognosticInput.from_driver(_sine(0.0, 8.3, 2.0)[0], 0.5 / 400, n_x=5)
     assert old.predict(u).estimate == new.predict(u).estimate
 
 

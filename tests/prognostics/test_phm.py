@@ -19,7 +19,7 @@ PRESET = prognostic_preset("dissertation_table_7_3")
 
 
 def _u_f(i, dt, offset=0.0):
-    return PrognosticInput.from_current(i, dt, offset=offset)
+    return PrognosticInput.from_driver(i, dt, n_x=5, offset=offset)
 
 
 def test_error_bound_7_12():

@@ -45,7 +45,7 @@ def printed_inputs(load: float = 0.0, eta: float = 0.19) -> RULPair:
     m = phm()
 
     def pred(c: np.ndarray) -> RULPrediction:
-        return m.predict(PrognosticInput.from_current(c + off, dt, offset=off))
+        return m.predict(PrognosticInput.from_driver(c + off, dt, n_x=5, offset=off))
 
     return RULPair(pred(i), pred(np.sqrt(1 - eta) * i))
 

@@ -94,14 +94,15 @@ class PrognosticInput:
     steady_offset: FloatArray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
-    def from_current(
-        cls, current: FloatArray, dt: float, *, n_x: int = 5, index: int = 0, offset: float = 0.0
+    def from_driver(
+        cls, values: FloatArray, dt: float, *, n_x: int = 1, index: int = 0, offset: float = 0.0
     ) -> PrognosticInput:
-        """A window in which only the fault-driving state (state ``index`` of ``n_x``) is known.
-
-        ``offset`` is the part of it a steady load explains (see ``steady_offset``).
-        """
-        c = np.asarray(current, dtype=float)
+        """A window in which only one fault-driving state (column ``index`` of ``n_x``) is
+        known; ``offset`` is the part of it a steady disturbance explains (see
+        ``steady_offset``)."""
+        c = np.asarray(values, dtype=float)
+        if not (isinstance(n_x, int) and isinstance(index, int) and 0 <= index < n_x):
+            raise ConfigError(f"index {index!r} must be a column of n_x = {n_x!r} states")
         x = np.zeros((c.size, n_x))
         x[:, index] = c
         off = np.zeros(n_x)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -139,11 +140,16 @@ class DiscreteLinearPlant:
         return np.asarray(self.Bv0 + self.Bv1)
 
 
-def discretize(plant: LinearPlant, Ts: float, hold: str | Hold = Hold.ZOH) -> DiscreteLinearPlant:
+def discretize(plant: Any, Ts: float, hold: str | Hold = Hold.ZOH) -> DiscreteLinearPlant:
     """Discretize ``plant`` exactly at sample time ``Ts`` with the given hold.
 
-    Reference and disturbance inputs are discretized together, from one matrix exponential.
+    ``plant`` is a :class:`LinearPlant`, a :class:`~prolong.systems.roles.System` or a
+    continuous-time python-control ``StateSpace``. Reference and disturbance inputs are
+    discretized together, from one matrix exponential.
     """
+    from prolong.systems.roles import as_plant
+
+    plant = as_plant(plant)
     hold = parse_hold(hold)
     B = np.hstack([plant.B_r, plant.B_v])
     Ad, B0, B1 = hold_matrices(plant.A, B, Ts, hold)

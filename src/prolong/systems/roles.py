@@ -156,8 +156,9 @@ class System:
 
 
 def as_plant(plant: Any) -> LinearPlant:
-    """A :class:`LinearPlant` from a ``LinearPlant`` or a continuous-time python-control
-    ``StateSpace`` (its first input is the set-point, the others are disturbances).
+    """A :class:`LinearPlant` from a ``LinearPlant``, a :class:`System` (its plant) or a
+    continuous-time python-control ``StateSpace`` (its first input is the set-point, the
+    others are disturbances).
 
     Raises
     ------
@@ -168,6 +169,8 @@ def as_plant(plant: Any) -> LinearPlant:
     """
     if isinstance(plant, LinearPlant):
         return plant
+    if isinstance(plant, System):
+        return plant.plant
     module = type(plant).__module__ or ""
     if module.startswith("control") and type(plant).__name__ == "StateSpace":
         if plant.dt not in (0, None):
