@@ -23,7 +23,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from prolong.app.schema import Key, one_of, positive, typed, where
+from prolong.app.schema import Key, one_of, positive, typed, unknown_key, where
 from prolong.errors import ConfigError, ProlongError
 from prolong.prognostics.faults import (
     ArrheniusThermal,
@@ -257,10 +257,7 @@ def build_faults(
         cfg: dict[str, Any] = {}
         for key, value in cfg_in.items():
             if key not in keys:
-                raise ConfigError(
-                    f"scenario has an unknown key [{label}] {key} = {value!r:.60} for model "
-                    f"{model!r}; known keys: {', '.join(keys)}"
-                )
+                raise unknown_key(label, key, value, list(keys), f" for model {model!r}")
             cfg[key] = typed(label, key, keys[key], value)
         for key, k in keys.items():
             cfg.setdefault(key, k.default)

@@ -35,6 +35,7 @@ from prolong.app.schema import (
     typed,
     typed_table,
     unit_interval,
+    unknown_key,
     where,
 )
 from prolong.errors import ConfigError
@@ -209,10 +210,7 @@ def _read_section(
     for key, value in given.items():
         spec = specs.get(key)
         if spec is None:
-            raise ConfigError(
-                f"scenario has an unknown key [{section}] {key} = {value!r:.60}; known keys of "
-                f"[{section}]: {', '.join(specs) or 'none'}"
-            )
+            raise unknown_key(section, key, value, list(specs))
         if isinstance(spec, Table):
             out[key] = typed_table(section, key, spec, value, names[spec.names])
         elif isinstance(spec, Key):
@@ -246,10 +244,7 @@ def parse_scenario(
     plant_values: dict[str, Any] = {}
     for key, value in plant_given.items():
         if key not in plant_keys:
-            raise ConfigError(
-                f"scenario has an unknown key [plant] {key} = {value!r:.60} for model "
-                f"{spec.name!r}; known keys of [plant]: {', '.join(plant_keys)}"
-            )
+            raise unknown_key("plant", key, value, list(plant_keys), f" for model {spec.name!r}")
         k = plant_keys[key]
         plant_values[key] = typed("plant", key, k, value) if isinstance(k, Key) else value
     for key, k in PLANT_COMMON.items():

@@ -30,6 +30,7 @@ __all__ = [
     "shown",
     "typed",
     "unit_interval",
+    "unknown_key",
     "where",
 ]
 
@@ -85,6 +86,16 @@ def where(section: str, key: str, value: Any = None, *, with_value: bool = True)
     if not with_value:
         return f"scenario key [{section}] {key}"
     return f"scenario key [{section}] {key} = {shown(value)}"
+
+
+def unknown_key(
+    section: str, key: str, value: Any, known: Sequence[str], context: str = ""
+) -> ConfigError:
+    """The error for a key the schema does not have, listing the ones it does."""
+    return ConfigError(
+        f"scenario has an unknown key [{section}] {key} = {shown(value)}{context}; known keys "
+        f"of [{section}]: {', '.join(known) or 'none'}"
+    )
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,16 @@ from typing import Any
 
 import numpy as np
 
-from prolong.app.schema import Key, Names, Table, typed_matrix, typed_names, typed_table, where
+from prolong.app.schema import (
+    Key,
+    Names,
+    Table,
+    typed_matrix,
+    typed_names,
+    typed_table,
+    unknown_key,
+    where,
+)
 from prolong.errors import ConfigError, ProlongError
 from prolong.prognostics.faults import FaultModel
 from prolong.systems.linear import LinearPlant
@@ -446,10 +455,7 @@ def _parameters(cls: type, p: Mapping[str, Any]) -> Any:
     known = {f.name for f in dataclasses.fields(cls)}
     for key, value in params.items():
         if key not in known:
-            raise ConfigError(
-                f"scenario has an unknown key [plant.parameters] {key} = {value!r:.60}; "
-                f"known: {', '.join(sorted(known))}"
-            )
+            raise unknown_key("plant.parameters", key, value, sorted(known))
     try:
         return cls(**params)
     except ProlongError as exc:
