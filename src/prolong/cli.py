@@ -550,6 +550,9 @@ def main(argv: list[str] | None = None) -> None:
     except ProlongError as exc:
         typer.echo(f"prolong: error: {exc}", err=True)
         sys.exit(2)
+    except KeyboardInterrupt:
+        typer.echo("prolong: interrupted", err=True)
+        sys.exit(130)
     except OSError as exc:  # an output folder that cannot be written, a full disk, ...
         where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
         typer.echo(f"prolong: error: cannot write{where}: {exc.strerror or exc}", err=True)

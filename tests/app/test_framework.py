@@ -359,6 +359,26 @@ def test_bad_plants_and_faults_are_one_line_errors_naming_the_key(plant, fault, 
         ),
         ({"load": {"T_lod": 1.0}}, r"unknown key \[load\] T_lod"),
         (
+            {"plant": {"model": "statespace", "states": [], "A": [], "B_r": [], "tracked": "a"}},
+            r"\[plant\] states = \[\]: needs at least one name",
+        ),
+        (
+            {
+                "plant": {
+                    "model": "statespace",
+                    "states": ["a"],
+                    "A": [[-1.0]],
+                    "B_r": [[0.0]],
+                    "tracked": "a",
+                }
+            },
+            r"\[plant\] B_r = \[\[0.0\]\]: all zero, the set-point moves nothing",
+        ),
+        (
+            {"plant": {"model": "python", "factory": "sys:exit", "tracked": "x"}},
+            r"the factory called sys.exit\(None\)",
+        ),
+        (
             {"mpc": {"weights": {"i_q": 1.0}}},
             r"\[mpc.weights\] i_q = 1.0: 'i_q' is not one of the plant's states",
         ),
@@ -420,3 +440,56 @@ def test_bad_keys_of_the_new_sections(data, message):
     with pytest.raises(ConfigError, match=message) as exc:
         parse_scenario(data)
     assert "\n" not in str(exc.value)
+
+
+def test_factory_systems_must_be_stable_and_unreachable_drivers_are_warned(tmp_path):
+    (tmp_path / "bad.py").write_text(
+        "import numpy as np\n"
+        "from prolong.systems import LinearPlant, PlantRoles, System\n"
+        "def make(a=1.0):\n"
+        "    p = LinearPlant(A=[[a]], B_r=[[1.0]], B_v=np.zeros((1, 0)), C=[[1.0]], D_v=np.zeros((1, 0)), state_names=('x',))\n"
+        "    return System(name='mine', plant=p, roles=PlantRoles(tracked='x'))\n"
+    )
+    base = {
+        "reference": {"amplitude": 1.0},
+        "constraints": {"setpoint_max": 2.0, "du_max": 0.1, "rate_max": 0.05},
+        "fault": {"model": "power_law_wear", "driver": "x", "k_per_s": 1e-6},
+    }
+    for a, what in ((1.0, "eigenvalue 1"), (0.0, "eigenvalue 0")):
+        data = {
+            **base,
+            "plant": {"model": "python", "factory": "bad.py:make", "parameters": {"a": a}},
+        }
+        with pytest.raises(
+            ConfigError,
+            match=rf"\[plant\] factory = 'bad.py:make': the plant is not Hurwitz \({what}",
+        ):
+            parse_scenario(data, base_dir=tmp_path)
+    unreachable = {
+        **base,
+        "plant": {
+            "model": "statespace",
+            "states": ["a", "b"],
+            "A": [[-1.0, 0.0], [0.0, -2.0]],
+            "B_r": [[1.0], [0.0]],
+            "tracked": "a",
+        },
+        "fault": {"model": "power_law_wear", "driver": "b", "k_per_s": 1e-6},
+        "simulation": {"duration_s": 1.0, "steady_from_s": 0.5},
+    }
+    out = run_scenario(parse_scenario(unreachable))
+    assert any("cannot move its driver 'b'" in w for w in out.warnings)
+    huge = {
+        **base,
+        "plant": {
+            "model": "statespace",
+            "states": ["a"],
+            "A": [[-1e-300]],
+            "B_r": [[1e308]],
+            "tracked": "a",
+        },
+        "fault": {"model": "power_law_wear", "driver": "a", "k_per_s": 1e-6},
+        "simulation": {"duration_s": 1.0, "steady_from_s": 0.5},
+    }
+    with pytest.raises(ConfigError, match="overflow|not finite|steady state"):
+        run_scenario(parse_scenario(huge))

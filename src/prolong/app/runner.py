@@ -257,6 +257,26 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
     return out
 
 
+def _reach_warnings(s: Scenario) -> list[str]:
+    """Faults whose driver the set-point cannot move (Definition 4.1 fails): every Markov
+    parameter ``c_d A^k B_r`` (k < n) is exactly zero, so reconfiguration cannot help them
+    (a structural zero; a merely weak reach is for the feasibility study)."""
+    plant = s.system.plant
+    out = []
+    for fault in s.faults:
+        row = np.eye(plant.n_x)[plant.state_names.index(fault.driver)]
+        moved = False
+        for _ in range(plant.n_x):
+            moved = moved or float(row @ plant.B_r[:, 0]) != 0.0
+            row = row @ plant.A
+        if not moved:
+            out.append(
+                f"fault {fault.name!r}: the set-point cannot move its driver {fault.driver!r} "
+                "(not RUL controllable, Definition 4.1): reconfiguration cannot extend its life"
+            )
+    return out
+
+
 def _steady_start(s: Scenario, reference: Reference, warnings: list[str]) -> float:
     """Start of the steady window: ``steady_from_s``, moved later for a sine so that the
     window holds whole periods (η, RMS values and the RUL take the window as the duty that
@@ -370,7 +390,13 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         load=_load(loads),
         substeps=s["plant"]["substeps"],
     )
+    warnings += _reach_warnings(s)
     nominal = run_closed_loop(system, reference, hold=s.hold, **common)
+    if not np.all(np.isfinite(nominal.x)):
+        raise ConfigError(
+            "the nominal loop's states overflow (not finite) during the run: check the scale "
+            "of [plant] A, B_r, B_v against [reference] and [load]"
+        )
     reconf = run_closed_loop(
         system, reference, controller=mpc, rho=s["mpc"]["rho"], supervisor=supervisor, **common
     )
@@ -397,6 +423,12 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         nyquist_bound_hz=nyquist_bound_hz(s["mpc"]["Ts"]),
         rho_final=float(reconf.rho_k[-1]),
     )
+    bad = [k for k, v in asdict(metrics).items() if isinstance(v, float) and not math.isfinite(v)]
+    if bad:
+        raise ConfigError(
+            f"the run's {', '.join(bad)} overflow (not finite): check the scale of [plant] A, "
+            "B_r, B_v against [reference] and [load]"
+        )
     before = predict_rul(phm, plant, nominal, t0, np.array(loads))
     after = predict_rul(phm, plant, reconf, t0, np.array(loads))
     prog = PrognosticMetrics(

@@ -188,10 +188,14 @@ def typed_table(
     return out
 
 
-def typed_names(section: str, key: str, value: Any) -> tuple[str, ...]:
-    """A list of distinct, non-empty names."""
-    if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+def typed_names(
+    section: str, key: str, value: Any, *, allow_empty: bool = False
+) -> tuple[str, ...]:
+    """A list of distinct, non-empty names (at least one unless ``allow_empty``)."""
+    if not isinstance(value, list) or not all(isinstance(v, str) and v.strip() for v in value):
         raise ConfigError(f"{where(section, key, value)}: expected a list of names")
+    if not value and not allow_empty:
+        raise ConfigError(f"{where(section, key, value)}: needs at least one name")
     if len(set(value)) != len(value):
         raise ConfigError(f"{where(section, key, value)}: names must be distinct")
     return tuple(value)

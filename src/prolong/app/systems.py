@@ -30,6 +30,7 @@ from prolong.app.schema import (
     Key,
     Names,
     Table,
+    shown,
     typed_matrix,
     typed_names,
     typed_table,
@@ -204,22 +205,34 @@ def _statespace(p: Mapping[str, Any], base: Path) -> System:
     A = typed_matrix("plant", "A", p["A"], n, n)
     _hurwitz(A, "A")
     B_r = typed_matrix("plant", "B_r", p["B_r"], n, 1)
-    dist = typed_names("plant", "disturbances", p.get("disturbances", []))
+    dist = typed_names("plant", "disturbances", p.get("disturbances", []), allow_empty=True)
     if "B_v" in p:
         B_v = typed_matrix("plant", "B_v", p["B_v"], n, len(dist) or None)
         if B_v.shape[1] != len(dist):
             raise ConfigError(
-                f"scenario key [plant] B_v: has {B_v.shape[1]} columns but "
-                f"disturbances names {len(dist)}"
+                f"scenario key [plant] B_v: has {B_v.shape[1]} columns but disturbances names "
+                f'{len(dist)}: name each column, disturbances = ["...", ...]'
             )
     elif dist:
         raise ConfigError("scenario key [plant] B_v: required when disturbances are named")
     else:
         B_v = np.zeros((n, 0))
     setpoint = p.get("setpoint", "r")
+    if not setpoint.strip():
+        raise ConfigError(f"{where('plant', 'setpoint', setpoint)}: needs a name")
     if setpoint in states or setpoint in dist:
         raise ConfigError(
             f"{where('plant', 'setpoint', setpoint)}: also names a state or disturbance"
+        )
+    both = sorted(set(states) & set(dist))
+    if both:
+        raise ConfigError(
+            f"{where('plant', 'disturbances', list(dist))}: {', '.join(map(repr, both))} also "
+            "names a state; every signal needs its own name"
+        )
+    if not np.any(B_r):
+        raise ConfigError(
+            f"{where('plant', 'B_r', p['B_r'])}: all zero, the set-point moves nothing"
         )
     plant = LinearPlant(
         A=A,
@@ -277,8 +290,24 @@ def call_factory(factory: Callable[..., Any], params: Mapping[str, Any], label: 
         return factory(**params)
     except ProlongError as exc:
         raise ConfigError(f"{label}: {exc}") from None
+    except KeyboardInterrupt:
+        raise
+    except SystemExit as exc:  # the user's code called sys.exit: not prolong's way to end
+        raise ConfigError(f"{label}: the factory called sys.exit({exc.code!r})") from None
     except Exception as exc:  # the user's code
-        raise ConfigError(f"{label}: the factory raised {type(exc).__name__}: {exc}") from None
+        raise ConfigError(
+            f"{label}: the factory raised {type(exc).__name__}: {shown(str(exc), 200)}"
+        ) from None
+
+
+def _hurwitz_factory(plant: LinearPlant, label: str) -> None:
+    lam = np.linalg.eigvals(plant.A)
+    worst = lam[np.argmax(lam.real)]
+    if not worst.real < 0:
+        raise ConfigError(
+            f"{label}: the plant is not Hurwitz (eigenvalue {worst.real:.4g}{worst.imag:+.4g}j):"
+            " the production loop must be stable (Eq. 5.2)"
+        )
 
 
 def _python(p: Mapping[str, Any], base: Path) -> System:
@@ -294,6 +323,7 @@ def _python(p: Mapping[str, Any], base: Path) -> System:
             raise ConfigError(
                 f"{label}: returned a System with its roles; drop the [plant] role keys"
             )
+        _hurwitz_factory(made.plant, label)
         return made
     try:
         plant = as_plant(made)
