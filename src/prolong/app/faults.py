@@ -136,8 +136,19 @@ def _arrhenius(label: str, cfg: dict[str, Any]) -> ArrheniusThermal:
             ) from None
         base = {"activation_K": act, "c0_s": c0}
     for key in ("tau_s", "gain_K_per_unit2", "activation_K", "c0_s"):
-        if cfg.get(key) is not None:
-            base[key] = cfg[key]
+        if cfg.get(key) is None:
+            continue
+        if key in base:
+            source = "preset" if cfg.get("preset") else "insulation_class"
+            raise ConfigError(
+                f"{where(label, key, cfg[key])}: {source} = {cfg[source]!r} sets it already; "
+                "give one of them"
+            )
+        base[key] = cfg[key]
+    if not cfg.get("insulation_class"):
+        for key in ("life_h", "halving_K"):
+            if cfg.get(key) != FAULT_KEYS["arrhenius_thermal"][key].default:
+                raise ConfigError(f"{where(label, key, cfg[key])}: only with insulation_class")
     _required(
         label, {**base, "model": cfg["model"]}, "tau_s", "gain_K_per_unit2", "activation_K", "c0_s"
     )
@@ -166,7 +177,12 @@ def _power_law(label: str, cfg: dict[str, Any]) -> PowerLawWear:
             zone=zone,
             name=name,
         )
-    _required(label, cfg, "rated_driver", "rated_life_h")
+    for key in ("rated_driver", "rated_life_h"):
+        if cfg.get(key) is None:
+            raise ConfigError(
+                f"scenario key [{label}] {key}: required for model = 'power_law_wear' (or give "
+                "k_per_s instead of rated_driver and rated_life_h)"
+            )
     return PowerLawWear.from_rating(
         driver=cfg["driver"],
         rated_driver=cfg["rated_driver"],
@@ -249,7 +265,7 @@ def build_faults(
         raise ConfigError("scenario section [[fault]]: empty; give at least one mode")
     modes: list[FaultModel] = []
     for i, cfg_in in enumerate(tables):
-        label = "fault" if not isinstance(raw, list) else f"fault.{i}"
+        label = "fault" if not isinstance(raw, list) else f"fault #{i + 1}"
         if not isinstance(cfg_in, Mapping):
             raise ConfigError(f"scenario key {label} = {cfg_in!r:.60}: expected a [fault] table")
         model = typed(label, "model", _COMMON["model"], cfg_in.get("model", "<missing>"))

@@ -257,6 +257,33 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
     return out
 
 
+def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -> int:
+    """Samples between the supervisor's evaluations: ``[supervisor] period``, by default one
+    period of a sine reference (the window the PHM takes as the repeating duty; 25 samples
+    for the X-38 case), else 25; a period that is not whole periods of a sine is warned."""
+    given = s["supervisor"]["period"]
+    Ts = s["mpc"]["Ts"]
+    if not isinstance(reference, Sine):
+        return int(given or 25)
+    per = 1.0 / (reference.frequency_hz * Ts)  # samples per reference period
+    if given is None:
+        n = max(1, round(per))
+        if abs(n - per) > 1e-6 * per:
+            warnings.append(
+                f"one reference period is {per:.4g} samples, not a whole number: the "
+                f"supervisor's window of {n} samples is not exactly one period"
+            )
+        return n
+    cycles = given / per
+    if abs(cycles - round(cycles)) > 1e-6 * max(1.0, cycles) or round(cycles) < 1:
+        warnings.append(
+            f"[supervisor] period = {given} samples is {cycles:.3g} periods of the reference: "
+            "the PHM takes each window as the repeating duty, so its RUL estimates will "
+            f"alternate; use a multiple of {per:.4g}"
+        )
+    return int(given)
+
+
 def _reach_warnings(s: Scenario) -> list[str]:
     """Faults whose driver the set-point cannot move (Definition 4.1 fails): every Markov
     parameter ``c_d A^k B_r`` (k < n) is exactly zero, so reconfiguration cannot help them
@@ -377,7 +404,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
             law=_build_law(sup_cfg),
             phm=phm,
             t_mission_h=t_mission,
-            period=sup_cfg["period"],
+            period=_supervisor_period(s, reference, warnings),
             rho0=sup_cfg["rho0"],
             cost_state=j,
             rng=np.random.default_rng(sup_cfg["seed"]),

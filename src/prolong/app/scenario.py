@@ -104,7 +104,12 @@ SCHEMA: dict[str, dict[str, Spec]] = {
             one_of("inflection", "rul_tracking", "off"),
             "inflection (7.10)-(7.11) | rul_tracking (4.18) | off",
         ),
-        "period": Key(int, 25, at_most(100_000), "samples between evaluations (N of 7.10)"),
+        "period": Key(
+            int,
+            None,
+            at_most(100_000),
+            "samples between evaluations (N of 7.10); default one period of a sine, else 25",
+        ),
         "rho0": Key(float, 1.0, positive, "rho when reconfiguration starts"),
         "rho_min": Key(float, 1.0, positive, "Table 7.2"),
         "rho_max": Key(float, 1.0e5, positive, "Table 7.2"),

@@ -28,58 +28,76 @@ def plot_life_consumed(
     error: float | None = None,
     title: str = "",
 ) -> Figure:
-    """Fault dimension (life consumed) vs prognostic horizon, before and after (Fig. 7.11),
-    for the fault mode that limits the life.
+    """Fault dimension (life consumed) vs prognostic horizon, before and after (Fig. 7.11):
+    one panel per fault mode, each with its own hazard zone and RUL bounds.
 
-    Solid: the worst case (the driver at the upper bound of the modeling error ``error``),
-    dashed: the best case; the hazard zone is shaded and the RUL bounds are marked where
-    the curves enter and leave it.
+    Solid: the worst case (the driver at the bound of the modeling error ``error``), dashed:
+    the best case, dotted: the estimate without error; the hazard zone is shaded and each
+    mode's bounds are marked where its curves enter and leave it. With several modes the
+    plant's RUL (the first mode to fail) is in the title.
     """
-    zone = nominal.zone
-    t_max = 1.15 * max(nominal.t_ub_h, reconfigured.t_ub_h, t_mission_h or 0.0)
-    h = np.linspace(0.0, t_max, 400)
-    fig, ax = plt.subplots(figsize=(9, 5.5))
-    ax.axhspan(
-        zone.lower,
-        max(zone.upper, zone.lower * 1.002),
-        color="C3",
-        alpha=0.15,
-        label=f"hazard zone [{zone.lower:g}, {zone.upper:.3g}]",
-    )
-    cases = ((nominal, "C0", "nominal", (-58, 6)), (reconfigured, "C1", "reconfigured", (6, -14)))
-    bound = f"driver x (1 + {error:.3g})" if error is not None else "upper driver bound"
-    for pred, color, name, offset in cases:
-        worst, expected, best = pred.life_consumed(h)
-        ax.plot(h, worst, color=color, lw=1.8, label=f"{name}: worst case ({bound})")
-        ax.plot(h, best, color=color, lw=1.4, ls="--", label=f"{name}: best case")
-        ax.plot(
-            h,
-            expected,
-            color=color,
-            lw=0.8,
-            ls=":",
-            label=f"{name}: estimated {pred.first.driver} (no modeling error)",
+    modes = len(nominal.modes)
+    fig, axes = plt.subplots(modes, 1, figsize=(10.5, 5.0 + 3.2 * (modes - 1)), squeeze=False)
+    bound = f"driver x (1 ± {error:.3g})" if error is not None else "driver bounds"
+    for ax, before, after in zip(axes[:, 0], nominal.modes, reconfigured.modes, strict=True):
+        zone = before.zone
+        ends = [
+            t
+            for t in (before.estimate.t_ub, after.estimate.t_ub, t_mission_h or 0.0)
+            if np.isfinite(t)
+        ]
+        t_max = 1.15 * max(ends) or 1.0
+        h = np.linspace(0.0, t_max, 400)
+        ax.axhspan(
+            zone.lower,
+            max(zone.upper, zone.lower * 1.002),
+            color="C3",
+            alpha=0.15,
+            label=f"hazard zone [{zone.lower:g}, {zone.upper:.3g}]",
         )
-        for t, y in ((pred.t_lb_h, zone.lower), (pred.t_ub_h, zone.upper)):
-            ax.plot([t], [y], "o", color=color, ms=5)
-            ax.annotate(
-                f"{t:,.0f} h",
-                (t, y),
-                textcoords="offset points",
-                xytext=offset,
-                fontsize=8,
+        for pred, color, name, offset in (
+            (before, "C0", "nominal", (-58, 6)),
+            (after, "C1", "reconfigured", (6, -14)),
+        ):
+            ax.plot(h, pred.worst.at(h), color=color, lw=1.8, label=f"{name}: worst case ({bound})")
+            ax.plot(h, pred.best.at(h), color=color, lw=1.4, ls="--", label=f"{name}: best case")
+            ax.plot(
+                h,
+                pred.expected.at(h),
                 color=color,
+                lw=0.8,
+                ls=":",
+                label=f"{name}: estimated {pred.driver} (no modeling error)",
             )
-    if t_mission_h is not None:
-        ax.axvline(t_mission_h, color="k", lw=1.0, ls="-.", label=f"mission {t_mission_h:,.0f} h")
-    ax.set_xlim(0, t_max)
-    ax.set_ylim(0, 1.25 * zone.upper)
-    ax.set_xlabel("prognostic horizon [h]")
-    ax.set_ylabel("life consumed L [-]")
-    ax.grid(True, lw=0.4, alpha=0.6)
-    ax.legend(loc="upper left", fontsize=8)
-    mode = nominal.first.name
-    ax.set_title(title or f"Life consumed vs prognostic horizon (Fig. 7.11): {mode}", fontsize=11)
+            for t, y in ((pred.estimate.t_lb, zone.lower), (pred.estimate.t_ub, zone.upper)):
+                if np.isfinite(t) and t <= t_max:
+                    ax.plot([t], [y], "o", color=color, ms=5)
+                    ax.annotate(
+                        f"{t:,.0f} h",
+                        (t, y),
+                        textcoords="offset points",
+                        xytext=offset,
+                        fontsize=8,
+                        color=color,
+                    )
+        if t_mission_h is not None:
+            ax.axvline(
+                t_mission_h, color="k", lw=1.0, ls="-.", label=f"mission {t_mission_h:,.0f} h"
+            )
+        ax.set_xlim(0, t_max)
+        ax.set_ylim(0, 1.25 * zone.upper)
+        ax.set_ylabel("life consumed L [-]")
+        ax.grid(True, lw=0.4, alpha=0.6)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+        ax.set_title(f"{before.name} (driver {before.driver})", loc="left", fontsize=10)
+    axes[-1, 0].set_xlabel("prognostic horizon [h]")
+    head = title or "Life consumed vs prognostic horizon (Fig. 7.11)"
+    if modes > 1:
+        head += (
+            f"; plant (first to fail): t_RUL(lb) {nominal.t_lb_h:,.0f} h nominal, "
+            f"{reconfigured.t_lb_h:,.0f} h reconfigured"
+        )
+    fig.suptitle(head, fontsize=11)
     fig.tight_layout()
     return fig
 
