@@ -164,8 +164,11 @@ def _print_run(outcome: Any, files: list[str]) -> None:
     driver = s.driver
     dv, d_unit = lab.scale(system.unit(driver))
     ref = s["reference"]
+    sp_text = f" {sp_unit}" if sp_unit else ""
+    law = s["supervisor"]["law"]
+    rho_text = f"{s['mpc']['rho']:g}" if law == "off" else f"adapted ({law})"
     what = (
-        f"{ref['kind']} {ref['frequency_hz']:g} Hz, {ref['amplitude'] * sp:g} {sp_unit}"
+        f"{ref['kind']} {ref['frequency_hz']:g} Hz, {ref['amplitude'] * sp:g}{sp_text}"
         if ref["kind"] == "sine"
         else ref["kind"]
     )
@@ -176,7 +179,8 @@ def _print_run(outcome: Any, files: list[str]) -> None:
     con.print(
         f"[bold]Scenario[/bold] {s.source} ({system.name}): {what}, load {loads or 'none'}, "
         f"p = {s['mpc']['horizon']}, Ts = {s['mpc']['Ts']:g} s, "
-        f"rho = {s['mpc']['rho']:g}, {outcome.reconfigured.mode.value} plant, "
+        f"rho = {rho_text}, "
+        f"{outcome.reconfigured.mode.value} plant, "
         f"hold {outcome.reconfigured.hold.value}, cost {s['mpc']['cost']}"
     )
     table = Table(title_justify="left")
@@ -232,10 +236,11 @@ def _print_run(outcome: Any, files: list[str]) -> None:
     con.print(
         f"reconfiguration efficiency eta (7.4) = [bold]{m.eta:.3f}[/bold]   MPC steps: {counts}"
     )
+    rep = outcome.constraints
     con.print(
-        "limits of Table 7.1 held at every step"
-        if outcome.constraints.ok
-        else f"[red]a limit was exceeded by {outcome.constraints.violation:.3g}[/red]"
+        "every limit of \\[constraints] (Table 7.1's roles) held at every grid point"
+        if rep.ok
+        else f"[red]the limit {rep.worst_limit} was exceeded by {rep.violation:.3g}[/red]"
     )
     _print_rul(con, outcome)
     for f in files:
@@ -334,6 +339,8 @@ def run(
 
 
 def _write_plots(outcome: Any, outdir: Any) -> list[str]:
+    from pathlib import Path
+
     from prolong.plotting import (
         plot_adaptation,
         plot_life_consumed,
@@ -349,7 +356,8 @@ def _write_plots(outcome: Any, outdir: Any) -> list[str]:
         outcome.reconfigured,
         driver=sc.driver,
         system=sc.system,
-        title=f"{sc.source}: eta = {outcome.metrics.eta:.3f}",
+        title=f"{Path(sc.source).name if sc.source.endswith('.toml') else sc.source}: "
+        f"eta = {outcome.metrics.eta:.3f}",
         setpoint_limit=lim["setpoint_max"],
         du_limit=lim["du_max"],
         driver_limit=lim["state_max"].get(sc.driver),

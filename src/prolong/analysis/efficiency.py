@@ -40,6 +40,7 @@ class ConstraintReport:
     max_abs_delta_u_step: float
     max_abs_state: float
     violation: float
+    worst_limit: str = ""  # which limit is exceeded most ("" when none is)
 
     @property
     def ok(self) -> bool:
@@ -65,23 +66,29 @@ def check_constraints(
     ``tol`` (rounding) are not counted.
     """
     steps = np.diff(np.concatenate([[0.0], result.delta_u_k]))
-    excess = [
-        result.u.max() - limits.u_max,
-        limits.u_min - result.u.min(),
-        result.delta_u.max() - limits.du_max,
-        limits.du_min - result.delta_u.min(),
-        steps.max() - limits.delta_max,
-        limits.delta_min - steps.min(),
-    ]
+    excess = {
+        "u_max": result.u.max() - limits.u_max,
+        "u_min": limits.u_min - result.u.min(),
+        "du_max": result.delta_u.max() - limits.du_max,
+        "du_min": limits.du_min - result.delta_u.min(),
+        "rate_max": steps.max() - limits.delta_max,
+        "rate_min": limits.delta_min - steps.min(),
+    }
+    names = result.state_names or tuple(f"x{i}" for i in range(result.x.shape[1]))
     max_state = float(np.abs(result.x[:, state]).max()) if state is not None else 0.0
-    excess.append(max_state - state_limit)
+    if state is not None:
+        excess[f"|{names[state]}|"] = max_state - state_limit
     for j, lim in (state_limits or {}).items():
-        excess.append(float(np.abs(result.x[:, j]).max()) - lim)
-    worst = max(excess)
+        excess[f"|{names[j]}|"] = max(
+            excess.get(f"|{names[j]}|", -np.inf), float(np.abs(result.x[:, j]).max()) - lim
+        )
+    which = max(excess, key=lambda k: excess[k])
+    worst = excess[which]
     return ConstraintReport(
         max_abs_u=float(np.abs(result.u).max()),
         max_abs_delta_u=float(np.abs(result.delta_u).max()),
         max_abs_delta_u_step=float(np.abs(steps).max()),
         max_abs_state=max_state,
         violation=float(worst) if worst > tol else 0.0,
+        worst_limit=which if worst > tol else "",
     )

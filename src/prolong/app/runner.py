@@ -146,10 +146,12 @@ class ScenarioMetrics:
 
 @dataclass(frozen=True)
 class ModeMetrics:
-    """RUL bounds of one fault mode before and after reconfiguration [h]."""
+    """One fault mode: its driver's RMS and its RUL bounds before and after [h]."""
 
     name: str
     driver: str
+    rms_driver_nominal: float
+    rms_driver_reconfigured: float
     t_rul_lb_nominal_h: float
     t_rul_ub_nominal_h: float
     t_rul_lb_reconfigured_h: float
@@ -433,7 +435,11 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         reconf, limits, state=j, state_limit=state_max.get(j, np.inf), state_limits=state_max
     )
     if report.violation > 0:
-        warnings.append(f"a limit of Table 7.1 was exceeded by {report.violation:.3g}")
+        unit = s.system.unit(report.worst_limit.strip("|")) or s.system.setpoint_unit
+        warnings.append(
+            f"the limit {report.worst_limit} of [constraints] was exceeded by "
+            f"{report.violation:.3g} {unit}".rstrip()
+        )
     k = system.tracked_index
     metrics = ScenarioMetrics(
         eta=efficiency(nominal, reconf, state=j, t_from=t0),
@@ -477,6 +483,8 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         ModeMetrics(
             name=b.name,
             driver=b.driver,
+            rms_driver_nominal=math.sqrt(nominal.mean_square(b.driver, t0)),
+            rms_driver_reconfigured=math.sqrt(reconf.mean_square(b.driver, t0)),
             t_rul_lb_nominal_h=b.estimate.t_lb,
             t_rul_ub_nominal_h=b.estimate.t_ub,
             t_rul_lb_reconfigured_h=a.estimate.t_lb,

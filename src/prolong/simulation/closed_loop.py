@@ -285,6 +285,18 @@ class ConstantLoad:
 _zero_load = ConstantLoad(0.0)
 
 
+def _as_load(load: Load | float | Sequence[float] | None) -> Load:
+    """A load function: callables as they are, numbers (one per disturbance) as constants."""
+    if load is None:
+        return _zero_load
+    if callable(load):
+        return load
+    if isinstance(load, int | float):
+        return ConstantLoad(float(load))
+    values = tuple(float(v) for v in load)
+    return ConstantLoad(values[0] if len(values) == 1 else values)
+
+
 def _checked(
     mode: str | PlantMode, Ts: float, duration: float, substeps: int, controller: SetpointMPC | None
 ) -> tuple[PlantMode, float, int]:
@@ -312,7 +324,7 @@ def run_closed_loop(
     mode: str | PlantMode = PlantMode.CONTINUOUS,
     controller: SetpointMPC | GuardedController | None = None,
     rho: float = 0.0,
-    load: Load | None = None,
+    load: Load | float | Sequence[float] | None = None,
     substeps: int = 100,
     hold: str | Hold | None = None,
     x0: FloatArray | None = None,
@@ -338,8 +350,9 @@ def run_closed_loop(
         the commanded set-point is limited to ``[u_min, u_max]`` at every grid point.
     rho : float
         Adaptation parameter passed to every MPC step.
-    load : callable, optional
-        Measured disturbance ``v(t)`` (for the EMA the load torque [in*lbf]).
+    load : callable, number or sequence of numbers, optional
+        Measured disturbances ``v(t)`` (for the EMA the load torque [in*lbf]): a function of
+        time, or constant values, one per disturbance.
     substeps : int
         Fine steps per sample in continuous mode.
     hold : {"zoh", "foh"}, optional
@@ -366,7 +379,7 @@ def run_closed_loop(
     if supervisor is not None and guard is None:
         raise ConfigError("a supervisor needs a controller to adapt")
     h = mpc.hold if mpc is not None else Hold(hold or Hold.ZOH)
-    v_of: Load = load or _zero_load
+    v_of: Load = _as_load(load)
     sim = _plant_sim(plant, mode, Ts, h, int(substeps), reference, v_of)
     ns = sim.substeps
     n, N = plant.n_x, K * ns + 1
