@@ -493,3 +493,34 @@ def test_factory_systems_must_be_stable_and_unreachable_drivers_are_warned(tmp_p
     }
     with pytest.raises(ConfigError, match="overflow|not finite|steady state"):
         run_scenario(parse_scenario(huge))
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"mpc": {"normalize": {"i_m": 1e-300}}}, r"weight of 'i_m' over its normalizing value"),
+        ({"constraints": {"du_max_deg": 1e-300}}, r"du_max|1 / du_max"),
+        ({"reference": {"amplitude_deg": 1e300}}, r"overflow|not finite"),
+    ],
+)
+def test_extreme_values_are_named_errors_not_tracebacks(change, message):
+    data = {"simulation": {"duration_s": 0.5, "steady_from_s": 0.25}, **change}
+    with pytest.raises(ConfigError, match=message):
+        run_scenario(parse_scenario(data))
+
+
+def test_clipping_and_a_wrong_sign_are_warned():
+    clip = run_scenario(
+        parse_scenario(
+            {
+                "reference": {"amplitude_deg": 80.0},
+                "simulation": {"duration_s": 1.0, "steady_from_s": 0.5},
+            }
+        )
+    )
+    assert any("beyond [constraints] setpoint_max" in w for w in clip.warnings)
+    flipped = voice_coil(ARRHENIUS_TOML).replace(
+        f"B_r = {B_R}", f"B_r = {[[0.0], [0.0], [-KP / TAU]]}"
+    )
+    out = run_scenario(parse_scenario(tomllib.loads(flipped)))
+    assert any("settles at -1 times the set-point" in w for w in out.warnings)

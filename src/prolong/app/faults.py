@@ -222,6 +222,14 @@ def _python(label: str, cfg: dict[str, Any], base: Path) -> FaultModel:
     for key in ("driver", "hazard", "name"):
         if cfg.get(key) is not None:
             raise ConfigError(f"scenario key [{label}] {key}: the factory's fault model sets it")
+    zone = made.zone
+    if not isinstance(made.name, str) or not made.name or not isinstance(made.driver, str):
+        raise ConfigError(f"{tag}: the fault model's name and driver must be non-empty texts")
+    if not isinstance(zone, HazardZone) or not 0 < zone.lower <= zone.upper:
+        raise ConfigError(
+            f"{tag}: the fault model's zone must be a HazardZone with 0 < H_lb <= H_ub; "
+            f"got {zone!r}"
+        )
     return made
 
 

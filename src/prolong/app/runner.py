@@ -256,7 +256,38 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
         )
     if isinstance(reference, Tabulated) and reference.end_s < s["simulation"]["duration_s"]:
         out.append(f"reference table ends at {reference.end_s:g} s; its last value is held")
+    t = np.linspace(0.0, s["simulation"]["duration_s"], 2001)
+    peak = float(np.max(np.abs(reference(t))))
+    u_max = s["constraints"]["setpoint_max"]
+    if peak > u_max:
+        out.append(
+            f"the reference reaches {peak:.4g}, beyond [constraints] setpoint_max = {u_max:.4g}: "
+            "the reconfigured loop saturates it and the nominal one does not, so eta and the "
+            "life gained include the clipping, not only the MPC's adjustment"
+        )
+    plant, k = s.system.plant, s.system.tracked_index
+    gain = float(plant.steady_state_gains()[0][k, 0])
+    if not 0.5 < gain < 2.0:
+        out.append(
+            f"the tracked state {s.system.roles.tracked!r} settles at {gain:.3g} times the "
+            "set-point (a production loop that tracks it gives about 1): check the sign of "
+            "[plant] B_r and [plant] tracked"
+        )
     return out
+
+
+def _fallback_warning(result: ClosedLoopResult) -> list[str]:
+    """Most steps fell back: the MPC hardly acted, and the figures say little about it."""
+    counts = result.status_counts()
+    fallen = sum(v for k, v in counts.items() if k.startswith("fallback"))
+    steps = len(result.status)
+    if steps and fallen > 0.5 * steps:
+        top = max((k for k in counts if k.startswith("fallback")), key=lambda k: counts[k])
+        return [
+            f"{fallen} of {steps} MPC steps fell back to the production loop alone (most: "
+            f"{top}): see [safety], [plant] plausible_range and [mpc] rho"
+        ]
+    return []
 
 
 def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -> int:
@@ -429,6 +460,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
     reconf = run_closed_loop(
         system, reference, controller=mpc, rho=s["mpc"]["rho"], supervisor=supervisor, **common
     )
+    warnings += _fallback_warning(reconf)
     t0 = _steady_start(s, reference, warnings)
     state_max = {system.index(n): v for n, v in s["constraints"]["state_max"].items()}
     report = check_constraints(

@@ -23,6 +23,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from prolong.app.schema import (
     Key,
     Names,
@@ -255,6 +257,7 @@ def parse_scenario(
     for key, k in PLANT_COMMON.items():
         plant_values.setdefault(key, k.default)
     system = spec.build(plant_values, base)
+    _stable(system, spec.name)
 
     values: dict[str, dict[str, Any]] = {"plant": plant_values}
     for section, specs in SCHEMA.items():
@@ -288,6 +291,17 @@ def parse_scenario(
 
 # sub-tables whose defaults stay unless the file names the same entry (the EMA's current limit)
 _MERGED = (("constraints", "state_max"),)
+
+
+def _stable(system: System, model: str) -> None:
+    """Eq. (5.2) needs a stable production loop, whichever way the plant was given."""
+    lam = np.linalg.eigvals(system.plant.A)
+    worst = lam[np.argmax(lam.real)]
+    if not worst.real < 0:
+        raise ConfigError(
+            f"scenario key [plant] model = {model!r}: the plant is not Hurwitz (eigenvalue "
+            f"{worst.real:.4g}{worst.imag:+.4g}j): the production loop must be stable (Eq. 5.2)"
+        )
 
 
 def _fill_defaults(
@@ -355,6 +369,19 @@ def _cross_checks(values: dict[str, dict[str, Any]], model: str) -> None:
         raise ConfigError(
             "scenario key [prognostics] driver_sigma: give driver_error_bound or driver_sigma, "
             "not both"
+        )
+    if prog.get("driver_sigma") is not None:
+        from scipy.stats import norm
+
+        e = float(norm.ppf(1.0 - prog["beta"])) * prog["driver_sigma"]
+        if not e < 1.0:
+            raise ConfigError(
+                f"{where('prognostics', 'driver_sigma', prog['driver_sigma'])}: with beta = "
+                f"{prog['beta']!r} the error bound z(1 - beta) sigma = {e:.3g} is not below 1"
+            )
+    if sup["law"] == "rul_tracking" and not sup["factor"] > 1.0:
+        raise ConfigError(
+            f"{where('supervisor', 'factor', sup['factor'])}: must be > 1 (the geometric step)"
         )
 
 

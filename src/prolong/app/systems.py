@@ -482,10 +482,13 @@ def _parameters(cls: type, p: Mapping[str, Any]) -> Any:
     params = p.get("parameters", {})
     if not isinstance(params, Mapping):
         raise ConfigError(f"{where('plant', 'parameters', params)}: expected a table")
-    known = {f.name for f in dataclasses.fields(cls)}
+    fields = {f.name: f for f in dataclasses.fields(cls)}
     for key, value in params.items():
-        if key not in known:
-            raise unknown_key("plant.parameters", key, value, sorted(known))
+        if key not in fields:
+            raise unknown_key("plant.parameters", key, value, sorted(fields))
+        numeric = fields[key].type in (float, "float")
+        if numeric and (isinstance(value, bool) or not isinstance(value, int | float)):
+            raise ConfigError(f"{where('plant.parameters', key, value)}: expected a number")
     try:
         return cls(**params)
     except ProlongError as exc:

@@ -42,11 +42,25 @@ def diagonal_weights(
     for name, w in weights.items():
         j = system.index(name)
         x = float(normalize.get(name, 1.0))
-        Q[j, j] = float(w) / (x * x)
+        with np.errstate(all="ignore"):
+            q = float(w) / (x * x) if x * x > 0 else np.inf
+        if w > 0 and not (np.isfinite(q) and q > 0):
+            raise ConfigError(
+                f"the weight of {name!r} over its normalizing value {x!r} squared is not a "
+                f"finite positive number ({q!r}): see [mpc.weights], [mpc.normalize] and "
+                "[constraints.state_max]"
+            )
+        Q[j, j] = q
     if not np.any(np.diag(Q) > 0):
         raise ConfigError("the MPC weights give no state a positive weight ([mpc.weights])")
-    _, R = normalized_weights(np.eye(1), [[1.0]], [1.0], [du_max])
-    return Q, float(R[0, 0])
+    du2 = float(du_max) * float(du_max)
+    R = 1.0 / du2 if du2 > 0 else np.inf
+    if not (np.isfinite(R) and R > 0):
+        raise ConfigError(
+            f"1 / du_max² is not a finite positive weight for du_max = {du_max!r} ([constraints])"
+        )
+    _, Rm = normalized_weights(np.eye(1), [[1.0]], [1.0], [du_max])
+    return Q, float(Rm[0, 0])
 
 
 def setpoint_mpc(

@@ -52,6 +52,7 @@ class DCMotorParameters:
         for f in fields(self):
             if f.name != "insulation":
                 check_positive(f"DCMotorParameters.{f.name}", getattr(self, f.name))
+        insulation_class(self.insulation)  # an IEC 60085 class, or a ConfigError naming it
 
 
 def dc_motor_plant(p: DCMotorParameters | None = None) -> LinearPlant:

@@ -324,7 +324,16 @@ def insulation_class(
     check_positive("halving_K", halving_K)
     T_c = IEC_60085_CLASSES[name] + 273.15
     activation = math.log(2.0) * T_c * (T_c + halving_K) / halving_K
-    return activation, life_h * HOUR / math.exp(activation / T_c)
+    try:
+        c0 = life_h * HOUR / math.exp(activation / T_c)
+    except OverflowError:
+        c0 = 0.0
+    if not (math.isfinite(activation) and c0 > 0):
+        raise ConfigError(
+            f"halving_K = {halving_K!r} and life_h = {life_h!r} give no finite Arrhenius "
+            "constants (the life would halve faster than floating point can follow)"
+        )
+    return activation, c0
 
 
 def arrhenius_preset(name: str, *, driver: str, ambient_K: float = 300.0) -> ArrheniusThermal:
@@ -377,7 +386,16 @@ class PowerLawWear:
         """The rate constant from a rating: ``rated_life_h`` at a constant ``rated_driver``."""
         check_positive("rated_driver", rated_driver)
         check_positive("rated_life_h", rated_life_h)
-        k = 1.0 / (rated_life_h * HOUR * rated_driver**exponent)
+        check_positive("exponent", exponent)
+        try:
+            k = 1.0 / (rated_life_h * HOUR * rated_driver**exponent)
+        except (OverflowError, ZeroDivisionError):
+            k = math.nan
+        if not (math.isfinite(k) and k > 0):
+            raise ConfigError(
+                f"rated_driver = {rated_driver!r} and rated_life_h = {rated_life_h!r} with "
+                f"exponent {exponent!r} give no finite, positive rate constant"
+            )
         return cls(driver=driver, k_per_s=k, exponent=exponent, zone=_zone(zone), name=name)
 
     @property

@@ -10,6 +10,8 @@ life under such a duty is exact and costs one pass over one period.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -41,7 +43,10 @@ def periodic_thermal_orbit(
     a, _, _ = model.thermal_coefficients(dt, hold)
     from_zero = model.thermal_trajectory(0.0, i2, dt, hold)
     aM = a ** (i2.size - 1)
-    T0 = from_zero[-1] / (1.0 - aM)
+    one_minus = 1.0 - aM
+    if one_minus < 1e-8:  # a period much shorter than the time constant: 1 - a^M loses digits
+        one_minus = -math.expm1((i2.size - 1) * math.log(a))
+    T0 = from_zero[-1] / one_minus
     return model.thermal_trajectory(T0, i2, dt, hold)
 
 

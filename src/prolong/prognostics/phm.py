@@ -294,7 +294,7 @@ class FaultPHM:
             d = x_m[:, j]
             offset = float(u_f.steady_offset[j]) if u_f.steady_offset.size else 0.0
             hi, lo = self._cases(d, offset)
-            cw, cx, cb = (mode.life(c, u_f.dt, L0) for c in (hi, d, lo))
+            cw, cx, cb = (_life(mode, c, u_f.dt, L0) for c in (hi, d, lo))
             if cb.time_to(mode.zone.lower) < cw.time_to(mode.zone.lower):
                 cw, cb = (
                     cb,
@@ -326,6 +326,29 @@ class FaultPHM:
             modes=tuple(preds),
             limiting=first,
         )
+
+
+def _life(mode: FaultModel, driver: FloatArray, dt: float, L0: float) -> LifeCurve:
+    """``mode.life(...)``, checked: a plug-in must return a LifeCurve that grows."""
+    curve = mode.life(driver, dt, L0)
+    if not isinstance(curve, LifeCurve):
+        raise ConfigError(
+            f"fault mode {mode.name!r}: life() returned a {type(curve).__name__}, not a LifeCurve"
+        )
+    bad = (curve.is_constant and not (curve.rate_per_h >= 0)) or (
+        not curve.is_constant
+        and (
+            not np.all(np.isfinite(curve.t_h))
+            or np.any(np.diff(curve.t_h) < 0)
+            or np.any(np.diff(curve.L) < 0)
+        )
+    )
+    if bad:
+        raise ConfigError(
+            f"fault mode {mode.name!r}: life() returned a curve that is not non-decreasing "
+            "in time and damage (a negative or NaN rate?)"
+        )
+    return curve
 
 
 def WindingPHM(  # the name it had as a class; it builds a FaultPHM now

@@ -26,7 +26,7 @@ import numpy as np
 from prolong._validation import FloatArray, check_positive
 from prolong.control.guard import GuardedController, GuardedStep
 from prolong.control.mpc import SetpointMPC, StepStatus
-from prolong.errors import ConfigError
+from prolong.errors import ConfigError, ShapeError
 from prolong.simulation.references import Reference
 from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorWindow
 from prolong.systems.discretize import Hold, discretize, hold_matrices, lift
@@ -477,7 +477,12 @@ def _initial_state(
     plant: LinearPlant, reference: Reference, load: Load, x0: FloatArray | None
 ) -> FloatArray:
     if x0 is not None:
-        return np.asarray(x0, dtype=float).copy()
+        x = np.asarray(x0, dtype=float).copy()
+        if x.shape != (plant.n_x,) or not np.all(np.isfinite(x)):
+            raise ShapeError(
+                f"x0 has shape {x.shape} or non-finite entries; expected ({plant.n_x},) finite"
+            )
+        return x
     v0 = _load_at(load, np.zeros(1), plant.n_v)[0]
     return plant.steady_state(reference(np.zeros(1)), v0)
 
