@@ -368,11 +368,17 @@ def build_limits(s: Scenario) -> SetpointLimits:
     return SetpointLimits.symmetric(c["setpoint_max"], c["du_max"], c["rate_max"])
 
 
-def build_controller(s: Scenario) -> tuple[GuardedController, SetpointLimits]:
-    """The guarded set-point MPC of the scenario and its limits."""
+def build_controller(s: Scenario) -> tuple[GuardedController, SetpointLimits, list[str]]:
+    """The guarded set-point MPC of the scenario, its limits, and the weighted states that
+    have neither a limit nor a normalizing value (their weight depends on their unit)."""
     mpc_cfg, lim = s["mpc"], s["constraints"]
     limits = build_limits(s)
     weights = mpc_cfg["weights"] or {m.driver: 1.0 for m in s.faults}
+    unscaled = [
+        n
+        for n, w in weights.items()
+        if w > 0 and n not in mpc_cfg["normalize"] and n not in lim["state_max"]
+    ]
     mpc = setpoint_mpc(
         s.system,
         Ts=mpc_cfg["Ts"],
@@ -393,7 +399,7 @@ def build_controller(s: Scenario) -> tuple[GuardedController, SetpointLimits]:
         deadline_s=None if deadline is None else deadline / 1000.0,
         measurement_limits=s.system.measurement_limits(),
     )
-    return GuardedController(mpc, config), limits
+    return GuardedController(mpc, config), limits, unscaled
 
 
 def _loads(s: Scenario) -> tuple[float, ...]:
@@ -427,7 +433,12 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
     reference = build_reference(s)
     sim_cfg, sup_cfg = s["simulation"], s["supervisor"]
     warnings = _warnings(s, reference)
-    mpc, limits = build_controller(s)
+    mpc, limits, unscaled = build_controller(s)
+    if unscaled:
+        warnings.append(
+            f"the MPC weighs {', '.join(unscaled)} without [constraints.state_max] or "
+            "[mpc.normalize]: Q normalizes by 1 in the state's unit, so the weight depends on it"
+        )
     phm = build_phm(s)
     t_mission = s["mission"]["t_mission_h"]
     j = system.index(s.driver)
