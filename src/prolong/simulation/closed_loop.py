@@ -376,6 +376,13 @@ def run_closed_loop(
     )
     mpc = guard.mpc if guard is not None else None
     mode, Ts, K = _checked(mode, Ts, duration, substeps, mpc)
+    if mpc is not None:
+        model = mpc.model.plant
+        if (model.n_x, model.n_v) != (plant.n_x, plant.n_v):
+            raise ShapeError(
+                f"the controller's model has {model.n_x} states and {model.n_v} disturbances; "
+                f"the plant has {plant.n_x} and {plant.n_v}"
+            )
     if supervisor is not None and guard is None:
         raise ConfigError("a supervisor needs a controller to adapt")
     h = mpc.hold if mpc is not None else Hold(hold or Hold.ZOH)
