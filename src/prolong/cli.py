@@ -552,7 +552,14 @@ def bench(
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Entry point: run the CLI; prolong's own errors become one line on stderr and exit 2."""
+    """Entry point: run the CLI; prolong's own errors become one line on stderr and exit 2.
+
+    numpy's floating-point RuntimeWarnings are silenced here (not in the library): the runner
+    turns a run whose numbers overflow into one error line of its own.
+    """
+    import warnings
+
+    warnings.filterwarnings("ignore", category=RuntimeWarning)
     try:
         app(args=argv)
     except ProlongError as exc:
