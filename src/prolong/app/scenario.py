@@ -23,8 +23,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from prolong.app.schema import (
     Key,
     Names,
@@ -237,7 +235,7 @@ def parse_scenario(
         Naming the key and its value, for anything that is not a valid scenario.
     """
     from prolong.app.faults import build_faults
-    from prolong.app.systems import plant_spec
+    from prolong.app.systems import check_hurwitz, plant_spec
 
     if not isinstance(data, Mapping):
         raise ConfigError("a scenario is a table of [sections]")
@@ -257,7 +255,7 @@ def parse_scenario(
     for key, k in PLANT_COMMON.items():
         plant_values.setdefault(key, k.default)
     system = spec.build(plant_values, base)
-    _stable(system, spec.name)
+    check_hurwitz(system.plant.A, f"scenario key [plant] model = {spec.name!r}: the plant is")
 
     values: dict[str, dict[str, Any]] = {"plant": plant_values}
     for section, specs in SCHEMA.items():
@@ -291,17 +289,6 @@ def parse_scenario(
 
 # sub-tables whose defaults stay unless the file names the same entry (the EMA's current limit)
 _MERGED = (("constraints", "state_max"),)
-
-
-def _stable(system: System, model: str) -> None:
-    """Eq. (5.2) needs a stable production loop, whichever way the plant was given."""
-    lam = np.linalg.eigvals(system.plant.A)
-    worst = lam[np.argmax(lam.real)]
-    if not worst.real < 0:
-        raise ConfigError(
-            f"scenario key [plant] model = {model!r}: the plant is not Hurwitz (eigenvalue "
-            f"{worst.real:.4g}{worst.imag:+.4g}j): the production loop must be stable (Eq. 5.2)"
-        )
 
 
 def _fill_defaults(

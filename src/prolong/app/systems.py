@@ -186,13 +186,15 @@ def _roles(
     )
 
 
-def _hurwitz(A: np.ndarray, key: str) -> None:
+def check_hurwitz(A: np.ndarray, label: str) -> None:
+    """Eq. (5.2) needs a stable production loop: every eigenvalue of ``A`` in the open left
+    half plane; ``label`` says where the plant came from (``"... the plant is"``)."""
     lam = np.linalg.eigvals(A)
     worst = lam[np.argmax(lam.real)]
     if not worst.real < 0:
         raise ConfigError(
-            f"scenario key [plant] {key}: not Hurwitz (eigenvalue {worst.real:.4g}"
-            f"{worst.imag:+.4g}j): the production loop must be stable (Eq. 5.2)"
+            f"{label} not Hurwitz (eigenvalue {worst.real:.4g}{worst.imag:+.4g}j): the "
+            "production loop must be stable (Eq. 5.2)"
         )
 
 
@@ -203,7 +205,7 @@ def _statespace(p: Mapping[str, Any], base: Path) -> System:
     states = typed_names("plant", "states", p["states"])
     n = len(states)
     A = typed_matrix("plant", "A", p["A"], n, n)
-    _hurwitz(A, "A")
+    check_hurwitz(A, "scenario key [plant] A:")
     B_r = typed_matrix("plant", "B_r", p["B_r"], n, 1)
     dist = typed_names("plant", "disturbances", p.get("disturbances", []), allow_empty=True)
     if "B_v" in p:
@@ -300,16 +302,6 @@ def call_factory(factory: Callable[..., Any], params: Mapping[str, Any], label: 
         ) from None
 
 
-def _hurwitz_factory(plant: LinearPlant, label: str) -> None:
-    lam = np.linalg.eigvals(plant.A)
-    worst = lam[np.argmax(lam.real)]
-    if not worst.real < 0:
-        raise ConfigError(
-            f"{label}: the plant is not Hurwitz (eigenvalue {worst.real:.4g}{worst.imag:+.4g}j):"
-            " the production loop must be stable (Eq. 5.2)"
-        )
-
-
 def _python(p: Mapping[str, Any], base: Path) -> System:
     if not p.get("factory"):
         raise ConfigError("scenario key [plant] factory: required for model = 'python'")
@@ -323,7 +315,7 @@ def _python(p: Mapping[str, Any], base: Path) -> System:
             raise ConfigError(
                 f"{label}: returned a System with its roles; drop the [plant] role keys"
             )
-        _hurwitz_factory(made.plant, label)
+        check_hurwitz(made.plant.A, f"{label}: the plant is")
         return made
     try:
         plant = as_plant(made)
