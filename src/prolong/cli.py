@@ -382,6 +382,102 @@ def _write_plots(outcome: Any, outdir: Any) -> list[str]:
 
 
 @app.command()
+def feasibility(
+    scenario: ScenarioArg = None,
+    as_json: JsonFlag = False,
+    out: Annotated[
+        str | None,
+        typer.Option("--out", help="Folder for the feasibility map (PNG, CSV) and results."),
+    ] = None,
+) -> None:
+    """Fig. 7.1 before any supervised run: RUL stabilizable? authority? enough life?"""
+    from pathlib import Path
+
+    from prolong._io import atomic_write, write_json
+    from prolong.app.feasibility import feasibility as study
+    from prolong.app.feasibility import feasibility_map
+    from prolong.plotting.closed_loop import SignalLabels
+
+    sc = _scenario(scenario)
+    rep = study(sc)
+    data = rep.to_json()
+    files: list[str] = []
+    sp, sp_unit = SignalLabels(
+        sc.system.roles.units, {}, sc.system.roles.display, sc.system.setpoint_unit
+    ).setpoint()
+    if out:
+        from prolong.plotting import save_figure
+        from prolong.plotting.feasibility import plot_feasibility_map
+
+        outdir = Path(out)
+        f0, a0 = sc["reference"]["frequency_hz"], sc["reference"]["amplitude"] or 1.0
+        fmap = feasibility_map(
+            sc, [f0 * k for k in (0.25, 0.5, 1.0, 2.0)], [a0 * k for k in (0.25, 0.5, 0.75, 1.0)]
+        )
+        rows = ["frequency_hz,amplitude,eta_high,rli,mission_met"]
+        for i, f in enumerate(fmap.frequency_hz):
+            for k, a in enumerate(fmap.amplitude):
+                rows.append(
+                    f"{f:.6g},{a:.6g},{fmap.eta_high[i, k]:.6g},{fmap.rli[i, k]:.6g},"
+                    f"{bool(fmap.mission_met[i, k])}"
+                )
+
+        def write_rows(p: Path) -> None:
+            p.write_text("\n".join(rows) + "\n")
+
+        csv = atomic_write(outdir / "feasibility_map.csv", write_rows)
+        files += [
+            str(csv),
+            str(
+                save_figure(
+                    plot_feasibility_map(fmap, scale=sp, unit=sp_unit),
+                    outdir / "feasibility_map.png",
+                )
+            ),
+        ]
+        files.append(str(write_json(outdir / "feasibility.json", data)))
+    if as_json:
+        typer.echo(json.dumps({**data, "files": files}, indent=2))
+        return
+    con = _console()
+    yes = lambda b: "yes" if b else "[red]no[/red]"  # noqa: E731
+    con.print(f"[bold]Feasibility (Fig. 7.1)[/bold] of {sc.source} ({sc.system.name})")
+    con.print(
+        f"(a) RUL controllable: {yes(rep.rul_controllable)}   RUL observable: "
+        f"{yes(rep.rul_observable)}   RUL stabilizable (Def. 4.3): {yes(rep.rul_stabilizable)}"
+    )
+    for r in rep.reach:
+        unit = sc.system.unit(r.driver)
+        con.print(
+            f"    {r.fault}: |G(set-point -> {r.driver})| = {r.gain:.4g} "
+            f"{unit}/{sc.system.setpoint_unit}"
+            f" at the reference's frequency; du_max moves it by {r.driver_change:.4g} {unit}"
+        )
+    con.print(
+        f"(b) authority: du_max = {100 * rep.du_authority:.1f} % of the reference amplitude, "
+        f"rate_max = {100 * rep.rate_authority:.1f} % of its largest change per sample"
+    )
+    rli_ = "undefined" if rep.rli_max is None else f"{rep.rli_max:.3f}"
+    con.print(
+        f"(c) at rho high: eta = {rep.eta_high:.3f}, t_RUL(lb) {rep.t_rul_lb_nominal_h:,.0f} -> "
+        f"{rep.t_rul_lb_high_h:,.0f} h (Δt_RUL max {rep.delta_t_rul_max_h:,.0f} h, RLI {rli_}); "
+        f"the mission needs {rep.required_delta_t_rul_h:,.0f} h more"
+    )
+    verdict = (
+        "[bold green]feasible[/bold green]" if rep.feasible else "[bold red]not feasible[/bold red]"
+    )
+    con.print(f"{verdict}: {rep.reason}")
+    if rep.du_max_needed is not None:
+        con.print(
+            f"du_max needed: {rep.du_max_needed * sp:.4g} {sp_unit} (now {rep.du_max * sp:.4g})"
+        )
+    for w in rep.notes:
+        con.print(f"note: {w}")
+    for f in files:
+        con.print(f"wrote {f}")
+
+
+@app.command()
 def faults(
     runs: Annotated[int, typer.Option(min=1, max=10_000, help="Closed-loop runs.")] = 40,
     steps: Annotated[int, typer.Option(min=10, max=1_000_000, help="Samples per run.")] = 2500,

@@ -1,0 +1,296 @@
+"""The design flow of Fig. 7.1 for any plant: will reconfiguration buy enough life?
+
+Before any supervised run, §7.1 asks three questions (§7.2.1-7.2.3 answer them by hand for
+the EMA):
+
+(a) *System model and evaluation* — is the system RUL stabilizable (Definitions 4.1-4.3)?
+    RUL controllable: the set-point reaches each fault's driver, measured as the gain from
+    the set-point to the driver over the reference's band and the driver change the
+    authority ``du_max`` can buy (not only a rank test); RUL observable: each driver is
+    measured (prolong measures every state, §7.5) and the fault's inputs (ambient
+    temperature) are known.
+(b) *Constraints and operating conditions* — the authority the limits leave: ``du_max``
+    against the reference's amplitude, ``rate_max`` against its slope per sample.
+(c) *RUL feasibility* — η at ρ high (7.4) from a short fixed-ρ run, the largest Δt_RUL and
+    RLI it buys against the extension the mission needs; when it is not enough, the
+    smallest ``du_max`` that would be (bisection over short runs), or the statement that
+    none within the set-point limits is.
+
+The runs are short (a few periods of the reference, coarse fine grid): seconds, not the
+supervised loop.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from prolong.app.runner import build_reference, run_scenario
+from prolong.app.scenario import Scenario
+from prolong.simulation.references import Sine
+
+__all__ = ["DriverReach", "Feasibility", "feasibility", "feasibility_map"]
+
+RHO_HIGH = 1.0e5  # "rho high" of §7.1.3: the MPC's whole authority on the fault's driver
+
+
+@dataclass(frozen=True)
+class DriverReach:
+    """How strongly the set-point reaches one fault's driver over the reference's band."""
+
+    fault: str
+    driver: str
+    gain: float  # |G_driver(j 2 pi f)| at the band's frequency [driver unit / set-point unit]
+    driver_change: float  # gain * du_max: what the authority can move the driver by
+    structurally_reachable: bool  # some Markov parameter c_d A^k B_r is non-zero
+    measured: bool
+
+    @property
+    def controllable(self) -> bool:
+        """Definition 4.1: the set-point moves the driver (structurally and measurably)."""
+        return self.structurally_reachable and self.gain > 0.0
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """The answers of Fig. 7.1 (times in hours)."""
+
+    rul_controllable: bool
+    rul_observable: bool
+    rul_stabilizable: bool
+    reach: tuple[DriverReach, ...]
+    du_authority: float  # du_max / reference amplitude
+    rate_authority: float  # rate_max / largest reference change per sample
+    eta_high: float
+    t_rul_lb_nominal_h: float
+    t_rul_lb_high_h: float
+    delta_t_rul_max_h: float
+    rli_max: float | None
+    required_delta_t_rul_h: float
+    feasible: bool
+    reason: str
+    du_max_needed: float | None
+    du_max: float
+    setpoint_unit: str
+    notes: tuple[str, ...] = field(default=())
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-ready keys (``du_max_needed`` null when no authority suffices or none is
+        needed)."""
+        return {
+            "rul_controllable": self.rul_controllable,
+            "rul_observable": self.rul_observable,
+            "rul_stabilizable": self.rul_stabilizable,
+            "reach": [
+                {
+                    "fault": r.fault,
+                    "driver": r.driver,
+                    "gain": r.gain,
+                    "driver_change": r.driver_change,
+                    "controllable": r.controllable,
+                    "measured": r.measured,
+                }
+                for r in self.reach
+            ],
+            "du_authority": self.du_authority,
+            "rate_authority": self.rate_authority,
+            "eta_high": self.eta_high,
+            "t_rul_lb_nominal_h": self.t_rul_lb_nominal_h,
+            "t_rul_lb_high_h": self.t_rul_lb_high_h,
+            "delta_t_rul_max_h": self.delta_t_rul_max_h,
+            "rli_max": self.rli_max,
+            "required_delta_t_rul_h": self.required_delta_t_rul_h,
+            "feasible": self.feasible,
+            "reason": self.reason,
+            "du_max_needed": self.du_max_needed,
+            "du_max": self.du_max,
+            "setpoint_unit": self.setpoint_unit,
+            "notes": list(self.notes),
+        }
+
+
+def _band_hz(s: Scenario) -> float:
+    ref = build_reference(s)
+    if isinstance(ref, Sine):
+        return float(ref.frequency_hz)
+    f = float(ref.max_frequency_hz)
+    return f if 0.0 < f < math.inf else 0.0
+
+
+def _reach(s: Scenario) -> tuple[DriverReach, ...]:
+    plant = s.system.plant
+    f = _band_hz(s)
+    du = s["constraints"]["du_max"]
+    out = []
+    for fault in s.faults:
+        j = plant.state_names.index(fault.driver)
+        row, moved = np.eye(plant.n_x)[j], False
+        for _ in range(plant.n_x):
+            moved = moved or float(row @ plant.B_r[:, 0]) != 0.0
+            row = row @ plant.A
+        G = np.linalg.solve(2j * np.pi * f * np.eye(plant.n_x) - plant.A, plant.B_r[:, 0])
+        gain = float(abs(G[j])) if moved else 0.0
+        out.append(DriverReach(fault.name, fault.driver, gain, gain * du, moved, True))
+    return tuple(out)
+
+
+def _short(s: Scenario, *, rho: float, du_max: float | None = None, periods: int = 3) -> Any:
+    """The scenario with ρ fixed, a few periods of the reference, a coarser fine grid."""
+    values = copy.deepcopy({k: dict(v) for k, v in s.values.items()})
+    values["supervisor"]["law"] = "off"
+    values["mpc"]["rho"] = rho
+    if du_max is not None:
+        values["constraints"]["du_max"] = du_max
+        values["constraints"]["rate_max"] = max(values["constraints"]["rate_max"], 1e-12)
+    f = _band_hz(s)
+    period = 1.0 / f if f > 0 else 1.0
+    settle = max(period, 5.0 * _slowest_time_constant(s))
+    steady = max(1, periods) * period
+    values["simulation"]["duration_s"] = min(3600.0, settle + steady)
+    values["simulation"]["steady_from_s"] = values["simulation"]["duration_s"] - steady
+    values["plant"]["substeps"] = min(values["plant"]["substeps"], 20)
+    return run_scenario(replace(s, values=values))
+
+
+def _slowest_time_constant(s: Scenario) -> float:
+    lam = np.linalg.eigvals(s.system.plant.A)
+    return float(1.0 / np.min(np.abs(lam.real)))
+
+
+def _authority(s: Scenario) -> tuple[float, float]:
+    ref = build_reference(s)
+    dur = s["simulation"]["duration_s"]
+    Ts = s["mpc"]["Ts"]
+    t = np.linspace(0.0, dur, max(2001, int(dur / Ts) + 1))
+    r = ref(t)
+    amplitude = 0.5 * float(np.ptp(r)) or float(np.max(np.abs(r))) or 1.0
+    step = float(np.max(np.abs(np.diff(r)) / np.diff(t))) * Ts
+    c = s["constraints"]
+    return c["du_max"] / amplitude, (c["rate_max"] / step if step > 0 else math.inf)
+
+
+def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
+    """Answer Fig. 7.1's three questions for scenario ``s`` (see the module docstring).
+
+    ``tolerance`` is the relative precision of ``du_max_needed``.
+    """
+    reach = _reach(s)
+    controllable = all(r.controllable for r in reach)
+    observable = all(r.measured for r in reach)
+    du_auth, rate_auth = _authority(s)
+    mission = s["mission"]["t_mission_h"]
+    high = _short(s, rho=RHO_HIGH)
+    g = high.prognostics
+    required = max(0.0, mission - g.t_rul_lb_nominal_h)
+    feasible = g.t_rul_lb_reconfigured_h >= mission
+    notes = list(high.warnings)
+    du = s["constraints"]["du_max"]
+    needed: float | None = None
+    if g.mission_met_nominal:
+        reason = "the production loop alone meets the mission: no reconfiguration is needed"
+    elif not controllable:
+        bad = ", ".join(r.driver for r in reach if not r.controllable)
+        reason = f"not RUL controllable: the set-point cannot move {bad} (Definition 4.1)"
+        feasible = False
+    elif feasible:
+        reason = (
+            f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h the mission needs"
+        )
+    else:
+        needed = _du_needed(s, du, mission, tolerance)
+        if needed is None:
+            reason = (
+                f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h needed, and no "
+                f"du_max up to setpoint_max = {s['constraints']['setpoint_max']:.4g} suffices "
+                f"(with rate_max = {s['constraints']['rate_max']:.4g} per sample)"
+            )
+        else:
+            reason = (
+                f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h needed; "
+                f"du_max = {needed:.4g} would suffice"
+            )
+    return Feasibility(
+        rul_controllable=controllable,
+        rul_observable=observable,
+        rul_stabilizable=controllable and observable,
+        reach=reach,
+        du_authority=du_auth,
+        rate_authority=rate_auth,
+        eta_high=high.metrics.eta,
+        t_rul_lb_nominal_h=g.t_rul_lb_nominal_h,
+        t_rul_lb_high_h=g.t_rul_lb_reconfigured_h,
+        delta_t_rul_max_h=g.delta_t_rul_h,
+        rli_max=g.rli,
+        required_delta_t_rul_h=required,
+        feasible=bool(feasible),
+        reason=reason,
+        du_max_needed=needed,
+        du_max=du,
+        setpoint_unit=s.system.setpoint_unit,
+        notes=tuple(notes),
+    )
+
+
+def _du_needed(s: Scenario, du: float, mission: float, tolerance: float) -> float | None:
+    """Smallest ``du_max`` in (du, setpoint_max] whose ρ-high run meets the mission."""
+    top = s["constraints"]["setpoint_max"]
+
+    def meets(d: float) -> bool:
+        return bool(
+            _short(s, rho=RHO_HIGH, du_max=d).prognostics.t_rul_lb_reconfigured_h >= mission
+        )
+
+    if not meets(top):
+        return None
+    lo, hi = du, top
+    while hi - lo > tolerance * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if meets(mid) else (mid, hi)
+    return hi
+
+
+@dataclass(frozen=True, eq=False)
+class FeasibilityMap:
+    """η at ρ high and RLI over reference frequency x amplitude; where the mission is met."""
+
+    frequency_hz: np.ndarray
+    amplitude: np.ndarray
+    eta_high: np.ndarray  # (F, A)
+    rli: np.ndarray
+    mission_met: np.ndarray
+    setpoint_unit: str
+
+
+def feasibility_map(
+    s: Scenario,
+    frequencies_hz: Sequence[float],
+    amplitudes: Sequence[float],
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> FeasibilityMap:
+    """Short ρ-high runs of ``s`` with a sine of each frequency and amplitude."""
+    F, A = len(frequencies_hz), len(amplitudes)
+    eta, rli, met = np.full((F, A), np.nan), np.full((F, A), np.nan), np.zeros((F, A), bool)
+    for i, f in enumerate(frequencies_hz):
+        for k, a in enumerate(amplitudes):
+            values = copy.deepcopy({key: dict(v) for key, v in s.values.items()})
+            values["reference"].update(kind="sine", frequency_hz=float(f), amplitude=float(a))
+            out = _short(replace(s, values=values), rho=RHO_HIGH)
+            eta[i, k] = out.metrics.eta
+            rli[i, k] = np.nan if out.prognostics.rli is None else out.prognostics.rli
+            met[i, k] = out.prognostics.mission_met
+            if progress is not None:
+                progress(i * A + k + 1, F * A)
+    return FeasibilityMap(
+        np.asarray(frequencies_hz, float),
+        np.asarray(amplitudes, float),
+        eta,
+        rli,
+        met,
+        s.system.setpoint_unit,
+    )
