@@ -188,7 +188,7 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
     g = high.prognostics
     required = max(0.0, mission - g.t_rul_lb_nominal_h)
     feasible = g.t_rul_lb_reconfigured_h >= mission
-    notes = list(high.warnings)
+    notes = [w for w in high.warnings if "is undefined" not in w]
     du = s["constraints"]["du_max"]
     needed: float | None = None
     if g.mission_met_nominal:
