@@ -85,8 +85,9 @@ def test_a_driver_the_set_point_cannot_reach_is_not_rul_controllable():
     )
 
 
-def test_dc_motor_example_feasible_and_the_supervisor_meets_it(tmp_path):
-    path = EXAMPLES / "dc_motor" / "scenario.toml"
+@pytest.mark.parametrize("example", ["dc_motor", "ball_screw"])
+def test_shipped_examples_feasible_and_the_supervisor_meets_them(tmp_path, example):
+    path = EXAMPLES / example / "scenario.toml"
     rep = feasibility(load_scenario(path))
     assert rep.feasible
     text = (
