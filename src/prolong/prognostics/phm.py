@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from scipy.stats import norm
 
 from prolong._validation import FloatArray, check_positive
 from prolong.errors import ConfigError, ShapeError
@@ -59,6 +58,8 @@ def error_bound(sigma: float, beta: float) -> float:
     if not 0.0 < beta < 0.5:
         raise ConfigError(f"beta must lie in (0, 0.5); got {beta!r}")
     check_positive("sigma", sigma, allow_zero=True)
+    from scipy.stats import norm  # scipy.stats loads in ~0.3 s: only when used
+
     return float(norm.ppf(1.0 - beta) * sigma)
 
 

@@ -26,7 +26,6 @@ from dataclasses import dataclass, field, fields
 from typing import NamedTuple
 
 import numpy as np
-import scipy.signal
 from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray, check_positive, named
@@ -198,6 +197,8 @@ class WindingInsulationModel:
         drive = np.empty_like(i2)
         drive[0] = 0.0
         drive[1:] = b0 * i2[:-1] + b1 * i2[1:]
+        import scipy.signal  # loaded when first used (import prolong stays fast)
+
         out, _ = scipy.signal.lfilter([1.0], [1.0, -a], drive[1:], zi=[a * float(T0)])
         return np.concatenate([[float(T0)], out])
 

@@ -28,7 +28,6 @@ from enum import StrEnum
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray, check_positive
@@ -93,6 +92,8 @@ def hold_matrices(
     M[:n, :n] = A * Ts
     M[:n, n : n + m] = B * Ts
     M[n : n + m, n + m :] = np.eye(m)
+    import scipy.linalg
+
     E = scipy.linalg.expm(M)
     Phi = np.ascontiguousarray(E[:n, :n])
     Gamma = E[:n, n : n + m]

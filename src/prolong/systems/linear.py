@@ -16,7 +16,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -159,6 +158,8 @@ class LinearPlant:
             If the system is discrete-time, has a non-zero feed-through from a reference,
             or the partition of its inputs is not a partition.
         """
+        import control  # python-control loads scipy.signal and matplotlib: only when used
+
         if not isinstance(sys, control.StateSpace):
             raise ConfigError(f"expected a control.StateSpace; got {type(sys).__name__}")
         if sys.dt not in (0, None):
@@ -187,6 +188,8 @@ class LinearPlant:
 
     def to_statespace(self) -> Any:
         """Return the plant as a ``control.StateSpace`` with inputs ``[r, v]``."""
+        import control
+
         return control.ss(
             self.A,
             np.hstack([self.B_r, self.B_v]),
@@ -250,6 +253,8 @@ class LinearPlant:
         by the spectral radius; python-control builds the Kalman matrix.
         """
         A, B = _balanced(self.A, self.B_r, self.C)[:2]
+        import control
+
         return _full_rank(control.ctrb(A, B), self.n_x)
 
     def is_observable(self) -> bool:
@@ -258,6 +263,8 @@ class LinearPlant:
         See :meth:`is_controllable` for the balancing that makes the test reliable.
         """
         A, _, C = _balanced(self.A, self.B_r, self.C)
+        import control
+
         return _full_rank(control.obsv(A, C), self.n_x)
 
 
