@@ -393,6 +393,8 @@ def feasibility(
     """Fig. 7.1 before any supervised run: RUL stabilizable? authority? enough life?"""
     from pathlib import Path
 
+    from rich.markup import escape
+
     from prolong._io import atomic_write, write_json
     from prolong.app.feasibility import feasibility as study
     from prolong.app.feasibility import feasibility_map
@@ -410,7 +412,9 @@ def feasibility(
         from prolong.plotting.feasibility import plot_feasibility_map
 
         outdir = Path(out)
-        f0, a0 = sc["reference"]["frequency_hz"], sc["reference"]["amplitude"] or 1.0
+        from prolong.app.feasibility import map_centre
+
+        f0, a0 = map_centre(sc)
         fmap = feasibility_map(
             sc, [f0 * k for k in (0.25, 0.5, 1.0, 2.0)], [a0 * k for k in (0.25, 0.5, 0.75, 1.0)]
         )
@@ -453,9 +457,10 @@ def feasibility(
             f"{unit}/{sc.system.setpoint_unit}"
             f" at the reference's frequency; du_max moves it by {r.driver_change:.4g} {unit}"
         )
+    pct = lambda v: "n/a (constant reference)" if v is None else f"{100 * v:.1f} %"  # noqa: E731
     con.print(
-        f"(b) authority: du_max = {100 * rep.du_authority:.1f} % of the reference amplitude, "
-        f"rate_max = {100 * rep.rate_authority:.1f} % of its largest change per sample"
+        f"(b) authority: du_max = {pct(rep.du_authority)} of the reference amplitude, "
+        f"rate_max = {pct(rep.rate_authority)} of its largest change per sample"
     )
     rli_ = "undefined" if rep.rli_max is None else f"{rep.rli_max:.3f}"
     con.print(
@@ -466,13 +471,13 @@ def feasibility(
     verdict = (
         "[bold green]feasible[/bold green]" if rep.feasible else "[bold red]not feasible[/bold red]"
     )
-    con.print(f"{verdict}: {rep.reason}")
+    con.print(f"{verdict}: {escape(rep.reason)}")
     if rep.du_max_needed is not None:
         con.print(
             f"du_max needed: {rep.du_max_needed * sp:.4g} {sp_unit} (now {rep.du_max * sp:.4g})"
         )
     for w in rep.notes:
-        con.print(f"note: {w}")
+        con.print(f"note: {escape(w)}")
     for f in files:
         con.print(f"wrote {f}")
 

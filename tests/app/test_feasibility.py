@@ -124,3 +124,27 @@ def test_cli_feasibility_json_and_map(tmp_path):
     rows = (tmp_path / "feasibility_map.csv").read_text().splitlines()
     assert rows[0].startswith("frequency_hz,amplitude,eta_high") and len(rows) == 17
     assert (tmp_path / "feasibility_map.png").stat().st_size > 10_000
+
+
+def test_a_driver_with_no_dc_gain_is_controllable_over_the_band_and_non_sines_use_their_run():
+    """d follows the ramp's derivative only (zero DC gain from the set-point): the band's
+    gain, not one frequency, decides; a ramp's short run is the scenario's own run."""
+    data = {
+        "plant": {
+            "model": "statespace",
+            "states": ["x", "d"],
+            "A": [[-5.0, 0.0], [-5.0, -50.0]],
+            "B_r": [[5.0], [5.0]],
+            "tracked": "x",
+        },
+        "reference": {"kind": "ramp", "slope": 0.1},
+        "constraints": {"setpoint_max": 100.0, "du_max": 0.5, "rate_max": 0.05},
+        "fault": {"model": "power_law_wear", "driver": "d", "k_per_s": 1e-6, "exponent": 2.0},
+        "mission": {"t_mission_h": 1e9},
+    }
+    s = parse_scenario(data)
+    rep = feasibility(s)
+    assert rep.rul_controllable and rep.reach[0].gain > 0.01
+    fixed = run_scenario(parse_scenario({**data, "mpc": {"rho": 1e5}}))
+    assert rep.feasible == fixed.prognostics.mission_met
+    assert rep.t_rul_lb_high_h == pytest.approx(fixed.prognostics.t_rul_lb_reconfigured_h, rel=0.02)

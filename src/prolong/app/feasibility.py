@@ -32,11 +32,24 @@ import numpy as np
 
 from prolong.app.runner import build_reference, run_scenario
 from prolong.app.scenario import Scenario
+from prolong.errors import ConfigError
 from prolong.simulation.references import Sine
 
-__all__ = ["DriverReach", "Feasibility", "feasibility", "feasibility_map"]
+__all__ = [
+    "DriverReach",
+    "Feasibility",
+    "FeasibilityMap",
+    "feasibility",
+    "feasibility_map",
+    "map_centre",
+]
 
 RHO_HIGH = 1.0e5  # "rho high" of §7.1.3: the MPC's whole authority on the fault's driver
+
+
+def _finite(v: float) -> float | None:
+    """JSON has no infinity: an infinite life is null."""
+    return v if math.isfinite(v) else None
 
 
 @dataclass(frozen=True)
@@ -45,7 +58,7 @@ class DriverReach:
 
     fault: str
     driver: str
-    gain: float  # |G_driver(j 2 pi f)| at the band's frequency [driver unit / set-point unit]
+    gain: float  # largest |G_driver(j 2 pi f)| over the reference's band [driver / set-point unit]
     driver_change: float  # gain * du_max: what the authority can move the driver by
     structurally_reachable: bool  # some Markov parameter c_d A^k B_r is non-zero
     measured: bool
@@ -64,8 +77,8 @@ class Feasibility:
     rul_observable: bool
     rul_stabilizable: bool
     reach: tuple[DriverReach, ...]
-    du_authority: float  # du_max / reference amplitude
-    rate_authority: float  # rate_max / largest reference change per sample
+    du_authority: float | None  # du_max / reference amplitude (None: the reference is constant)
+    rate_authority: float | None  # rate_max / largest reference change per sample
     eta_high: float
     t_rul_lb_nominal_h: float
     t_rul_lb_high_h: float
@@ -82,6 +95,7 @@ class Feasibility:
     def to_json(self) -> dict[str, Any]:
         """JSON-ready keys (``du_max_needed`` null when no authority suffices or none is
         needed)."""
+        fin = _finite
         return {
             "rul_controllable": self.rul_controllable,
             "rul_observable": self.rul_observable,
@@ -99,12 +113,12 @@ class Feasibility:
             ],
             "du_authority": self.du_authority,
             "rate_authority": self.rate_authority,
-            "eta_high": self.eta_high,
-            "t_rul_lb_nominal_h": self.t_rul_lb_nominal_h,
-            "t_rul_lb_high_h": self.t_rul_lb_high_h,
-            "delta_t_rul_max_h": self.delta_t_rul_max_h,
+            "eta_high": fin(self.eta_high),
+            "t_rul_lb_nominal_h": fin(self.t_rul_lb_nominal_h),
+            "t_rul_lb_high_h": fin(self.t_rul_lb_high_h),
+            "delta_t_rul_max_h": fin(self.delta_t_rul_max_h),
             "rli_max": self.rli_max,
-            "required_delta_t_rul_h": self.required_delta_t_rul_h,
+            "required_delta_t_rul_h": fin(self.required_delta_t_rul_h),
             "feasible": self.feasible,
             "reason": self.reason,
             "du_max_needed": self.du_max_needed,
@@ -114,17 +128,25 @@ class Feasibility:
         }
 
 
-def _band_hz(s: Scenario) -> float:
+MAX_SHORT_S = 120.0  # longest simulated time of one short run [s]
+
+
+def _band_hz(s: Scenario) -> np.ndarray:
+    """The reference's frequencies: a sine's own; else a log grid from one cycle per run to
+    the reference's highest frequency (or the aliasing bound (6.8) when it has none)."""
     ref = build_reference(s)
     if isinstance(ref, Sine):
-        return float(ref.frequency_hz)
-    f = float(ref.max_frequency_hz)
-    return f if 0.0 < f < math.inf else 0.0
+        return np.array([float(ref.frequency_hz)])
+    f_ub = 0.5 / s["mpc"]["Ts"]
+    top = float(ref.max_frequency_hz)
+    top = top if 0.0 < top < math.inf else f_ub
+    low = min(1.0 / s["simulation"]["duration_s"], 0.5 * top)
+    return np.geomspace(low, min(top, f_ub), 24)
 
 
 def _reach(s: Scenario) -> tuple[DriverReach, ...]:
     plant = s.system.plant
-    f = _band_hz(s)
+    band = _band_hz(s)
     du = s["constraints"]["du_max"]
     out = []
     for fault in s.faults:
@@ -133,26 +155,36 @@ def _reach(s: Scenario) -> tuple[DriverReach, ...]:
         for _ in range(plant.n_x):
             moved = moved or float(row @ plant.B_r[:, 0]) != 0.0
             row = row @ plant.A
-        G = np.linalg.solve(2j * np.pi * f * np.eye(plant.n_x) - plant.A, plant.B_r[:, 0])
-        gain = float(abs(G[j])) if moved else 0.0
+        gains = [
+            abs(np.linalg.solve(2j * np.pi * f * np.eye(plant.n_x) - plant.A, plant.B_r[:, 0])[j])
+            for f in band
+        ]
+        gain = float(max(gains)) if moved else 0.0
         out.append(DriverReach(fault.name, fault.driver, gain, gain * du, moved, True))
     return tuple(out)
 
 
 def _short(s: Scenario, *, rho: float, du_max: float | None = None, periods: int = 3) -> Any:
-    """The scenario with ρ fixed, a few periods of the reference, a coarser fine grid."""
+    """The scenario with ρ fixed. A sine: a few of its periods after the plant settles (at
+    most MAX_SHORT_S, with one period when three do not fit), on a coarser fine grid; any
+    other reference: the scenario's own run, whose window is what the user chose."""
     values = copy.deepcopy({k: dict(v) for k, v in s.values.items()})
     values["supervisor"]["law"] = "off"
     values["mpc"]["rho"] = rho
     if du_max is not None:
         values["constraints"]["du_max"] = du_max
-        values["constraints"]["rate_max"] = max(values["constraints"]["rate_max"], 1e-12)
-    f = _band_hz(s)
-    period = 1.0 / f if f > 0 else 1.0
-    settle = max(period, 5.0 * _slowest_time_constant(s))
-    steady = max(1, periods) * period
-    values["simulation"]["duration_s"] = min(3600.0, settle + steady)
-    values["simulation"]["steady_from_s"] = values["simulation"]["duration_s"] - steady
+    if isinstance(build_reference(s), Sine):
+        period = 1.0 / float(_band_hz(s)[0])
+        settle = min(max(period, 5.0 * _slowest_time_constant(s)), MAX_SHORT_S / 2)
+        n = periods if settle + periods * period <= MAX_SHORT_S else 1
+        steady = n * period
+        if settle + steady > MAX_SHORT_S:
+            raise ConfigError(
+                f"one period of the {1 / period:g} Hz reference ({period:g} s) is too long for "
+                f"a short run (at most {MAX_SHORT_S:g} s)"
+            )
+        values["simulation"]["duration_s"] = settle + steady
+        values["simulation"]["steady_from_s"] = settle
     values["plant"]["substeps"] = min(values["plant"]["substeps"], 20)
     return run_scenario(replace(s, values=values))
 
@@ -162,16 +194,24 @@ def _slowest_time_constant(s: Scenario) -> float:
     return float(1.0 / np.min(np.abs(lam.real)))
 
 
-def _authority(s: Scenario) -> tuple[float, float]:
+def _authority(s: Scenario) -> tuple[float | None, float | None]:
+    """``du_max`` over the reference's amplitude and ``rate_max`` over its largest change
+    per sample (None where the reference does not move)."""
     ref = build_reference(s)
-    dur = s["simulation"]["duration_s"]
     Ts = s["mpc"]["Ts"]
-    t = np.linspace(0.0, dur, max(2001, int(dur / Ts) + 1))
-    r = ref(t)
-    amplitude = 0.5 * float(np.ptp(r)) or float(np.max(np.abs(r))) or 1.0
-    step = float(np.max(np.abs(np.diff(r)) / np.diff(t))) * Ts
     c = s["constraints"]
-    return c["du_max"] / amplitude, (c["rate_max"] / step if step > 0 else math.inf)
+    if isinstance(ref, Sine):
+        amplitude = float(ref.amplitude)
+        step = amplitude * 2.0 * math.pi * float(ref.frequency_hz) * Ts
+    else:
+        dur = s["simulation"]["duration_s"]
+        t = np.linspace(0.0, dur, max(2001, int(min(dur / Ts, 1e6)) + 1))
+        r = ref(t)
+        amplitude = 0.5 * float(np.ptp(r))
+        step = float(np.max(np.abs(np.diff(r)) / np.diff(t))) * Ts
+    du = c["du_max"] / amplitude if amplitude > 0 else None
+    rate = c["rate_max"] / step if step > 0 else None
+    return du, rate
 
 
 def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
@@ -193,6 +233,8 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
     needed: float | None = None
     if g.mission_met_nominal:
         reason = "the production loop alone meets the mission: no reconfiguration is needed"
+        if not controllable:
+            reason += " (and none could help: not RUL controllable)"
     elif not controllable:
         bad = ", ".join(r.driver for r in reach if not r.controllable)
         reason = f"not RUL controllable: the set-point cannot move {bad} (Definition 4.1)"
@@ -266,6 +308,17 @@ class FeasibilityMap:
     setpoint_unit: str
 
 
+def map_centre(s: Scenario) -> tuple[float, float]:
+    """Frequency and amplitude the map of sines is centred on: the scenario's sine, or the
+    middle of a non-sine reference's band and half its peak-to-peak."""
+    ref = build_reference(s)
+    if isinstance(ref, Sine):
+        return float(ref.frequency_hz), float(ref.amplitude) or 1.0
+    band = _band_hz(s)
+    t = np.linspace(0.0, s["simulation"]["duration_s"], 4001)
+    return float(np.sqrt(band[0] * band[-1])), 0.5 * float(np.ptp(ref(t))) or 1.0
+
+
 def feasibility_map(
     s: Scenario,
     frequencies_hz: Sequence[float],
@@ -273,14 +326,18 @@ def feasibility_map(
     *,
     progress: Callable[[int, int], None] | None = None,
 ) -> FeasibilityMap:
-    """Short ρ-high runs of ``s`` with a sine of each frequency and amplitude."""
+    """Short ρ-high runs of ``s`` with a sine of each frequency and amplitude (a map of
+    sines whatever the scenario's reference; cells whose period is too long stay NaN)."""
     F, A = len(frequencies_hz), len(amplitudes)
     eta, rli, met = np.full((F, A), np.nan), np.full((F, A), np.nan), np.zeros((F, A), bool)
     for i, f in enumerate(frequencies_hz):
         for k, a in enumerate(amplitudes):
             values = copy.deepcopy({key: dict(v) for key, v in s.values.items()})
             values["reference"].update(kind="sine", frequency_hz=float(f), amplitude=float(a))
-            out = _short(replace(s, values=values), rho=RHO_HIGH)
+            try:
+                out = _short(replace(s, values=values), rho=RHO_HIGH)
+            except ConfigError:  # a period too long for a short run: the cell stays empty
+                continue
             eta[i, k] = out.metrics.eta
             rli[i, k] = np.nan if out.prognostics.rli is None else out.prognostics.rli
             met[i, k] = out.prognostics.mission_met
