@@ -1,18 +1,15 @@
 """The ``prolong`` command, run as a user would (a subprocess of the installed entry point)."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 
 from prolong.plants import ema_plant
+from tests._cli import prolong
 
 
 def _run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "prolong.cli", *args], capture_output=True, text=True, timeout=120
-    )
+    return prolong(*args, timeout=120)
 
 
 def test_model_json_has_the_documented_keys_and_values():

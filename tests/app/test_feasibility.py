@@ -1,8 +1,6 @@
 """`prolong feasibility` (Fig. 7.1): its verdicts against what the supervised runs then do."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +8,7 @@ import pytest
 
 from prolong.app import default_scenario, load_scenario, parse_scenario, run_scenario
 from prolong.app.feasibility import feasibility
+from tests._cli import prolong
 
 EXAMPLES = Path(__file__).parents[2] / "examples"
 
@@ -101,12 +100,7 @@ def test_shipped_examples_feasible_and_the_supervisor_meets_them(tmp_path, examp
 
 
 def test_cli_feasibility_json_and_map(tmp_path):
-    res = subprocess.run(
-        [sys.executable, "-m", "prolong.cli", "feasibility", "--json", "--out", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    res = prolong("feasibility", "--json", "--out", str(tmp_path))
     assert res.returncode == 0, res.stderr
     rep = json.loads(res.stdout)
     for key in (

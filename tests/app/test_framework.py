@@ -3,8 +3,6 @@ computations (frequency response, closed-form periodic orbits) and for bad input
 
 import json
 import math
-import subprocess
-import sys
 import textwrap
 import tomllib
 
@@ -13,6 +11,7 @@ import pytest
 
 from prolong.app import load_scenario, parse_scenario, run_scenario
 from prolong.errors import ConfigError
+from tests._cli import prolong
 from tests._independent import arrhenius_life_h, power_law_life_h, rms, sine_response
 
 # A voice-coil positioner nobody tuned for prolong: mass m on a coil (force k_f i), a PD
@@ -118,21 +117,7 @@ def test_statespace_power_law_agrees_with_the_frequency_response():
 def test_cli_json_for_any_plant_has_the_generic_keys(tmp_path):
     path = tmp_path / "vc.toml"
     path.write_text(voice_coil(ARRHENIUS_TOML))
-    res = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "prolong.cli",
-            "run",
-            str(path),
-            "--json",
-            "--out",
-            str(tmp_path / "o"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    res = prolong("run", str(path), "--json", "--out", str(tmp_path / "o"))
     assert res.returncode == 0, res.stderr
     rep = json.loads(res.stdout)
     for key in (
@@ -146,12 +131,7 @@ def test_cli_json_for_any_plant_has_the_generic_keys(tmp_path):
     assert "rms_current_nominal_A" not in rep  # the EMA's own keys only for the EMA
     for name in ("reconfiguration.png", "life_consumed.png"):
         assert (tmp_path / "o" / name).stat().st_size > 10_000
-    model = subprocess.run(
-        [sys.executable, "-m", "prolong.cli", "model", str(path), "--json"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    model = prolong("model", str(path), "--json")
     assert model.returncode == 0, model.stderr
     m = json.loads(model.stdout)
     np.testing.assert_allclose(m["A"], A)
