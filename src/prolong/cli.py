@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.table import Table
 
 from prolong._version import __version__
-from prolong.errors import ProlongError
+from prolong.errors import ConfigError, ProlongError
 
 app = typer.Typer(
     name="prolong",
@@ -304,6 +304,14 @@ def run(
         str, typer.Option("--out", help="Folder for plots and results.")
     ] = "prolong-out",
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
+    timeseries: Annotated[
+        str,
+        typer.Option(
+            "--timeseries",
+            help="Write timeseries.nc (NetCDF) and timeseries.csv: samples (every MPC "
+            "sample), fine (every point of the simulation grid) or none.",
+        ),
+    ] = "samples",
 ) -> None:
     """Run a scenario: the nominal and the reconfigured loop side by side."""
     from pathlib import Path
@@ -311,6 +319,8 @@ def run(
     from prolong._io import manifest, write_json
     from prolong.app.runner import run_scenario
 
+    if timeseries not in ("samples", "fine", "none"):
+        raise ConfigError(f"--timeseries must be 'samples', 'fine' or 'none'; got {timeseries!r}")
     sc = _scenario(scenario)
     outcome = run_scenario(sc)
     for w in outcome.warnings:
@@ -319,6 +329,8 @@ def run(
     files = [str(write_json(outdir / "results.json", outcome.to_json()))]
     if plots:
         files += _write_plots(outcome, outdir)
+    if timeseries != "none":
+        files += _write_timeseries(outcome, outdir, fine=timeseries == "fine")
     seeds = {
         "reference": sc["reference"]["seed"],
         "supervisor": sc["supervisor"]["seed"],
@@ -336,6 +348,37 @@ def run(
         typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
         return
     _print_run(outcome, files)
+
+
+def _write_timeseries(outcome: Any, outdir: Any, *, fine: bool) -> list[str]:
+    """Both loops side by side: ``timeseries.nc`` (a ``loop`` dimension) and ``timeseries.csv``
+    (``nominal.<signal>``, ``reconfigured.<signal>`` columns, units in the header), on the
+    simulation grid (``fine``) or at the MPC samples."""
+    from prolong._io import atomic_write
+    from prolong.simulation.export import loops_to_xarray, on_samples
+
+    loops = {"nominal": outcome.nominal, "reconfigured": outcome.reconfigured}
+    if not fine:
+        loops = {k: on_samples(v) for k, v in loops.items()}
+    attrs = {
+        "scenario": outcome.scenario.source,
+        "plant": outcome.scenario.system.name,
+        "grid": "fine" if fine else "samples",
+    }
+    ds = loops_to_xarray(loops, attrs)
+    nc = atomic_write(outdir / "timeseries.nc", lambda p: ds.to_netcdf(p, engine="scipy"))
+    frames = []
+    for name, res in loops.items():
+        df = res.to_pandas()
+        units = df.attrs["units"]
+        df.columns = [f"{name}.{c} [{units[c]}]" if units[c] else f"{name}.{c}" for c in df.columns]
+        frames.append(df)
+    import pandas as pd
+
+    table = pd.concat(frames, axis=1)
+    table.index.name = "t [s]"
+    csv = atomic_write(outdir / "timeseries.csv", lambda p: table.to_csv(p, float_format="%.9g"))
+    return [str(nc), str(csv)]
 
 
 def _write_plots(outcome: Any, outdir: Any) -> list[str]:
@@ -491,7 +534,6 @@ def faults(
     as_json: JsonFlag = False,
 ) -> None:
     """Fault-injection campaign: the safety envelope under sensor, input and solver faults."""
-    from prolong.errors import ConfigError
     from prolong.experiments import faults as campaign
 
     if mode not in ("discrete", "continuous"):

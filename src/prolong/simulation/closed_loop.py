@@ -76,6 +76,21 @@ class ClosedLoopResult:
     disturbance_names: tuple[str, ...] = ()
     units: Mapping[str, str] = field(default_factory=dict)
     tracked: str | None = None
+    long_names: Mapping[str, str] = field(default_factory=dict)
+
+    def to_pandas(self) -> Any:
+        """The signals on the simulation grid as a ``pandas.DataFrame`` indexed by time [s]
+        (``df.attrs["units"]`` holds the units); see :mod:`prolong.simulation.export`."""
+        from prolong.simulation.export import to_pandas
+
+        return to_pandas(self)
+
+    def to_xarray(self) -> Any:
+        """A CF-style ``xarray.Dataset`` (units and long names on every variable, the step
+        statuses as flagged integer codes); see :mod:`prolong.simulation.export`."""
+        from prolong.simulation.export import to_xarray
+
+        return to_xarray(self)
 
     def state(self, name: str) -> FloatArray:
         """The trajectory of state ``name`` on the simulation grid, shape (N,)."""
@@ -463,6 +478,7 @@ def run_closed_loop(
         disturbance_names=plant.disturbance_names,
         units=dict(system.roles.units) if system is not None else {},
         tracked=system.roles.tracked if system is not None else None,
+        long_names=dict(system.roles.long_names) if system is not None else {},
     )
 
 
