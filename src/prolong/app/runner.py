@@ -204,23 +204,36 @@ class ScenarioOutcome:
             for legacy, key, divisor in _EMA_JSON:
                 out[legacy] = out[key] / divisor if divisor != 1.0 else out[key]
         system = self.scenario.system
-        return {
-            **out,
-            "plant": system.name,
-            "tracked": system.roles.tracked,
-            "driver": self.scenario.driver,
-            "units": {
-                "setpoint": system.setpoint_unit,
-                "driver": system.unit(self.scenario.driver),
-            },
-            "fault_modes": [asdict(m) for m in self.modes],
-            "status_counts": self.reconfigured.status_counts(),
-            "hold": self.reconfigured.hold.value,
-            "plant_mode": self.reconfigured.mode.value,
-            "supervisor": [asdict(h) for h in self.supervisor_history],
-            "warnings": list(self.warnings),
-            "scenario": self.scenario.as_dict(),
-        }
+        return _json_safe(
+            {
+                **out,
+                "plant": system.name,
+                "tracked": system.roles.tracked,
+                "driver": self.scenario.driver,
+                "units": {
+                    "setpoint": system.setpoint_unit,
+                    "driver": system.unit(self.scenario.driver),
+                },
+                "fault_modes": [asdict(m) for m in self.modes],
+                "status_counts": self.reconfigured.status_counts(),
+                "hold": self.reconfigured.hold.value,
+                "plant_mode": self.reconfigured.mode.value,
+                "supervisor": [asdict(h) for h in self.supervisor_history],
+                "warnings": list(self.warnings),
+                "scenario": self.scenario.as_dict(),
+            }
+        )
+
+
+def _json_safe(obj: Any) -> Any:
+    """JSON has no infinity or NaN: such numbers (an infinite life) become null."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    return obj
 
 
 def predict_rul(

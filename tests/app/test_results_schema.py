@@ -1,0 +1,45 @@
+"""results.json has a JSON Schema shipped with the package, and a docs page for every field."""
+
+import json
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+from prolong.app import parse_scenario, run_scenario
+
+jsonschema = pytest.importorskip("jsonschema")
+SCHEMA = json.loads(resources.files("prolong").joinpath("schemas/results.schema.json").read_text())
+DOCS = (Path(__file__).parents[2] / "docs" / "results.md").read_text()
+
+
+def _check(results):
+    jsonschema.validate(results, SCHEMA)  # additionalProperties: false - no undocumented key
+
+
+def test_the_x38_default_and_another_plant_validate():
+    _check(
+        run_scenario(
+            parse_scenario(
+                {
+                    "supervisor": {"law": "rul_tracking"},
+                    "simulation": {"duration_s": 2.0, "steady_from_s": 1.5},
+                }
+            )
+        ).to_json()
+    )
+    from tests.app.test_framework import ARRHENIUS_TOML, voice_coil
+
+    _check(run_scenario(parse_scenario(tomllib.loads(voice_coil(ARRHENIUS_TOML)))).to_json())
+
+
+def test_an_undocumented_key_fails_and_every_field_has_its_docs_row():
+    results = run_scenario(
+        parse_scenario({"simulation": {"duration_s": 1.0, "steady_from_s": 0.5}})
+    ).to_json()
+    with pytest.raises(jsonschema.ValidationError):
+        _check({**results, "surprise": 1})
+    for key, spec in SCHEMA["properties"].items():
+        assert f"| `{key}` |" in DOCS, key
+        assert spec.get("description"), key
