@@ -153,7 +153,7 @@ def _fixed(value: float, scale: float) -> str:
 
 
 def _print_run(outcome: Any, files: list[str]) -> None:
-    from prolong.plotting.closed_loop import SignalLabels
+    from prolong.simulation.labels import SignalLabels
 
     m = outcome.metrics
     con = _console()
@@ -191,6 +191,7 @@ def _print_run(outcome: Any, files: list[str]) -> None:
     lim = s["constraints"]
     u = f" \\[{sp_unit}]" if sp_unit else ""
     dlim = lim["state_max"].get(driver)
+    d_scale = (dlim if dlim else m.max_abs_driver_nominal) * dv  # sets the digits shown
     head = lab.head(driver)
     du_ = f" \\[{d_unit}]" if d_unit else ""
     table.add_row(
@@ -201,10 +202,8 @@ def _print_run(outcome: Any, files: list[str]) -> None:
     )
     table.add_row(
         f"max |{head}|{du_}",
-        _fixed(m.max_abs_driver_nominal * dv, dlim * dv if dlim else m.max_abs_driver_nominal * dv),
-        _fixed(
-            m.max_abs_driver_reconfigured * dv, dlim * dv if dlim else m.max_abs_driver_nominal * dv
-        ),
+        _fixed(m.max_abs_driver_nominal * dv, d_scale),
+        _fixed(m.max_abs_driver_reconfigured * dv, d_scale),
         "" if dlim is None else f"{dlim * dv:g}",
     )
     table.add_row(
@@ -441,15 +440,13 @@ def feasibility(
     from prolong._io import atomic_write, write_json
     from prolong.app.feasibility import feasibility as study
     from prolong.app.feasibility import feasibility_map
-    from prolong.plotting.closed_loop import SignalLabels
+    from prolong.simulation.labels import SignalLabels
 
     sc = _scenario(scenario)
     rep = study(sc)
     data = rep.to_json()
     files: list[str] = []
-    sp, sp_unit = SignalLabels(
-        sc.system.roles.units, {}, sc.system.roles.display, sc.system.setpoint_unit
-    ).setpoint()
+    sp, sp_unit = SignalLabels.for_system(sc.system).setpoint()
     if out:
         from prolong.plotting import save_figure
         from prolong.plotting.feasibility import plot_feasibility_map

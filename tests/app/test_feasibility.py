@@ -21,10 +21,12 @@ def test_x38_default_is_feasible_and_the_supervised_run_meets_the_mission():
     # eta at rho high is the README's fixed-rho figure (0.178), independent of the short run
     assert rep.eta_high == pytest.approx(0.178, abs=0.003)
     assert rep.delta_t_rul_max_h > rep.required_delta_t_rul_h > 0
-    # the gain from the set-point to the current: the frequency response of the plant
-    A, B = s.system.plant.A, s.system.plant.B_r[:, 0]
-    G = np.linalg.solve(2j * np.pi * 2.0 * np.eye(5) - A, B)[0]
-    assert rep.reach[0].gain == pytest.approx(abs(G), rel=1e-12)
+    # the gain from the set-point to the current: scipy's frequency response of the plant
+    from scipy.signal import StateSpace, freqresp
+
+    p = s.system.plant
+    _, G = freqresp(StateSpace(p.A, p.B_r, np.eye(5)[:1], np.zeros((1, 1))), w=[2 * np.pi * 2.0])
+    assert rep.reach[0].gain == pytest.approx(abs(G[0]), rel=1e-9)
     assert run_scenario(s).prognostics.mission_met
 
 

@@ -471,7 +471,9 @@ def test_factory_systems_must_be_stable_and_unreachable_drivers_are_warned(tmp_p
         "fault": {"model": "power_law_wear", "driver": "a", "k_per_s": 1e-6},
         "simulation": {"duration_s": 1.0, "steady_from_s": 0.5},
     }
-    with pytest.raises(ConfigError, match="overflow|not finite|steady state"):
+    with pytest.raises(
+        ConfigError, match=r"the run's .*overflow \(not finite\): check the scale of \[plant\]"
+    ):
         run_scenario(parse_scenario(huge))
 
 
@@ -479,8 +481,8 @@ def test_factory_systems_must_be_stable_and_unreachable_drivers_are_warned(tmp_p
     ("change", "message"),
     [
         ({"mpc": {"normalize": {"i_m": 1e-300}}}, r"weight of 'i_m' over its normalizing value"),
-        ({"constraints": {"du_max_deg": 1e-300}}, r"du_max|1 / du_max"),
-        ({"reference": {"amplitude_deg": 1e300}}, r"overflow|not finite"),
+        ({"constraints": {"du_max_deg": 1e-300}}, r"1 / du_max² is not a finite positive weight"),
+        ({"reference": {"amplitude_deg": 1e300}}, r"overflow \(not finite\)"),
     ],
 )
 def test_extreme_values_are_named_errors_not_tracebacks(change, message):

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from prolong.control.guard import GuardedController
+from prolong.errors import ConfigError
 from prolong.experiments._common import mpc
 from prolong.plants import ema_plant, sample_parameters
 from prolong.simulation import Sine, run_closed_loop
@@ -106,7 +107,7 @@ def test_batch_of_any_plant_reports_the_named_state():
         )
         np.testing.assert_allclose(res.x_k[s], one.x[::10], rtol=1e-9, atol=1e-9)
         assert res.mean_square[s] == pytest.approx(one.mean_square("i", 0.2), rel=1e-9)
-    with pytest.raises(Exception, match="not a state of the plants"):
+    with pytest.raises(ConfigError, match="not a state of the plants"):
         run_batch(
             plants, ref, duration=0.1, Ts=0.01, controller_factory=_dc_factory, rho=1.0, state="q"
         )

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from prolong.analysis.uncertainty import current_frequency_response
 from prolong.app.runner import build_reference, run_scenario
 from prolong.app.scenario import Scenario
 from prolong.errors import ConfigError
@@ -150,16 +151,10 @@ def _reach(s: Scenario) -> tuple[DriverReach, ...]:
     du = s["constraints"]["du_max"]
     out = []
     for fault in s.faults:
-        j = plant.state_names.index(fault.driver)
-        row, moved = np.eye(plant.n_x)[j], False
-        for _ in range(plant.n_x):
-            moved = moved or float(row @ plant.B_r[:, 0]) != 0.0
-            row = row @ plant.A
-        gains = [
-            abs(np.linalg.solve(2j * np.pi * f * np.eye(plant.n_x) - plant.A, plant.B_r[:, 0])[j])
-            for f in band
-        ]
-        gain = float(max(gains)) if moved else 0.0
+        j = s.system.index(fault.driver)
+        moved = plant.reaches(j)
+        gain = float(np.abs(current_frequency_response(plant.A, plant.B_r, band, j)).max())
+        gain = gain if moved else 0.0
         out.append(DriverReach(fault.name, fault.driver, gain, gain * du, moved, True))
     return tuple(out)
 

@@ -22,7 +22,7 @@ from prolong.control.guard import GuardConfig, GuardedController
 from prolong.errors import ConfigError
 from prolong.prognostics.hazard import delta_t_rul, pui, rli
 from prolong.prognostics.phm import FaultPHM, PrognosticInput, RULPrediction, error_bound
-from prolong.simulation.closed_loop import ClosedLoopResult, ConstantLoad, run_closed_loop
+from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
 from prolong.simulation.references import (
     Aperiodic,
     Ramp,
@@ -331,18 +331,11 @@ def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -
 
 
 def _reach_warnings(s: Scenario) -> list[str]:
-    """Faults whose driver the set-point cannot move (Definition 4.1 fails): every Markov
-    parameter ``c_d A^k B_r`` (k < n) is exactly zero, so reconfiguration cannot help them
-    (a structural zero; a merely weak reach is for the feasibility study)."""
-    plant = s.system.plant
+    """Faults whose driver the set-point cannot move (Definition 4.1 fails,
+    :meth:`~prolong.systems.linear.LinearPlant.reaches`): reconfiguration cannot help them."""
     out = []
     for fault in s.faults:
-        row = np.eye(plant.n_x)[plant.state_names.index(fault.driver)]
-        moved = False
-        for _ in range(plant.n_x):
-            moved = moved or float(row @ plant.B_r[:, 0]) != 0.0
-            row = row @ plant.A
-        if not moved:
+        if not s.system.plant.reaches(s.system.index(fault.driver)):
             out.append(
                 f"fault {fault.name!r}: the set-point cannot move its driver {fault.driver!r} "
                 "(not RUL controllable, Definition 4.1): reconfiguration cannot extend its life"
@@ -419,10 +412,6 @@ def _loads(s: Scenario) -> tuple[float, ...]:
     return tuple(float(s["load"][n]) for n in s.system.plant.disturbance_names)
 
 
-def _load(values: tuple[float, ...]) -> ConstantLoad:
-    return ConstantLoad(values[0] if len(values) == 1 else values)
-
-
 def _defined(
     metric: Any,
     before: RULPrediction,
@@ -471,7 +460,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         duration=sim_cfg["duration_s"],
         Ts=s["mpc"]["Ts"],
         mode=s["plant"]["mode"],
-        load=_load(loads),
+        load=loads,  # constant, one per disturbance
         substeps=s["plant"]["substeps"],
     )
     warnings += _reach_warnings(s)
@@ -487,9 +476,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
     warnings += _fallback_warning(reconf)
     t0 = _steady_start(s, reference, warnings)
     state_max = {system.index(n): v for n, v in s["constraints"]["state_max"].items()}
-    report = check_constraints(
-        reconf, limits, state=j, state_limit=state_max.get(j, np.inf), state_limits=state_max
-    )
+    report = check_constraints(reconf, limits, state=j, state_limits=state_max)
     if report.violation > 0:
         unit = s.system.unit(report.worst_limit.strip("|")) or s.system.setpoint_unit
         warnings.append(

@@ -5,7 +5,8 @@
 weighted state at its limit costs its weight; ``R = 1 / Δu_max²`` (7.7). With one weighted
 state (the EMA's motor current) this is (7.7) exactly; with several it normalizes each
 state by its own limit (Bryson's rule) rather than the whole vector by
-``x_max' Q' x_max``, so that adding a state does not rescale the others.
+``x_max' Q' x_max``, so that adding a state does not rescale the others. ``R`` is
+:func:`prolong.control.weights.normalized_weights`' ``R`` for one input, ``1 / Δu_max²``.
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ import numpy as np
 
 from prolong.control.constraints import SetpointLimits
 from prolong.control.mpc import SetpointMPC, SolverFactory
-from prolong.control.weights import normalized_weights
 from prolong.errors import ConfigError
 from prolong.systems.discretize import Hold, discretize
 from prolong.systems.roles import System
@@ -59,8 +59,7 @@ def diagonal_weights(
         raise ConfigError(
             f"1 / du_max² is not a finite positive weight for du_max = {du_max!r} ([constraints])"
         )
-    _, Rm = normalized_weights(np.eye(1), [[1.0]], [1.0], [du_max])
-    return Q, float(Rm[0, 0])
+    return Q, R
 
 
 def setpoint_mpc(

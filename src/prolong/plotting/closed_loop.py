@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -17,48 +15,10 @@ from matplotlib.figure import Figure
 from prolong._io import atomic_write
 from prolong.errors import ConfigError
 from prolong.simulation.closed_loop import ClosedLoopResult
-from prolong.systems.roles import DisplayUnit, System
+from prolong.simulation.labels import SignalLabels
+from prolong.systems.roles import System
 
-__all__ = ["SignalLabels", "plot_reconfiguration", "save_figure"]
-
-
-@dataclass(frozen=True)
-class SignalLabels:
-    """How to label and scale the signals of a run for people: from a system's roles when
-    one is given, else from the run's own names and units."""
-
-    units: Mapping[str, str]
-    long_names: Mapping[str, str]
-    display: Mapping[str, DisplayUnit]
-    setpoint_unit: str
-
-    @classmethod
-    def of(cls, result: ClosedLoopResult, system: System | None = None) -> SignalLabels:
-        """Labels for ``result`` (and ``system``'s roles, when given)."""
-        if system is not None:
-            r = system.roles
-            return cls(r.units, r.long_names, r.display, system.setpoint_unit)
-        unit = result.units.get(result.tracked or "", "")
-        return cls(result.units, {}, {}, unit)
-
-    def scale(self, unit: str) -> tuple[float, str]:
-        """``(factor, shown unit)`` for values in ``unit``."""
-        d = self.display.get(unit)
-        return (d.factor, d.unit) if d is not None else (1.0, unit)
-
-    def head(self, name: str) -> str:
-        """``long name name`` (just the name when it has no long name)."""
-        text = self.long_names.get(name, "")
-        return f"{text} {name}" if text and text != name else name
-
-    def label(self, name: str) -> str:
-        """``long name name [unit]`` with the displayed unit."""
-        _, unit = self.scale(self.units.get(name, ""))
-        return f"{self.head(name)} [{unit}]" if unit else self.head(name)
-
-    def setpoint(self) -> tuple[float, str]:
-        """Scale and shown unit of the set-point."""
-        return self.scale(self.setpoint_unit)
+__all__ = ["plot_reconfiguration", "save_figure"]
 
 
 def _limit_lines(ax: Axes, limit: float | None, factor: float) -> None:

@@ -11,9 +11,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from prolong.plotting.closed_loop import SignalLabels
 from prolong.prognostics.phm import RULPrediction
 from prolong.simulation.closed_loop import ClosedLoopResult
+from prolong.simulation.labels import SignalLabels
 from prolong.supervision.supervisor import SupervisorRecord
 from prolong.systems.roles import System
 

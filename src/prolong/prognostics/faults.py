@@ -214,10 +214,6 @@ class ThermalArrheniusParameters:
         """``gain / tau`` [K/(s unit²)]: the heating term of the thermal ODE."""
         return self.thermal_gain / self.tau_s
 
-    def life_h(self, T: ArrayLike) -> FloatArray:
-        """Life at constant temperature ``T`` [K], in hours."""
-        return np.asarray(self.c0_s * np.exp(self.activation_temperature / np.asarray(T)) / HOUR)
-
 
 @dataclass(frozen=True, kw_only=True)
 class ArrheniusThermal:
@@ -298,10 +294,6 @@ class ArrheniusThermal:
     def life(self, driver: FloatArray, dt: float, L0: float) -> LifeCurve:
         """Life consumed from ``L0`` under the repeated window (a line)."""
         return life_from_rate(self, driver, dt, L0, self.zone.upper)
-
-    def life_at_temperature_h(self, T_K: float) -> float:
-        """Life [h] at a constant temperature ``T_K`` [K]."""
-        return float(self.c0_s * math.exp(self.activation_K / T_K) / HOUR)
 
 
 def insulation_class(

@@ -257,11 +257,6 @@ class FaultPHM:
         object.__setattr__(self, "error", err)
         object.__setattr__(self, "_index", tuple(index))
 
-    @property
-    def driver_indices(self) -> tuple[int, ...]:
-        """Column of ``x_m`` that drives each mode."""
-        return self._index
-
     def _damages(self, damage: float | Sequence[float]) -> tuple[float, ...]:
         if isinstance(damage, int | float):
             return (float(damage),) * len(self.modes)

@@ -243,6 +243,17 @@ class LinearPlant:
             raise NumericalError("A is singular: the plant has no unique steady state") from exc
         return G[:, : self.n_r], G[:, self.n_r :]
 
+    def reaches(self, state: int) -> bool:
+        """Whether the set-point moves state ``state`` at all (Definition 4.1 for a fault's
+        driver): some Markov parameter ``e_j' A^k B_r`` (k < n) is non-zero. Exact zeros
+        are structural; a merely weak reach is a matter of gain, not of this test."""
+        row = np.eye(self.n_x)[state]
+        for _ in range(self.n_x):
+            if float(row @ self.B_r[:, 0]) != 0.0:
+                return True
+            row = row @ self.A
+        return False
+
     def is_controllable(self) -> bool:
         """Kalman rank test of Definition B.1 for the pair :math:`(A_m, B_{m,r})`.
 

@@ -135,10 +135,6 @@ class System:
         """Unit of the set-point (the reference input, else the tracked state's)."""
         return self.unit(self.plant.reference_names[0]) or self.unit(self.roles.tracked)
 
-    def long_name(self, signal: str) -> str:
-        """Description of ``signal`` (its name when none is given)."""
-        return self.roles.long_names.get(signal, signal)
-
     def measurement_limits(self) -> tuple[FloatArray, FloatArray] | None:
         """Plausible range of every state as two arrays (``±inf`` where unchecked)."""
         if not self.roles.plausible_range:
