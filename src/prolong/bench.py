@@ -258,15 +258,27 @@ def bench_progpy(samples: int) -> dict[str, Any]:
     }
 
 
-def bench_throughput(duration_s: float = 10.0) -> dict[str, Any]:
-    """Simulated seconds per wall second of the guarded MPC on the continuous plant."""
+def bench_throughput(duration_s: float = 10.0, repeats: int = 5) -> dict[str, Any]:
+    """Simulated seconds per wall second of the guarded MPC on the continuous plant
+    (X-38, 100 fine steps per sample, the whole result on the fine grid): the median of
+    ``repeats`` runs of one controller set-up (fresh copies), beside the nominal loop."""
+    from prolong.control.guard import GuardedController
     from prolong.simulation.closed_loop import run_closed_loop
 
-    run_closed_loop(PLANT, sine(), duration=0.1, Ts=TS, controller=mpc("foh"), rho=1e3)  # warm
-    t0 = time.perf_counter()
-    run_closed_loop(PLANT, sine(), duration=duration_s, Ts=TS, controller=mpc("foh"), rho=1e3)
-    wall = time.perf_counter() - t0
-    return {"closed_loop_sim_s_per_wall_s": duration_s / wall}
+    guard = GuardedController(mpc("foh"))
+    run_closed_loop(PLANT, sine(), duration=0.1, Ts=TS, controller=guard.fresh(), rho=1e3)
+
+    def wall(controller: Any) -> float:
+        t0 = time.perf_counter()
+        run_closed_loop(PLANT, sine(), duration=duration_s, Ts=TS, controller=controller, rho=1e3)
+        return time.perf_counter() - t0
+
+    guarded = float(np.median([wall(guard.fresh()) for _ in range(repeats)]))
+    nominal = float(np.median([wall(None) for _ in range(repeats)]))
+    return {
+        "closed_loop_sim_s_per_wall_s": duration_s / guarded,
+        "nominal_loop_sim_s_per_wall_s": duration_s / nominal,
+    }
 
 
 def bench_guarded(horizon: int = 5, steps: int = 10_000) -> dict[str, Any]:

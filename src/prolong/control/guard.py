@@ -304,6 +304,37 @@ class GuardedController:
         self._accept(ya, r_sat, None if v_knots is None else v.copy(), du)
         return GuardedStep(delta_u=du, u_command=u, status=status, clipped=clipped, mpc=raw), code
 
+    @property
+    def compiled(self) -> bool:
+        """Whether the ordinary step is one compiled call (:func:`_kernel.guard_step`)."""
+        return self._G is not None
+
+    @property
+    def last_sample(self) -> FloatArray | None:
+        """The last plausible measurement (a frozen sensor repeats it)."""
+        return self._y_last
+
+    def compiled_data(self) -> tuple[FloatArray, np.ndarray, FloatArray, np.ndarray, FloatArray]:
+        """``C, L, W, IW, G`` of :func:`_kernel.guard_step`, for a compiled caller that takes
+        ordinary steps itself (:mod:`prolong.simulation._fast`)."""
+        k, G = self.mpc._kernel, self._G
+        if k is None or G is None:
+            raise ConfigError("this controller has no compiled step")
+        return k.C, k.L, k.W, k.IW, G
+
+    def took_ordinary_step(
+        self, y: ArrayLike, v_knots: ArrayLike | None, delta_u: float, du_before: float
+    ) -> None:
+        """Leave the guard as its own ordinary step would have: a compiled caller took
+        that step with :func:`_kernel.guard_step` on measurement ``y`` and load preview
+        ``v_knots``, applied ``delta_u``, and the adjustment before it was ``du_before``."""
+        if self._G is None:
+            raise ConfigError("this controller has no compiled step")
+        self.du_prev = float(du_before)
+        v = None if v_knots is None else np.array(v_knots, dtype=float).reshape(-1)
+        r_sat = _kernel.saturated_preview(self._G, self.mpc.horizon)
+        self._accept(np.array(y, dtype=float).reshape(-1), r_sat, v, float(delta_u))
+
     def _took_sample(self, y: FloatArray) -> None:
         """What a plausible sample that differs from the last one does to the counters."""
         self._missing = 0

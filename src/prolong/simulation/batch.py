@@ -61,8 +61,8 @@ def _run_chunk(args: tuple) -> BatchResult:
     (plants, reference, load, duration, Ts, factory, rho, substeps, t_from, j) = args
     # each plant on the fine grid exactly as the single closed loop has it, stacked
     sims = [_ContinuousPlant(pl, Ts, substeps, reference, load) for pl in plants]
-    Sx = np.stack([sim.Sx for sim in sims])  # (S, ns n, n)
-    G = np.stack([sim.G for sim in sims])  # (S, ns n, (ns+1)(1+n_v))
+    Sx = np.stack([sim.lifted[0] for sim in sims])  # (S, ns n, n)
+    G = np.stack([sim.lifted[1] for sim in sims])  # (S, ns n, (ns+1)(1+n_v))
     S, n, ns, dt, frac = len(plants), plants[0].n_x, sims[0].substeps, sims[0].dt, sims[0].frac
     n_v = plants[0].n_v
     K = round(duration / Ts)

@@ -15,6 +15,7 @@ The plant is driven by ``u = r + Δu`` (5.4); the MPC samples it every ``Ts``.
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -24,9 +25,10 @@ from typing import Any
 import numpy as np
 
 from prolong._validation import FloatArray, check_positive
-from prolong.control.guard import GuardedController, GuardedStep
+from prolong.control.guard import GuardedController
 from prolong.control.mpc import SetpointMPC, StepStatus
 from prolong.errors import ConfigError, ShapeError
+from prolong.simulation._fast import fine_states, run_guarded, setpoint_ufunc
 from prolong.simulation.references import Reference
 from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorWindow
 from prolong.systems.discretize import Hold, discretize, hold_matrices, lift
@@ -37,6 +39,7 @@ __all__ = ["ClosedLoopResult", "PlantMode", "Sensor", "run_closed_loop"]
 
 Load = Callable[[FloatArray], FloatArray]
 Sensor = Callable[[int, FloatArray], FloatArray | None]
+Preview = tuple[FloatArray, FloatArray, FloatArray | None, FloatArray | None]
 
 
 class PlantMode(StrEnum):
@@ -137,29 +140,100 @@ class ClosedLoopResult:
         return float(np.trapezoid(sq, tt) / (tt[-1] - tt[0]))
 
 
-def _knots(Ts: float, p: int, t_k: float) -> FloatArray:
-    return t_k + Ts * np.arange(p + 1)
-
-
-@dataclass(frozen=True, eq=False)
-class _Segment:
-    """One sample interval: inputs at its first ``ns`` grid points, states at the last ``ns``."""
-
-    r: FloatArray
-    du: FloatArray
-    u: FloatArray
-    v: FloatArray
-    x: FloatArray  # (ns, n): states at t_k + dt, ..., t_k + Ts
-
-
 def setpoint(r: FloatArray, du: FloatArray, limits: tuple[float, float] | None) -> FloatArray:
     """The commanded set-point ``u``: as the guard forms it, the reference saturated to the
     limits plus Δu, saturated again (broadcasting ``r`` against ``du``); ``r + Δu`` with
-    no limits. NaN stays NaN."""
+    no limits. NaN stays NaN. One definition with the compiled loop's
+    (:func:`prolong.simulation._fast.command`)."""
     if limits is None:
-        return r + du
-    lo, hi = limits  # np.minimum/np.maximum: np.clip's overhead matters on the fine grid
-    return np.minimum(np.maximum(np.minimum(np.maximum(r, lo), hi) + du, lo), hi)
+        return np.asarray(r + du)
+    return np.asarray(setpoint_ufunc(r, du, limits[0], limits[1]))
+
+
+@dataclass(frozen=True, eq=False)
+class _Schedule:
+    """The reference and the load on the whole run's grid, evaluated at once (both are
+    known in advance), and every sample's preview read off it.
+
+    The grid is ``t_i = i Ts / ns`` (``ns = 1``: the samples) up to ``p`` samples past the
+    end, so that the last previews are there too. Row ``k`` of ``R, V`` is the preview at
+    ``t_k``: the reference and the loads (flattened) at the knots ``t_k .. t_{k+p}``; of
+    ``HI, LO`` (on a fine grid; no columns on the samples) the reference's extremes on
+    each of the ``p`` intervals between them.
+    """
+
+    ns: int
+    p: int
+    n_v: int
+    r: FloatArray  # (M,) with M = (K + p) ns + 1
+    v: FloatArray  # (M, n_v)
+    R: FloatArray  # (K, p+1)
+    V: FloatArray  # (K, (p+1) n_v)
+    HI: FloatArray  # (K, p) or (K, 0)
+    LO: FloatArray
+
+    @classmethod
+    def over(
+        cls, reference: Reference, load: Load, Ts: float, ns: int, K: int, p: int, n_v: int
+    ) -> _Schedule:
+        t = np.arange((K + p) * ns + 1) * (Ts / ns)
+        r = np.asarray(reference(t), dtype=float).reshape(-1)
+        v = _load_at(load, t, n_v)
+        win = np.lib.stride_tricks.sliding_window_view
+        R = np.ascontiguousarray(win(r[::ns], p + 1)[:K])
+        V = np.ascontiguousarray(win(v[::ns], p + 1, axis=0)[:K].transpose(0, 2, 1))
+        V = V.reshape(K, (p + 1) * n_v)
+        if ns == 1 or p == 0:
+            HI = LO = np.zeros((K, 0))
+        else:
+            body, ends = r[:-1].reshape(K + p, ns), r[ns::ns]
+            hi = np.maximum(body.max(axis=1), ends)
+            lo = np.minimum(body.min(axis=1), ends)
+            HI = np.ascontiguousarray(win(hi, p)[:K])
+            LO = np.ascontiguousarray(win(lo, p)[:K])
+        return cls(ns, p, n_v, r, v, R, V, HI, LO)
+
+    def preview(self, k: int) -> Preview:
+        """Reference and loads (p+1, n_v) at the knots, the reference's extremes between."""
+        hi = self.HI[k] if self.HI.shape[1] else None
+        lo = self.LO[k] if self.LO.shape[1] else None
+        return self.R[k], self.V[k].reshape(self.p + 1, self.n_v), hi, lo
+
+
+class _Loop:
+    """One run's plant side, from sample to sample: on interval ``k`` the set-point on its
+    grid points is ``U[k] = setpoint(RS[k], d)`` with ``d`` linear from ``d0`` to ``d1``
+    (``frac``), and the state at its end ``Ad x + Gu U[k] + XV[k]`` (``XV``: the load's
+    share). :meth:`step` is all the loop needs (the compiled stretches of
+    :func:`prolong.simulation._fast.run_guarded` do the same); :meth:`trajectories` fills
+    the simulation grid afterwards."""
+
+    def __init__(
+        self,
+        sched: _Schedule,
+        limits: tuple[float, float] | None,
+        Ad: FloatArray,
+        Gu: FloatArray,
+        RS: FloatArray,
+        XV: FloatArray,
+        frac: FloatArray,
+    ) -> None:
+        self.sched, self.limits, self.frac = sched, limits, frac
+        self.Ad, self.Gu = np.ascontiguousarray(Ad), np.ascontiguousarray(Gu)
+        self.RS, self.XV = np.ascontiguousarray(RS), np.ascontiguousarray(XV)
+        self.U = np.zeros(RS.shape)
+
+    def step(self, k: int, x: FloatArray, d0: float, d1: float) -> FloatArray:
+        u = self.U[k]
+        u[:] = setpoint(self.RS[k], d0 + (d1 - d0) * self.frac, self.limits)
+        return np.asarray(self.Ad @ x + self.Gu @ u + self.XV[k])
+
+    def trajectories(
+        self, xk: FloatArray, d0: FloatArray, d1: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``x, r, Δu, u, v`` on the simulation grid, from the states at the samples ``xk``
+        (K+1, n) and each interval's adjustments at its ends ``d0, d1`` (K,)."""
+        raise NotImplementedError
 
 
 class _DiscretePlant:
@@ -167,64 +241,97 @@ class _DiscretePlant:
 
     substeps = 1
 
-    def __init__(
-        self, plant: LinearPlant, Ts: float, hold: Hold, reference: Reference, load: Load
-    ) -> None:
+    def __init__(self, plant: LinearPlant, Ts: float, hold: Hold) -> None:
         self.m = discretize(plant, Ts, hold)
-        self.Ts, self.hold, self.ref, self.load, self.n_v = Ts, hold, reference, load, plant.n_v
+        self.hold = hold
 
-    def advance(
-        self,
-        x: FloatArray,
-        tk: float,
-        d0: float,
-        d1: float,
-        limits: tuple[float, float] | None = None,
-    ) -> _Segment:
-        times = np.array([tk, tk + self.Ts])
-        r = self.ref(times)
-        v = _load_at(self.load, times, self.n_v)
-        if self.hold is Hold.ZOH:
-            r, v = np.full(2, r[0]), np.repeat(v[:1], 2, axis=0)
-        u = setpoint(r, np.array([d0, d1]), limits)
-        m = self.m
-        x1 = m.Ad @ x + m.Br0[:, 0] * u[0] + m.Br1[:, 0] * u[1] + m.Bv0 @ v[0] + m.Bv1 @ v[1]
-        return _Segment(r=r[:1], du=np.array([d0]), u=u[:1], v=v[:1], x=x1[None, :])
+    def loop(self, sched: _Schedule, K: int, limits: tuple[float, float] | None) -> _Loop:
+        m, zoh = self.m, self.hold is Hold.ZOH
+        r, v = sched.r[: K + 1], sched.v[: K + 1]
+        RS = np.stack([r[:-1], r[:-1] if zoh else r[1:]], axis=1)
+        v1 = v[:-1] if zoh else v[1:]
+        XV = v[:-1] @ m.Bv0.T + v1 @ m.Bv1.T
+        Gu = np.hstack([m.Br0, m.Br1])
+        return _DiscreteLoop(sched, limits, m.Ad, Gu, RS, XV, np.array([0.0, 1.0]))
+
+
+class _DiscreteLoop(_Loop):
+    def trajectories(
+        self, xk: FloatArray, d0: FloatArray, d1: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        K = d0.size
+        r = np.append(self.RS[:, 0], self.sched.r[K])
+        du = np.append(d0, d1[-1])
+        u = np.append(self.U[:, 0], setpoint(r[K:], d1[-1:], self.limits))
+        return xk, r, du, u, self.sched.v[: K + 1].copy()
 
 
 class _ContinuousPlant:
     """The continuous plant on a fine grid, exact for inputs linear between grid points."""
 
-    def __init__(
-        self, plant: LinearPlant, Ts: float, substeps: int, reference: Reference, load: Load
-    ) -> None:
+    def __init__(self, plant: LinearPlant, Ts: float, substeps: int) -> None:
         self.substeps = ns = int(substeps)
         self.dt = Ts / ns
-        Ad, B0, B1 = hold_matrices(plant.A, np.hstack([plant.B_r, plant.B_v]), self.dt, Hold.FOH)
-        self.Sx, self.G = lift(Ad, B0, B1, ns)
-        self.ref, self.load, self.n_v, self.n = reference, load, plant.n_v, plant.n_x
+        self.Ad, self.B0, self.B1 = (
+            np.ascontiguousarray(a)
+            for a in hold_matrices(plant.A, np.hstack([plant.B_r, plant.B_v]), self.dt, Hold.FOH)
+        )
+        self.n_v, self.n = plant.n_v, plant.n_x
         self.frac = np.arange(ns + 1) / ns
-        self.steps = np.arange(ns + 1)
-        self._w = np.zeros((ns + 1, 1 + plant.n_v))
 
-    def advance(
+    def end_map(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The state at an interval's end from its start and the inputs on its grid points:
+        ``Ad`` (n, n), and the gains of ``u`` (n, ns+1) and of ``v`` (n, ns+1, n_v)."""
+        ns, n = self.substeps, self.n
+        Ad, G = lift(self.Ad, self.B0, self.B1, ns, end_only=True)
+        end = G.reshape(n, ns + 1, 1 + self.n_v)
+        return Ad, end[:, :, 0], end[:, :, 1:]
+
+    def loop(self, sched: _Schedule, K: int, limits: tuple[float, float] | None) -> _Loop:
+        return _ContinuousLoop(self, sched, K, limits)
+
+
+def _intervals(a: FloatArray, ns: int, K: int) -> FloatArray:
+    """The grid points of each interval, ``a[k ns : (k+1) ns + 1]``, stacked: (K, ns+1, ...)."""
+    win = np.lib.stride_tricks.sliding_window_view(a, ns + 1, axis=0)[::ns]
+    return np.ascontiguousarray(np.moveaxis(win, -1, 1)[:K])
+
+
+class _ContinuousLoop(_Loop):
+    """The fine grid's response to one interval is linear in the state at its start and
+    the inputs on its grid points (:func:`~prolong.systems.discretize.lift`): the loop
+    keeps only the map to the interval's end; the load's share of it, and the states
+    inside the intervals, are computed for all intervals at once."""
+
+    def __init__(
         self,
-        x: FloatArray,
-        tk: float,
-        d0: float,
-        d1: float,
-        limits: tuple[float, float] | None = None,
-    ) -> _Segment:
-        tf = tk + self.dt * self.steps
-        r = self.ref(tf)
-        v = _load_at(self.load, tf, self.n_v)
-        d = d0 + (d1 - d0) * self.frac
-        u = setpoint(r, d, limits)
-        w = self._w  # [u_0, v_0, u_1, v_1, ...]
-        w[:, 0] = u
-        w[:, 1:] = v
-        X = (self.Sx @ x + self.G @ w.reshape(-1)).reshape(self.substeps, self.n)
-        return _Segment(r=r[:-1], du=d[:-1], u=u[:-1], v=v[:-1], x=X)
+        sim: _ContinuousPlant,
+        sched: _Schedule,
+        K: int,
+        limits: tuple[float, float] | None,
+    ) -> None:
+        ns = sim.substeps
+        Ad, Gu, Gv = sim.end_map()
+        self.sim, self.ns = sim, ns
+        self.vseg = _intervals(sched.v[: K * ns + 1], ns, K)  # (K, ns+1, n_v)
+        XV = np.einsum("nic,kic->kn", Gv, self.vseg)
+        RS = _intervals(sched.r[: K * ns + 1], ns, K)
+        super().__init__(sched, limits, Ad, Gu, RS, XV, sim.frac)
+
+    def trajectories(
+        self, xk: FloatArray, d0: FloatArray, d1: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        ns, sim, K = self.ns, self.sim, d0.size
+        N = K * ns + 1
+        x = fine_states(xk, self.U, self.vseg, sim.Ad, sim.B0, sim.B1)
+        du = np.empty(N)
+        du[:-1] = (d0[:, None] + (d1 - d0)[:, None] * sim.frac[None, :-1]).reshape(-1)
+        du[-1] = d1[-1]
+        u = np.empty(N)
+        u[:-1] = self.U[:, :-1].reshape(-1)
+        r = self.sched.r[:N].copy()
+        u[-1] = setpoint(r[-1:], du[-1:], self.limits)[0]
+        return x, r, du, u, self.sched.v[:N].copy()
 
 
 class _Supervision:
@@ -238,39 +345,37 @@ class _Supervision:
     def __init__(
         self,
         supervisor: LowLevelSupervisor,
-        model_sim: _DiscretePlant | _ContinuousPlant,
+        model: _Loop,
         plant: LinearPlant,
-        load: Load,
+        sched: _Schedule,
         x0: FloatArray,
         K: int,
         Ts: float,
     ) -> None:
-        self.sup, self.sim, self.load, self.Ts = supervisor, model_sim, load, Ts
+        self.sup, self.model, self.sched, self.Ts = supervisor, model, sched, Ts
         self.gain_v = plant.steady_state_gains()[1]
         self.x = np.zeros((K, plant.n_x))
         self.x_nom = np.zeros((K, plant.n_x))
-        self.r = np.zeros(K)
         self.du = np.zeros(K)
         self._nom = x0.copy()
 
-    def rho_at(self, k: int, x: FloatArray, tk: float, reference: Reference) -> float:
+    def rho_at(self, k: int, x: FloatArray) -> float:
         """Record sample ``k``, evaluate the supervisor when due, return ρ for this sample."""
         self.x[k], self.x_nom[k] = x, self._nom
-        self.r[k] = reference(np.array([tk]))[0]
-        self._nom = self.sim.advance(self._nom, tk, 0.0, 0.0).x[-1]
+        self._nom = self.model.step(k, self._nom, 0.0, 0.0)
         N = self.sup.period
         if k > 0 and k % N == 0:
             sl = slice(k - N, k)
-            v = _load_at(self.load, np.array([tk]), self.gain_v.shape[1])[0]
+            s = self.sched
             self.sup.evaluate(
                 SupervisorWindow(
-                    t_end=tk,
+                    t_end=k * self.Ts,
                     dt=self.Ts,
-                    r=self.r[sl],
+                    r=s.R[sl, 0],
                     delta_u=self.du[sl],
                     x=self.x[sl],
                     x_nominal=self.x_nom[sl],
-                    steady_offset=self.gain_v @ v,
+                    steady_offset=self.gain_v @ s.V[k, : s.n_v],
                 )
             )
         return self.sup.rho
@@ -328,6 +433,49 @@ def _checked(
     if controller is not None and abs(controller.model.Ts - Ts) > 1e-12 * Ts:
         raise ConfigError(f"controller Ts = {controller.model.Ts} differs from Ts = {Ts}")
     return mode, Ts, K
+
+
+class _Stretches:
+    """The guarded loop's ordinary steps in compiled stretches
+    (:func:`prolong.simulation._fast.run_guarded`), when the guard has a compiled step and
+    no deadline to watch; the guard is left as its own steps would have left it."""
+
+    def __init__(self, guard: GuardedController | None, loop: _Loop, sched: _Schedule, h: Hold):
+        self.ok = guard is not None and guard.compiled and guard.config.deadline_s is None
+        self.guard, self.loop, self.sched, self.zoh = guard, loop, sched, h is Hold.ZOH
+        self.y_last = np.zeros(loop.Ad.shape[0])
+
+    def run(
+        self,
+        k: int,
+        K: int,
+        x: FloatArray,
+        xk: FloatArray,
+        du_prev: float,
+        rho: float,
+        du_k: FloatArray,
+        d0_k: FloatArray,
+        iters: np.ndarray,
+        clipped: np.ndarray,
+    ) -> tuple[int, float]:
+        """Steps from ``k`` on until one the guard must take (returned) or ``K``."""
+        g = self.guard
+        if not self.ok or g is None or not math.isfinite(rho):
+            return k, du_prev
+        lo, hi = g.mpc.limits.u_min, g.mpc.limits.u_max
+        has_last = g.last_sample is not None
+        if has_last:
+            self.y_last[:] = g.last_sample
+        s, lp, xs = self.sched, self.loop, x.copy()
+        k_end, du = run_guarded(
+            k, K, self.zoh, xs, xk, du_prev, rho, self.y_last, has_last,
+            s.R, s.V, s.HI, s.LO, lp.RS, lp.Ad, lp.Gu, lp.XV, lp.frac, lo, hi,
+            *g.compiled_data(), du_k, d0_k, iters, clipped, lp.U,
+        )  # fmt: skip
+        if k_end > k:  # the guard's state after its last ordinary step
+            before = du_k[k_end - 2] if k_end - 1 > k else du_prev
+            g.took_ordinary_step(xk[k_end - 1], s.preview(k_end - 1)[1], du, before)
+        return int(k_end), float(du)
 
 
 def run_closed_loop(
@@ -402,62 +550,61 @@ def run_closed_loop(
         raise ConfigError("a supervisor needs a controller to adapt")
     h = mpc.hold if mpc is not None else Hold(hold or Hold.ZOH)
     v_of: Load = _as_load(load)
-    sim = _plant_sim(plant, mode, Ts, h, int(substeps), reference, v_of)
+    sim = _plant_sim(plant, mode, Ts, h, int(substeps))
     ns = sim.substeps
-    n, N = plant.n_x, K * ns + 1
-    x_out, r_out, du_out, u_out = np.zeros((N, n)), np.zeros(N), np.zeros(N), np.zeros(N)
-    v_out = np.zeros((N, plant.n_v))
+    p = guard.horizon if guard is not None else 0
+    sched = _Schedule.over(reference, v_of, Ts, ns, K, p, plant.n_v)
+    limits = (mpc.limits.u_min, mpc.limits.u_max) if mpc is not None else None
+    loop = sim.loop(sched, K, limits)
+    xk = np.zeros((K + 1, plant.n_x))
     du_k, iters, rho_k = np.zeros(K), np.zeros(K, dtype=int), np.full(K, float(rho))
+    d0_k = np.zeros(K)
     clipped = np.zeros(K, dtype=bool)
     status: list[StepStatus] = []
     x = _initial_state(plant, reference, v_of, x0)
-    x_out[0] = x
+    xk[0] = x
     sup = None
     if supervisor is not None and mpc is not None:
         # the supervisor's nominal estimate runs the reference model the MPC believes in
-        model_sim = _plant_sim(mpc.model.plant, mode, Ts, h, int(substeps), reference, v_of)
-        sup = _Supervision(supervisor, model_sim, plant, v_of, x, K, Ts)
-    limits = (mpc.limits.u_min, mpc.limits.u_max) if mpc is not None else None
+        model_sim = _plant_sim(mpc.model.plant, mode, Ts, h, int(substeps))
+        sup = _Supervision(supervisor, model_sim.loop(sched, K, None), plant, sched, x, K, Ts)
     du_prev = 0.0
     seen = x.copy()  # what the supervisor last measured (it sees the sensor, not the truth)
-    for k in range(K):
-        tk = k * Ts
+    fast = _Stretches(guard, loop, sched, h) if sensor is None and sup is None else None
+    k = 0
+    while k < K:
+        if fast is not None:
+            k_end, du_prev = fast.run(k, K, x, xk, du_prev, float(rho), du_k, d0_k, iters, clipped)
+            status.extend([StepStatus.solved(float(rho))] * (k_end - k))
+            if k_end == K:
+                break
+            k, x = k_end, xk[k_end].copy()
         y = sensor(k, x.copy()) if sensor is not None else x
-        if y is not None and np.shape(y) == seen.shape and np.isfinite(y).all():
-            seen = np.asarray(y, dtype=float)
         if sup is not None:
-            rho_k[k] = sup.rho_at(k, seen, tk, reference)
+            if y is not None and np.shape(y) == seen.shape and np.isfinite(y).all():
+                seen = np.asarray(y, dtype=float)
+            rho_k[k] = sup.rho_at(k, seen)
         if guard is None:
-            du, st, it = 0.0, StepStatus.NOMINAL, 0
+            du, st = 0.0, StepStatus.NOMINAL
         else:
-            res = _control_step(
-                guard,
-                y,
-                reference,
-                v_of,
-                tk,
-                float(rho_k[k]),
-                ns if mode is PlantMode.CONTINUOUS else 0,
-                plant.n_v,
+            r_kn, v_kn, r_hi, r_lo = sched.preview(k)
+            res = guard.step(
+                y, r_kn, v_kn, rho=float(rho_k[k]), r_interval_max=r_hi, r_interval_min=r_lo
             )
             du, st, clipped[k] = res.delta_u, res.status, res.clipped
-            it = res.mpc.iterations if res.mpc is not None else 0
-        du_k[k], iters[k] = du, it
+            iters[k] = res.mpc.iterations if res.mpc is not None else 0
+        du_k[k] = du
         status.append(st)
         d0 = du if h is Hold.ZOH else du_prev
+        d0_k[k] = d0
         if sup is not None:
             sup.du[k] = d0
-        seg = sim.advance(x, tk, d0, du, limits)
-        sl = slice(k * ns, (k + 1) * ns)
-        r_out[sl], du_out[sl], u_out[sl] = seg.r, seg.du, seg.u
-        v_out[sl] = seg.v
-        x_out[k * ns + 1 : (k + 1) * ns + 1] = seg.x
-        x, du_prev = seg.x[-1], du
-    t = np.arange(N) * (Ts / ns)
-    r_out[-1] = reference(t[-1:])[0]
-    du_out[-1] = du_prev
-    u_out[-1] = setpoint(r_out[-1:], np.array([du_prev]), limits)[0]
-    v_out[-1] = _load_at(v_of, t[-1:], plant.n_v)[0]
+        x = loop.step(k, x, d0, du)
+        xk[k + 1] = x
+        du_prev = du
+        k += 1
+    x_out, r_out, du_out, u_out, v_out = loop.trajectories(xk, d0_k, du_k)
+    t = np.arange(K * ns + 1) * (Ts / ns)
     return ClosedLoopResult(
         mode=mode,
         hold=h,
@@ -483,17 +630,11 @@ def run_closed_loop(
 
 
 def _plant_sim(
-    plant: LinearPlant,
-    mode: PlantMode,
-    Ts: float,
-    hold: Hold,
-    substeps: int,
-    reference: Reference,
-    load: Load,
+    plant: LinearPlant, mode: PlantMode, Ts: float, hold: Hold, substeps: int
 ) -> _DiscretePlant | _ContinuousPlant:
     if mode is PlantMode.DISCRETE:
-        return _DiscretePlant(plant, Ts, hold, reference, load)
-    return _ContinuousPlant(plant, Ts, substeps, reference, load)
+        return _DiscretePlant(plant, Ts, hold)
+    return _ContinuousPlant(plant, Ts, substeps)
 
 
 def _initial_state(
@@ -508,39 +649,3 @@ def _initial_state(
         return x
     v0 = _load_at(load, np.zeros(1), plant.n_v)[0]
     return plant.steady_state(reference(np.zeros(1)), v0)
-
-
-def preview(
-    reference: Reference, load: Load, tk: float, Ts: float, p: int, substeps: int, n_v: int
-) -> tuple[FloatArray, FloatArray, FloatArray | None, FloatArray | None]:
-    """The MPC's preview at ``t_k``: reference and load at the knots, and (when the plant is
-    simulated on a fine grid of ``substeps`` per sample) the reference's extremes on each
-    interval, which keep ``u`` inside its box between samples."""
-    tkn = _knots(Ts, p, tk)
-    v_knots = _load_at(load, tkn, n_v)
-    r_hi = r_lo = None
-    if substeps:
-        fine = reference(tk + (Ts / substeps) * np.arange(p * substeps + 1))
-        # interval j is fine[j ns : (j+1) ns + 1]: its first ns points, then the shared end
-        body = fine[:-1].reshape(p, substeps)
-        ends = fine[substeps::substeps]
-        r_hi = np.maximum(body.max(axis=1), ends)
-        r_lo = np.minimum(body.min(axis=1), ends)
-    return reference(tkn), v_knots, r_hi, r_lo
-
-
-def _control_step(
-    guard: GuardedController,
-    y: FloatArray | None,
-    reference: Reference,
-    load: Load,
-    tk: float,
-    rho: float,
-    substeps: int,
-    n_v: int,
-) -> GuardedStep:
-    """One guarded MPC step with the reference preview (and its extremes between samples)."""
-    r, v, r_hi, r_lo = preview(
-        reference, load, tk, guard.mpc.model.Ts, guard.horizon, substeps, n_v
-    )
-    return guard.step(y, r, v, rho=rho, r_interval_max=r_hi, r_interval_min=r_lo)

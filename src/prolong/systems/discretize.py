@@ -167,13 +167,25 @@ def discretize(plant: Any, Ts: float, hold: str | Hold = Hold.ZOH) -> DiscreteLi
     )
 
 
-def lift(Ad: FloatArray, B0: FloatArray, B1: FloatArray, p: int) -> tuple[FloatArray, FloatArray]:
+def lift(
+    Ad: FloatArray, B0: FloatArray, B1: FloatArray, p: int, *, end_only: bool = False
+) -> tuple[FloatArray, FloatArray]:
     """Lift ``x[j+1] = Ad x[j] + B0 w[j] + B1 w[j+1]`` over ``p`` steps.
 
     Returns ``(S_x, Γ)`` with ``x[1..p] = S_x x[0] + Γ [w[0]; ...; w[p]]``, both stacked
-    time-major: ``S_x`` has shape ``(p n, n)`` and ``Γ`` ``(p n, (p+1) m)``.
+    time-major: ``S_x`` has shape ``(p n, n)`` and ``Γ`` ``(p n, (p+1) m)``. With
+    ``end_only``, only their last block rows (the map to ``x[p]``): ``(n, n)``, ``(n, (p+1) m)``.
     """
     n, m = B0.shape
+    if end_only:  # x[p] = Ad^p x[0] + sum_j Ad^(p-1-j) (B0 w[j] + B1 w[j+1])
+        P = np.empty((p + 1, n, n))
+        P[0] = np.eye(n)
+        for j in range(p):
+            P[j + 1] = Ad @ P[j]
+        blocks = np.zeros((p + 1, n, m))
+        blocks[:p] += P[p - 1 :: -1] @ B0
+        blocks[1:] += P[p - 1 :: -1] @ B1
+        return P[p], blocks.transpose(1, 0, 2).reshape(n, (p + 1) * m)
     Sx = np.zeros((p * n, n))
     G = np.zeros((p * n, (p + 1) * m))
     X = np.eye(n)
