@@ -284,14 +284,15 @@ def bench_throughput(duration_s: float = 10.0, repeats: int = 5) -> dict[str, An
 def bench_guarded(horizon: int = 5, steps: int = 10_000) -> dict[str, Any]:
     """Latency [µs] of the whole guarded step (safety envelope around the MPC) in the
     closed loop's own use: measurement, preview with interval extremes, ρ."""
-    from prolong.simulation.closed_loop import _zero_load, preview
+    from prolong.simulation.closed_loop import _Schedule, _zero_load
 
     guard = _guarded_factory()
     model, ref = guard.mpc.model, sine()
     x, du = PLANT.steady_state([0.0]), 0.0
     times = np.empty(steps)
+    sched = _Schedule.over(ref, _zero_load, TS, 20, steps, horizon, 1)
     for k in range(steps):
-        r, v, r_hi, r_lo = preview(ref, _zero_load, k * TS, TS, horizon, 20, 1)
+        r, v, r_hi, r_lo = sched.preview(k)
         t0 = time.perf_counter_ns()
         st = guard.step(x, r, v, rho=1e3, r_interval_max=r_hi, r_interval_min=r_lo)
         times[k] = time.perf_counter_ns() - t0

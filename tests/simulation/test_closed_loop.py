@@ -127,3 +127,48 @@ def test_load_feed_forward_keeps_limits(plant, weights, limits):
         < eta
         < efficiency(*_pair(plant, mpc, cosine, "continuous", rho=1e4), state=0, t_from=1.0)
     )
+
+
+def _passthrough(k, x):
+    return x  # a sensor that changes nothing, but takes every step off the compiled path
+
+
+@pytest.mark.parametrize("mode", ["continuous", "discrete"])
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_compiled_stretches_equal_the_plain_steps(plant, weights, limits, mode, hold):
+    """The compiled stretches (simulation._fast.run_guarded) against the plain path, which
+    every step takes when a sensor is given: the same run, to round-off."""
+    ref = Sine(amplitude=30 * DEG, frequency_hz=2.0)
+    kw = dict(duration=1.5, Ts=0.02, mode=mode, rho=1e3, load=10.0, substeps=20)
+    fast = run_closed_loop(plant, ref, controller=_mpc(plant, weights, limits, hold), **kw)
+    plain = run_closed_loop(
+        plant, ref, controller=_mpc(plant, weights, limits, hold), sensor=_passthrough, **kw
+    )
+    assert fast.status == plain.status
+    np.testing.assert_allclose(fast.delta_u_k, plain.delta_u_k, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.x, plain.x, rtol=1e-9, atol=1e-10)
+    np.testing.assert_allclose(fast.u, plain.u, rtol=0, atol=1e-12)
+
+
+def test_a_stretch_hands_over_to_the_guard_and_back(plant, weights, limits):
+    """A reference with NaN gaps sends single steps to the guard (fallback_input) in the
+    middle of compiled stretches: the guard must resume from the state the stretch left
+    it in (rate limit, last sample), exactly as when every step is plain."""
+
+    class Gappy:
+        max_frequency_hz = 2.0
+
+        def __call__(self, t):
+            r = 30 * DEG * np.sin(2 * np.pi * 2.0 * np.asarray(t, dtype=float))
+            return np.where((np.asarray(t) > 0.5) & (np.asarray(t) < 0.53), np.nan, r)
+
+    kw = dict(duration=1.5, Ts=0.02, rho=1e4, substeps=20)
+    fast = run_closed_loop(plant, Gappy(), controller=_mpc(plant, weights, limits, "foh"), **kw)
+    plain = run_closed_loop(
+        plant, Gappy(), controller=_mpc(plant, weights, limits, "foh"), sensor=_passthrough, **kw
+    )
+    assert "fallback_input" in fast.status_counts()
+    assert fast.status == plain.status
+    np.testing.assert_allclose(fast.delta_u_k, plain.delta_u_k, rtol=0, atol=1e-12)
+    du = np.diff(np.concatenate([[0.0], fast.delta_u_k]))
+    assert np.all(np.abs(du) <= limits.delta_max + 1e-12)

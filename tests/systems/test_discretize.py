@@ -103,3 +103,21 @@ def test_bad_sample_time_and_hold():
     plant = LinearPlant(A=A, B_r=B[:, :1], B_v=[], C=np.eye(4), D_v=0)
     with pytest.raises(ConfigError, match="uniformly spaced"):
         simulate(plant, [0.0, 0.1, 0.3], [0.0, 0.0, 0.0])
+
+
+def test_lift_end_and_rows_from_powers_equal_the_recursion():
+    """lift's end_only / row forms (powers of Ad, stacks of systems) against its recursion."""
+    from prolong.systems.discretize import lift
+
+    rng = np.random.default_rng(7)
+    Ad = rng.normal(size=(3, 4, 4)) * 0.4
+    B0, B1 = rng.normal(size=(3, 4, 2)), rng.normal(size=(3, 4, 2))
+    end_x, end_g = lift(Ad, B0, B1, 6, end_only=True)
+    for s in range(3):
+        Sx, G = lift(Ad[s], B0[s], B1[s], 6)
+        np.testing.assert_allclose(end_x[s], Sx[-4:], rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(end_g[s], G[-4:], rtol=1e-13, atol=1e-14)
+        for j in range(4):
+            row_x, row_g = lift(Ad[s], B0[s], B1[s], 6, row=j)
+            np.testing.assert_allclose(row_x, Sx[j::4], rtol=1e-13, atol=1e-14)
+            np.testing.assert_allclose(row_g, G[j::4], rtol=1e-13, atol=1e-14)

@@ -11,6 +11,7 @@ exactly where stepping it alone would have put it (a test compares them).
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,12 +28,14 @@ __all__ = ["BatchStep", "GuardedBatch"]
 
 @dataclass(frozen=True, eq=False)
 class BatchStep:
-    """One step of S controllers: adjustments, commanded set-points, statuses, clips."""
+    """One step of S controllers: adjustments, commanded set-points, statuses, clips, and
+    how many steps ended in each status."""
 
     delta_u: FloatArray
     u_command: FloatArray
     status: list[StepStatus]
     clipped: np.ndarray
+    counts: dict[str, int]
 
 
 class GuardedBatch:
@@ -49,7 +52,7 @@ class GuardedBatch:
     def __init__(self, prototype: GuardedController, size: int) -> None:
         if int(size) != size or size < 1:
             raise ShapeError(f"a batch needs at least one controller; got size {size!r}")
-        self.guards = [prototype] + [prototype.fresh() for _ in range(int(size) - 1)]
+        self._guards = [prototype] + [prototype.fresh() for _ in range(int(size) - 1)]
         k, G = prototype.mpc._kernel, prototype._G
         # a deadline is a per-step wall-time check: then every controller steps alone
         self._kernel = (
@@ -64,11 +67,31 @@ class GuardedBatch:
         self._has_last = np.zeros(int(size), dtype=bool)
         self._du_prev = np.zeros(int(size))
         self._out = np.zeros((int(size), 5))
+        # the controllers whose last steps were the batch's ordinary ones are brought up
+        # to date only when they are needed (their own step, or :attr:`guards`)
+        self._stale = np.zeros(int(size), dtype=bool)
+        self._r_sat = np.zeros((int(size), prototype.mpc.horizon + 1))
+        self._v_last: FloatArray | None = None
+        self._du_before = np.zeros(int(size))
 
     @property
     def size(self) -> int:
         """Number of controllers."""
-        return len(self.guards)
+        return len(self._guards)
+
+    @property
+    def guards(self) -> list[GuardedController]:
+        """The controllers, each as stepping it alone would have left it."""
+        for s in np.flatnonzero(self._stale):
+            self._sync(int(s))
+        return self._guards
+
+    def _sync(self, s: int) -> None:
+        g = self._guards[s]
+        g.du_prev = float(self._du_before[s])
+        v = None if self._v_last is None else self._v_last[s].copy()
+        g._accept(self._Y_last[s].copy(), self._r_sat[s].copy(), v, float(self._du_prev[s]))
+        self._stale[s] = False
 
     def step(
         self,
@@ -85,6 +108,7 @@ class GuardedBatch:
         A row with a NaN is a missing sample for that controller (it is implausible, so
         the guard uses its model's prediction, as for ``y = None``)."""
         S = self.size
+        p = self._guards[0].mpc.horizon
         Ya = np.array(Y, dtype=np.float64, order="C")  # a copy: rows are kept as last samples
         if Ya.shape != self._Y_last.shape:
             raise ShapeError(f"Y has shape {Ya.shape}; expected {self._Y_last.shape}")
@@ -113,15 +137,13 @@ class GuardedBatch:
             codes = out[:, 0]
         du, u = out[:, 1].copy(), out[:, 2].copy()
         clipped = out[:, 3] != 0.0
-        status = [StepStatus.solved(rho)] * S
-        p = self.guards[0].mpc.horizon
-        r_sat = None
-        for s in np.flatnonzero(codes == 0):
-            if r_sat is None:  # the same saturated preview for all
-                r_sat = _kernel.saturated_preview(self._G[s], p)
-            self.guards[s]._accept(Ya[s], r_sat, v, float(du[s]))
+        solved = StepStatus.solved(rho)
+        status = [solved] * S
+        counts: Counter[str] = Counter()
         for s in np.flatnonzero(codes != 0):
-            g = self.guards[s]
+            g = self._guards[s]
+            if self._stale[s]:
+                self._sync(int(s))
             if k is None:
                 st = g.step(
                     Ya[s],
@@ -135,11 +157,24 @@ class GuardedBatch:
                 tried = codes[s] != _kernel.GUARD_PATH
                 st = g._step_own(Ya[s], r, v, rho, r_interval_max, r_interval_min, tried)
             du[s], u[s], clipped[s], status[s] = st.delta_u, st.u_command, st.clipped, st.status
+            counts[st.status.value] += 1
             self._has_last[s] = g._y_last is not None
             if g._y_last is not None:
                 self._Y_last[s] = g._y_last
         ok = codes == 0
+        n_ok = int(np.count_nonzero(ok))
+        if n_ok:
+            counts[solved.value] += n_ok
+            self._stale[ok] = True
+            self._du_before[ok] = self._du_prev[ok]
+            self._r_sat[ok] = _kernel.saturated_preview(self._G[int(np.argmax(ok))], p)
+            if v is not None:
+                if self._v_last is None:
+                    self._v_last = np.zeros((S, v.size))
+                self._v_last[ok] = v
         self._Y_last[ok] = Ya[ok]
         self._has_last[ok] = True
         self._du_prev[:] = du
-        return BatchStep(delta_u=du, u_command=u, status=status, clipped=clipped)
+        return BatchStep(
+            delta_u=du, u_command=u, status=status, clipped=clipped, counts=dict(counts)
+        )

@@ -30,13 +30,12 @@ from prolong.plants.ema import EMAParameterBatch, ema_plant
 from prolong.simulation.closed_loop import (
     _ContinuousPlant,
     _initial_state,
-    _load_at,
+    _Schedule,
     _zero_load,
-    preview,
     setpoint,
 )
 from prolong.simulation.references import Reference
-from prolong.systems.discretize import Hold
+from prolong.systems.discretize import Hold, lift
 from prolong.systems.linear import LinearPlant
 
 __all__ = ["BatchResult", "run_batch"]
@@ -59,16 +58,25 @@ class BatchResult:
 
 def _run_chunk(args: tuple) -> BatchResult:
     (plants, reference, load, duration, Ts, factory, rho, substeps, t_from, j) = args
-    # each plant on the fine grid exactly as the single closed loop has it, stacked
-    sims = [_ContinuousPlant(pl, Ts, substeps, reference, load) for pl in plants]
-    Sx = np.stack([sim.lifted[0] for sim in sims])  # (S, ns n, n)
-    G = np.stack([sim.lifted[1] for sim in sims])  # (S, ns n, (ns+1)(1+n_v))
+    # each plant on the fine grid as the single closed loop has it, stacked: the map to
+    # an interval's end, and (for the mean square) the fine-grid rows of state j
+    sims = [_ContinuousPlant(pl, Ts, substeps) for pl in plants]
     S, n, ns, dt, frac = len(plants), plants[0].n_x, sims[0].substeps, sims[0].dt, sims[0].frac
     n_v = plants[0].n_v
+    Ad_f, B0, B1 = (np.stack([getattr(sim, a) for sim in sims]) for a in ("Ad", "B0", "B1"))
+    Sx, G = lift(Ad_f, B0, B1, ns, row=j)  # (S, ns, n), (S, ns, (ns+1)(1+n_v))
+    G = G.reshape(S, ns, ns + 1, 1 + n_v)
+    Gj_u = np.ascontiguousarray(G[..., 0])  # (S, ns, ns+1)
+    Gj_v = np.ascontiguousarray(G[..., 1:]).reshape(S, ns, (ns + 1) * n_v)
+    Ad, G_end = lift(Ad_f, B0, B1, ns, end_only=True)
+    G_end = G_end.reshape(S, n, ns + 1, 1 + n_v)
+    Gu = np.ascontiguousarray(G_end[..., 0])  # (S, n, ns+1)
+    Gv = np.ascontiguousarray(G_end[..., 1:]).reshape(S, n, (ns + 1) * n_v)
     K = round(duration / Ts)
     ctrls = GuardedBatch(factory(), S)
     first = ctrls.guards[0]
     p = first.horizon
+    sched = _Schedule.over(reference, load, Ts, ns, K, p, n_v)
     x = np.stack([_initial_state(pl, reference, load, None) for pl in plants])
     xs = np.empty((S, K + 1, n))
     xs[:, 0] = x
@@ -79,23 +87,22 @@ def _run_chunk(args: tuple) -> BatchResult:
     lim = first.mpc.limits
     hold_zoh = first.hold is Hold.ZOH
     for k in range(K):
-        tk = k * Ts
-        r_knots, v_knots, r_hi, r_lo = preview(reference, load, tk, Ts, p, ns, n_v)
+        r_knots, v_knots, r_hi, r_lo = sched.preview(k)
         st = ctrls.step(x, r_knots, v_knots, rho=rho, r_interval_max=r_hi, r_interval_min=r_lo)
         du = st.delta_u
-        counts.update(s.value for s in st.status)
+        counts.update(st.counts)
         counts["setpoint_clipped"] += int(st.clipped.sum())
-        tf = tk + dt * np.arange(ns + 1)
+        grid = slice(k * ns, (k + 1) * ns + 1)
         d0 = du if hold_zoh else du_prev
         d = d0[:, None] + (du - d0)[:, None] * frac[None, :]  # (S, ns+1)
-        u = setpoint(reference(tf)[None, :], d, (lim.u_min, lim.u_max))
-        v_f = np.broadcast_to(_load_at(load, tf, n_v)[None], (S, ns + 1, n_v))
-        w = np.concatenate([u[:, :, None], v_f], axis=2).reshape(S, -1)
-        X = (np.einsum("sij,sj->si", Sx, x) + np.einsum("sij,sj->si", G, w)).reshape(S, ns, n)
-        if tk >= t_from - 1e-12:
-            i0 = np.concatenate([x[:, None, j], X[:, :, j]], axis=1)  # (S, ns+1)
+        u = setpoint(sched.r[grid][None, :], d, (lim.u_min, lim.u_max))
+        v = sched.v[grid]  # (ns+1, n_v), the same for every plant
+        vf = v.reshape(-1)
+        if _counted(k, Ts, t_from):
+            xj = (Sx @ x[:, :, None] + Gj_u @ u[:, :, None])[..., 0] + Gj_v @ vf  # (S, ns)
+            i0 = np.concatenate([x[:, j : j + 1], xj], axis=1)  # (S, ns+1)
             acc += np.trapezoid(i0**2, dx=dt, axis=1)
-        x = X[:, -1]
+        x = (Ad @ x[:, :, None] + Gu @ u[:, :, None])[..., 0] + Gv @ vf
         xs[:, k + 1] = x
         dus[:, k] = du
         du_prev = du
@@ -109,6 +116,11 @@ def _run_chunk(args: tuple) -> BatchResult:
         state=j,
         counts=dict(counts),
     )
+
+
+def _counted(k: int, Ts: float, t_from: float) -> bool:
+    """Whether interval ``k`` counts toward the mean square (it starts at or after t_from)."""
+    return k * Ts >= t_from - 1e-12
 
 
 def run_batch(

@@ -168,35 +168,56 @@ def discretize(plant: Any, Ts: float, hold: str | Hold = Hold.ZOH) -> DiscreteLi
 
 
 def lift(
-    Ad: FloatArray, B0: FloatArray, B1: FloatArray, p: int, *, end_only: bool = False
+    Ad: FloatArray,
+    B0: FloatArray,
+    B1: FloatArray,
+    p: int,
+    *,
+    end_only: bool = False,
+    row: int | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Lift ``x[j+1] = Ad x[j] + B0 w[j] + B1 w[j+1]`` over ``p`` steps.
 
     Returns ``(S_x, Γ)`` with ``x[1..p] = S_x x[0] + Γ [w[0]; ...; w[p]]``, both stacked
-    time-major: ``S_x`` has shape ``(p n, n)`` and ``Γ`` ``(p n, (p+1) m)``. With
-    ``end_only``, only their last block rows (the map to ``x[p]``): ``(n, n)``, ``(n, (p+1) m)``.
+    time-major: ``S_x`` has shape ``(p n, n)`` and ``Γ`` ``(p n, (p+1) m)``.
+
+    ``end_only``: only the map to ``x[p]``, ``(n, n)`` and ``(n, (p+1) m)``; ``row``: only
+    state ``row`` of ``x[1..p]``, ``(p, n)`` and ``(p, (p+1) m)``. These two take stacks of
+    systems too (leading axes on ``Ad, B0, B1``, kept in the results), from the powers of
+    ``Ad``: ``x[i] = Ad^i x[0] + sum_{l<i} Ad^(i-1-l) (B0 w[l] + B1 w[l+1])``.
     """
-    n, m = B0.shape
-    if end_only:  # x[p] = Ad^p x[0] + sum_j Ad^(p-1-j) (B0 w[j] + B1 w[j+1])
-        P = np.empty((p + 1, n, n))
-        P[0] = np.eye(n)
+    n, m = B0.shape[-2:]
+    if end_only or row is not None:
+        P = np.empty((*Ad.shape[:-2], p + 1, n, n))
+        P[..., 0, :, :] = np.eye(n)
         for j in range(p):
-            P[j + 1] = Ad @ P[j]
-        blocks = np.zeros((p + 1, n, m))
-        blocks[:p] += P[p - 1 :: -1] @ B0
-        blocks[1:] += P[p - 1 :: -1] @ B1
-        return P[p], blocks.transpose(1, 0, 2).reshape(n, (p + 1) * m)
+            P[..., j + 1, :, :] = Ad @ P[..., j, :, :]
+        Pr = P if row is None else P[..., row : row + 1, :]  # (..., p+1, r, n)
+        A0 = Pr @ B0[..., None, :, :]  # Ad^i B0, (..., p+1, r, m)
+        A1 = Pr @ B1[..., None, :, :]
+        i = np.arange(1, p + 1)[:, None] if row is not None else np.array([[p]])
+        col = np.arange(p + 1)[None, :]
+        # block (i, col): Ad^(i-1-col) B0 for col <= i-1, plus Ad^(i-col) B1 for 1 <= col <= i
+        first = np.where(col <= i - 1, i - 1 - col, 0)
+        second = np.where(col >= 1, np.clip(i - col, 0, p), 0)
+        blocks = A0[..., first, :, :] * (col <= i - 1)[..., None, None]
+        blocks = blocks + A1[..., second, :, :] * ((col >= 1) & (col <= i))[..., None, None]
+        # (..., rows i, p+1, r, m) -> (..., i, r, (p+1) m)
+        G = np.moveaxis(blocks, -2, -3).reshape(*blocks.shape[:-4], i.shape[0], -1, (p + 1) * m)
+        if row is None:
+            return P[..., p, :, :], G[..., 0, :, :]
+        return P[..., 1:, row, :], G[..., 0, :]
     Sx = np.zeros((p * n, n))
     G = np.zeros((p * n, (p + 1) * m))
     X = np.eye(n)
-    row = np.zeros((n, (p + 1) * m))
+    r_ = np.zeros((n, (p + 1) * m))
     for j in range(p):
         X = Ad @ X
-        row = Ad @ row
-        row[:, j * m : (j + 1) * m] += B0
-        row[:, (j + 1) * m : (j + 2) * m] += B1
+        r_ = Ad @ r_
+        r_[:, j * m : (j + 1) * m] += B0
+        r_[:, (j + 1) * m : (j + 2) * m] += B1
         Sx[j * n : (j + 1) * n] = X
-        G[j * n : (j + 1) * n] = row
+        G[j * n : (j + 1) * n] = r_
     return Sx, G
 
 
