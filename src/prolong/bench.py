@@ -15,6 +15,7 @@ Numbers are medians on this machine; ratios compare peers measured in the same r
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -339,16 +340,122 @@ def bench_batch(plants: int, duration_s: float, workers: int) -> dict[str, Any]:
     }
 
 
-def run_bench(quick: bool = False) -> dict[str, Any]:
-    """All benchmarks; ``quick`` uses fewer steps (the ratios are noisier)."""
+def bench_sweep(points: int = 16) -> dict[str, Any]:
+    """A sweep of ``points`` default X-38 runs (frequency x amplitude) on a Dask
+    ``LocalCluster`` of 1 and of 2 worker processes: the wall time from submission to the
+    last result (the cluster's start, a constant cost, is reported beside it)."""
+    import logging
+    import tempfile
+    from pathlib import Path
+
+    from distributed import Client, LocalCluster
+
+    from prolong.app.sweep import compute_points, parse_sweep
+
+    n_f = 4 if points >= 16 else 2
+    n_a = max(1, points // n_f)
+    spec = {
+        "grid": {
+            "reference.frequency_hz": [1.0 + 0.5 * i for i in range(n_f)],
+            "reference.amplitude_deg": [30.0 + 30.0 * k / max(1, n_a - 1) for k in range(n_a)],
+        }
+    }
+    sweep = parse_sweep(spec, source="<bench>", base_dir=Path(tempfile.gettempdir()))
+    walls, starts = {}, {}
+    for n in (1, 2):
+        t0 = time.perf_counter()
+        with (
+            LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            ) as cluster,
+            Client(cluster) as client,
+        ):
+            starts[n] = time.perf_counter() - t0
+            client.run(_warm_worker)
+            t1 = time.perf_counter()
+            compute_points(client, sweep.points, lambda res: None)
+            walls[n] = time.perf_counter() - t1
+    return {
+        "sweep_points": len(sweep.points),
+        "sweep_1_worker_s": walls[1],
+        "sweep_2_workers_s": walls[2],
+        "sweep_speedup_2_workers": walls[1] / walls[2],
+        "sweep_cluster_start_s": starts[2],
+    }
+
+
+def _warm_worker() -> None:
+    """Imports and compiled kernels loaded on a worker before the clock starts."""
+    from prolong.app.runner import run_scenario
+    from prolong.app.scenario import parse_scenario
+
+    s = parse_scenario({"simulation": {"duration_s": 0.5, "steady_from_s": 0.2}})
+    run_scenario(s)
+
+
+def bench_import(repeats: int = 5) -> dict[str, Any]:
+    """Wall time of ``python -c "import prolong"`` and of ``prolong --help`` (fresh
+    interpreters, median of ``repeats``)."""
+    import subprocess
+    import sys
+
+    def wall(args: list[str]) -> float:
+        out = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            subprocess.run(args, check=True, capture_output=True)
+            out.append(time.perf_counter() - t0)
+        return float(np.median(out))
+
+    help_code = "import sys; from prolong.cli import main; sys.argv = ['prolong', '--help']; main()"
+    return {
+        "import_s": wall([sys.executable, "-c", "import prolong"]),
+        "help_s": wall([sys.executable, "-c", help_code]),
+    }
+
+
+def run_bench(
+    quick: bool = False, progress: Callable[[str, int, int], None] | None = None
+) -> dict[str, Any]:
+    """All benchmarks; ``quick`` uses fewer steps (the ratios are noisier).
+
+    ``progress(name, done, total)`` before each part; Ctrl-C raises
+    :class:`~prolong.errors.Interrupted` holding the numbers measured so far."""
+    from prolong.errors import Interrupted
+
     horizons = (5, 10, 20, 50)
-    rep = bench_controller(
-        horizons, steps=2000 if quick else 10_000, peer_steps=50 if quick else 300
-    )
-    rep.update(bench_guarded(steps=2000 if quick else 10_000))
-    rep.update(bench_rul(repeats=2 if quick else 5))
-    rep.update(bench_progpy(100 if quick else 1000))
-    rep.update(bench_throughput(2.0 if quick else 10.0))
-    rep.update(bench_batch(100, 2.0, 1) if quick else bench_batch(1000, 10.0, 2))
-    rep["quick"] = quick
+    parts: list[tuple[str, Callable[[], dict[str, Any]]]] = [
+        (
+            "controller",
+            lambda: bench_controller(
+                horizons, steps=2000 if quick else 10_000, peer_steps=50 if quick else 300
+            ),
+        ),
+        ("guarded step", lambda: bench_guarded(steps=2000 if quick else 10_000)),
+        ("RUL Monte Carlo", lambda: bench_rul(repeats=2 if quick else 5)),
+        ("ProgPy", lambda: bench_progpy(100 if quick else 1000)),
+        ("closed loop", lambda: bench_throughput(2.0 if quick else 10.0)),
+        (
+            "batch",
+            lambda: bench_batch(100, 2.0, 1) if quick else bench_batch(1000, 10.0, 2),
+        ),
+        ("sweep", lambda: bench_sweep(4 if quick else 16)),
+        ("import", bench_import),
+    ]
+    rep: dict[str, Any] = {"quick": quick}
+    try:
+        for i, (name, part) in enumerate(parts):
+            if progress is not None:
+                progress(name, i, len(parts))
+            rep.update(part())
+        if progress is not None:
+            progress("done", len(parts), len(parts))
+    except KeyboardInterrupt:
+        rep["complete"] = False
+        raise Interrupted(rep, "benchmark interrupted") from None
+    rep["complete"] = True
     return rep

@@ -105,6 +105,61 @@ def _console() -> Console:
     return Console() if sys.stdout.isatty() else Console(width=120)
 
 
+QuietFlag = Annotated[
+    bool, typer.Option("--quiet", "-q", help="No progress bar (none is shown on a pipe either).")
+]
+
+
+class _Progress:
+    """A progress bar with ETA on stderr when it is a terminal (and not ``--quiet``);
+    nothing otherwise. ``update(done, description)``."""
+
+    def __init__(self, title: str, total: int, quiet: bool) -> None:
+        self.title, self.total = title, total
+        self.on = not quiet and sys.stderr.isatty()
+        self._bar: Any = None
+
+    def __enter__(self) -> _Progress:
+        if self.on:
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+
+            self._bar = Progress(
+                TextColumn("[bold]{task.description:<20}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TimeElapsedColumn(),
+                TextColumn("ETA"),
+                TimeRemainingColumn(),
+                console=Console(stderr=True),
+                transient=True,
+            )
+            self._bar.__enter__()
+            self._task = self._bar.add_task(self.title, total=self.total)
+        return self
+
+    def update(self, done: int, description: str | None = None) -> None:
+        if self._bar is not None:
+            kw = {} if description is None else {"description": description}
+            self._bar.update(self._task, completed=done, **kw)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._bar is not None:
+            self._bar.__exit__(None, None, None)
+
+
+def _interrupted(what: str) -> typer.Exit:
+    """One line on stderr for a study stopped by Ctrl-C after its partial result is out."""
+    typer.echo(f"prolong: interrupted: {what}", err=True)
+    return typer.Exit(130)
+
+
 @app.command()
 def model(scenario: ScenarioArg = None, as_json: JsonFlag = False) -> None:
     """Print a scenario's plant: matrices, eigenvalues, steady state, controllability."""
@@ -523,23 +578,110 @@ def feasibility(
 
 
 @app.command()
+def sweep(
+    sweep_file: Annotated[str, typer.Argument(metavar="SWEEP", help="Sweep file (TOML).")],
+    out: Annotated[
+        str, typer.Option("--out", help="Folder for points/, sweep.nc and the plots.")
+    ] = "prolong-sweep",
+    scheduler: Annotated[
+        str | None,
+        typer.Option("--scheduler", help="Address of a running Dask scheduler (tcp://...)."),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(min=1, max=1024, help="Local worker processes (default: the cores)."),
+    ] = None,
+    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
+    as_json: JsonFlag = False,
+    quiet: QuietFlag = False,
+) -> None:
+    """Run a scenario over a grid and/or Monte Carlo draws of its keys, on Dask; resumable."""
+    from pathlib import Path
+
+    from prolong._io import write_json
+    from prolong.app.sweep import load_sweep, run_sweep
+    from prolong.errors import Interrupted
+
+    sw = load_sweep(sweep_file)
+    outdir = Path(out)
+    stopped = None
+    with _Progress("sweep", len(sw.points), quiet) as bar:
+        try:
+            run = run_sweep(
+                sw,
+                outdir,
+                scheduler=scheduler,
+                workers=workers,
+                progress=lambda d, t: bar.update(d),
+            )
+        except Interrupted as exc:
+            run, stopped = exc.partial, exc
+    files = [str(outdir / "sweep.nc")]
+    if plots and run.missing < len(sw.points):
+        from prolong.plotting import save_figure
+        from prolong.plotting.sweep import plot_sweep
+
+        files.append(str(save_figure(plot_sweep(run.dataset), outdir / "sweep.png")))
+    summary: dict[str, Any] = {
+        "complete": run.complete,
+        "points": len(sw.points),
+        "computed": run.computed,
+        "reused": run.reused,
+        "missing": run.missing,
+        "dims": list(sw.dims) + (["draw"] if sw.draws else []),
+        "errors": run.errors,
+        "files": files,
+    }
+    files.append(str(write_json(outdir / "sweep.json", summary)))
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2))
+    else:
+        con = _console()
+        label = "" if run.complete else "[bold red]PARTIAL[/bold red] "
+        con.print(
+            f"{label}sweep of {len(sw.points)} points over {', '.join(summary['dims'])}: "
+            f"{run.computed} computed, {run.reused} already done, {run.missing} missing"
+        )
+        for where, err in run.errors.items():
+            con.print(f"[red]failed[/red] ({where}): {err}", markup=False)
+        for f in files:
+            con.print(f"wrote {f}")
+    if stopped is not None:
+        raise _interrupted(
+            f"{len(sw.points) - run.missing} of {len(sw.points)} points are in {outdir}; "
+            "rerun the same command to finish the rest"
+        )
+
+
+@app.command()
 def faults(
     runs: Annotated[int, typer.Option(min=1, max=10_000, help="Closed-loop runs.")] = 40,
     steps: Annotated[int, typer.Option(min=10, max=1_000_000, help="Samples per run.")] = 2500,
     seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 2026,
     mode: Annotated[str, typer.Option(help="Plant mode: discrete or continuous.")] = "discrete",
     as_json: JsonFlag = False,
+    quiet: QuietFlag = False,
 ) -> None:
     """Fault-injection campaign: the safety envelope under sensor, input and solver faults."""
     from prolong.experiments import faults as campaign
 
     if mode not in ("discrete", "continuous"):
         raise ConfigError(f"--mode must be 'discrete' or 'continuous'; got {mode!r}")
-    res = campaign.run(
-        campaign.FaultCampaignConfig(runs=runs, steps_per_run=steps, mode=mode),
-        np.random.default_rng(seed),
-    )
+    from prolong.errors import Interrupted
+
+    stopped = None
+    with _Progress("fault campaign", runs, quiet) as bar:
+        try:
+            res = campaign.run(
+                campaign.FaultCampaignConfig(runs=runs, steps_per_run=steps, mode=mode),
+                np.random.default_rng(seed),
+                progress=bar.update,
+            )
+        except Interrupted as exc:
+            res, stopped = exc.partial, exc
     rep = {
+        "complete": res.complete,
+        "runs": res.runs,
         "steps": res.steps,
         "counts": res.counts,
         "worst_violation": res.worst_violation,
@@ -549,8 +691,9 @@ def faults(
         typer.echo(json.dumps(rep, indent=2))
     else:
         con = Console() if sys.stdout.isatty() else Console(width=120)
+        partial = "" if res.complete else f"PARTIAL (interrupted): {res.runs} of "
         table = Table(
-            title=f"{res.steps:,} guarded steps ({runs} runs, seed {seed}, {mode})",
+            title=f"{res.steps:,} guarded steps ({partial}{runs} runs, seed {seed}, {mode})",
             title_justify="left",
         )
         table.add_column("step status")
@@ -564,6 +707,8 @@ def faults(
             else f"[red]{res.runs_with_violation} runs exceeded a limit (worst "
             f"{res.worst_violation:.3g})[/red]"
         )
+    if stopped is not None:
+        raise _interrupted(f"{res.runs} of {runs} runs finished (shown above)")
     if res.runs_with_violation:
         raise typer.Exit(1)
 
@@ -578,13 +723,13 @@ def reproduce(
     quick: Annotated[bool, typer.Option("--quick", help="Short runs, fewer samples.")] = False,
     list_: Annotated[bool, typer.Option("--list", help="List the items and exit.")] = False,
     seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 0,
+    quiet: QuietFlag = False,
 ) -> None:
     """Reproduce the figures and tables of Chapters 6 and 7, with a side-by-side report."""
     import time
     from pathlib import Path
 
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
+    from prolong.errors import Interrupted
     from prolong.experiments.registry import EXPERIMENTS, experiment, run_experiments
     from prolong.experiments.report import write_reports
 
@@ -596,25 +741,25 @@ def reproduce(
     chosen = [experiment(i).ID for i in items] if items else list(EXPERIMENTS)
     outdir = Path(out)
     t0 = time.perf_counter()
-    with Progress(
-        TextColumn("[bold]{task.description:<16}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-        transient=not sys.stderr.isatty(),
-        console=Console(stderr=True),
-    ) as bar:
-        task = bar.add_task("reproducing", total=len(chosen))
+    stopped = None
+    with _Progress("reproducing", len(chosen), quiet) as bar:
         done = {"n": 0}
 
         def tick(name: str) -> None:
-            bar.update(task, description=name, completed=done["n"])
+            bar.update(done["n"], name)
             done["n"] += 1
 
-        outcomes = run_experiments(chosen, outdir, quick=quick, seed=seed, progress=tick)
-        bar.update(task, completed=len(chosen), description="done")
+        try:
+            outcomes = run_experiments(chosen, outdir, quick=quick, seed=seed, progress=tick)
+        except Interrupted as exc:
+            outcomes, stopped = exc.partial, exc
     seconds = time.perf_counter() - t0
-    files = write_reports(outcomes, outdir, quick=quick, seconds=seconds)
+    if stopped is not None and not outcomes:
+        raise _interrupted(f"no item finished; nothing written to {outdir}")
+    files = write_reports(outcomes, outdir, quick=quick, seconds=seconds, complete=stopped is None)
+    if stopped is not None:
+        typer.echo(f"PARTIAL report of {len(outcomes)} of {len(chosen)} items: {files[0]}")
+        raise _interrupted(f"{len(outcomes)} of {len(chosen)} items finished")
     typer.echo(f"{len(outcomes)} items in {seconds:.1f} s; report: {files[0]} and {files[1]}")
 
 
@@ -622,11 +767,18 @@ def reproduce(
 def bench(
     quick: Annotated[bool, typer.Option("--quick", help="Fewer steps (noisier ratios).")] = False,
     as_json: JsonFlag = False,
+    quiet: QuietFlag = False,
 ) -> None:
-    """Speed against peers in the same run: MPC step, RUL Monte Carlo, closed loop."""
+    """Speed against peers in the same run: MPC step, RUL Monte Carlo, closed loop, sweep."""
     from prolong.bench import run_bench
+    from prolong.errors import Interrupted
 
-    rep = run_bench(quick=quick)
+    with _Progress("benchmarks", 8, quiet) as bar:
+        try:
+            rep = run_bench(quick=quick, progress=lambda name, i, n: bar.update(i, name))
+        except Interrupted as exc:
+            typer.echo(json.dumps(exc.partial, indent=2))
+            raise _interrupted("the benchmarks above were measured (PARTIAL)") from None
     if as_json:
         typer.echo(json.dumps(rep, indent=2))
         return

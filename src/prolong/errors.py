@@ -8,8 +8,11 @@ also derive from the built-in exception a Python user would expect
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = [
     "ConfigError",
+    "Interrupted",
     "NumericalError",
     "ProlongError",
     "ShapeError",
@@ -30,3 +33,14 @@ class ConfigError(ProlongError, ValueError):
 
 class NumericalError(ProlongError, RuntimeError):
     """A numerical procedure failed (singular matrix, non-finite result, ...)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """A long study stopped by the user (Ctrl-C); ``partial`` holds what finished.
+
+    Still a ``KeyboardInterrupt`` (it is not an error of the input), so code that does not
+    know it stops as it would on Ctrl-C."""
+
+    def __init__(self, partial: Any, what: str = "") -> None:
+        super().__init__(what or "interrupted")
+        self.partial = partial

@@ -16,6 +16,7 @@ what the README reports.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,7 @@ import numpy as np
 from prolong.analysis.efficiency import check_constraints
 from prolong.control.guard import GuardConfig, GuardedController
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
+from prolong.errors import Interrupted
 from prolong.experiments._common import DEG, LIMITS, PLANT, mpc
 from prolong.plants.ema import EMA_PLAUSIBLE_RANGE
 from prolong.simulation.closed_loop import ConstantLoad, run_closed_loop
@@ -120,6 +122,8 @@ class FaultCampaignResult:
     counts: dict[str, int]
     worst_violation: float
     runs_with_violation: int
+    runs: int  # runs finished (fewer than asked for when interrupted)
+    complete: bool = True
 
 
 def _reference(rng: np.random.Generator) -> Reference:
@@ -136,53 +140,75 @@ def _reference(rng: np.random.Generator) -> Reference:
     )
 
 
-def run(config: FaultCampaignConfig, rng: np.random.Generator) -> FaultCampaignResult:
-    """Run the campaign; every random choice comes from ``rng``."""
+def run(
+    config: FaultCampaignConfig,
+    rng: np.random.Generator,
+    progress: Callable[[int], None] | None = None,
+) -> FaultCampaignResult:
+    """Run the campaign; every random choice comes from ``rng``. ``progress(runs_done)``
+    after each run; Ctrl-C raises :class:`~prolong.errors.Interrupted` holding the result
+    of the runs that finished."""
     plant, limits = PLANT, LIMITS
     hold = "zoh" if config.mode == "discrete" else "foh"
     counts: Counter[str] = Counter()
     worst, bad_runs, steps = 0.0, 0, 0
-    for run_index in range(config.runs):
-        # odd runs keep the product's own solver path (compiled step, daqp for the soft
-        # rows); even runs inject solver faults, which takes every step down the
-        # reference path
-        injected = run_index % 2 == 0
-        fail_every = int(rng.integers(3, 60))
-        garbage_every = int(rng.integers(5, 80))
+    done = 0
 
-        def factory(
-            H: np.ndarray,
-            A: np.ndarray,
-            soft: np.ndarray,
-            fe: int = fail_every,
-            ge: int = garbage_every,
-        ) -> FaultySolver:
-            return FaultySolver(H, A, soft, fail_every=fe, garbage_every=ge)
-
-        guard = GuardedController(
-            mpc(hold, current_limit=True, solver_factory=factory if injected else None),
-            GuardConfig(deadline_s=0.5, measurement_limits=EMA_PLAUSIBLE_RANGE),
-            clock=_JumpingClock(int(rng.integers(20, 200))),
+    def result(complete: bool) -> FaultCampaignResult:
+        return FaultCampaignResult(
+            steps=steps,
+            counts=dict(counts),
+            worst_violation=worst,
+            runs_with_violation=bad_runs,
+            runs=done,
+            complete=complete,
         )
-        load = ConstantLoad(float(rng.uniform(0.0, 60.0)))
 
-        rho = float(10 ** rng.uniform(0, 5)) if rng.uniform() < 0.95 else float("nan")
-        res = run_closed_loop(
-            plant,
-            _reference(rng),
-            duration=0.02 * config.steps_per_run,
-            Ts=0.02,
-            mode=config.mode,
-            controller=guard,
-            rho=rho,
-            load=load,
-            sensor=_Sensor(rng),
-        )
-        rep = check_constraints(res, limits, tol=1e-12)
-        worst = max(worst, rep.violation)
-        bad_runs += int(not rep.ok)
-        counts.update(res.status_counts())
-        steps += res.t_k.size
-    return FaultCampaignResult(
-        steps=steps, counts=dict(counts), worst_violation=worst, runs_with_violation=bad_runs
-    )
+    try:
+        for run_index in range(config.runs):
+            # odd runs keep the product's own solver path (compiled step, daqp for the soft
+            # rows); even runs inject solver faults, which takes every step down the
+            # reference path
+            injected = run_index % 2 == 0
+            fail_every = int(rng.integers(3, 60))
+            garbage_every = int(rng.integers(5, 80))
+
+            def factory(
+                H: np.ndarray,
+                A: np.ndarray,
+                soft: np.ndarray,
+                fe: int = fail_every,
+                ge: int = garbage_every,
+            ) -> FaultySolver:
+                return FaultySolver(H, A, soft, fail_every=fe, garbage_every=ge)
+
+            guard = GuardedController(
+                mpc(hold, current_limit=True, solver_factory=factory if injected else None),
+                GuardConfig(deadline_s=0.5, measurement_limits=EMA_PLAUSIBLE_RANGE),
+                clock=_JumpingClock(int(rng.integers(20, 200))),
+            )
+            load = ConstantLoad(float(rng.uniform(0.0, 60.0)))
+
+            rho = float(10 ** rng.uniform(0, 5)) if rng.uniform() < 0.95 else float("nan")
+            res = run_closed_loop(
+                plant,
+                _reference(rng),
+                duration=0.02 * config.steps_per_run,
+                Ts=0.02,
+                mode=config.mode,
+                controller=guard,
+                rho=rho,
+                load=load,
+                sensor=_Sensor(rng),
+            )
+            rep = check_constraints(res, limits, tol=1e-12)
+            worst = max(worst, rep.violation)
+            bad_runs += int(not rep.ok)
+            counts.update(res.status_counts())
+            steps += res.t_k.size
+            done += 1
+            if progress is not None:
+                progress(done)
+    except KeyboardInterrupt:
+        raise Interrupted(result(False), "fault campaign interrupted") from None
+    return result(True)

@@ -12,7 +12,7 @@ from types import ModuleType
 
 import numpy as np
 
-from prolong.errors import ConfigError
+from prolong.errors import ConfigError, Interrupted
 from prolong.experiments.base import ExperimentResult, write_csv
 
 __all__ = ["EXPERIMENTS", "Outcome", "experiment", "run_experiments"]
@@ -87,20 +87,24 @@ def run_experiments(
 ) -> list[Outcome]:
     """Run and render the items (all when None), writing figures and CSVs to ``outdir``.
 
-    Each experiment gets its own generator spawned from one seed (STYLE rule 5).
+    Each experiment gets its own generator spawned from one seed (STYLE rule 5). Ctrl-C
+    raises :class:`~prolong.errors.Interrupted` holding the outcomes that finished.
     """
     mods = [experiment(i) for i in items] if items else [_load(m) for m in _MODULES]
     seeds = np.random.SeedSequence(seed).spawn(len(mods))
-    out = []
+    out: list[Outcome] = []
     outdir.mkdir(parents=True, exist_ok=True)
-    for mod, ss in zip(mods, seeds, strict=True):
-        if progress:
-            progress(mod.ID)
-        t0 = time.perf_counter()
-        res = mod.run(mod.QUICK if quick else mod.FULL, np.random.default_rng(ss))
-        files = list(mod.render(res, outdir))
-        slug = mod.ID.lower().replace(" ", "_").replace(".", "_")
-        for name, cols in res.tables.items():
-            files.append(write_csv(outdir / f"{slug}__{name}.csv", cols))
-        out.append(Outcome(res, tuple(files), time.perf_counter() - t0))
+    try:
+        for mod, ss in zip(mods, seeds, strict=True):
+            if progress:
+                progress(mod.ID)
+            t0 = time.perf_counter()
+            res = mod.run(mod.QUICK if quick else mod.FULL, np.random.default_rng(ss))
+            files = list(mod.render(res, outdir))
+            slug = mod.ID.lower().replace(" ", "_").replace(".", "_")
+            for name, cols in res.tables.items():
+                files.append(write_csv(outdir / f"{slug}__{name}.csv", cols))
+            out.append(Outcome(res, tuple(files), time.perf_counter() - t0))
+    except KeyboardInterrupt:
+        raise Interrupted(out, f"{len(out)} of {len(mods)} items finished") from None
     return out

@@ -110,12 +110,23 @@ _CSS = (
 
 
 def write_reports(
-    outcomes: Sequence[Outcome], outdir: Path, *, quick: bool, seconds: float
+    outcomes: Sequence[Outcome],
+    outdir: Path,
+    *,
+    quick: bool,
+    seconds: float,
+    complete: bool = True,
 ) -> list[Path]:
-    """Write ``report.md`` and ``report.html`` (figures embedded) into ``outdir``."""
+    """Write ``report.md`` and ``report.html`` (figures embedded) into ``outdir``;
+    ``complete=False`` labels them as the partial report of an interrupted run."""
     head = [
         "# prolong: reproduction of Chapters 6 and 7",
         "",
+        *(
+            []
+            if complete
+            else ["**PARTIAL: the run was interrupted; only the items below finished.**", ""]
+        ),
         f"{len(outcomes)} items in {seconds:.0f} s"
         + (" with `--quick` settings (shorter runs, fewer samples)." if quick else "."),
         "Each item: prolong's figure, prolong's numbers beside the dissertation's printed "
@@ -139,7 +150,9 @@ def write_reports(
     page = (
         f"<!doctype html><html><head><meta charset='utf-8'><title>prolong reproduction"
         f"</title><style>{_CSS}</style></head><body><h1>prolong: reproduction of Chapters "
-        f"6 and 7</h1><p>{html.escape(head[2])}</p>{body}</body></html>"
+        f"6 and 7</h1>{'' if complete else '<p><strong>PARTIAL: the run was interrupted; '}"
+        f"{'' if complete else 'only the items below finished.</strong></p>'}"
+        f"<p>{html.escape(head[2 if complete else 4])}</p>{body}</body></html>"
     )
     md_text = "\n".join(md)
     return [

@@ -1,0 +1,492 @@
+"""Sweeps: one scenario, many variants, each one scenario run, on a Dask cluster.
+
+A sweep file (TOML) names a scenario and how to vary it::
+
+    scenario = "my_case.toml"          # relative to the sweep file; omitted: the default X-38
+    [set]                              # fixed overrides of scenario keys (optional)
+    "simulation.duration_s" = 20
+    [grid]                             # every combination of these values
+    "reference.frequency_hz" = [0.5, 1, 2, 4]
+    "load.torque_inlbf" = [0, 10]
+    [monte_carlo]                      # and/or random draws (the same draws at every grid point)
+    draws = 20
+    seed = 1
+    [monte_carlo.normal]               # key = [mean, standard deviation]
+    "prognostics.ambient_K" = [300, 5]
+    [monte_carlo.uniform]              # key = [low, high]
+    "load.torque_inlbf" = [0, 20]
+
+Keys are the scenario's own, ``section.key`` (``section.table.key`` inside a sub-table such
+as ``constraints.state_max.i_m``). Every point is validated before anything runs.
+
+A point is keyed by a hash of its whole scenario (and prolong's version): its result is
+written to ``points/<hash>.json`` (atomically) as soon as it arrives, and a rerun into the
+same folder computes only the points that have no such file, so an interrupted sweep loses
+no finished point. The results gather into one ``xarray.Dataset`` whose dimensions are the
+grid keys (and ``draw``), written as ``sweep.nc``.
+
+Dask (``distributed``) runs the points: a ``LocalCluster`` of processes on this machine by
+default, or an existing cluster at ``scheduler`` (``tcp://host:8786``); the same code path
+either way. We use Dask rather than a process pool of our own because the same sweep then
+leaves the machine unchanged: any Dask cluster (SSH, Kubernetes, HPC job queues through
+dask-jobqueue) serves it.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+import os
+import tomllib
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from prolong._io import atomic_write, write_json
+from prolong._version import __version__
+from prolong.errors import ConfigError, Interrupted
+
+__all__ = [
+    "METRICS",
+    "Sweep",
+    "SweepPoint",
+    "SweepRun",
+    "compute_points",
+    "load_sweep",
+    "parse_sweep",
+    "run_point",
+    "run_sweep",
+    "sweep_dataset",
+]
+
+# metric of results.json -> (unit, long name); the data variables of the Dataset
+METRICS: dict[str, tuple[str, str]] = {
+    "eta": ("1", "efficiency eta of (7.4)"),
+    "rli": ("1", "remaining life increase RLI"),
+    "pui": ("1", "prognostic uncertainty increase PUI"),
+    "t_rul_lb_reconfigured_h": ("h", "RUL lower bound, reconfigured"),
+    "t_rul_ub_reconfigured_h": ("h", "RUL upper bound, reconfigured"),
+    "t_rul_lb_nominal_h": ("h", "RUL lower bound, nominal"),
+    "t_rul_ub_nominal_h": ("h", "RUL upper bound, nominal"),
+    "delta_t_rul_h": ("h", "RUL gained"),
+    "mission_met": ("1", "mission met (1) or missed (0), reconfigured"),
+    "mission_met_nominal": ("1", "mission met (1) or missed (0), nominal"),
+    "rho_final": ("1", "final adaptation parameter rho"),
+    "rms_driver_nominal": ("", "RMS of the fault's driver, nominal"),
+    "rms_driver_reconfigured": ("", "RMS of the fault's driver, reconfigured"),
+    "max_abs_delta_u": ("", "largest set-point adjustment |delta_u|"),
+    "tracking_error_max": ("", "largest tracking error, reconfigured"),
+    "constraint_violation": ("", "largest constraint violation"),
+}
+
+_SWEEP_KEYS = {"scenario", "set", "grid", "monte_carlo"}
+_MC_KEYS = {"draws", "seed", "normal", "uniform"}
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One scenario of the sweep: its coordinates, its whole scenario data and hash."""
+
+    index: tuple[int, ...]  # position on the grid (and draw)
+    overrides: dict[str, Any]  # what differs from the base scenario
+    data: dict[str, Any]  # the scenario as nested tables
+    base_dir: str
+    key: str  # hash of the scenario and prolong's version
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A parsed sweep: the grid's dimensions and coordinates, the draws, every point."""
+
+    source: str
+    dims: tuple[str, ...]
+    coords: dict[str, list[Any]]
+    draws: dict[str, np.ndarray]  # Monte Carlo key -> its value per draw
+    points: tuple[SweepPoint, ...]
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(self.coords[d]) for d in self.dims)
+
+
+def _set_key(data: dict[str, Any], dotted: str, value: Any, origin: str) -> None:
+    parts = dotted.split(".")
+    if len(parts) < 2 or not all(parts):
+        raise ConfigError(
+            f'{origin}: {dotted!r} is not a scenario key; write it as "section.key" '
+            '(e.g. "reference.frequency_hz")'
+        )
+    table = data
+    for part in parts[:-1]:
+        nxt = table.setdefault(part, {})
+        if not isinstance(nxt, dict):
+            raise ConfigError(f"{origin}: {dotted!r}: {part!r} is a value, not a table")
+        table = nxt
+    table[parts[-1]] = value
+
+
+def _scalar(value: Any, origin: str) -> Any:
+    if isinstance(value, bool | int | float | str):
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"{origin}: {value!r} is not a finite number")
+        return value
+    raise ConfigError(f"{origin}: values must be numbers, strings or booleans; got {value!r}")
+
+
+def _hash(data: Mapping[str, Any], base_dir: str) -> str:
+    text = json.dumps({"v": __version__, "base": base_dir, "data": data}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def _base_scenario(spec: Mapping[str, Any], sweep_dir: Path) -> tuple[dict[str, Any], Path, str]:
+    from importlib import resources
+
+    name = spec.get("scenario")
+    if name is None:
+        text = resources.files("prolong").joinpath("scenarios/default.toml").read_text("utf-8")
+        return tomllib.loads(text), Path.cwd(), "<default: X-38 EMA>"
+    if not isinstance(name, str):
+        raise ConfigError(f"sweep key scenario = {name!r}: must be the path of a scenario file")
+    path = (sweep_dir / name).resolve()
+    if not path.is_file():
+        raise ConfigError(f"sweep key scenario = {name!r}: the file {str(path)!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text("utf-8")), path.parent, str(path)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"scenario file {str(path)!r} is not valid UTF-8 TOML: {exc}") from None
+
+
+def _draws(mc: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    for key in mc:
+        if key not in _MC_KEYS:
+            raise ConfigError(
+                f"[monte_carlo] has no key {key!r}; expected one of {', '.join(sorted(_MC_KEYS))}"
+            )
+    n = mc.get("draws")
+    if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= 100_000:
+        raise ConfigError(f"[monte_carlo] draws = {n!r}: must be an integer in [1, 100000]")
+    seed = mc.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ConfigError(f"[monte_carlo] seed = {seed!r}: must be a non-negative integer")
+    rng = np.random.default_rng(seed)
+    out: dict[str, np.ndarray] = {}
+    for kind in ("normal", "uniform"):
+        table = mc.get(kind, {})
+        if not isinstance(table, dict):
+            raise ConfigError(f"[monte_carlo.{kind}] must be a table of key = [a, b]")
+        for key, ab in table.items():
+            origin = f"[monte_carlo.{kind}] {key!r}"
+            if (
+                not isinstance(ab, list)
+                or len(ab) != 2
+                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in ab)
+                or not all(math.isfinite(v) for v in ab)
+            ):
+                raise ConfigError(f"{origin} = {ab!r}: must be two finite numbers")
+            a, b = float(ab[0]), float(ab[1])
+            if key in out:
+                raise ConfigError(f"{origin}: drawn twice")
+            if kind == "normal":
+                if b < 0:
+                    raise ConfigError(f"{origin}: the standard deviation {b} is negative")
+                out[key] = rng.normal(a, b, n)
+            else:
+                if not a <= b:
+                    raise ConfigError(f"{origin}: low {a} is above high {b}")
+                out[key] = rng.uniform(a, b, n)
+    if not out:
+        raise ConfigError("[monte_carlo] draws nothing: add [monte_carlo.normal] or .uniform keys")
+    return out
+
+
+def parse_sweep(spec: Mapping[str, Any], *, source: str = "<dict>", base_dir: Path) -> Sweep:
+    """Validate a sweep (as read from TOML) and every scenario it makes.
+
+    Raises
+    ------
+    ConfigError
+        Naming the sweep key, or the point and its scenario key, that is not valid.
+    """
+    from prolong.app.scenario import parse_scenario
+
+    for key in spec:
+        if key not in _SWEEP_KEYS:
+            raise ConfigError(
+                f"sweep file has no key {key!r}; expected one of {', '.join(sorted(_SWEEP_KEYS))}"
+            )
+    data0, scen_dir, _ = _base_scenario(spec, base_dir)
+    fixed = spec.get("set", {})
+    grid = spec.get("grid", {})
+    if not isinstance(fixed, dict) or not isinstance(grid, dict):
+        raise ConfigError('[set] and [grid] must be tables of "section.key" = value(s)')
+    for key, value in fixed.items():
+        _set_key(data0, key, _scalar(value, f"[set] {key!r}"), "[set]")
+    coords: dict[str, list[Any]] = {}
+    for key, values in grid.items():
+        origin = f"[grid] {key!r}"
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{origin} = {values!r}: must be a non-empty list of values")
+        coords[key] = [_scalar(v, origin) for v in values]
+        if len(set(map(repr, coords[key]))) != len(coords[key]):
+            raise ConfigError(f"{origin}: a value is listed twice")
+    mc = spec.get("monte_carlo")
+    draws = _draws(mc) if mc is not None else {}
+    if not isinstance(mc, dict | None):
+        raise ConfigError("[monte_carlo] must be a table")
+    both = set(draws) & set(coords)
+    if both:
+        raise ConfigError(f"{sorted(both)[0]!r} is both on the grid and drawn")
+    if not coords and not draws:
+        raise ConfigError("the sweep varies nothing: add a [grid] or a [monte_carlo] table")
+    dims = tuple(coords)
+    n_draws = len(next(iter(draws.values()))) if draws else 0
+    combos = list(itertools.product(*[range(len(coords[d])) for d in dims]))
+    points = []
+    total = len(combos) * max(n_draws, 1)
+    if total > 1_000_000:
+        raise ConfigError(f"the sweep has {total} points; at most 1000000")
+    base_str = str(scen_dir)
+    for idx in combos:
+        for draw in range(n_draws) if draws else [None]:
+            over = {d: coords[d][i] for d, i in zip(dims, idx, strict=True)}
+            if draw is not None:
+                over.update({k: float(v[draw]) for k, v in draws.items()})
+            data = copy.deepcopy(data0)
+            for key, value in over.items():
+                _set_key(data, key, value, "[grid]" if key in coords else "[monte_carlo]")
+            where = ", ".join(f"{k} = {v!r}" for k, v in over.items())
+            try:
+                parse_scenario(data, source=f"sweep point ({where})", base_dir=scen_dir)
+            except ConfigError as exc:
+                raise ConfigError(f"sweep point ({where}): {exc}") from None
+            index = (*idx, draw) if draw is not None else idx
+            points.append(SweepPoint(index, over, data, base_str, _hash(data, base_str)))
+    return Sweep(source, dims, coords, draws, tuple(points))
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep TOML file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"sweep file {str(p)!r} does not exist")
+    try:
+        spec = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"sweep file {str(p)!r} is not UTF-8 text") from None
+    return parse_sweep(spec, source=str(p), base_dir=p.resolve().parent)
+
+
+def run_point(point: SweepPoint) -> dict[str, Any]:
+    """Run one point (on a Dask worker): its metrics, or the error that stopped it."""
+    import warnings
+
+    from prolong.app.runner import run_scenario
+    from prolong.app.scenario import parse_scenario
+    from prolong.errors import ProlongError
+
+    out: dict[str, Any] = {"key": point.key, "overrides": point.overrides}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            s = parse_scenario(point.data, source="sweep point", base_dir=Path(point.base_dir))
+            res = run_scenario(s).to_json()
+    except ProlongError as exc:
+        return {**out, "error": str(exc)}
+    out["metrics"] = {k: res.get(k) for k in METRICS}
+    out["warnings"] = res.get("warnings", [])
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class SweepRun:
+    """What a sweep did: the Dataset, how many points were computed now or found done."""
+
+    dataset: Any
+    computed: int
+    reused: int
+    missing: int  # points without a result (an interrupted sweep)
+    errors: dict[str, str]  # point (its overrides) -> the error it ended with
+
+    @property
+    def complete(self) -> bool:
+        return self.missing == 0
+
+
+def _point_file(outdir: Path, point: SweepPoint) -> Path:
+    return outdir / "points" / f"{point.key}.json"
+
+
+def _done(outdir: Path, point: SweepPoint) -> dict[str, Any] | None:
+    f = _point_file(outdir, point)
+    try:
+        res = json.loads(f.read_text("utf-8"))
+    except (OSError, ValueError):
+        return None  # absent (or unreadable): computed again
+    return res if isinstance(res, dict) and res.get("key") == point.key else None
+
+
+def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(f"--scheduler {scheduler!r}: cannot connect ({exc})") from None
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    return Client(cluster), cluster
+
+
+def run_sweep(
+    sweep: Sweep,
+    outdir: str | Path,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SweepRun:
+    """Run every point of ``sweep`` not yet done in ``outdir`` and gather the Dataset.
+
+    ``scheduler``: address of a running Dask scheduler; default a ``LocalCluster`` of
+    ``workers`` processes (this machine's cores). ``progress(done, total)`` is called as
+    points finish. Ctrl-C leaves every finished point on disk, writes the partial Dataset
+    (``attrs["complete"] = 0``) and raises :class:`~prolong.errors.Interrupted` holding
+    the :class:`SweepRun`.
+    """
+    out = Path(outdir)
+    (out / "points").mkdir(parents=True, exist_ok=True)
+    results: dict[str, dict[str, Any]] = {}
+    todo: list[SweepPoint] = []
+    for p in sweep.points:
+        prev = _done(out, p)
+        if prev is not None:
+            results[p.key] = prev
+        elif p.key not in {q.key for q in todo}:
+            todo.append(p)
+    reused = len(results)
+    total = len(sweep.points)
+    if progress is not None:
+        progress(reused, total)
+    computed = 0
+    interrupted: BaseException | None = None
+
+    def arrived(res: dict[str, Any]) -> None:
+        nonlocal computed
+        write_json(_point_file(out, _by_key(todo, res["key"])), res)
+        results[res["key"]] = res
+        computed += 1
+        if progress is not None:
+            progress(reused + computed, total)
+
+    if todo:
+        client, cluster = _client(scheduler, workers)
+        try:
+            compute_points(client, todo, arrived)
+        except KeyboardInterrupt as exc:
+            interrupted = exc
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    ds = sweep_dataset(sweep, results)
+    missing = sum(1 for p in sweep.points if p.key not in results)
+    ds.attrs["complete"] = int(missing == 0)
+    ds.attrs["points_missing"] = missing
+    _write_dataset(ds, out / "sweep.nc")
+    errors = {
+        ", ".join(f"{k} = {v!r}" for k, v in r["overrides"].items()): r["error"]
+        for r in results.values()
+        if "error" in r
+    }
+    run = SweepRun(ds, computed, reused, missing, errors)
+    if interrupted is not None:
+        raise Interrupted(run, f"{total - missing} of {total} points finished") from interrupted
+    return run
+
+
+def compute_points(
+    client: Any, points: Sequence[SweepPoint], arrived: Callable[[dict[str, Any]], None]
+) -> None:
+    """Run ``points`` on the Dask ``client``'s cluster; ``arrived(result)`` as each finishes
+    (in the order they finish). The one path for a local and a remote cluster."""
+    from distributed import as_completed
+
+    futures = client.map(run_point, list(points), key=[f"prolong-point-{p.key}" for p in points])
+    for fut in as_completed(futures):
+        arrived(fut.result())
+
+
+def _by_key(points: Sequence[SweepPoint], key: str) -> SweepPoint:
+    return next(p for p in points if p.key == key)
+
+
+def _coord(values: Iterable[Any]) -> np.ndarray:
+    vals = list(values)
+    if all(isinstance(v, bool) for v in vals):
+        return np.array(vals, dtype=np.int8)
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals):
+        return np.array(vals, dtype=float)
+    return np.array([str(v) for v in vals], dtype=object)
+
+
+def sweep_dataset(sweep: Sweep, results: Mapping[str, Mapping[str, Any]]) -> Any:
+    """The points' metrics as one ``xarray.Dataset``: dimensions the grid keys (and
+    ``draw``), a variable per metric (NaN where a point has no result or failed), the drawn
+    parameters as coordinates along ``draw``, ``failed`` marking points that raised."""
+    import xarray as xr
+
+    dims = list(sweep.dims)
+    n_draws = len(next(iter(sweep.draws.values()))) if sweep.draws else 0
+    shape = [*sweep.shape, *([n_draws] if n_draws else [])]
+    if n_draws:
+        dims.append("draw")
+    data = {m: np.full(shape, np.nan) for m in METRICS}
+    failed = np.zeros(shape, dtype=np.int8)
+    for p in sweep.points:
+        res = results.get(p.key)
+        if res is None:
+            continue
+        if "error" in res:
+            failed[p.index] = 1
+            continue
+        for m, v in res["metrics"].items():
+            if m in data and v is not None:
+                data[m][p.index] = float(v)
+    ds = xr.Dataset(
+        {
+            m: (dims, arr, {"units": METRICS[m][0], "long_name": METRICS[m][1]})
+            for m, arr in data.items()
+        },
+        coords={d: (d, _coord(sweep.coords[d])) for d in sweep.dims},
+    )
+    ds["failed"] = (dims, failed, {"long_name": "the point ended with an error", "units": "1"})
+    if n_draws:
+        ds = ds.assign_coords(draw=np.arange(n_draws))
+        for key, values in sweep.draws.items():
+            ds = ds.assign_coords({key: ("draw", values)})
+    ds.attrs.update({"source": sweep.source, "prolong_version": __version__})
+    return ds
+
+
+def _write_dataset(ds: Any, path: Path) -> None:
+    def write(tmp: Path) -> None:
+        ds.to_netcdf(tmp, engine="scipy")
+
+    atomic_write(path, write)
