@@ -125,3 +125,29 @@ def test_faults_command():
     assert rep["steps"] == 400 and rep["runs_with_violation"] == 0
     bad = _run("faults", "--mode", "analog")
     assert bad.returncode == 2 and "--mode must be" in bad.stderr
+
+
+def test_progress_is_silent_on_a_pipe_and_ctrl_c_leaves_a_partial_result():
+    """`prolong faults` on a pipe prints no bar; SIGINT mid-campaign prints the runs that
+    finished, labelled incomplete, one line on stderr and exit 130 (issue 14)."""
+    import json as _json
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    quick = prolong("faults", "--runs", "2", "--steps", "50", "--json")
+    assert quick.returncode == 0 and quick.stderr == ""
+    assert _json.loads(quick.stdout)["complete"] is True
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "prolong.cli", "faults", "--runs", "5000", "--steps", "500",
+         "--json"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    time.sleep(8)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    rep = _json.loads(out)
+    assert rep["complete"] is False and 0 < rep["runs"] < 5000
+    assert err.strip().count("\n") == 0 and "interrupted" in err and "Traceback" not in err

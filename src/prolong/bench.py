@@ -337,6 +337,7 @@ def bench_batch(plants: int, duration_s: float, workers: int) -> dict[str, Any]:
         "batch_wall_s": wall,
         "batch_plant_s_per_wall_s": plants * duration_s / wall,
         "batch_1000x10s_estimate_s": 1000 * 10.0 / (plants * duration_s / wall),
+        **({"batch_1000x10s_s": wall} if (plants, duration_s) == (1000, 10.0) else {}),
     }
 
 

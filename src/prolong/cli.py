@@ -828,8 +828,14 @@ def bench(
         f"batched closed loop: {rep['batch_plants']} uncertain plants x "
         f"{rep['batch_duration_s']:g} s in {rep['batch_wall_s']:.1f} s "
         f"({rep['batch_workers']} worker(s)); 1000 x 10 s: "
-        f"~{rep['batch_1000x10s_estimate_s']:.0f} s"
+        f"~{rep['batch_1000x10s_estimate_s']:.1f} s"
     )
+    con.print(
+        f"sweep of {rep['sweep_points']} scenario runs on Dask: 2 workers "
+        f"{rep['sweep_speedup_2_workers']:.2f}x faster than 1 ({rep['sweep_1_worker_s']:.1f} s "
+        f"-> {rep['sweep_2_workers_s']:.1f} s)"
+    )
+    con.print(f"import prolong: {rep['import_s']:.2f} s; prolong --help: {rep['help_s']:.2f} s")
     if "rul_mc_speedup_vs_progpy" in rep:
         con.print(
             f"ProgPy MonteCarlo, {rep['progpy_samples']} samples (cycle-averaged, one-day "

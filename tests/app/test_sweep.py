@@ -94,7 +94,10 @@ def test_a_rerun_computes_only_the_missing_points(tmp_path, cluster):
 def test_killing_a_sweep_halfway_loses_no_finished_point(tmp_path):
     """SIGINT a real `prolong sweep` once some points are on disk: it exits 130 with a partial
     Dataset; the rerun computes only what is missing and the result is complete."""
-    grid = {"reference.frequency_hz": [0.5 + 0.25 * i for i in range(8)], "load.torque_inlbf": [0.0, 5.0]}
+    grid = {
+        "reference.frequency_hz": [0.5 + 0.25 * i for i in range(8)],
+        "load.torque_inlbf": [0.0, 5.0],
+    }
     f = _write(tmp_path, grid)
     out = tmp_path / "o"
     proc = subprocess.Popen(

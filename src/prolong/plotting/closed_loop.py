@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
@@ -131,3 +132,35 @@ def save_figure(fig: Figure, path: str | Path, *, dpi: int = 130) -> Path:
         )
     finally:
         plt.close(fig)
+
+
+def plot_result(result: ClosedLoopResult, signals: Sequence[str] | None = None) -> Figure:
+    """One closed-loop run, one panel per signal against time: the set-point (reference
+    ``r`` and commanded ``u``), the adjustment ``Δu``, then the states (all, or those named
+    in ``signals``), each with its unit and long name when the run was given a system."""
+    names = list(result.state_names) if signals is None else list(signals)
+    for name in names:
+        result.index(name)  # a ConfigError naming the states for an unknown one
+    units = dict(result.units)
+    long = dict(result.long_names)
+    rows = 2 + len(names)
+    fig, axes = plt.subplots(rows, 1, figsize=(9, 1.9 * rows + 0.6), sharex=True, squeeze=False)
+    ax = axes[:, 0]
+    sp = units.get(result.tracked or "", "")
+    ax[0].plot(result.t, result.r, label="reference r", color="0.5")
+    ax[0].plot(result.t, result.u, label="set-point u = r + Δu", color="tab:blue")
+    ax[0].set_ylabel(f"set-point [{sp}]" if sp else "set-point")
+    ax[0].legend(fontsize=8, loc="upper right")
+    ax[1].plot(result.t, result.delta_u, color="tab:red")
+    ax[1].set_ylabel(f"Δu [{sp}]" if sp else "Δu")
+    for a, name in zip(ax[2:], names, strict=True):
+        a.plot(result.t, result.state(name), color="tab:green")
+        unit = units.get(name, "")
+        a.set_ylabel(f"{name} [{unit}]" if unit else name)
+        a.set_title(long.get(name, ""), fontsize=8, loc="left")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    ax[-1].set_xlabel("time [s]")
+    fig.suptitle(f"closed loop ({result.mode.value}, {result.hold.value})", fontsize=10)
+    fig.tight_layout()
+    return fig

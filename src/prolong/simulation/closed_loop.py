@@ -95,6 +95,13 @@ class ClosedLoopResult:
 
         return to_xarray(self)
 
+    def plot(self, signals: Sequence[str] | None = None) -> Any:
+        """A matplotlib figure of the run: set-point, Δu and the states (or ``signals``);
+        see :func:`prolong.plotting.plot_result`."""
+        from prolong.plotting.closed_loop import plot_result
+
+        return plot_result(self, signals)
+
     def state(self, name: str) -> FloatArray:
         """The trajectory of state ``name`` on the simulation grid, shape (N,)."""
         return np.asarray(self.x[:, self._column(name, self.state_names, "state")])
