@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray
 from prolong.control import _kernel
-from prolong.control.guard import GuardedController
+from prolong.control.guard import GuardedController, GuardedStep
 from prolong.control.mpc import _EMPTY, StepStatus, _f64
 from prolong.errors import ShapeError
 
@@ -85,6 +85,62 @@ class GuardedBatch:
         for s in np.flatnonzero(self._stale):
             self._sync(int(s))
         return self._guards
+
+    def compiled_rows(
+        self,
+    ) -> tuple[
+        FloatArray,
+        np.ndarray,
+        FloatArray,
+        np.ndarray,
+        FloatArray,
+        FloatArray,
+        np.ndarray,
+        FloatArray,
+    ]:
+        """``C, L`` and the per-controller rows ``W, IW, G``, last samples, their flags and
+        Δu_prev, for a compiled caller that takes ordinary steps itself
+        (:func:`prolong.simulation._fast.run_batch_guarded`); it writes them in place."""
+        k = self._kernel
+        if k is None:
+            raise ShapeError("these controllers have no compiled step")
+        return k.C, k.L, self._W, self._IW, self._G, self._Y_last, self._has_last, self._du_prev
+
+    def took_ordinary_steps(self, which: np.ndarray, du_before: FloatArray, v: FloatArray) -> None:
+        """Controllers ``which`` ended on an ordinary step a compiled caller took (the last
+        sample is in the rows, the saturated preview in ``G``); ``du_before``: the Δu
+        before that step, ``v``: its load preview. They are brought up to date when needed."""
+        p = self._guards[0].mpc.horizon
+        self._stale[which] = True
+        self._du_before[which] = du_before
+        for s in np.flatnonzero(which):
+            self._r_sat[s] = _kernel.saturated_preview(self._G[s], p)
+        if self._v_last is None:
+            self._v_last = np.zeros((self.size, v.shape[-1]))
+        self._v_last[which] = v
+
+    def step_one(
+        self,
+        s: int,
+        y: FloatArray,
+        r_knots: FloatArray,
+        v_knots: FloatArray | None,
+        *,
+        rho: float,
+        r_interval_max: FloatArray | None,
+        r_interval_min: FloatArray | None,
+        kernel_tried: bool,
+    ) -> GuardedStep:
+        """Controller ``s`` takes its guard's own step (the compiled attempt already failed
+        when ``kernel_tried``); its last sample is kept in the rows, Δu_prev is not."""
+        if self._stale[s]:
+            self._sync(s)
+        g = self._guards[s]
+        st = g._step_own(y, r_knots, v_knots, rho, r_interval_max, r_interval_min, kernel_tried)
+        self._has_last[s] = g._y_last is not None
+        if g._y_last is not None:
+            self._Y_last[s] = g._y_last
+        return st
 
     def _sync(self, s: int) -> None:
         g = self._guards[s]

@@ -14,6 +14,8 @@ The rules both paths share have one definition here: the commanded set-point
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -129,3 +131,83 @@ def fine_states(xk, U, VS, Ad, B0, B1):  # type: ignore[no-untyped-def]
     out[-1] = xk[-1]
     _fine_block(np.ascontiguousarray(xk[:-1].T), U, VS, Ad, B0, B1, grid)
     return out
+
+
+@numba.njit(cache=True, parallel=True)
+def run_batch_guarded(  # type: ignore[no-untyped-def]
+    k_start, K, zoh, X, XK, du_prev, du_given, rho, Y_last, has_last,
+    R, V, HI, LO, RS, VS, frac, u_lo, u_hi,
+    C, L, W, IW, G,
+    Ad, Gu, Gv, Sj, Gju, Gjv, j, k_from, dt,
+    DU, acc, n_ok, n_clip, stop, code_out,
+):  # fmt: skip
+    """Plants ``s`` of a batch, each from step ``k_start[s]`` on, in parallel: the
+    guard's ordinary step (:func:`guard_step` on the plant's own rows of ``W, IW, G``),
+    then the interval as :func:`run_guarded` has it, with the plant's own end map
+    ``Ad[s], Gu[s], Gv[s]`` (load gains flattened over the grid points) and the
+    trapezoidal integral of ``x[j]²`` on the fine grid from the rows ``Sj[s], Gju[s],
+    Gjv[s]`` for intervals ``k >= k_from``. A plant stops at the first step its guard
+    must take itself: ``stop[s] = k``, ``code_out[s]`` the kernel's code (``K``: done).
+    A finite ``du_given[s]`` is the move the guard already took at ``k_start[s]``."""
+    S, n = X.shape
+    m = frac.size
+    for s in numba.prange(S):
+        x = X[s]
+        xn = np.empty(n)
+        u = np.empty(m)
+        dp = du_prev[s]
+        stop[s] = K
+        for k in range(k_start[s], K):
+            if k == k_start[s] and math.isfinite(du_given[s]):
+                du = du_given[s]
+            else:
+                code, du, _, cl, _ = guard_step(
+                    x, Y_last[s], has_last[s], R[k], V[k], HI[k], LO[k], dp, rho,
+                    C, L, W[s], IW[s], G[s],
+                )  # fmt: skip
+                if code != 0:
+                    stop[s] = k
+                    code_out[s] = code
+                    break
+                n_ok[s] += 1
+                if cl:
+                    n_clip[s] += 1
+                for i in range(n):
+                    Y_last[s, i] = x[i]
+                has_last[s] = True
+            d0 = du if zoh else dp
+            for i in range(m):
+                u[i] = command(RS[k, i], d0 + (du - d0) * frac[i], u_lo, u_hi)
+            if k >= k_from:
+                ns = m - 1
+                first = x[j] * x[j]
+                tot = 0.0
+                last = 0.0
+                for i in range(ns):
+                    v_ = 0.0
+                    for q in range(n):
+                        v_ += Sj[s, i, q] * x[q]
+                    for q in range(m):
+                        v_ += Gju[s, i, q] * u[q]
+                    for q in range(VS.shape[1]):
+                        v_ += Gjv[s, i, q] * VS[k, q]
+                    if i < ns - 1:
+                        tot += v_ * v_
+                    else:
+                        last = v_ * v_
+                acc[s] += dt * (0.5 * first + tot + 0.5 * last)
+            for i in range(n):
+                t = 0.0
+                for q in range(n):
+                    t += Ad[s, i, q] * x[q]
+                for q in range(m):
+                    t += Gu[s, i, q] * u[q]
+                for q in range(VS.shape[1]):
+                    t += Gv[s, i, q] * VS[k, q]
+                xn[i] = t
+            for i in range(n):
+                x[i] = xn[i]
+                XK[s, k + 1, i] = xn[i]
+            DU[s, k] = du
+            dp = du
+        du_prev[s] = dp

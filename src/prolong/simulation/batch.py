@@ -3,11 +3,13 @@
 S perturbed plants (any :class:`~prolong.systems.linear.LinearPlant` with the same signals,
 e.g. EMAs drawn by :func:`prolong.plants.ema.sample_parameters`) are driven by the
 same reference and load, each with its own guarded MPC built on the *nominal* model
-(the unmatched case of §5.3). The continuous plants are propagated together, exactly on
-a fine grid (one batched matrix product per sample interval, shape (S, ...)); the
-controllers (fresh copies of one set-up, :class:`~prolong.control.guard_batch.GuardedBatch`)
-take their ordinary steps together in one compiled call. ``workers > 1`` splits the
-batch over processes.
+(the unmatched case of §5.3). The plants are independent: one compiled call
+(:func:`prolong.simulation._fast.run_batch_guarded`) runs each plant's whole loop, the
+plants shared among ``workers`` threads: its guard's ordinary steps, the exact advance
+on the fine grid to the next sample, and the fine-grid integral of the driver's square.
+A step its guard must take itself (the controllers are fresh copies of one set-up,
+:class:`~prolong.control.guard_batch.GuardedBatch`) is taken on the guard's own path and
+the plant goes back into the compiled call.
 
 The result equals running :func:`prolong.simulation.closed_loop.run_closed_loop` plant by
 plant (a test compares them).
@@ -17,22 +19,24 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from prolong._validation import FloatArray
+from prolong.control._kernel import GUARD_PATH
 from prolong.control.guard import GuardedController
 from prolong.control.guard_batch import GuardedBatch
+from prolong.control.mpc import StepStatus
 from prolong.errors import ConfigError
 from prolong.plants.ema import EMAParameterBatch, ema_plant
+from prolong.simulation._fast import run_batch_guarded
 from prolong.simulation.closed_loop import (
     _ContinuousPlant,
     _initial_state,
+    _intervals,
     _Schedule,
     _zero_load,
-    setpoint,
 )
 from prolong.simulation.references import Reference
 from prolong.systems.discretize import Hold, lift
@@ -61,57 +65,70 @@ def _run_chunk(args: tuple) -> BatchResult:
     # each plant on the fine grid as the single closed loop has it, stacked: the map to
     # an interval's end, and (for the mean square) the fine-grid rows of state j
     sims = [_ContinuousPlant(pl, Ts, substeps) for pl in plants]
-    S, n, ns, dt, frac = len(plants), plants[0].n_x, sims[0].substeps, sims[0].dt, sims[0].frac
+    S, n, ns, dt = len(plants), plants[0].n_x, sims[0].substeps, sims[0].dt
     n_v = plants[0].n_v
     Ad_f, B0, B1 = (np.stack([getattr(sim, a) for sim in sims]) for a in ("Ad", "B0", "B1"))
-    Sx, G = lift(Ad_f, B0, B1, ns, row=j)  # (S, ns, n), (S, ns, (ns+1)(1+n_v))
-    G = G.reshape(S, ns, ns + 1, 1 + n_v)
-    Gj_u = np.ascontiguousarray(G[..., 0])  # (S, ns, ns+1)
-    Gj_v = np.ascontiguousarray(G[..., 1:]).reshape(S, ns, (ns + 1) * n_v)
+    Sj, Gj = lift(Ad_f, B0, B1, ns, row=j)  # (S, ns, n), (S, ns, (ns+1)(1+n_v))
+    Gj = Gj.reshape(S, ns, ns + 1, 1 + n_v)
     Ad, G_end = lift(Ad_f, B0, B1, ns, end_only=True)
     G_end = G_end.reshape(S, n, ns + 1, 1 + n_v)
-    Gu = np.ascontiguousarray(G_end[..., 0])  # (S, n, ns+1)
-    Gv = np.ascontiguousarray(G_end[..., 1:]).reshape(S, n, (ns + 1) * n_v)
+    flat = (S, -1, (ns + 1) * n_v)
+    Gu, Gv = np.ascontiguousarray(G_end[..., 0]), np.ascontiguousarray(G_end[..., 1:]).reshape(flat)
+    Gju, Gjv = np.ascontiguousarray(Gj[..., 0]), np.ascontiguousarray(Gj[..., 1:]).reshape(flat)
     K = round(duration / Ts)
     ctrls = GuardedBatch(factory(), S)
     first = ctrls.guards[0]
-    p = first.horizon
+    p, lim = first.horizon, first.mpc.limits
     sched = _Schedule.over(reference, load, Ts, ns, K, p, n_v)
-    x = np.stack([_initial_state(pl, reference, load, None) for pl in plants])
-    xs = np.empty((S, K + 1, n))
-    xs[:, 0] = x
-    dus = np.zeros((S, K))
-    du_prev: np.ndarray = np.zeros(S)
-    acc = np.zeros(S)
+    RS = _intervals(sched.r[: K * ns + 1], ns, K)
+    VS = _intervals(sched.v[: K * ns + 1], ns, K).reshape(K, (ns + 1) * n_v)
+    X = np.stack([_initial_state(pl, reference, load, None) for pl in plants])
+    XK = np.empty((S, K + 1, n))
+    XK[:, 0] = X
+    DU = np.zeros((S, K))
+    acc, n_ok, n_clip = np.zeros(S), np.zeros(S, dtype=np.int64), 0
+    clip = np.zeros(S, dtype=np.int64)
+    k_start, stop = np.zeros(S, dtype=np.int64), np.zeros(S, dtype=np.int64)
+    code_out = np.zeros(S, dtype=np.int64)
+    du_given = np.full(S, np.nan)
+    k_from = next((k for k in range(K) if _counted(k, Ts, t_from)), K)
     counts: Counter[str] = Counter()
-    lim = first.mpc.limits
-    hold_zoh = first.hold is Hold.ZOH
-    for k in range(K):
-        r_knots, v_knots, r_hi, r_lo = sched.preview(k)
-        st = ctrls.step(x, r_knots, v_knots, rho=rho, r_interval_max=r_hi, r_interval_min=r_lo)
-        du = st.delta_u
-        counts.update(st.counts)
-        counts["setpoint_clipped"] += int(st.clipped.sum())
-        grid = slice(k * ns, (k + 1) * ns + 1)
-        d0 = du if hold_zoh else du_prev
-        d = d0[:, None] + (du - d0)[:, None] * frac[None, :]  # (S, ns+1)
-        u = setpoint(sched.r[grid][None, :], d, (lim.u_min, lim.u_max))
-        v = sched.v[grid]  # (ns+1, n_v), the same for every plant
-        vf = v.reshape(-1)
-        if _counted(k, Ts, t_from):
-            xj = (Sx @ x[:, :, None] + Gj_u @ u[:, :, None])[..., 0] + Gj_v @ vf  # (S, ns)
-            i0 = np.concatenate([x[:, j : j + 1], xj], axis=1)  # (S, ns+1)
-            acc += np.trapezoid(i0**2, dx=dt, axis=1)
-        x = (Ad @ x[:, :, None] + Gu @ u[:, :, None])[..., 0] + Gv @ vf
-        xs[:, k + 1] = x
-        dus[:, k] = du
-        du_prev = du
+    C, L, W, IW, G, Y_last, has_last, du_prev = ctrls.compiled_rows()
+    while True:
+        run_batch_guarded(
+            k_start, K, first.hold is Hold.ZOH, X, XK, du_prev, du_given, float(rho),
+            Y_last, has_last, sched.R, sched.V, sched.HI, sched.LO, RS, VS, sims[0].frac,
+            lim.u_min, lim.u_max, C, L, W, IW, G, Ad, Gu, Gv, Sj, Gju, Gjv, j, k_from, dt,
+            DU, acc, n_ok, clip, stop, code_out,
+        )  # fmt: skip
+        last = stop - 1  # each plant's last step in this call, if it took one
+        kernel_last = (stop > k_start) & ~((last == k_start) & np.isfinite(du_given))
+        if kernel_last.any():
+            before = np.where(last >= 1, DU[np.arange(S), np.maximum(last - 1, 0)], 0.0)
+            ctrls.took_ordinary_steps(kernel_last, before, sched.V[np.maximum(last, 0)])
+        pending = np.flatnonzero(stop < K)
+        if not pending.size:
+            break
+        du_given[:] = np.nan
+        k_start[:] = K
+        for s in pending:
+            k = int(stop[s])
+            r_kn, v_kn, r_hi, r_lo = sched.preview(k)
+            st = ctrls.step_one(
+                int(s), X[s].copy(), r_kn, v_kn, rho=float(rho), r_interval_max=r_hi,
+                r_interval_min=r_lo, kernel_tried=code_out[s] != GUARD_PATH,
+            )  # fmt: skip
+            counts[st.status.value] += 1
+            n_clip += int(st.clipped)
+            du_given[s], k_start[s] = st.delta_u, k
+    counts[StepStatus.solved(float(rho)).value] += int(n_ok.sum())
+    counts["setpoint_clipped"] += n_clip + int(clip.sum())
     counts = Counter({k: v for k, v in counts.items() if v})
     span = duration - t_from
     return BatchResult(
         t_k=Ts * np.arange(K + 1),
-        x_k=xs,
-        delta_u_k=dus,
+        x_k=XK,
+        delta_u_k=DU,
         mean_square=acc / span,
         state=j,
         counts=dict(counts),
@@ -140,10 +157,11 @@ def run_batch(
     """Simulate every plant of ``batch`` in closed loop with its own guarded MPC.
 
     ``batch`` is a sequence of plants with the same signals, or EMA parameter sets.
-    ``controller_factory`` makes one controller (built on the nominal model), called once
-    per worker; every plant gets its own :meth:`~GuardedController.fresh` copy of it. With
-    ``workers > 1`` it must be picklable (a module-level function). ``state`` (a column or
-    a state's name) is the one whose mean square is reported (the fault's driver).
+    ``controller_factory`` makes one controller (built on the nominal model); every plant
+    gets its own :meth:`~GuardedController.fresh` copy of it. ``workers``: threads of the
+    compiled kernel (the plants are independent; each thread takes its share of them).
+    ``state`` (a column or a state's name) is the one whose mean square is reported (the
+    fault's driver).
     """
     ld = load or _zero_load
     plants = (
@@ -159,36 +177,15 @@ def run_batch(
     j = names.index(state) if isinstance(state, str) and state in names else state
     if not isinstance(j, int) or not 0 <= j < len(names):
         raise ConfigError(f"state {state!r} is not a state of the plants: {', '.join(names)}")
-    chunks = np.array_split(np.arange(len(plants)), max(1, min(workers, len(plants))))
-    args = [
-        (
-            [plants[i] for i in c],
-            reference,
-            ld,
-            duration,
-            Ts,
-            controller_factory,
-            rho,
-            substeps,
-            t_from,
-            j,
+    if int(workers) != workers or workers < 1:
+        raise ConfigError(f"workers must be a positive integer; got {workers!r}")
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(max(1, min(int(workers), numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
+    try:
+        return _run_chunk(
+            (plants, reference, ld, duration, Ts, controller_factory, rho, substeps, t_from, j)
         )
-        for c in chunks
-        if c.size
-    ]
-    if len(args) == 1:
-        parts = [_run_chunk(args[0])]
-    else:
-        with ProcessPoolExecutor(max_workers=len(args)) as pool:
-            parts = list(pool.map(_run_chunk, args))
-    counts: Counter[str] = Counter()
-    for part in parts:
-        counts.update(part.counts)
-    return BatchResult(
-        t_k=parts[0].t_k,
-        x_k=np.concatenate([q.x_k for q in parts]),
-        delta_u_k=np.concatenate([q.delta_u_k for q in parts]),
-        mean_square=np.concatenate([q.mean_square for q in parts]),
-        state=j,
-        counts=dict(counts),
-    )
+    finally:
+        numba.set_num_threads(before)
