@@ -596,12 +596,14 @@ def sweep(
     quiet: QuietFlag = False,
 ) -> None:
     """Run a scenario over a grid and/or Monte Carlo draws of its keys, on Dask; resumable."""
+    import logging
     from pathlib import Path
 
     from prolong._io import write_json
     from prolong.app.sweep import load_sweep, run_sweep
     from prolong.errors import Interrupted
 
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)  # its own noise on Ctrl-C
     sw = load_sweep(sweep_file)
     outdir = Path(out)
     stopped = None

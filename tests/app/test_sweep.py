@@ -156,11 +156,31 @@ def test_monte_carlo_draws_are_a_dimension_with_their_values(tmp_path, cluster):
         ({"monte_carlo": {"draws": 2, "uniform": {"load.torque_inlbf": [2, 1]}}}, "above high"),
         ({"grid": {"reference.frequency_hz": [1.0, 1.0]}}, "listed twice"),
         ({"scenario": "nowhere.toml", "grid": {"reference.frequency_hz": [1.0]}}, "does not exist"),
+        ({"scenario": ".", "grid": {"reference.frequency_hz": [1.0]}}, "is a folder"),
+        ({"monte_carlo": 5}, "must be a table"),
+        ({"grid": {"load.torque_inlbf": [1, 1.0]}}, "listed twice"),
+        ({"grid": {"load.torque_inlbf": [1, "2"]}}, "mix types"),
+        ({"grid": {"reference": {"frequency_hz": [1.0]}}}, "in quotes"),
+        ({"grid": {f"reference.k{i}": list(range(10)) for i in range(8)}}, "at most"),
     ],
 )
 def test_bad_sweeps_are_named_errors(tmp_path, spec, message):
     with pytest.raises(ConfigError, match=message):
         parse_sweep(spec, base_dir=tmp_path)
+
+
+def test_incomplete_point_files_are_computed_again(tmp_path, cluster):
+    sw = load_sweep(_write(tmp_path, {"reference.frequency_hz": [1.0, 2.0]}))
+    run_sweep(sw, tmp_path / "o", scheduler=cluster.scheduler_address)
+    f = sorted((tmp_path / "o" / "points").glob("*.json"))[0]
+    f.write_text(json.dumps({"key": json.loads(f.read_text())["key"]}))  # no metrics
+    again = run_sweep(sw, tmp_path / "o", scheduler=cluster.scheduler_address)
+    assert (again.computed, again.reused) == (1, 1) and again.complete
+
+
+def test_a_scheduler_address_that_is_no_address_is_a_named_error(tmp_path):
+    r = prolong("sweep", str(_write(tmp_path)), "--scheduler", "foo", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and "--scheduler 'foo'" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_cli_bad_sweep_is_one_line_and_exit_2(tmp_path):

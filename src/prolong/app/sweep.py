@@ -86,6 +86,7 @@ METRICS: dict[str, tuple[str, str]] = {
 }
 
 _SWEEP_KEYS = {"scenario", "set", "grid", "monte_carlo"}
+MAX_POINTS = 100_000  # every point is validated (a few ms each) before anything runs
 _MC_KEYS = {"draws", "seed", "normal", "uniform"}
 
 
@@ -139,6 +140,16 @@ def _scalar(value: Any, origin: str) -> Any:
     raise ConfigError(f"{origin}: values must be numbers, strings or booleans; got {value!r}")
 
 
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _same(value: Any) -> Any:
+    """A value as the duplicate check sees it: 1 and 1.0 are the same number."""
+    return float(value) if isinstance(value, int | float) and not isinstance(value, bool) else value
+
+
 def _hash(data: Mapping[str, Any], base_dir: str) -> str:
     text = json.dumps({"v": __version__, "base": base_dir, "data": data}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
@@ -154,6 +165,8 @@ def _base_scenario(spec: Mapping[str, Any], sweep_dir: Path) -> tuple[dict[str, 
     if not isinstance(name, str):
         raise ConfigError(f"sweep key scenario = {name!r}: must be the path of a scenario file")
     path = (sweep_dir / name).resolve()
+    if path.is_dir():
+        raise ConfigError(f"sweep key scenario = {name!r}: {str(path)!r} is a folder, not a file")
     if not path.is_file():
         raise ConfigError(f"sweep key scenario = {name!r}: the file {str(path)!r} does not exist")
     try:
@@ -230,15 +243,23 @@ def parse_sweep(spec: Mapping[str, Any], *, source: str = "<dict>", base_dir: Pa
     coords: dict[str, list[Any]] = {}
     for key, values in grid.items():
         origin = f"[grid] {key!r}"
+        if isinstance(values, dict):
+            dotted = f"{key}.{next(iter(values), 'key')}"
+            raise ConfigError(
+                f'{origin} is a table: write a dotted key in quotes, "{dotted}" = [...], '
+                f"not {dotted} = [...]"
+            )
         if not isinstance(values, list) or not values:
-            raise ConfigError(f"{origin} = {values!r}: must be a non-empty list of values")
+            raise ConfigError(f"{origin} = {_short(values)}: must be a non-empty list of values")
         coords[key] = [_scalar(v, origin) for v in values]
-        if len(set(map(repr, coords[key]))) != len(coords[key]):
-            raise ConfigError(f"{origin}: a value is listed twice")
+        if len({type(_same(v)) for v in coords[key]}) > 1:
+            raise ConfigError(f"{origin} = {_short(values)}: the values mix types")
+        if len({_same(v) for v in coords[key]}) != len(coords[key]):
+            raise ConfigError(f"{origin} = {_short(values)}: a value is listed twice")
     mc = spec.get("monte_carlo")
-    draws = _draws(mc) if mc is not None else {}
     if not isinstance(mc, dict | None):
-        raise ConfigError("[monte_carlo] must be a table")
+        raise ConfigError(f"monte_carlo = {_short(mc)}: must be a table ([monte_carlo])")
+    draws = _draws(mc) if mc is not None else {}
     both = set(draws) & set(coords)
     if both:
         raise ConfigError(f"{sorted(both)[0]!r} is both on the grid and drawn")
@@ -246,11 +267,11 @@ def parse_sweep(spec: Mapping[str, Any], *, source: str = "<dict>", base_dir: Pa
         raise ConfigError("the sweep varies nothing: add a [grid] or a [monte_carlo] table")
     dims = tuple(coords)
     n_draws = len(next(iter(draws.values()))) if draws else 0
+    total = math.prod(len(v) for v in coords.values()) * max(n_draws, 1)
+    if total > MAX_POINTS:
+        raise ConfigError(f"the sweep has {total:,} points; at most {MAX_POINTS:,}")
     combos = list(itertools.product(*[range(len(coords[d])) for d in dims]))
     points = []
-    total = len(combos) * max(n_draws, 1)
-    if total > 1_000_000:
-        raise ConfigError(f"the sweep has {total} points; at most 1000000")
     base_str = str(scen_dir)
     for idx in combos:
         for draw in range(n_draws) if draws else [None]:
@@ -273,6 +294,8 @@ def parse_sweep(spec: Mapping[str, Any], *, source: str = "<dict>", base_dir: Pa
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep TOML file."""
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"sweep file {str(p)!r} is a folder, not a file")
     if not p.is_file():
         raise ConfigError(f"sweep file {str(p)!r} does not exist")
     try:
@@ -330,7 +353,11 @@ def _done(outdir: Path, point: SweepPoint) -> dict[str, Any] | None:
         res = json.loads(f.read_text("utf-8"))
     except (OSError, ValueError):
         return None  # absent (or unreadable): computed again
-    return res if isinstance(res, dict) and res.get("key") == point.key else None
+    if not isinstance(res, dict) or res.get("key") != point.key:
+        return None
+    if isinstance(res.get("error"), str) or isinstance(res.get("metrics"), dict):
+        return res
+    return None  # incomplete: computed again
 
 
 def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
@@ -341,15 +368,18 @@ def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
     if scheduler is not None:
         try:
             return Client(scheduler, timeout="10s"), None
-        except (OSError, TimeoutError) as exc:
-            raise ConfigError(f"--scheduler {scheduler!r}: cannot connect ({exc})") from None
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            raise ConfigError(
+                f"--scheduler {scheduler!r}: cannot connect to a Dask scheduler there "
+                f"({exc}); give its address, e.g. tcp://host:8786"
+            ) from None
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
+        dashboard_address=":0",  # a free port: a second sweep does not collide with the first
+        silence_logs=logging.CRITICAL,
     )
     return Client(cluster), cluster
 
