@@ -172,3 +172,44 @@ def test_a_stretch_hands_over_to_the_guard_and_back(plant, weights, limits):
     np.testing.assert_allclose(fast.delta_u_k, plain.delta_u_k, rtol=0, atol=1e-12)
     du = np.diff(np.concatenate([[0.0], fast.delta_u_k]))
     assert np.all(np.abs(du) <= limits.delta_max + 1e-12)
+
+
+def test_supervised_stretches_equal_the_plain_steps():
+    """With a supervisor the compiled stretches stop at each evaluation; the run equals the
+    plain one (every step in Python, forced by a sensor that changes nothing): the same ρ
+    decisions, statuses and trajectories."""
+    from prolong.app import runner
+    from prolong.app.scenario import default_scenario
+    from prolong.supervision.supervisor import LowLevelSupervisor
+
+    s = default_scenario()
+    cfg = s["supervisor"]
+    runs = []
+    for sensor in (None, _passthrough):
+        guard, _, _ = runner.build_controller(s)
+        sup = LowLevelSupervisor(
+            law=runner._build_law(cfg),
+            phm=runner.build_phm(s),
+            t_mission_h=s["mission"]["t_mission_h"],
+            period=25,
+            rho0=cfg["rho0"],
+            cost_state=0,
+            rng=np.random.default_rng(0),
+        )
+        runs.append(
+            run_closed_loop(
+                s.system,
+                runner.build_reference(s),
+                duration=8.0,
+                Ts=0.02,
+                controller=guard,
+                supervisor=sup,
+                sensor=sensor,
+                substeps=20,
+            )
+        )
+    fast, plain = runs
+    assert len(set(fast.rho_k)) > 3  # the supervisor did move ρ
+    np.testing.assert_array_equal(fast.rho_k, plain.rho_k)
+    assert fast.status == plain.status
+    np.testing.assert_allclose(fast.x, plain.x, rtol=1e-9, atol=1e-10)

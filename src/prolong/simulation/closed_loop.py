@@ -235,6 +235,20 @@ class _Loop:
         u[:] = setpoint(self.RS[k], d0 + (d1 - d0) * self.frac, self.limits)
         return np.asarray(self.Ad @ x + self.Gu @ u + self.XV[k])
 
+    def free_run(self, x0: FloatArray) -> FloatArray:
+        """The states at the samples (K+1, n) with no adjustment (Δu = 0) from ``x0``, as
+        :meth:`step` would give them: linear, so the inputs' share is one product for all
+        intervals and only ``x <- Ad x + c_k`` is sequential. ``U`` is filled on the way."""
+        self.U[:] = setpoint(self.RS, np.zeros(1), self.limits)
+        c = self.U @ self.Gu.T + self.XV  # (K, n)
+        out = np.empty((c.shape[0] + 1, x0.size))
+        out[0] = x = x0
+        Ad = self.Ad
+        for k in range(c.shape[0]):
+            x = Ad @ x + c[k]
+            out[k + 1] = x
+        return out
+
     def trajectories(
         self, xk: FloatArray, d0: FloatArray, d1: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -362,14 +376,12 @@ class _Supervision:
         self.sup, self.model, self.sched, self.Ts = supervisor, model, sched, Ts
         self.gain_v = plant.steady_state_gains()[1]
         self.x = np.zeros((K, plant.n_x))
-        self.x_nom = np.zeros((K, plant.n_x))
         self.du = np.zeros(K)
-        self._nom = x0.copy()
+        self.x_nom = model.free_run(x0)[:K]  # the model without adjustment: known in advance
 
     def rho_at(self, k: int, x: FloatArray) -> float:
         """Record sample ``k``, evaluate the supervisor when due, return ρ for this sample."""
-        self.x[k], self.x_nom[k] = x, self._nom
-        self._nom = self.model.step(k, self._nom, 0.0, 0.0)
+        self.x[k] = x
         N = self.sup.period
         if k > 0 and k % N == 0:
             sl = slice(k - N, k)
@@ -577,20 +589,32 @@ def run_closed_loop(
         sup = _Supervision(supervisor, model_sim.loop(sched, K, None), plant, sched, x, K, Ts)
     du_prev = 0.0
     seen = x.copy()  # what the supervisor last measured (it sees the sensor, not the truth)
-    fast = _Stretches(guard, loop, sched, h) if sensor is None and sup is None else None
+    fast = _Stretches(guard, loop, sched, h) if sensor is None else None
     k = 0
+    if guard is None and sensor is None:  # the production loop alone: linear, known inputs
+        xk[:] = loop.free_run(x)
+        status = [StepStatus.NOMINAL] * K
+        k = K
     while k < K:
-        if fast is not None:
-            k_end, du_prev = fast.run(k, K, x, xk, du_prev, float(rho), du_k, d0_k, iters, clipped)
-            status.extend([StepStatus.solved(float(rho))] * (k_end - k))
-            if k_end == K:
-                break
-            k, x = k_end, xk[k_end].copy()
         y = sensor(k, x.copy()) if sensor is not None else x
+        stop = K
         if sup is not None:
             if y is not None and np.shape(y) == seen.shape and np.isfinite(y).all():
                 seen = np.asarray(y, dtype=float)
             rho_k[k] = sup.rho_at(k, seen)
+            stop = min(K, (k // sup.sup.period + 1) * sup.sup.period)  # the next evaluation
+        if fast is not None:
+            rho_now = float(rho_k[k])
+            k_end, du_prev = fast.run(k, stop, x, xk, du_prev, rho_now, du_k, d0_k, iters, clipped)
+            if k_end > k:
+                status.extend([StepStatus.solved(rho_now)] * (k_end - k))
+                rho_k[k:k_end] = rho_now
+                if sup is not None:  # what it saw at the samples in between (no evaluation)
+                    sup.du[k:k_end] = d0_k[k:k_end]
+                    for kk in range(k + 1, k_end):
+                        sup.rho_at(kk, xk[kk])
+                k, x = k_end, xk[k_end].copy()
+                continue
         if guard is None:
             du, st = 0.0, StepStatus.NOMINAL
         else:
