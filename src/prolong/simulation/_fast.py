@@ -21,7 +21,15 @@ import numpy as np
 
 from prolong.control._kernel import guard_step
 
-__all__ = ["command", "run_guarded", "setpoint_ufunc"]
+__all__ = [
+    "advance",
+    "command",
+    "fine_states",
+    "free_run",
+    "run_batch_guarded",
+    "run_guarded",
+    "setpoint_ufunc",
+]
 
 
 def _command(r: float, du: float, lo: float, hi: float) -> float:
@@ -35,6 +43,32 @@ command = numba.njit(cache=True)(_command)
 setpoint_ufunc = numba.vectorize(["float64(float64, float64, float64, float64)"], cache=True)(
     _command
 )
+
+
+@numba.njit(cache=True)
+def advance(x, Ad, Gu, u, xv, out):  # type: ignore[no-untyped-def]
+    """The state at an interval's end: ``out = Ad x + Gu u + xv`` (the plain path and the
+    compiled stretches both call this, so a step is the same number either way)."""
+    n = x.size
+    for i in range(n):
+        s = xv[i]
+        for j in range(n):
+            s += Ad[i, j] * x[j]
+        for j in range(u.size):
+            s += Gu[i, j] * u[j]
+        out[i] = s
+    return out
+
+
+@numba.njit(cache=True)
+def free_run(x0, Ad, Gu, U, XV, out):  # type: ignore[no-untyped-def]
+    """The states at the samples with the set-points ``U`` given for every interval:
+    ``out[k+1] = advance(out[k], ..., U[k], XV[k])`` from ``out[0] = x0``."""
+    for i in range(x0.size):
+        out[0, i] = x0[i]
+    for k in range(U.shape[0]):
+        advance(out[k], Ad, Gu, U[k], XV[k], out[k + 1])
+    return out
 
 
 @numba.njit(cache=True)
@@ -66,13 +100,7 @@ def run_guarded(  # type: ignore[no-untyped-def]
         d0 = du if zoh else du_prev
         for i in range(m):
             U[k, i] = command(RS[k, i], d0 + (du - d0) * frac[i], u_lo, u_hi)
-        for i in range(n):
-            s = XV[k, i]
-            for j in range(n):
-                s += Ad[i, j] * x[j]
-            for j in range(m):
-                s += Gu[i, j] * U[k, j]
-            xn[i] = s
+        advance(x, Ad, Gu, U[k], XV[k], xn)
         for i in range(n):
             x[i] = xn[i]
             xk[k + 1, i] = xn[i]

@@ -28,7 +28,7 @@ from prolong._validation import FloatArray, check_positive
 from prolong.control.guard import GuardedController
 from prolong.control.mpc import SetpointMPC, StepStatus
 from prolong.errors import ConfigError, ShapeError
-from prolong.simulation._fast import fine_states, run_guarded, setpoint_ufunc
+from prolong.simulation._fast import advance, fine_states, free_run, run_guarded, setpoint_ufunc
 from prolong.simulation.references import Reference
 from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorWindow
 from prolong.systems.discretize import Hold, discretize, hold_matrices, lift
@@ -233,21 +233,18 @@ class _Loop:
     def step(self, k: int, x: FloatArray, d0: float, d1: float) -> FloatArray:
         u = self.U[k]
         u[:] = setpoint(self.RS[k], d0 + (d1 - d0) * self.frac, self.limits)
-        return np.asarray(self.Ad @ x + self.Gu @ u + self.XV[k])
+        return np.asarray(advance(np.ascontiguousarray(x, dtype=float), self.Ad, self.Gu, u,
+                                  self.XV[k], np.empty(x.size)))  # fmt: skip
 
     def free_run(self, x0: FloatArray) -> FloatArray:
         """The states at the samples (K+1, n) with no adjustment (Δu = 0) from ``x0``, as
-        :meth:`step` would give them: linear, so the inputs' share is one product for all
-        intervals and only ``x <- Ad x + c_k`` is sequential. ``U`` is filled on the way."""
+        :meth:`step` would give them, in one compiled call (:func:`_fast.free_run`);
+        ``U`` is filled on the way."""
         self.U[:] = setpoint(self.RS, np.zeros(1), self.limits)
-        c = self.U @ self.Gu.T + self.XV  # (K, n)
-        out = np.empty((c.shape[0] + 1, x0.size))
-        out[0] = x = x0
-        Ad = self.Ad
-        for k in range(c.shape[0]):
-            x = Ad @ x + c[k]
-            out[k + 1] = x
-        return out
+        out = np.empty((len(self.U) + 1, np.size(x0)))
+        return np.asarray(
+            free_run(np.asarray(x0, dtype=float), self.Ad, self.Gu, self.U, self.XV, out)
+        )
 
     def trajectories(
         self, xk: FloatArray, d0: FloatArray, d1: FloatArray
