@@ -286,8 +286,11 @@ def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm, reuse):  # type: ignore[
         best = _FEAS_TOL
         ip = -1
         sp = 1.0
-        if m:
-            np.dot(M, z, Mx)
+        for i in range(m):  # (a loop: a BLAS call costs more than it saves at these sizes)
+            s = 0.0
+            for k in range(n):
+                s += M[i, k] * z[k]
+            Mx[i] = s
         for i in range(m):
             if isact[i]:
                 continue

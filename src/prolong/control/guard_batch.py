@@ -52,7 +52,10 @@ class GuardedBatch:
     def __init__(self, prototype: GuardedController, size: int) -> None:
         if int(size) != size or size < 1:
             raise ShapeError(f"a batch needs at least one controller; got size {size!r}")
-        self._guards = [prototype] + [prototype.fresh() for _ in range(int(size) - 1)]
+        # fresh copies are made when a controller first needs its own step (or
+        # :attr:`guards` is read): until then the batch's rows are its whole state
+        self._prototype = prototype
+        self._guards: list[GuardedController | None] = [prototype] + [None] * (int(size) - 1)
         k, G = prototype.mpc._kernel, prototype._G
         # a deadline is a per-step wall-time check: then every controller steps alone
         self._kernel = (
@@ -80,11 +83,22 @@ class GuardedBatch:
         return len(self._guards)
 
     @property
+    def prototype(self) -> GuardedController:
+        """The first controller, whose set-up every other copies."""
+        return self._prototype
+
+    def _guard(self, s: int) -> GuardedController:
+        g = self._guards[s]
+        if g is None:
+            g = self._guards[s] = self._prototype.fresh()
+        return g
+
+    @property
     def guards(self) -> list[GuardedController]:
         """The controllers, each as stepping it alone would have left it."""
         for s in np.flatnonzero(self._stale):
             self._sync(int(s))
-        return self._guards
+        return [self._guard(s) for s in range(self.size)]
 
     def compiled_rows(
         self,
@@ -110,7 +124,7 @@ class GuardedBatch:
         """Controllers ``which`` ended on an ordinary step a compiled caller took (the last
         sample is in the rows, the saturated preview in ``G``); ``du_before``: the Δu
         before that step, ``v``: its load preview. They are brought up to date when needed."""
-        p = self._guards[0].mpc.horizon
+        p = self._prototype.mpc.horizon
         self._stale[which] = True
         self._du_before[which] = du_before
         for s in np.flatnonzero(which):
@@ -135,7 +149,7 @@ class GuardedBatch:
         when ``kernel_tried``); its last sample is kept in the rows, Δu_prev is not."""
         if self._stale[s]:
             self._sync(s)
-        g = self._guards[s]
+        g = self._guard(s)
         st = g._step_own(y, r_knots, v_knots, rho, r_interval_max, r_interval_min, kernel_tried)
         self._has_last[s] = g._y_last is not None
         if g._y_last is not None:
@@ -143,7 +157,7 @@ class GuardedBatch:
         return st
 
     def _sync(self, s: int) -> None:
-        g = self._guards[s]
+        g = self._guard(s)
         g.du_prev = float(self._du_before[s])
         v = None if self._v_last is None else self._v_last[s].copy()
         g._accept(self._Y_last[s].copy(), self._r_sat[s].copy(), v, float(self._du_prev[s]))
@@ -164,7 +178,7 @@ class GuardedBatch:
         A row with a NaN is a missing sample for that controller (it is implausible, so
         the guard uses its model's prediction, as for ``y = None``)."""
         S = self.size
-        p = self._guards[0].mpc.horizon
+        p = self._prototype.mpc.horizon
         Ya = np.array(Y, dtype=np.float64, order="C")  # a copy: rows are kept as last samples
         if Ya.shape != self._Y_last.shape:
             raise ShapeError(f"Y has shape {Ya.shape}; expected {self._Y_last.shape}")
@@ -197,7 +211,7 @@ class GuardedBatch:
         status = [solved] * S
         counts: Counter[str] = Counter()
         for s in np.flatnonzero(codes != 0):
-            g = self._guards[s]
+            g = self._guard(int(s))
             if self._stale[s]:
                 self._sync(int(s))
             if k is None:

@@ -29,17 +29,15 @@ from prolong.control.guard import GuardedController
 from prolong.control.guard_batch import GuardedBatch
 from prolong.control.mpc import StepStatus
 from prolong.errors import ConfigError
-from prolong.plants.ema import EMAParameterBatch, ema_plant
+from prolong.plants.ema import EMA_STATE_NAMES, EMAParameterBatch, ema_matrices
 from prolong.simulation._fast import run_batch_guarded
 from prolong.simulation.closed_loop import (
-    _ContinuousPlant,
-    _initial_state,
     _intervals,
     _Schedule,
     _zero_load,
 )
 from prolong.simulation.references import Reference
-from prolong.systems.discretize import Hold, lift
+from prolong.systems.discretize import Hold, hold_matrices, lift
 from prolong.systems.linear import LinearPlant
 
 __all__ = ["BatchResult", "run_batch"]
@@ -60,14 +58,62 @@ class BatchResult:
     counts: dict[str, int]
 
 
+@dataclass(frozen=True, eq=False)
+class _Stack:
+    """S plants with the same signals as stacked matrices (S, n, n), (S, n, 1), (S, n, n_v)."""
+
+    A: FloatArray
+    B_r: FloatArray
+    B_v: FloatArray
+    names: tuple[str, ...]
+
+    @classmethod
+    def of(cls, batch: EMAParameterBatch | Sequence[LinearPlant]) -> _Stack:
+        if isinstance(batch, EMAParameterBatch):
+            vals = np.asarray(batch.values, dtype=float)
+            k_l = [i for i, n in enumerate(batch.names) if n == "k_l"]
+            others = np.delete(vals, k_l, axis=1)
+            if not (np.all(np.isfinite(vals)) and np.all(others > 0) and np.all(vals[:, k_l] >= 0)):
+                raise ConfigError(
+                    "every EMA parameter of the batch must be finite and positive (k_l >= 0)"
+                )
+            A, B_r, B_v = ema_matrices(batch)
+            return cls(A, B_r, B_v, EMA_STATE_NAMES)
+        plants = list(batch)
+        if not plants:
+            raise ConfigError("run_batch needs at least one plant")
+        names = plants[0].state_names
+        if any(p.state_names != names or p.n_v != plants[0].n_v for p in plants):
+            raise ConfigError("every plant of a batch must have the same states and disturbances")
+        if any(p.n_r != 1 for p in plants):
+            raise ConfigError("a batch's plants take one set-point each")
+        return cls(
+            np.stack([p.A for p in plants]),
+            np.stack([p.B_r for p in plants]),
+            np.stack([p.B_v for p in plants]),
+            names,
+        )
+
+    def steady_states(self, r: float, v: FloatArray) -> FloatArray:
+        """The equilibrium (7.18) of every plant for constant ``r`` and ``v``: (S, n)."""
+        rhs = self.B_r[..., 0] * r + self.B_v @ v
+        try:
+            return np.asarray(-np.linalg.solve(self.A, rhs[..., None])[..., 0])
+        except np.linalg.LinAlgError:
+            raise ConfigError(
+                "a plant of the batch has no unique steady state (A singular)"
+            ) from None
+
+
 def _run_chunk(args: tuple) -> BatchResult:
-    (plants, reference, load, duration, Ts, factory, rho, substeps, t_from, j) = args
+    (st, reference, load, duration, Ts, factory, rho, substeps, t_from, j) = args
     # each plant on the fine grid as the single closed loop has it, stacked: the map to
     # an interval's end, and (for the mean square) the fine-grid rows of state j
-    sims = [_ContinuousPlant(pl, Ts, substeps) for pl in plants]
-    S, n, ns, dt = len(plants), plants[0].n_x, sims[0].substeps, sims[0].dt
-    n_v = plants[0].n_v
-    Ad_f, B0, B1 = (np.stack([getattr(sim, a) for sim in sims]) for a in ("Ad", "B0", "B1"))
+    S, n, n_v = st.A.shape[0], st.A.shape[1], st.B_v.shape[2]
+    ns = int(substeps)
+    dt = Ts / ns
+    Ad_f, B0, B1 = hold_matrices(st.A, np.concatenate([st.B_r, st.B_v], axis=2), dt, Hold.FOH)
+    frac = np.arange(ns + 1) / ns
     Sj, Gj = lift(Ad_f, B0, B1, ns, row=j)  # (S, ns, n), (S, ns, (ns+1)(1+n_v))
     Gj = Gj.reshape(S, ns, ns + 1, 1 + n_v)
     Ad, G_end = lift(Ad_f, B0, B1, ns, end_only=True)
@@ -77,12 +123,14 @@ def _run_chunk(args: tuple) -> BatchResult:
     Gju, Gjv = np.ascontiguousarray(Gj[..., 0]), np.ascontiguousarray(Gj[..., 1:]).reshape(flat)
     K = round(duration / Ts)
     ctrls = GuardedBatch(factory(), S)
-    first = ctrls.guards[0]
+    first = ctrls.prototype
     p, lim = first.horizon, first.mpc.limits
     sched = _Schedule.over(reference, load, Ts, ns, K, p, n_v)
     RS = _intervals(sched.r[: K * ns + 1], ns, K)
     VS = _intervals(sched.v[: K * ns + 1], ns, K).reshape(K, (ns + 1) * n_v)
-    X = np.stack([_initial_state(pl, reference, load, None) for pl in plants])
+    if not VS.any():  # no load: its terms are zeros, skipped (their gains get no columns)
+        VS, Gv, Gjv = VS[:, :0], Gv[..., :0], Gjv[..., :0]
+    X = st.steady_states(float(sched.r[0]), sched.v[0])
     XK = np.empty((S, K + 1, n))
     XK[:, 0] = X
     DU = np.zeros((S, K))
@@ -97,7 +145,7 @@ def _run_chunk(args: tuple) -> BatchResult:
     while True:
         run_batch_guarded(
             k_start, K, first.hold is Hold.ZOH, X, XK, du_prev, du_given, float(rho),
-            Y_last, has_last, sched.R, sched.V, sched.HI, sched.LO, RS, VS, sims[0].frac,
+            Y_last, has_last, sched.R, sched.V, sched.HI, sched.LO, RS, VS, frac,
             lim.u_min, lim.u_max, C, L, W, IW, G, Ad, Gu, Gv, Sj, Gju, Gjv, j, k_from, dt,
             DU, acc, n_ok, clip, stop, code_out,
         )  # fmt: skip
@@ -164,16 +212,8 @@ def run_batch(
     fault's driver).
     """
     ld = load or _zero_load
-    plants = (
-        [ema_plant(batch.at(i)) for i in range(batch.size)]
-        if isinstance(batch, EMAParameterBatch)
-        else list(batch)
-    )
-    if not plants:
-        raise ConfigError("run_batch needs at least one plant")
-    names = plants[0].state_names
-    if any(p.state_names != names or p.n_v != plants[0].n_v for p in plants):
-        raise ConfigError("every plant of a batch must have the same states and disturbances")
+    st = _Stack.of(batch)
+    names = st.names
     j = names.index(state) if isinstance(state, str) and state in names else state
     if not isinstance(j, int) or not 0 <= j < len(names):
         raise ConfigError(f"state {state!r} is not a state of the plants: {', '.join(names)}")
@@ -185,7 +225,7 @@ def run_batch(
     numba.set_num_threads(max(1, min(int(workers), numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     try:
         return _run_chunk(
-            (plants, reference, ld, duration, Ts, controller_factory, rho, substeps, t_from, j)
+            (st, reference, ld, duration, Ts, controller_factory, rho, substeps, t_from, j)
         )
     finally:
         numba.set_num_threads(before)

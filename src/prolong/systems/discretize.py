@@ -62,6 +62,8 @@ def hold_matrices(
     ----------
     A : array_like, shape (n, n)
     B : array_like, shape (n, m)
+        (Or stacks of systems, ``(..., n, n)`` and ``(..., n, m)``: the results keep the
+        leading axes.)
     Ts : float
         Sample time, > 0.
     hold : {"zoh", "foh"}
@@ -82,24 +84,25 @@ def hold_matrices(
     Ts = check_positive("Ts", Ts)
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
-    n = A.shape[0]
-    if A.shape != (n, n):
+    n = A.shape[-1]
+    if A.ndim < 2 or A.shape[-2:] != (n, n):
         raise ShapeError(f"A has shape {A.shape}; expected a square matrix")
-    if B.ndim != 2 or B.shape[0] != n:
-        raise ShapeError(f"B has shape {B.shape}; expected ({n}, m)")
-    m = B.shape[1]
-    M = np.zeros((n + 2 * m, n + 2 * m))
-    M[:n, :n] = A * Ts
-    M[:n, n : n + m] = B * Ts
-    M[n : n + m, n + m :] = np.eye(m)
+    if B.ndim != A.ndim or B.shape[-2] != n or B.shape[:-2] != A.shape[:-2]:
+        raise ShapeError(f"B has shape {B.shape}; expected {(*A.shape[:-2], n, 'm')}")
+    m = B.shape[-1]
+    lead = A.shape[:-2]  # a stack of systems: one expm call for all of them
+    M = np.zeros((*lead, n + 2 * m, n + 2 * m))
+    M[..., :n, :n] = A * Ts
+    M[..., :n, n : n + m] = B * Ts
+    M[..., n : n + m, n + m :] = np.eye(m)
     import scipy.linalg
 
     E = scipy.linalg.expm(M)
-    Phi = np.ascontiguousarray(E[:n, :n])
-    Gamma = E[:n, n : n + m]
-    Lam = E[:n, n + m :]
+    Phi = np.ascontiguousarray(E[..., :n, :n])
+    Gamma = E[..., :n, n : n + m]
+    Lam = E[..., :n, n + m :]
     if hold is Hold.ZOH:
-        return Phi, np.ascontiguousarray(Gamma), np.zeros((n, m))
+        return Phi, np.ascontiguousarray(Gamma), np.zeros((*lead, n, m))
     return Phi, np.ascontiguousarray(Gamma - Lam), np.ascontiguousarray(Lam)
 
 
