@@ -111,3 +111,20 @@ def test_batch_of_any_plant_reports_the_named_state():
         run_batch(
             plants, ref, duration=0.1, Ts=0.01, controller_factory=_dc_factory, rho=1.0, state="q"
         )
+
+
+def test_a_batch_with_an_impossible_parameter_is_a_named_error():
+    from prolong.plants.ema import EMAParameterBatch
+
+    batch = sample_parameters(np.random.default_rng(1), 2)
+    bad = batch.values.copy()
+    bad[1, batch.names.index("J_m")] = -1.0
+    with pytest.raises(ConfigError, match="finite and positive"):
+        run_batch(
+            EMAParameterBatch(names=batch.names, values=bad),
+            Sine(60 * DEG, 2.0),
+            duration=0.1,
+            Ts=0.02,
+            controller_factory=_factory,
+            rho=1e3,
+        )

@@ -121,3 +121,16 @@ def test_lift_end_and_rows_from_powers_equal_the_recursion():
             row_x, row_g = lift(Ad[s], B0[s], B1[s], 6, row=j)
             np.testing.assert_allclose(row_x, Sx[j::4], rtol=1e-13, atol=1e-14)
             np.testing.assert_allclose(row_g, G[j::4], rtol=1e-13, atol=1e-14)
+
+
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_hold_matrices_of_a_stack_equal_each_system_alone(hold):
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(4, 3, 3)) - 2 * np.eye(3)
+    B = rng.normal(size=(4, 3, 2))
+    stacked = hold_matrices(A, B, 0.05, hold)
+    for s in range(4):
+        for got, one in zip(stacked, hold_matrices(A[s], B[s], 0.05, hold), strict=True):
+            np.testing.assert_array_equal(got[s], one)
+    Phi = scipy.linalg.expm(A[2] * 0.05)  # independent: scipy's expm of A T
+    np.testing.assert_allclose(stacked[0][2], Phi, rtol=1e-12)
