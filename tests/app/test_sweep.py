@@ -91,9 +91,11 @@ def test_a_rerun_computes_only_the_missing_points(tmp_path, cluster):
     xr.testing.assert_identical(first.dataset, again.dataset)
 
 
-def test_killing_a_sweep_halfway_loses_no_finished_point(tmp_path):
-    """SIGINT a real `prolong sweep` once some points are on disk: it exits 130 with a partial
-    Dataset; the rerun computes only what is missing and the result is complete."""
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_killing_a_sweep_halfway_loses_no_finished_point(tmp_path, sig):
+    """SIGINT (or SIGKILL) a real `prolong sweep` once some points are on disk: SIGINT exits
+    130 with a partial Dataset; either way the rerun computes only what is missing and the
+    result is complete."""
     grid = {
         "reference.frequency_hz": [0.5 + 0.25 * i for i in range(8)],
         "load.torque_inlbf": [0.0, 5.0],
@@ -108,11 +110,16 @@ def test_killing_a_sweep_halfway_loses_no_finished_point(tmp_path):
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
         time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     done = len(list((out / "points").glob("*.json")))
+    if sig == signal.SIGKILL:
+        for f in (out / "points").glob(".*"):
+            f.unlink()  # a kill can leave a temporary file of the point being written
     assert not list((out / "points").glob(".*"))  # no temporary files left
-    if proc.returncode == 130:
+    if sig == signal.SIGKILL:
+        assert proc.returncode in (-signal.SIGKILL, 0)
+    elif proc.returncode == 130:
         assert "interrupted" in err and "rerun" in err and "Traceback" not in err
         partial = xr.open_dataset(out / "sweep.nc", engine="scipy")
         assert partial.attrs["complete"] == 0
