@@ -161,7 +161,7 @@ def fine_states(xk, U, VS, Ad, B0, B1):  # type: ignore[no-untyped-def]
     return out
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc", "contract"})
 def run_batch_guarded(  # type: ignore[no-untyped-def]
     k_start, K, zoh, X, XK, du_prev, du_given, rho, Y_last, has_last,
     R, V, HI, LO, RS, VS, frac, u_lo, u_hi,
@@ -176,7 +176,10 @@ def run_batch_guarded(  # type: ignore[no-untyped-def]
     trapezoidal integral of ``x[j]²`` on the fine grid from the rows ``Sj[s], Gju[s],
     Gjv[s]`` for intervals ``k >= k_from``. A plant stops at the first step its guard
     must take itself: ``stop[s] = k``, ``code_out[s]`` the kernel's code (``K``: done).
-    A finite ``du_given[s]`` is the move the guard already took at ``k_start[s]``."""
+    A finite ``du_given[s]`` is the move the guard already took at ``k_start[s]``.
+
+    Compiled with reassociation allowed (SIMD sums; no assumption about NaN or inf, which
+    the guard relies on): equal to the plain loop to round-off, not bit for bit."""
     S, n = X.shape
     m = frac.size
     for s in numba.prange(S):
