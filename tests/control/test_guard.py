@@ -256,3 +256,39 @@ def test_a_step_the_kernel_cannot_answer_is_not_solved_twice(plant, weights, lim
     assert a.status is b.status is StepStatus.STATE_LIMIT_RELAXED
     assert (a.delta_u, a.u_command) == (b.delta_u, b.u_command)
     assert calls == []
+
+
+def test_the_envelope_holds_from_construction_and_bad_arguments_are_named():
+    """Issue 15 (API): a starting du_prev outside the limits, or not finite, is refused at
+    construction (it used to give a first move of 54.8 deg, or inf); NaN plausibility limits
+    are refused (they switched the check off); non-numeric or wrong-shaped step arguments
+    are errors naming the argument, while a bad measurement or reference stays a fallback."""
+    from prolong.control.guard import GuardConfig, GuardedController
+    from prolong.errors import ConfigError, ShapeError
+    from prolong.experiments._common import PLANT, mpc
+
+    for bad in (1.0, float("inf"), float("nan"), "0.0"):
+        with pytest.raises(ConfigError, match="du_prev"):
+            GuardedController(mpc("foh"), du_prev=bad)
+    with pytest.raises(ConfigError, match="measurement_limits must be two arrays"):
+        GuardConfig(measurement_limits=float("nan"))
+    with pytest.raises(ConfigError, match="NaN"):
+        GuardConfig(measurement_limits=(np.full(5, np.nan), np.ones(5)))
+    with pytest.raises(ConfigError, match="low <= high"):
+        GuardConfig(measurement_limits=(np.ones(5), np.zeros(5)))
+    g = GuardedController(mpc("foh"))
+    x, r, v = PLANT.steady_state([0.0]), np.zeros(6), np.zeros((6, 1))
+    for kwargs, err, name in (
+        (dict(y=["a"] * 5, r_knots=r), ConfigError, "y"),
+        (dict(y=x, r_knots=["a"] * 6), ConfigError, "r_knots"),
+        (dict(y=x, r_knots=r, v_knots="abc"), ConfigError, "v_knots"),
+        (dict(y=x, r_knots=r, rho="a"), ConfigError, "rho"),
+        (dict(y=x, r_knots=r, r_interval_max=np.zeros(2)), ShapeError, "r_interval_max"),
+    ):
+        kwargs.setdefault("v_knots", v)
+        kwargs.setdefault("rho", 1e3)
+        y, rk = kwargs.pop("y"), kwargs.pop("r_knots")
+        with pytest.raises(err, match=name):
+            g.fresh().step(y, rk, **kwargs)
+    assert g.fresh().step(np.zeros(3), r, v, rho=1e3).status.value == "fallback_measurement"
+    assert g.fresh().step(x, np.zeros(4), v, rho=1e3).status.value == "fallback_input"

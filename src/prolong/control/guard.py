@@ -25,6 +25,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -32,7 +33,7 @@ from numpy.typing import ArrayLike
 from prolong._validation import FloatArray
 from prolong.control import _kernel
 from prolong.control.mpc import _EMPTY, MPCStep, SetpointMPC, StepStatus, _f64
-from prolong.errors import ConfigError
+from prolong.errors import ConfigError, ProlongError, ShapeError
 from prolong.systems.discretize import Hold
 
 __all__ = ["GuardConfig", "GuardedController", "GuardedStep"]
@@ -70,6 +71,19 @@ class GuardConfig:
             self.deadline_s > 0 and math.isfinite(self.deadline_s)
         ):
             raise ConfigError(f"deadline_s must be a positive number; got {self.deadline_s!r}")
+        if self.measurement_limits is not None:
+            try:
+                lo, hi = (np.asarray(a, dtype=float) for a in self.measurement_limits)
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    "measurement_limits must be two arrays (low, high) of numbers; "
+                    f"got {self.measurement_limits!r:.80}"
+                ) from None
+            if np.isnan(lo).any() or np.isnan(hi).any() or not np.all(lo <= hi):
+                raise ConfigError(
+                    "measurement_limits must hold numbers with low <= high (±inf where a "
+                    "signal is unchecked); NaN would switch the plausibility check off"
+                )
 
 
 @dataclass(frozen=True)
@@ -177,7 +191,21 @@ class GuardedController:
             if fast is not None:
                 return fast
         tried = code != _kernel.GUARD_PATH
-        return self._step_own(y, r_knots, v_knots, rho, r_interval_max, r_interval_min, tried)
+        try:
+            return self._step_own(y, r_knots, v_knots, rho, r_interval_max, r_interval_min, tried)
+        except ProlongError:
+            raise
+        except (TypeError, ValueError):
+            _name_bad_argument(
+                self.mpc.horizon,
+                y=y,
+                r_knots=r_knots,
+                v_knots=v_knots,
+                rho=rho,
+                r_interval_max=r_interval_max,
+                r_interval_min=r_interval_min,
+            )
+            raise
 
     def _step_own(
         self,
@@ -397,6 +425,15 @@ class GuardedController:
         self._x_pred = nxt if np.isfinite(nxt).all() else None
 
     def __post_init__(self) -> None:
+        lim = self.mpc.limits
+        if not (
+            isinstance(self.du_prev, int | float | np.floating)
+            and lim.du_min <= self.du_prev <= lim.du_max
+        ):
+            raise ConfigError(
+                f"du_prev = {self.du_prev!r:.40} must be a number inside the adjustment limits "
+                f"[{lim.du_min:.6g}, {lim.du_max:.6g}] (the envelope starts from it)"
+            )
         m = self.mpc.model
         # x[k+1] = Ad x + [Br0 Br1 Bv0 Bv1] [u_k, u_k+1, v_k, v_k+1]
         self._B_all = np.ascontiguousarray(np.hstack([m.Br0, m.Br1, m.Bv0, m.Bv1]))
@@ -407,6 +444,25 @@ class GuardedController:
             if k is not None and k.solve
             else None
         )
+
+
+def _name_bad_argument(horizon: int, **args: Any) -> None:
+    """Raise the error that names the argument of :meth:`GuardedController.step` that is
+    not numbers of the right shape (called when the step failed on one)."""
+    shapes = {"r_interval_max": horizon, "r_interval_min": horizon}
+    for name, value in args.items():
+        if value is None:
+            continue
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{name} must be numbers; got {value!r:.60}") from None
+        if name == "rho" and arr.ndim != 0:
+            raise ShapeError(f"rho must be one number; got shape {arr.shape}")
+        if name in shapes and arr.size != shapes[name]:
+            raise ShapeError(
+                f"{name} has {arr.size} entries; expected {shapes[name]} (one per interval)"
+            )
 
 
 def _within(a: ArrayLike, lo: float, hi: float) -> FloatArray:
