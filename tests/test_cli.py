@@ -151,3 +151,17 @@ def test_progress_is_silent_on_a_pipe_and_ctrl_c_leaves_a_partial_result():
     rep = _json.loads(out)
     assert rep["complete"] is False and 0 < rep["runs"] < 5000
     assert err.strip().count("\n") == 0 and "interrupted" in err and "Traceback" not in err
+
+
+def test_usage_errors_are_one_line_with_exit_2():
+    """Issue 15: argument errors were 5-line boxes; now one line naming the fix."""
+    for args, words in (
+        (("run", "--bogus"), "No such option: --bogus"),
+        (("sweep",), "Missing argument"),
+        (("faults", "--runs", "0"), "--runs"),
+        (("nope",), "No such command"),
+    ):
+        r = prolong(*args)
+        assert r.returncode == 2, (args, r.stderr)
+        assert r.stderr.count("\n") == 1 and words in r.stderr and "╭" not in r.stderr
+        assert r.stderr.startswith("prolong: error: ")

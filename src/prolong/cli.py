@@ -859,9 +859,24 @@ def main(argv: list[str] | None = None) -> None:
     """
     import warnings
 
+    try:  # typer >= 0.2x carries its own click; older ones use click's exceptions
+        from typer import TyperException as CliError
+    except ImportError:  # pragma: no cover
+        from click.exceptions import ClickException as CliError
+
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     try:
-        app(args=argv)
+        code = app(args=argv, standalone_mode=False)
+    except typer.Abort:
+        typer.echo("prolong: interrupted", err=True)
+        sys.exit(130)
+    except CliError as exc:  # a usage error: one line, like every other error
+        ctx = getattr(exc, "ctx", None)
+        hint = f" (see: {ctx.command_path} --help)" if ctx is not None else ""
+        message = exc.format_message()
+        if message:  # (none when the help was printed for a bare `prolong`)
+            typer.echo(f"prolong: error: {message}{hint}", err=True)
+        sys.exit(getattr(exc, "exit_code", 2))
     except ProlongError as exc:
         typer.echo(f"prolong: error: {exc}", err=True)
         sys.exit(2)
@@ -872,6 +887,8 @@ def main(argv: list[str] | None = None) -> None:
         where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
         typer.echo(f"prolong: error: cannot write{where}: {exc.strerror or exc}", err=True)
         sys.exit(2)
+    if isinstance(code, int) and code:
+        sys.exit(code)
 
 
 if __name__ == "__main__":
