@@ -862,7 +862,7 @@ def main(argv: list[str] | None = None) -> None:
     try:  # typer >= 0.2x carries its own click; older ones use click's exceptions
         from typer import TyperException as CliError
     except ImportError:  # pragma: no cover
-        from click.exceptions import ClickException as CliError
+        from click.exceptions import ClickException as CliError  # type: ignore[assignment]
 
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     try:
