@@ -83,10 +83,16 @@ def test_missing_samples_use_the_prediction_then_fall_back(plant, weights, limit
 def test_frozen_and_implausible_measurements(plant, weights, limits):
     lim = (np.full(5, -100.0), np.full(5, 100.0))
     guard = _guard(plant, weights, limits, max_frozen=2, max_missing=0, measurement_limits=lim)
-    r = np.zeros(6)
+    r = np.full(6, 0.5)  # a set-point step: the model predicts the plant moves
     x = np.zeros(5)
     statuses = [guard.step(x, r, rho=1.0).status for _ in range(4)]
     assert statuses[:3] == [StepStatus.OK] * 3 and statuses[3] is StepStatus.FALLBACK_MEASUREMENT
+    # a plant at rest where the model says it stays repeats its samples exactly: genuine
+    # (issue 15: a constant reference made a noise-free simulation look frozen)
+    rest = _guard(plant, weights, limits, max_frozen=2, max_missing=0, measurement_limits=lim)
+    at_rest = [rest.step(x, np.zeros(6), rho=1.0).status for _ in range(10)]
+    assert at_rest == [StepStatus.OK] * 10
+    r = np.zeros(6)
     spike = np.array([1e4, 0, 0, 0, 0])
     assert guard.step(spike, r, rho=1.0).status is StepStatus.FALLBACK_MEASUREMENT
 

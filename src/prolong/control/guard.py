@@ -149,11 +149,22 @@ class GuardedController:
         if lim is not None and ((arr < lim[0]).any() or (arr > lim[1]).any()):
             return None
         same = self._y_last is not None and bool((arr == self._y_last).all())
+        if same and self._at_rest(arr):
+            same = False  # a plant at rest, as the model predicts: the sample is genuine
         self._frozen = self._frozen + 1 if same else 0
         self._y_last = arr.copy()
         if self._frozen > self.config.max_frozen:
             return None
         return arr
+
+    def _at_rest(self, y: FloatArray) -> bool:
+        """Whether a repeated sample is what the model predicts for it (a noise-free plant
+        at rest repeats its samples exactly; a frozen sensor repeats them while the plant
+        moves away from the model's prediction)."""
+        pred = self._predicted()
+        if pred is None:
+            return False
+        return bool(np.all(np.abs(pred - y) <= 1e-6 * (1.0 + np.abs(y))))
 
     def _state(self, y: ArrayLike | None) -> tuple[FloatArray | None, bool]:
         """State to use and whether it is a prediction."""
