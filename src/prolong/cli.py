@@ -154,10 +154,11 @@ class _Progress:
             self._bar.__exit__(None, None, None)
 
 
-def _interrupted(what: str) -> typer.Exit:
-    """One line on stderr for a study stopped by Ctrl-C after its partial result is out."""
+def _interrupted(what: str) -> SystemExit:
+    """One line on stderr for a study stopped by Ctrl-C after its partial result is out
+    (raised: it leaves as exit code 130 without a second line from ``main``)."""
     typer.echo(f"prolong: interrupted: {what}", err=True)
-    return typer.Exit(130)
+    return SystemExit(130)
 
 
 @app.command()
@@ -887,6 +888,8 @@ def main(argv: list[str] | None = None) -> None:
         where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
         typer.echo(f"prolong: error: cannot write{where}: {exc.strerror or exc}", err=True)
         sys.exit(2)
+    if code == 130:  # typer turns Ctrl-C inside a command into exit code 130, silently
+        typer.echo("prolong: interrupted", err=True)
     if isinstance(code, int) and code:
         sys.exit(code)
 

@@ -40,6 +40,7 @@ import itertools
 import json
 import math
 import os
+import signal
 import tomllib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -374,13 +375,23 @@ def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
                 f"({exc}); give its address, e.g. tcp://host:8786"
             ) from None
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=":0",  # a free port: a second sweep does not collide with the first
-        silence_logs=logging.CRITICAL,
-    )
+    # Ctrl-C is blocked while the workers start and ignored by them once they run
+    # (_dask_worker): a terminal sends it to every process of the group; this process then
+    # stops them after keeping what finished, instead of each worker printing a traceback.
+    # A Ctrl-C that came while they started is delivered here as soon as the cluster is up.
+    sigint = {signal.SIGINT}
+    signal.pthread_sigmask(signal.SIG_BLOCK, sigint)
+    try:
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",  # a free port: a second sweep does not collide
+            silence_logs=logging.CRITICAL,
+            preload=["prolong.app._dask_worker"],
+        )
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, sigint)
     return Client(cluster), cluster
 
 
@@ -426,15 +437,19 @@ def run_sweep(
             progress(reused + computed, total)
 
     if todo:
-        client, cluster = _client(scheduler, workers)
+        client = cluster = None
         try:
+            client, cluster = _client(scheduler, workers)
             compute_points(client, todo, arrived)
         except KeyboardInterrupt as exc:
             interrupted = exc
-        finally:
-            client.close()
+        try:  # (a Ctrl-C while the cluster stops still leaves the Dataset below)
+            if client is not None:
+                client.close()
             if cluster is not None:
                 cluster.close()
+        except KeyboardInterrupt as exc:
+            interrupted = interrupted or exc
     ds = sweep_dataset(sweep, results)
     missing = sum(1 for p in sweep.points if p.key not in results)
     ds.attrs["complete"] = int(missing == 0)
