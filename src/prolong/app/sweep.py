@@ -79,12 +79,14 @@ METRICS: dict[str, tuple[str, str]] = {
     "mission_met": ("1", "mission met (1) or missed (0), reconfigured"),
     "mission_met_nominal": ("1", "mission met (1) or missed (0), nominal"),
     "rho_final": ("1", "final adaptation parameter rho"),
-    "rms_driver_nominal": ("", "RMS of the fault's driver, nominal"),
-    "rms_driver_reconfigured": ("", "RMS of the fault's driver, reconfigured"),
-    "max_abs_delta_u": ("", "largest set-point adjustment |delta_u|"),
-    "tracking_error_max": ("", "largest tracking error, reconfigured"),
-    "constraint_violation": ("", "largest constraint violation"),
+    "rms_driver_nominal": ("<driver>", "RMS of the fault's driver, nominal"),
+    "rms_driver_reconfigured": ("<driver>", "RMS of the fault's driver, reconfigured"),
+    "max_abs_delta_u": ("<setpoint>", "largest set-point adjustment |delta_u|"),
+    "tracking_error_max": ("<setpoint>", "largest tracking error, reconfigured"),
+    "constraint_violation": ("", "largest constraint violation (in the violated limit's unit)"),
+    "t_mission_h": ("h", "mission time"),
 }
+# "<driver>", "<setpoint>": the plant's own units, from the points' results
 
 _SWEEP_KEYS = {"scenario", "set", "grid", "monte_carlo"}
 MAX_POINTS = 100_000  # every point is validated (a few ms each) before anything runs
@@ -325,6 +327,7 @@ def run_point(point: SweepPoint) -> dict[str, Any]:
     except ProlongError as exc:
         return {**out, "error": str(exc)}
     out["metrics"] = {k: res.get(k) for k in METRICS}
+    out["units"] = res.get("units", {})
     out["warnings"] = res.get("warnings", [])
     return out
 
@@ -514,18 +517,25 @@ def sweep_dataset(sweep: Sweep, results: Mapping[str, Mapping[str, Any]]) -> Any
         for m, v in res["metrics"].items():
             if m in data and v is not None:
                 data[m][p.index] = float(v)
+    units = next((r.get("units") for r in results.values() if r.get("units")), None) or {}
+
+    def unit(m: str) -> str:
+        u = METRICS[m][0]
+        return str(units.get(u[1:-1], "")) if u.startswith("<") else u
+
     ds = xr.Dataset(
-        {
-            m: (dims, arr, {"units": METRICS[m][0], "long_name": METRICS[m][1]})
-            for m, arr in data.items()
+        {m: (dims, arr, {"units": unit(m), "long_name": METRICS[m][1]}) for m, arr in data.items()},
+        coords={
+            d: (d, _coord(sweep.coords[d]), {"long_name": f"scenario key {d} (swept)"})
+            for d in sweep.dims
         },
-        coords={d: (d, _coord(sweep.coords[d])) for d in sweep.dims},
     )
     ds["failed"] = (dims, failed, {"long_name": "the point ended with an error", "units": "1"})
     if n_draws:
         ds = ds.assign_coords(draw=np.arange(n_draws))
         for key, values in sweep.draws.items():
-            ds = ds.assign_coords({key: ("draw", values)})
+            attrs = {"long_name": f"scenario key {key} (drawn)"}
+            ds = ds.assign_coords({key: ("draw", values, attrs)})
     ds.attrs.update({"source": sweep.source, "prolong_version": __version__})
     return ds
 

@@ -161,6 +161,10 @@ def plot_result(result: ClosedLoopResult, signals: Sequence[str] | None = None) 
     for a in ax:
         a.grid(True, alpha=0.3)
     ax[-1].set_xlabel("time [s]")
-    fig.suptitle(f"closed loop ({result.mode.value}, {result.hold.value})", fontsize=10)
+    if all(st.value == "nominal" for st in result.status):  # no controller: no hold to name
+        title = f"production loop alone ({result.mode.value} plant)"
+    else:
+        title = f"reconfigured loop ({result.mode.value} plant, {result.hold.value} hold)"
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig

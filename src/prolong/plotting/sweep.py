@@ -44,6 +44,14 @@ def plot_sweep(ds: Any) -> Figure:
             a.set_ylabel("draws")
             continue
         red = _reduce(da, grid[:2])
+        if name.startswith("t_rul"):
+            vals = np.asarray(red.values, dtype=float)
+            pos = vals[np.isfinite(vals) & (vals > 0)]
+            if pos.size and pos.max() > 100 * pos.min():
+                a.set_yscale("log")  # lives over decades: a linear axis flattens the short ones
+            if "t_mission_h" in ds and np.isfinite(ds["t_mission_h"]).any():
+                tm = float(np.nanmax(ds["t_mission_h"].values))
+                a.axhline(tm, color="k", ls="--", lw=0.8, label="mission")
         x = np.asarray(ds[grid[0]].values)
         xs = np.arange(x.size) if x.dtype.kind not in "fi" else x.astype(float)
         if len(grid) == 1:
