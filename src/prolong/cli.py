@@ -702,8 +702,14 @@ def faults(
         table.add_column("step status")
         table.add_column("count", justify="right")
         for k, v in sorted(res.counts.items(), key=lambda kv: -kv[1]):
-            table.add_row(k, f"{v:,}")
+            if k != "setpoint_clipped":  # not a status: counted beside them
+                table.add_row(k, f"{v:,}")
         con.print(table)
+        if res.counts.get("setpoint_clipped"):
+            con.print(
+                f"and {res.counts['setpoint_clipped']:,} of those steps clipped the set-point "
+                "to [u_min, u_max]"
+            )
         con.print(
             "limits of Table 7.1 held at every grid point of every run"
             if res.runs_with_violation == 0
