@@ -213,3 +213,20 @@ def test_supervised_stretches_equal_the_plain_steps():
     np.testing.assert_array_equal(fast.rho_k, plain.rho_k)
     assert fast.status == plain.status
     np.testing.assert_allclose(fast.x, plain.x, rtol=1e-9, atol=1e-10)
+
+
+def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_allocates(plant, monkeypatch):
+    """Issue 15 (memory budget): Ts = 1e-6 over 60 s, or 100,000 substeps, used to ask for
+    tens to hundreds of GiB and die; now a named error, at once."""
+    from prolong.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"memory budget.*duration, the substeps or raise Ts"):
+        run_closed_loop(plant, SINE_2HZ, duration=60.0, Ts=1e-6)
+    with pytest.raises(ConfigError, match="100,000 fine steps"):
+        run_closed_loop(plant, SINE_2HZ, duration=5.0, Ts=0.02, substeps=100_000)
+    monkeypatch.setenv("PROLONG_MEMORY_BUDGET_GB", "0.001")
+    with pytest.raises(ConfigError, match="budget of 0.0 GiB"):
+        run_closed_loop(plant, SINE_2HZ, duration=5.0, Ts=0.02)
+    monkeypatch.setenv("PROLONG_MEMORY_BUDGET_GB", "lots")
+    with pytest.raises(ConfigError, match="PROLONG_MEMORY_BUDGET_GB"):
+        run_closed_loop(plant, SINE_2HZ, duration=1.0, Ts=0.02)

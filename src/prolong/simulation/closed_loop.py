@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from prolong._memory import check_budget
 from prolong._validation import FloatArray, check_positive
 from prolong.control.guard import GuardedController
 from prolong.control.mpc import SetpointMPC, StepStatus
@@ -555,6 +556,16 @@ def run_closed_loop(
     )
     mpc = guard.mpc if guard is not None else None
     mode, Ts, K = _checked(mode, Ts, duration, substeps, mpc)
+    ns_est = 1 if mode is PlantMode.DISCRETE else int(substeps)
+    # the fine-grid trajectories (states, r, Δu, u, loads), the per-interval work arrays
+    # and what a scenario run makes of them (both loops, the PHM's window): measured at
+    # 33-38 bytes per fine point and signal for `prolong run` of the X-38 case
+    check_budget(
+        40.0 * (K * ns_est + 1) * (plant.n_x + 6 + 3 * plant.n_v),
+        f"a closed-loop run of {K:,} samples x {ns_est:,} fine steps",
+        "the duration, the substeps or raise Ts ([simulation] duration_s, [plant] substeps, "
+        "[mpc] Ts)",
+    )
     if mpc is not None:
         model = mpc.model.plant
         if (model.n_x, model.n_v) != (plant.n_x, plant.n_v):
