@@ -128,3 +128,16 @@ def test_a_batch_with_an_impossible_parameter_is_a_named_error():
             controller_factory=_factory,
             rho=1e3,
         )
+
+
+def test_a_batch_that_would_not_fit_in_memory_is_refused(monkeypatch):
+    monkeypatch.setenv("PROLONG_MEMORY_BUDGET_GB", "0.0001")
+    with pytest.raises(ConfigError, match="a batch of 50 plants x 500 samples.*memory budget"):
+        run_batch(
+            sample_parameters(np.random.default_rng(1), 50),
+            Sine(60 * DEG, 2.0),
+            duration=10.0,
+            Ts=0.02,
+            controller_factory=_factory,
+            rho=1e3,
+        )

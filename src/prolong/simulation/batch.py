@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from prolong._memory import check_budget
 from prolong._validation import FloatArray
 from prolong.control._kernel import GUARD_PATH
 from prolong.control.guard import GuardedController
@@ -111,6 +112,12 @@ def _run_chunk(args: tuple) -> BatchResult:
     # an interval's end, and (for the mean square) the fine-grid rows of state j
     S, n, n_v = st.A.shape[0], st.A.shape[1], st.B_v.shape[2]
     ns = int(substeps)
+    K = round(duration / Ts)
+    check_budget(  # states and adjustments per plant and sample, the shared grids, the maps
+        8.0 * (S * (K + 1) * (n + 2) + 4 * K * (ns + 1) * (2 + n_v) + 6 * S * ns * (ns + 1) * n),
+        f"a batch of {S:,} plants x {K:,} samples",
+        "the number of plants, the duration or the substeps",
+    )
     dt = Ts / ns
     Ad_f, B0, B1 = hold_matrices(st.A, np.concatenate([st.B_r, st.B_v], axis=2), dt, Hold.FOH)
     frac = np.arange(ns + 1) / ns
@@ -121,7 +128,6 @@ def _run_chunk(args: tuple) -> BatchResult:
     flat = (S, -1, (ns + 1) * n_v)
     Gu, Gv = np.ascontiguousarray(G_end[..., 0]), np.ascontiguousarray(G_end[..., 1:]).reshape(flat)
     Gju, Gjv = np.ascontiguousarray(Gj[..., 0]), np.ascontiguousarray(Gj[..., 1:]).reshape(flat)
-    K = round(duration / Ts)
     ctrls = GuardedBatch(factory(), S)
     first = ctrls.prototype
     p, lim = first.horizon, first.mpc.limits
