@@ -28,6 +28,7 @@ from prolong._validation import FloatArray
 from prolong.control._gi import GI_INFEASIBLE, GI_LIMIT, GI_OPTIMAL, factor_inverse, gi_solve
 
 __all__ = [
+    "ABSURD",
     "GI_INFEASIBLE",
     "GI_LIMIT",
     "GI_OPTIMAL",
@@ -46,6 +47,7 @@ PREPARED = 3  # mpc_step(solve=False): the QP data are ready in the work array
 UNUSUAL = 10  # mpc_step: inputs the kernel does not handle (the caller takes the reference)
 NOT_PD = 11  # mpc_step: the Hessian is not positive definite
 GUARD_PATH = 12  # guard_step: not an ordinary sample or reference (the MPC was not tried)
+ABSURD = 1e100  # |θ| or ρ at or above this is an absurd input (fallback_input), not data
 
 # indices into the layout array L: sizes, then offsets into C, then offsets into W
 (_P, _NX, _NTH, _MS, _NVK, _HOLD, _MAXIT) = range(7)
@@ -188,7 +190,7 @@ def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-
         return False
     if (rhi.size != p and rhi.size != 0) or (rlo.size != p and rlo.size != 0):
         return False
-    if not (rho >= 0.0 and rho < 1e100):
+    if not (rho >= 0.0 and rho < ABSURD):
         return False
     lim = C[L[_LIM] : L[_LIM] + 7]
     th = W[L[_W_THETA] : L[_W_THETA] + nth]
@@ -200,7 +202,7 @@ def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-
         th[n + p + 1 + j] = v[j] if v.size else 0.0
     th[nth - 1] = du_prev
     for i in range(nth):
-        if not abs(th[i]) < 1e100:  # NaN fails this too (max() would skip it)
+        if not abs(th[i]) < ABSURD:  # NaN fails this too (max() would skip it)
             return False
     he = W[L[_W_HE] : L[_W_HE] + p]
     le = W[L[_W_LE] : L[_W_LE] + p]

@@ -482,15 +482,11 @@ class SetpointMPC:
         step the compiled path does not handle ends here. Parameters as for :meth:`step`.
         """
         x, r, v = self._inputs(x0, r_knots, v_knots)
-        finite = (
-            np.all(np.isfinite(x))
-            and np.all(np.isfinite(r))
-            and np.all(np.isfinite(v))
-            and np.isfinite(du_prev)
-            and np.isfinite(rho)
-            and rho >= 0
-        )
-        if not finite:
+        # the kernel's rule (_kernel.ABSURD): non-finite or absurdly large inputs are not data
+        ordinary = all(
+            bool(np.all(np.abs(a) < _kernel.ABSURD)) for a in (x, r, v, du_prev, rho)
+        ) and bool(rho >= 0)
+        if not ordinary:
             hi, lo = self._reference_extremes(np.nan_to_num(r), None, None)
             return self._fallback(du_prev, hi, lo, StepStatus.FALLBACK_INPUT)
         with np.errstate(over="ignore", invalid="ignore"):
