@@ -270,7 +270,9 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
     if isinstance(reference, Tabulated) and reference.end_s < s["simulation"]["duration_s"]:
         out.append(f"reference table ends at {reference.end_s:g} s; its last value is held")
     t = np.linspace(0.0, s["simulation"]["duration_s"], 2001)
-    peak = float(np.max(np.abs(reference(t))))
+    values = reference(t)
+    out += _degenerate_reference(s, reference, values)
+    peak = float(np.max(np.abs(values)))
     u_max = s["constraints"]["setpoint_max"]
     if peak > u_max:
         out.append(
@@ -285,6 +287,24 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
             f"the tracked state {s.system.roles.tracked!r} settles at {gain:.3g} times the "
             "set-point (a production loop that tracks it gives about 1): check the sign of "
             "[plant] B_r and [plant] tracked"
+        )
+    return out
+
+
+def _degenerate_reference(s: Scenario, reference: Reference, values: np.ndarray) -> list[str]:
+    """Reference parameters that make it something else than the user wrote (issue 15)."""
+    out = []
+    if isinstance(reference, Sine) and abs(reference.phase) > 1e6:
+        out.append(
+            f"[reference] phase_deg = {s['reference']['phase_deg']:.4g} is so large that "
+            "2 pi f t + phase loses its digits: the sine is not the one written (keep the "
+            "phase within a few turns)"
+        )
+    if float(np.ptp(values)) == 0.0 and s["reference"]["kind"] in ("sine", "ramp", "aperiodic"):
+        out.append(
+            f"the {s['reference']['kind']} reference is constant over the run "
+            f"(r = {float(values[0]):.6g}): the plant sits at rest, so eta and the life "
+            "gained measure only the load's steady state"
         )
     return out
 
