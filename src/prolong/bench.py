@@ -345,13 +345,10 @@ def bench_sweep(points: int = 16) -> dict[str, Any]:
     """A sweep of ``points`` default X-38 runs (frequency x amplitude) on a Dask
     ``LocalCluster`` of 1 and of 2 worker processes: the wall time from submission to the
     last result (the cluster's start, a constant cost, is reported beside it)."""
-    import logging
     import tempfile
     from pathlib import Path
 
-    from distributed import Client, LocalCluster
-
-    from prolong.app.sweep import compute_points, parse_sweep
+    from prolong.app.sweep import compute_points, dask_client, parse_sweep
 
     n_f = 4 if points >= 16 else 2
     n_a = max(1, points // n_f)
@@ -365,21 +362,16 @@ def bench_sweep(points: int = 16) -> dict[str, Any]:
     walls, starts = {}, {}
     for n in (1, 2):
         t0 = time.perf_counter()
-        with (
-            LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            ) as cluster,
-            Client(cluster) as client,
-        ):
+        client, cluster = dask_client(None, n)  # the sweep's own local cluster
+        try:
             starts[n] = time.perf_counter() - t0
             client.run(_warm_worker)
             t1 = time.perf_counter()
             compute_points(client, sweep.points, lambda res: None)
             walls[n] = time.perf_counter() - t1
+        finally:
+            client.close()
+            cluster.close()
     return {
         "sweep_points": len(sweep.points),
         "sweep_1_worker_s": walls[1],

@@ -32,6 +32,7 @@ from prolong.app.schema import (
     one_of,
     open_unit_half,
     positive,
+    read_toml,
     typed,
     typed_table,
     unit_interval,
@@ -374,16 +375,8 @@ def _cross_checks(values: dict[str, dict[str, Any]], model: str) -> None:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario TOML file."""
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"scenario file {str(p)!r} does not exist")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"scenario file {str(p)!r} is not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"scenario file {str(p)!r} is not UTF-8 text") from None
-    return parse_scenario(data, source=str(p), base_dir=p.resolve().parent)
+    data, folder = read_toml(path, "scenario file")
+    return parse_scenario(data, source=str(path), base_dir=folder)
 
 
 def default_scenario() -> Scenario:

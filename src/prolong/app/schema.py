@@ -9,8 +9,10 @@ Every error names the key and, shortened, its value.
 from __future__ import annotations
 
 import math
+import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -224,3 +226,20 @@ def typed_matrix(section: str, key: str, value: Any, rows: int, cols: int | None
                 )
             out[i, j] = float(v)
     return out
+
+
+def read_toml(path: str | Path, what: str) -> tuple[dict[str, Any], Path]:
+    """The tables of the TOML file at ``path`` and its resolved folder; a ConfigError
+    naming ``what`` ("scenario file", "sweep file") and the path for a folder, a missing
+    file, invalid TOML or text that is not UTF-8."""
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{what} {str(p)!r} is a folder, not a file")
+    if not p.is_file():
+        raise ConfigError(f"{what} {str(p)!r} does not exist")
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8")), p.resolve().parent
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{what} {str(p)!r} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{what} {str(p)!r} is not UTF-8 text") from None

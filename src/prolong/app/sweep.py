@@ -51,6 +51,7 @@ import numpy as np
 
 from prolong._io import atomic_write, write_json
 from prolong._version import __version__
+from prolong.app.schema import read_toml
 from prolong.errors import ConfigError, Interrupted
 
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "SweepPoint",
     "SweepRun",
     "compute_points",
+    "dask_client",
     "load_sweep",
     "parse_sweep",
     "run_point",
@@ -168,14 +170,11 @@ def _base_scenario(spec: Mapping[str, Any], sweep_dir: Path) -> tuple[dict[str, 
     if not isinstance(name, str):
         raise ConfigError(f"sweep key scenario = {name!r}: must be the path of a scenario file")
     path = (sweep_dir / name).resolve()
-    if path.is_dir():
-        raise ConfigError(f"sweep key scenario = {name!r}: {str(path)!r} is a folder, not a file")
-    if not path.is_file():
-        raise ConfigError(f"sweep key scenario = {name!r}: the file {str(path)!r} does not exist")
     try:
-        return tomllib.loads(path.read_text("utf-8")), path.parent, str(path)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"scenario file {str(path)!r} is not valid UTF-8 TOML: {exc}") from None
+        data, folder = read_toml(path, "scenario file")
+    except ConfigError as exc:
+        raise ConfigError(f"sweep key scenario = {name!r}: {exc}") from None
+    return data, folder, str(path)
 
 
 def _draws(mc: Mapping[str, Any]) -> dict[str, np.ndarray]:
@@ -296,18 +295,8 @@ def parse_sweep(spec: Mapping[str, Any], *, source: str = "<dict>", base_dir: Pa
 
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep TOML file."""
-    p = Path(path)
-    if p.is_dir():
-        raise ConfigError(f"sweep file {str(p)!r} is a folder, not a file")
-    if not p.is_file():
-        raise ConfigError(f"sweep file {str(p)!r} does not exist")
-    try:
-        spec = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"sweep file {str(p)!r} is not UTF-8 text") from None
-    return parse_sweep(spec, source=str(p), base_dir=p.resolve().parent)
+    spec, folder = read_toml(path, "sweep file")
+    return parse_sweep(spec, source=str(path), base_dir=folder)
 
 
 def run_point(point: SweepPoint) -> dict[str, Any]:
@@ -364,7 +353,9 @@ def _done(outdir: Path, point: SweepPoint) -> dict[str, Any] | None:
     return None  # incomplete: computed again
 
 
-def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
+def dask_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
+    """A Dask client and, without ``scheduler``, the LocalCluster of ``workers``
+    processes it runs on (to close after it)."""
     import logging
 
     from distributed import Client, LocalCluster
@@ -417,13 +408,14 @@ def run_sweep(
     out = Path(outdir)
     (out / "points").mkdir(parents=True, exist_ok=True)
     results: dict[str, dict[str, Any]] = {}
-    todo: list[SweepPoint] = []
+    pending: dict[str, SweepPoint] = {}  # by key: equal scenarios run once
     for p in sweep.points:
         prev = _done(out, p)
         if prev is not None:
             results[p.key] = prev
-        elif p.key not in {q.key for q in todo}:
-            todo.append(p)
+        else:
+            pending.setdefault(p.key, p)
+    todo = list(pending.values())
     reused = len(results)
     total = len(sweep.points)
     if progress is not None:
@@ -433,7 +425,7 @@ def run_sweep(
 
     def arrived(res: dict[str, Any]) -> None:
         nonlocal computed
-        write_json(_point_file(out, _by_key(todo, res["key"])), res)
+        write_json(_point_file(out, pending[res["key"]]), res)
         results[res["key"]] = res
         computed += 1
         if progress is not None:
@@ -442,7 +434,7 @@ def run_sweep(
     if todo:
         client = cluster = None
         try:
-            client, cluster = _client(scheduler, workers)
+            client, cluster = dask_client(scheduler, workers)
             compute_points(client, todo, arrived)
         except KeyboardInterrupt as exc:
             interrupted = exc
@@ -479,10 +471,6 @@ def compute_points(
     futures = client.map(run_point, list(points), key=[f"prolong-point-{p.key}" for p in points])
     for fut in as_completed(futures):
         arrived(fut.result())
-
-
-def _by_key(points: Sequence[SweepPoint], key: str) -> SweepPoint:
-    return next(p for p in points if p.key == key)
 
 
 def _coord(values: Iterable[Any]) -> np.ndarray:

@@ -46,17 +46,24 @@ setpoint_ufunc = numba.vectorize(["float64(float64, float64, float64, float64)"]
 
 
 @numba.njit(cache=True)
-def advance(x, Ad, Gu, u, xv, out):  # type: ignore[no-untyped-def]
-    """The state at an interval's end: ``out = Ad x + Gu u + xv`` (the plain path and the
-    compiled stretches both call this, so a step is the same number either way)."""
-    n = x.size
-    for i in range(n):
-        s = xv[i]
-        for j in range(n):
-            s += Ad[i, j] * x[j]
-        for j in range(u.size):
-            s += Gu[i, j] * u[j]
+def _add_product(M, v, out):  # type: ignore[no-untyped-def]
+    """``out += M v``, row by row, each row summed in column order."""
+    for i in range(out.size):
+        s = out[i]
+        for j in range(v.size):
+            s += M[i, j] * v[j]
         out[i] = s
+
+
+@numba.njit(cache=True)
+def advance(x, Ad, Gu, u, xv, out):  # type: ignore[no-untyped-def]
+    """The state at an interval's end: ``out = Ad x + Gu u + xv`` (the plain path, the
+    compiled stretches and the batch all call this, so a step is the same number either
+    way)."""
+    for i in range(out.size):
+        out[i] = xv[i]
+    _add_product(Ad, x, out)
+    _add_product(Gu, u, out)
     return out
 
 
@@ -185,6 +192,8 @@ def run_batch_guarded(  # type: ignore[no-untyped-def]
     for s in numba.prange(S):
         x = X[s]
         xn = np.empty(n)
+        xv = np.empty(n)
+        fine = np.empty(m - 1)
         u = np.empty(m)
         dp = du_prev[s]
         stop[s] = K
@@ -209,33 +218,18 @@ def run_batch_guarded(  # type: ignore[no-untyped-def]
             d0 = du if zoh else dp
             for i in range(m):
                 u[i] = command(RS[k, i], d0 + (du - d0) * frac[i], u_lo, u_hi)
-            if k >= k_from:
-                ns = m - 1
-                first = x[j] * x[j]
-                tot = 0.0
-                last = 0.0
-                for i in range(ns):
-                    v_ = 0.0
-                    for q in range(n):
-                        v_ += Sj[s, i, q] * x[q]
-                    for q in range(m):
-                        v_ += Gju[s, i, q] * u[q]
-                    for q in range(VS.shape[1]):
-                        v_ += Gjv[s, i, q] * VS[k, q]
-                    if i < ns - 1:
-                        tot += v_ * v_
-                    else:
-                        last = v_ * v_
-                acc[s] += dt * (0.5 * first + tot + 0.5 * last)
-            for i in range(n):
-                t = 0.0
-                for q in range(n):
-                    t += Ad[s, i, q] * x[q]
-                for q in range(m):
-                    t += Gu[s, i, q] * u[q]
-                for q in range(VS.shape[1]):
-                    t += Gv[s, i, q] * VS[k, q]
-                xn[i] = t
+            v = VS[k]
+            if k >= k_from:  # state j on the interval's fine grid, then its trapezoid
+                fine[:] = 0.0
+                _add_product(Gjv[s], v, fine)
+                advance(x, Sj[s], Gju[s], u, fine, fine)
+                tot = 0.5 * x[j] * x[j] + 0.5 * fine[m - 2] * fine[m - 2]
+                for i in range(m - 2):
+                    tot += fine[i] * fine[i]
+                acc[s] += dt * tot
+            xv[:] = 0.0
+            _add_product(Gv[s], v, xv)
+            advance(x, Ad[s], Gu[s], u, xv, xn)
             for i in range(n):
                 x[i] = xn[i]
                 XK[s, k + 1, i] = xn[i]

@@ -15,7 +15,6 @@ The plant is driven by ``u = r + Δu`` (5.4); the MPC samples it every ``Ts``.
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -477,7 +476,7 @@ class _Stretches:
     ) -> tuple[int, float]:
         """Steps from ``k`` on until one the guard must take (returned) or ``K``."""
         g = self.guard
-        if not self.ok or g is None or not math.isfinite(rho):
+        if not self.ok or g is None:
             return k, du_prev
         lo, hi = g.mpc.limits.u_min, g.mpc.limits.u_max
         has_last = g.last_sample is not None
@@ -619,8 +618,7 @@ def run_closed_loop(
                 rho_k[k:k_end] = rho_now
                 if sup is not None:  # what it saw at the samples in between (no evaluation)
                     sup.du[k:k_end] = d0_k[k:k_end]
-                    for kk in range(k + 1, k_end):
-                        sup.rho_at(kk, xk[kk])
+                    sup.x[k + 1 : k_end] = xk[k + 1 : k_end]
                 k, x = k_end, xk[k_end].copy()
                 continue
         if guard is None:
