@@ -7,7 +7,7 @@ import sys
 def prolong(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     """``prolong ARGS...``, output captured as text."""
     return subprocess.run(
-        [sys.executable, "-m", "prolong.cli", *args],
+        [sys.executable, "-m", "prolong", *args],
         capture_output=True,
         text=True,
         timeout=timeout,

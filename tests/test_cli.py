@@ -96,7 +96,7 @@ def test_run_fixed_rho_reaches_the_continuous_plant_target(tmp_path):
     """§7.2.3.2 at high ρ on the continuous plant with the FOH design: η >= 0.15."""
     sc = tmp_path / "fixed.toml"
     sc.write_text('[mpc]\nrho = 1.0e4\n[supervisor]\nlaw = "off"\n')
-    out = _run("run", str(sc), "--json", "--no-plots", "--out", str(tmp_path))
+    out = _run("run", str(sc), "--json", "--no-plots", "--out", str(tmp_path / "o"))
     assert out.returncode == 0, out.stderr
     rep = json.loads(out.stdout)
     assert rep["eta"] >= 0.15 and rep["rho_final"] == 1.0e4 and rep["supervisor"] == []
@@ -140,7 +140,7 @@ def test_progress_is_silent_on_a_pipe_and_ctrl_c_leaves_a_partial_result():
     assert quick.returncode == 0 and quick.stderr == ""
     assert _json.loads(quick.stdout)["complete"] is True
     proc = subprocess.Popen(
-        [sys.executable, "-m", "prolong.cli", "faults", "--runs", "5000", "--steps", "500",
+        [sys.executable, "-m", "prolong", "faults", "--runs", "5000", "--steps", "500",
          "--json"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip

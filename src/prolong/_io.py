@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write", "manifest", "write_json", "write_text"]
+__all__ = ["OutputFolder", "atomic_write", "folder_lock", "manifest", "write_json", "write_text"]
 
 
 def _umask() -> int:
@@ -76,6 +76,7 @@ def manifest(
         except metadata.PackageNotFoundError:
             versions[pkg] = "not installed"
     return {
+        "written_by": _WRITTEN_BY,
         "python": sys.version.split()[0],
         "platform": platform.platform(),
         "packages": versions,
@@ -83,3 +84,167 @@ def manifest(
         "seeds": seeds,
         "files": {Path(f).name: _sha256(Path(f)) for f in files},
     }
+
+
+# ---------------------------------------------------------------- the output folder as a unit
+
+_WRITTEN_BY = "prolong"
+
+
+def _is_prolong_folder(folder: Path) -> bool:
+    """``folder`` holds a manifest that prolong wrote (so it may be replaced as a whole)."""
+    try:
+        data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and (
+        data.get("written_by") == _WRITTEN_BY
+        or (isinstance(data.get("packages"), dict) and "prolong" in data["packages"])
+    )
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two folders in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``); False
+    where the system or the file system cannot."""
+    import ctypes
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    rc = renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange)
+    return bool(rc == 0)
+
+
+def folder_lock(out: Path, option: str = "--out") -> Any:
+    """The lock of the folder ``out`` (a hidden ``.<name>.lock`` beside it), taken; a
+    ConfigError when another prolong command holds it. ``release()`` it when done."""
+    from filelock import FileLock, Timeout
+
+    from prolong.errors import ConfigError
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    lock = FileLock(str(out.parent / f".{out.name}.lock"), timeout=0)
+    try:
+        lock.acquire()
+    except Timeout:
+        raise ConfigError(
+            f"{option} {str(out)!r} is being written by another prolong command; wait for it "
+            "to finish or give another folder"
+        ) from None
+    return lock
+
+
+class OutputFolder:
+    """The files of one command, written as a unit into the folder ``out``.
+
+    ``with OutputFolder(out) as stage:`` takes a lock beside ``out`` (a second command
+    writing to the same folder is refused, not interleaved), gives a fresh, empty folder
+    beside ``out`` to write into, and on a normal exit swaps it in for ``out`` in one
+    atomic step: a reader of ``out`` finds the previous complete run or the new one, never
+    a mix, whenever the command is killed. On an exception the new files are dropped and
+    ``out`` is left as it was. What a killed command leaves beside ``out`` (its staging
+    folder) is removed by the next one.
+
+    ``out`` must be absent, empty, or a folder prolong wrote (it holds prolong's
+    ``manifest.json``): it is replaced as a whole, so a folder of other files is refused.
+    """
+
+    def __init__(self, out: str | Path, option: str = "--out") -> None:
+        self.given = Path(out)
+        self.out = Path(os.path.abspath(out))
+        self.option = option
+        self.stage = self.out
+        self._lock: Any = None
+
+    def _refuse(self, why: str) -> None:
+        from prolong.errors import ConfigError
+
+        raise ConfigError(f"{self.option} {str(self.out)!r} {why}")
+
+    def _prefix(self, kind: str) -> str:
+        return f".{self.out.name}.prolong-{kind}-"
+
+    def _check_target(self) -> None:
+        out = self.out
+        if out.is_symlink():
+            self._refuse("is a symbolic link; give the folder it points to")
+        if out.exists() and not out.is_dir():
+            self._refuse("exists and is not a folder")
+        cwd = Path.cwd().resolve()
+        if out.exists() and (cwd == out.resolve() or out.resolve() in cwd.parents):
+            self._refuse("holds the current folder; give a folder of its own")
+        if out.is_dir() and any(out.iterdir()) and not _is_prolong_folder(out):
+            first = sorted(p.name for p in out.iterdir())[0]
+            self._refuse(
+                f"holds files prolong did not write (e.g. {first[:80]!r}) and would be "
+                "replaced as a whole; give an empty or new folder, or one prolong wrote"
+            )
+
+    def _tidy(self) -> None:
+        """Undo what a killed command left beside ``out`` (under the lock)."""
+        import shutil
+
+        parent = self.out.parent
+        old = sorted(parent.glob(self._prefix("old") + "*"))
+        if old and not self.out.exists():  # killed between the two renames of the fallback
+            os.rename(old.pop(), self.out)
+        for p in [*old, *parent.glob(self._prefix("new") + "*")]:
+            shutil.rmtree(p, ignore_errors=True)
+
+    def __enter__(self) -> Path:
+        lock = folder_lock(self.out, self.option)
+        self._lock = lock
+        try:
+            self._tidy()
+            self._check_target()
+            self.stage = Path(tempfile.mkdtemp(prefix=self._prefix("new"), dir=self.out.parent))
+            os.chmod(self.stage, 0o777 & ~_umask())
+        except BaseException:
+            lock.release()
+            raise
+        return self.stage
+
+    def final(self, paths: list[Any]) -> list[str]:
+        """Where the staged ``paths`` are once swapped in."""
+        return [str(self.given / Path(p).relative_to(self.stage)) for p in paths]
+
+    def _swap(self) -> None:
+        import shutil
+
+        if not self.out.exists():
+            os.rename(self.stage, self.out)
+            return
+        if _exchange(self.stage, self.out):  # stage now holds the previous run
+            shutil.rmtree(self.stage, ignore_errors=True)
+            return
+        old = Path(tempfile.mkdtemp(prefix=self._prefix("old"), dir=self.out.parent))
+        os.rmdir(old)
+        os.rename(self.out, old)  # a kill here is undone by the next command's _tidy
+        os.rename(self.stage, self.out)
+        shutil.rmtree(old, ignore_errors=True)
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        import shutil
+        import signal
+        import threading
+
+        try:
+            if exc_type is None:
+                main = threading.current_thread() is threading.main_thread()
+                if main:  # Ctrl-C cannot split the swap
+                    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+                try:
+                    self._swap()
+                finally:
+                    if main:
+                        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+            else:
+                shutil.rmtree(self.stage, ignore_errors=True)
+        finally:
+            self._lock.release()

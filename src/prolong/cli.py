@@ -288,8 +288,10 @@ def _print_run(outcome: Any, files: list[str]) -> None:
     )
     con.print(table)
     counts = ", ".join(f"{k} {v}" for k, v in outcome.reconfigured.status_counts().items())
+    eta = "undefined" if m.eta is None else f"{m.eta:.3f}"
+    sat = "   [red]saturated[/red]" if m.saturated else ""
     con.print(
-        f"reconfiguration efficiency eta (7.4) = [bold]{m.eta:.3f}[/bold]   MPC steps: {counts}"
+        f"reconfiguration efficiency eta (7.4) = [bold]{eta}[/bold]{sat}   MPC steps: {counts}"
     )
     rep = outcome.constraints
     con.print(
@@ -369,36 +371,35 @@ def run(
     ] = "samples",
 ) -> None:
     """Run a scenario: the nominal and the reconfigured loop side by side."""
-    from pathlib import Path
-
-    from prolong._io import manifest, write_json
+    from prolong._io import OutputFolder, manifest, write_json
     from prolong.app.runner import run_scenario
 
     if timeseries not in ("samples", "fine", "none"):
         raise ConfigError(f"--timeseries must be 'samples', 'fine' or 'none'; got {timeseries!r}")
     sc = _scenario(scenario)
-    outcome = run_scenario(sc)
-    for w in outcome.warnings:
-        typer.echo(f"prolong: warning: {w}", err=True)
-    outdir = Path(out)
-    files = [str(write_json(outdir / "results.json", outcome.to_json()))]
-    if plots:
-        files += _write_plots(outcome, outdir)
-    if timeseries != "none":
-        files += _write_timeseries(outcome, outdir, fine=timeseries == "fine")
-    seeds = {
-        "reference": sc["reference"]["seed"],
-        "supervisor": sc["supervisor"]["seed"],
-    }
-    if "seed" in sc["prognostics"]:
-        seeds["prognostics"] = sc["prognostics"]["seed"]
-    files.append(
-        str(
+    folder = OutputFolder(out)
+    with folder as outdir:  # refused before the run if --out is busy or not prolong's
+        outcome = run_scenario(sc)
+        for w in outcome.warnings:
+            typer.echo(f"prolong: warning: {w}", err=True)
+        written: list[Any] = [write_json(outdir / "results.json", outcome.to_json())]
+        if plots:
+            written += _write_plots(outcome, outdir)
+        if timeseries != "none":
+            written += _write_timeseries(outcome, outdir, fine=timeseries == "fine")
+        seeds = {
+            "reference": sc["reference"]["seed"],
+            "supervisor": sc["supervisor"]["seed"],
+        }
+        if "seed" in sc["prognostics"]:
+            seeds["prognostics"] = sc["prognostics"]["seed"]
+        paths = [str(p) for p in written]
+        written.append(
             write_json(
-                outdir / "manifest.json", manifest(files, scenario=sc.as_dict(), seeds=seeds)
+                outdir / "manifest.json", manifest(paths, scenario=sc.as_dict(), seeds=seeds)
             )
         )
-    )
+    files = folder.final(written)
     if as_json:
         typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
         return
@@ -455,7 +456,7 @@ def _write_plots(outcome: Any, outdir: Any) -> list[str]:
         driver=sc.driver,
         system=sc.system,
         title=f"{Path(sc.source).name if sc.source.endswith('.toml') else sc.source}: "
-        f"eta = {outcome.metrics.eta:.3f}",
+        + ("eta undefined" if outcome.metrics.eta is None else f"eta = {outcome.metrics.eta:.3f}"),
         setpoint_limit=lim["setpoint_max"],
         du_limit=lim["du_max"],
         driver_limit=lim["state_max"].get(sc.driver),
@@ -489,13 +490,9 @@ def feasibility(
     ] = None,
 ) -> None:
     """Fig. 7.1 before any supervised run: RUL stabilizable? authority? enough life?"""
-    from pathlib import Path
-
     from rich.markup import escape
 
-    from prolong._io import atomic_write, write_json
     from prolong.app.feasibility import feasibility as study
-    from prolong.app.feasibility import feasibility_map
     from prolong.simulation.labels import SignalLabels
 
     sc = _scenario(scenario)
@@ -504,38 +501,7 @@ def feasibility(
     files: list[str] = []
     sp, sp_unit = SignalLabels.for_system(sc.system).setpoint()
     if out:
-        from prolong.plotting import save_figure
-        from prolong.plotting.feasibility import plot_feasibility_map
-
-        outdir = Path(out)
-        from prolong.app.feasibility import map_centre
-
-        f0, a0 = map_centre(sc)
-        fmap = feasibility_map(
-            sc, [f0 * k for k in (0.25, 0.5, 1.0, 2.0)], [a0 * k for k in (0.25, 0.5, 0.75, 1.0)]
-        )
-        rows = ["frequency_hz,amplitude,eta_high,rli,mission_met"]
-        for i, f in enumerate(fmap.frequency_hz):
-            for k, a in enumerate(fmap.amplitude):
-                rows.append(
-                    f"{f:.6g},{a:.6g},{fmap.eta_high[i, k]:.6g},{fmap.rli[i, k]:.6g},"
-                    f"{bool(fmap.mission_met[i, k])}"
-                )
-
-        def write_rows(p: Path) -> None:
-            p.write_text("\n".join(rows) + "\n")
-
-        csv = atomic_write(outdir / "feasibility_map.csv", write_rows)
-        files += [
-            str(csv),
-            str(
-                save_figure(
-                    plot_feasibility_map(fmap, scale=sp, unit=sp_unit),
-                    outdir / "feasibility_map.png",
-                )
-            ),
-        ]
-        files.append(str(write_json(outdir / "feasibility.json", data)))
+        files = _write_feasibility(sc, data, out, sp, sp_unit)
     if as_json:
         typer.echo(json.dumps({**data, "files": files}, indent=2))
         return
@@ -578,6 +544,48 @@ def feasibility(
         con.print(f"wrote {f}")
 
 
+def _write_feasibility(
+    sc: Any, data: dict[str, Any], out: str, sp: float, sp_unit: str
+) -> list[str]:
+    """The feasibility map (CSV, PNG), ``feasibility.json`` and a manifest, as one folder."""
+    from pathlib import Path
+
+    from prolong._io import OutputFolder, atomic_write, manifest, write_json
+    from prolong.app.feasibility import feasibility_map, map_centre
+    from prolong.plotting import save_figure
+    from prolong.plotting.feasibility import plot_feasibility_map
+
+    folder = OutputFolder(out)
+    with folder as outdir:
+        f0, a0 = map_centre(sc)
+        fmap = feasibility_map(
+            sc, [f0 * k for k in (0.25, 0.5, 1.0, 2.0)], [a0 * k for k in (0.25, 0.5, 0.75, 1.0)]
+        )
+        rows = ["frequency_hz,amplitude,eta_high,rli,mission_met"]
+        for i, f in enumerate(fmap.frequency_hz):
+            for k, a in enumerate(fmap.amplitude):
+                rows.append(
+                    f"{f:.6g},{a:.6g},{fmap.eta_high[i, k]:.6g},{fmap.rli[i, k]:.6g},"
+                    f"{bool(fmap.mission_met[i, k])}"
+                )
+
+        def write_rows(p: Path) -> None:
+            p.write_text("\n".join(rows) + "\n")
+
+        written = [
+            atomic_write(outdir / "feasibility_map.csv", write_rows),
+            save_figure(
+                plot_feasibility_map(fmap, scale=sp, unit=sp_unit), outdir / "feasibility_map.png"
+            ),
+            write_json(outdir / "feasibility.json", data),
+        ]
+        paths = [str(p) for p in written]
+        written.append(
+            write_json(outdir / "manifest.json", manifest(paths, scenario=sc.as_dict(), seeds={}))
+        )
+    return folder.final(written)
+
+
 @app.command()
 def sweep(
     sweep_file: Annotated[str, typer.Argument(metavar="SWEEP", help="Sweep file (TOML).")],
@@ -600,42 +608,46 @@ def sweep(
     import logging
     from pathlib import Path
 
-    from prolong._io import write_json
+    from prolong._io import folder_lock, write_json
     from prolong.app.sweep import load_sweep, run_sweep
     from prolong.errors import Interrupted
 
     logging.getLogger("distributed").setLevel(logging.CRITICAL)  # its own noise on Ctrl-C
     sw = load_sweep(sweep_file)
     outdir = Path(out)
-    stopped = None
-    with _Progress("sweep", len(sw.points), quiet) as bar:
-        try:
-            run = run_sweep(
-                sw,
-                outdir,
-                scheduler=scheduler,
-                workers=workers,
-                progress=lambda d, t: bar.update(d),
-            )
-        except Interrupted as exc:
-            run, stopped = exc.partial, exc
-    files = [str(outdir / "sweep.nc")]
-    if plots and run.missing < len(sw.points):
-        from prolong.plotting import save_figure
-        from prolong.plotting.sweep import plot_sweep
+    lock = folder_lock(outdir.absolute())  # one sweep at a time per folder
+    try:
+        stopped = None
+        with _Progress("sweep", len(sw.points), quiet) as bar:
+            try:
+                run = run_sweep(
+                    sw,
+                    outdir,
+                    scheduler=scheduler,
+                    workers=workers,
+                    progress=lambda d, t: bar.update(d),
+                )
+            except Interrupted as exc:
+                run, stopped = exc.partial, exc
+        files = [str(outdir / "sweep.nc")]
+        if plots and run.missing < len(sw.points):
+            from prolong.plotting import save_figure
+            from prolong.plotting.sweep import plot_sweep
 
-        files.append(str(save_figure(plot_sweep(run.dataset), outdir / "sweep.png")))
-    summary: dict[str, Any] = {
-        "complete": run.complete,
-        "points": len(sw.points),
-        "computed": run.computed,
-        "reused": run.reused,
-        "missing": run.missing,
-        "dims": list(sw.dims) + (["draw"] if sw.draws else []),
-        "errors": run.errors,
-        "files": files,
-    }
-    files.append(str(write_json(outdir / "sweep.json", summary)))
+            files.append(str(save_figure(plot_sweep(run.dataset), outdir / "sweep.png")))
+        summary: dict[str, Any] = {
+            "complete": run.complete,
+            "points": len(sw.points),
+            "computed": run.computed,
+            "reused": run.reused,
+            "missing": run.missing,
+            "dims": list(sw.dims) + (["draw"] if sw.draws else []),
+            "errors": run.errors,
+            "files": files,
+        }
+        files.append(str(write_json(outdir / "sweep.json", summary)))
+    finally:
+        lock.release()
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
     else:
@@ -736,8 +748,8 @@ def reproduce(
 ) -> None:
     """Reproduce the figures and tables of Chapters 6 and 7, with a side-by-side report."""
     import time
-    from pathlib import Path
 
+    from prolong._io import OutputFolder, manifest, write_json
     from prolong.errors import Interrupted
     from prolong.experiments.registry import EXPERIMENTS, experiment, run_experiments
     from prolong.experiments.report import write_reports
@@ -748,10 +760,10 @@ def reproduce(
             typer.echo(f"{ident:<16} {m.TITLE}  (§{m.SECTION}; module {mod})")
         return
     chosen = [experiment(i).ID for i in items] if items else list(EXPERIMENTS)
-    outdir = Path(out)
     t0 = time.perf_counter()
     stopped = None
-    with _Progress("reproducing", len(chosen), quiet) as bar:
+    folder = OutputFolder(out)
+    with folder as outdir, _Progress("reproducing", len(chosen), quiet) as bar:
         done = {"n": 0}
 
         def tick(name: str) -> None:
@@ -762,10 +774,22 @@ def reproduce(
             outcomes = run_experiments(chosen, outdir, quick=quick, seed=seed, progress=tick)
         except Interrupted as exc:
             outcomes, stopped = exc.partial, exc
-    seconds = time.perf_counter() - t0
-    if stopped is not None and not outcomes:
-        raise _interrupted(f"no item finished; nothing written to {outdir}")
-    files = write_reports(outcomes, outdir, quick=quick, seconds=seconds, complete=stopped is None)
+        if not outcomes:  # nothing to swap in: the previous report stays
+            raise _interrupted(f"no item finished; {folder.out} is as it was")
+        seconds = time.perf_counter() - t0
+        written = write_reports(
+            outcomes, outdir, quick=quick, seconds=seconds, complete=stopped is None
+        )
+        produced = [str(f) for o in outcomes for f in o.files] + [str(f) for f in written]
+        written.append(
+            write_json(
+                outdir / "manifest.json",
+                manifest(
+                    produced, scenario={"items": chosen, "quick": quick}, seeds={"seed": seed}
+                ),
+            )
+        )
+    files = folder.final(written)
     if stopped is not None:
         typer.echo(f"PARTIAL report of {len(outcomes)} of {len(chosen)} items: {files[0]}")
         raise _interrupted(f"{len(outcomes)} of {len(chosen)} items finished")
@@ -858,6 +882,26 @@ def bench(
         )
 
 
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
+def _unraisable(args: Any) -> None:
+    """Ctrl-C that lands in a callback Python cannot raise from (numba's compiler calls back
+    into Python while it loads its cache) is raised again 10 ms later, from an alarm,
+    instead of being printed as "Exception ignored in ..." with a traceback and lost."""
+    if args.exc_type is not None and issubclass(args.exc_type, KeyboardInterrupt):
+        import signal
+
+        try:
+            signal.signal(signal.SIGALRM, _raise_interrupt)
+            signal.setitimer(signal.ITIMER_REAL, 0.01)
+            return
+        except (ValueError, AttributeError, OSError):  # not the main thread; no alarms
+            pass
+    sys.__unraisablehook__(args)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI; prolong's own errors become one line on stderr and exit 2.
 
@@ -872,6 +916,7 @@ def main(argv: list[str] | None = None) -> None:
         from click.exceptions import ClickException as CliError  # type: ignore[assignment]
 
     warnings.filterwarnings("ignore", category=RuntimeWarning)
+    sys.unraisablehook = _unraisable
     try:
         code = app(args=argv, standalone_mode=False)
     except typer.Abort:

@@ -8,7 +8,9 @@ also derive from the built-in exception a Python user would expect
 
 from __future__ import annotations
 
-from typing import Any
+TYPE_CHECKING = False  # typing is not imported at run time (see prolong.__main__)
+if TYPE_CHECKING:
+    from typing import Any
 
 __all__ = [
     "ConfigError",

@@ -103,7 +103,7 @@ def test_killing_a_sweep_halfway_loses_no_finished_point(tmp_path, sig):
     f = _write(tmp_path, grid)
     out = tmp_path / "o"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "prolong.cli", "sweep", str(f), "--out", str(out),
+        [sys.executable, "-m", "prolong", "sweep", str(f), "--out", str(out),
          "--workers", "1", "--no-plots", "--json"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip

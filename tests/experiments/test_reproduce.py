@@ -12,7 +12,7 @@ from prolong.experiments.registry import EXPERIMENTS, experiment
 def quick_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     proc = subprocess.run(
-        [sys.executable, "-m", "prolong.cli", "reproduce", "--quick", "--out", str(out)],
+        [sys.executable, "-m", "prolong", "reproduce", "--quick", "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=300,

@@ -10,7 +10,12 @@ import numpy as np
 from prolong.control.constraints import SetpointLimits
 from prolong.simulation.closed_loop import ClosedLoopResult
 
-__all__ = ["ConstraintReport", "check_constraints", "efficiency"]
+__all__ = ["ETA_RESOLUTION", "ConstraintReport", "check_constraints", "efficiency", "eta_undefined"]
+
+# η is a ratio to the nominal cost: below this fraction of the driver's scale (its limit, or
+# its peak over both runs) the nominal loop hardly drives the fault, and a relative
+# reduction of almost nothing is no figure of merit (issue 15)
+ETA_RESOLUTION = 1e-3
 
 
 def efficiency(
@@ -25,6 +30,34 @@ def efficiency(
     j0 = nominal.mean_square(state, t_from)
     j1 = reconfigured.mean_square(state, t_from)
     return float((j0 - j1) / j0) if j0 > 0 else 0.0
+
+
+def eta_undefined(
+    nominal: ClosedLoopResult,
+    reconfigured: ClosedLoopResult,
+    *,
+    state: int,
+    t_from: float,
+    scale: float | None = None,
+    unit: str = "",
+) -> str:
+    """Why η of (7.4) is undefined for this pair of runs, or "" when it is defined.
+
+    Undefined when the nominal RMS of the driver over ``t >= t_from`` is at most
+    :data:`ETA_RESOLUTION` times its ``scale`` (the driver's limit; by default its peak
+    over both runs, transients included): the quotient of (7.4) then divides by almost
+    nothing (η of -18 or -5e16 was printed for a loop at rest).
+    """
+    rms = float(np.sqrt(nominal.mean_square(state, t_from)))
+    peak = max(float(np.abs(r.x[:, state]).max()) for r in (nominal, reconfigured))
+    ref, what = (scale, "its limit") if scale else (peak, "its peak over both runs")
+    if rms > ETA_RESOLUTION * ref and rms > 0.0:
+        return ""
+    u = f" {unit}" if unit else ""
+    return (
+        f"the nominal loop hardly drives the fault: RMS {rms:.3g}{u} over the steady part, "
+        f"at most {ETA_RESOLUTION:g} of {what} ({ref:.3g}{u}), so (7.4) divides by almost nothing"
+    )
 
 
 @dataclass(frozen=True)

@@ -258,7 +258,7 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
         reach=reach,
         du_authority=du_auth,
         rate_authority=rate_auth,
-        eta_high=high.metrics.eta,
+        eta_high=np.nan if high.metrics.eta is None else high.metrics.eta,
         t_rul_lb_nominal_h=g.t_rul_lb_nominal_h,
         t_rul_lb_high_h=g.t_rul_lb_reconfigured_h,
         delta_t_rul_max_h=g.delta_t_rul_h,
@@ -333,7 +333,7 @@ def feasibility_map(
                 out = _short(replace(s, values=values), rho=RHO_HIGH)
             except ConfigError:  # a period too long for a short run: the cell stays empty
                 continue
-            eta[i, k] = out.metrics.eta
+            eta[i, k] = np.nan if out.metrics.eta is None else out.metrics.eta
             rli[i, k] = np.nan if out.prognostics.rli is None else out.prognostics.rli
             met[i, k] = out.prognostics.mission_met
             if progress is not None:

@@ -8,12 +8,18 @@ state), the state limits, the plausible measurement range, the units.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
-from prolong.analysis.efficiency import ConstraintReport, check_constraints, efficiency
+from prolong.analysis.efficiency import (
+    ConstraintReport,
+    check_constraints,
+    efficiency,
+    eta_undefined,
+)
 from prolong.app.scenario import Scenario
 from prolong.app.systems import plant_spec
 from prolong.control.builder import setpoint_mpc
@@ -129,7 +135,7 @@ class ScenarioMetrics:
     """Control figures of merit of a run, in the plant's units (the driver is the first
     fault mode's, the tracking error the tracked state's)."""
 
-    eta: float
+    eta: float | None  # None when undefined (ScenarioOutcome.undefined says why)
     rms_driver_nominal: float
     rms_driver_reconfigured: float
     max_abs_driver_nominal: float
@@ -142,6 +148,7 @@ class ScenarioMetrics:
     constraint_violation: float
     nyquist_bound_hz: float
     rho_final: float
+    saturated: bool  # the reconfigured loop clipped its set-point or exceeded a limit
 
 
 @dataclass(frozen=True)
@@ -192,6 +199,8 @@ class ScenarioOutcome:
     supervisor_history: tuple[SupervisorRecord, ...]
     constraints: ConstraintReport
     warnings: tuple[str, ...]
+    undefined: Mapping[str, str] = field(default_factory=dict)  # metric -> why it is null
+    saturation: str = ""  # how the reconfigured loop saturated ("" when it did not)
 
     def to_json(self) -> dict[str, Any]:
         """One JSON-ready object: the metrics, each fault mode, status counts, warnings,
@@ -220,6 +229,8 @@ class ScenarioOutcome:
                 "plant_mode": self.reconfigured.mode.value,
                 "supervisor": [asdict(h) for h in self.supervisor_history],
                 "warnings": list(self.warnings),
+                "undefined": dict(self.undefined),
+                "saturation": self.saturation,
                 "scenario": self.scenario.as_dict(),
             }
         )
@@ -436,16 +447,48 @@ def _defined(
     metric: Any,
     before: RULPrediction,
     after: RULPrediction,
-    warnings: list[str],
+    undefined: dict[str, str],
     name: str,
     what: str,
 ) -> float | None:
-    """A relative metric of §5.5.2, or None (with a warning) when its base is 0 or infinite."""
+    """A relative metric of §5.5.2, or None (its reason in ``undefined``) when its base is
+    0 or infinite."""
     try:
         return float(metric(before.estimate, after.estimate))
     except ConfigError:
-        warnings.append(f"{name} is undefined: {what} is 0 or infinite, nothing to divide by")
+        undefined[name.lower()] = f"{what} is 0 or infinite, nothing to divide by"
         return None
+
+
+_SHOWN = {"eta": "eta", "rli": "RLI", "pui": "PUI"}
+
+
+def _undefined_warnings(
+    undefined: Mapping[str, str], saturation: str, eta: float | None
+) -> list[str]:
+    out = [f"{_SHOWN[k]} is undefined: {v}" for k, v in undefined.items()]
+    if saturation and eta is not None:
+        out.append(
+            f"the reconfigured loop saturates ({saturation}): eta = {eta:.3g} and the life "
+            "gained count what the limits cut off, not only the MPC's adjustment"
+        )
+    return out
+
+
+def _saturation(reconf: ClosedLoopResult, report: ConstraintReport, t0: float) -> str:
+    """How the reconfigured loop saturated over the steady part, or "" (issue 15): its
+    figures then count what the limits cut off, not only the MPC's adjustment."""
+    steady = reconf.t_k >= t0 - 1e-12
+    parts = []
+    clipped = int(np.count_nonzero(reconf.clipped[steady]))
+    if clipped:
+        parts.append(
+            f"the set-point was clipped to its limits in {clipped} of "
+            f"{int(steady.sum())} steady samples"
+        )
+    if report.violation > 0:
+        parts.append(f"the limit {report.worst_limit} was exceeded by {report.violation:.3g}")
+    return "; ".join(parts)
 
 
 def run_scenario(s: Scenario) -> ScenarioOutcome:
@@ -504,8 +547,20 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
             f"{report.violation:.3g} {unit}".rstrip()
         )
     k = system.tracked_index
+    undefined: dict[str, str] = {}
+    why = eta_undefined(
+        nominal,
+        reconf,
+        state=j,
+        t_from=t0,
+        scale=s["constraints"]["state_max"].get(s.driver),
+        unit=system.unit(s.driver),
+    )
+    if why:
+        undefined["eta"] = why
+    saturation = _saturation(reconf, report, t0)
     metrics = ScenarioMetrics(
-        eta=efficiency(nominal, reconf, state=j, t_from=t0),
+        eta=None if why else efficiency(nominal, reconf, state=j, t_from=t0),
         rms_driver_nominal=math.sqrt(nominal.mean_square(j, t0)),
         rms_driver_reconfigured=math.sqrt(reconf.mean_square(j, t0)),
         max_abs_driver_nominal=float(np.abs(nominal.x[:, j]).max()),
@@ -518,6 +573,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         constraint_violation=report.violation,
         nyquist_bound_hz=nyquist_bound_hz(s["mpc"]["Ts"]),
         rho_final=float(reconf.rho_k[-1]),
+        saturated=bool(saturation),
     )
     bad = [k for k, v in asdict(metrics).items() if isinstance(v, float) and not math.isfinite(v)]
     if bad:
@@ -536,8 +592,8 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         delta_t_rul_h=delta_t_rul(before.estimate, after.estimate),
         eps_rul_nominal_h=before.estimate.width,
         eps_rul_reconfigured_h=after.estimate.width,
-        rli=_defined(rli, before, after, warnings, "RLI", "the nominal t_RUL(lb)"),
-        pui=_defined(pui, before, after, warnings, "PUI", "the nominal width eps_RUL"),
+        rli=_defined(rli, before, after, undefined, "RLI", "the nominal t_RUL(lb)"),
+        pui=_defined(pui, before, after, undefined, "PUI", "the nominal width eps_RUL"),
         driver_error_bound=phm.error,
         mission_met=after.t_lb_h >= t_mission,
         mission_met_nominal=before.t_lb_h >= t_mission,
@@ -567,5 +623,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         rul_reconfigured=after,
         supervisor_history=history,
         constraints=report,
-        warnings=tuple(warnings),
+        warnings=tuple(warnings + _undefined_warnings(undefined, saturation, metrics.eta)),
+        undefined=undefined,
+        saturation=saturation,
     )

@@ -58,7 +58,7 @@ def run(config: LoadSweepConfig, rng: np.random.Generator | None = None) -> Load
         g = out.prognostics
         rows.append(
             (
-                out.metrics.eta,
+                np.nan if out.metrics.eta is None else out.metrics.eta,
                 g.t_rul_lb_nominal_h,
                 g.t_rul_lb_reconfigured_h,
                 g.delta_t_rul_h,
