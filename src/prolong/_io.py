@@ -1,15 +1,57 @@
-"""Atomic file output: write to a temporary file in the same folder, then rename."""
+"""File input and output: bounded reads of input files, atomic writes, the output folder
+as a unit (staged, locked, swapped in)."""
 
 from __future__ import annotations
 
 import json
 import os
+import stat
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["OutputFolder", "atomic_write", "folder_lock", "manifest", "write_json", "write_text"]
+__all__ = [
+    "OutputFolder",
+    "atomic_write",
+    "folder_lock",
+    "manifest",
+    "read_bytes",
+    "write_json",
+    "write_text",
+]
+
+
+def read_bytes(path: str | Path, what: str, limit: int) -> bytes:
+    """The bytes of the regular file at ``path``, at most ``limit`` of them; a ConfigError
+    naming ``what`` and the path for a folder, a missing or special file (a FIFO, a
+    device), one that cannot be read, or one that is larger."""
+    p = Path(path)
+    from prolong.errors import ConfigError
+
+    label = f"{what} {str(p)[:200]!r}"
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise ConfigError(f"{label} does not exist") from None
+    except OSError as exc:
+        raise ConfigError(f"{label} cannot be read: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ConfigError(f"{label} is a folder, not a file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ConfigError(f"{label} is not a regular file (a FIFO, a device, ...)")
+    if st.st_size > limit:
+        raise ConfigError(
+            f"{label} has {st.st_size:,} bytes, more than the {limit:,} a {what} may have"
+        )
+    try:
+        with p.open("rb") as fh:
+            data = fh.read(limit + 1)
+    except OSError as exc:
+        raise ConfigError(f"{label} cannot be read: {exc.strerror or exc}") from None
+    if len(data) > limit:
+        raise ConfigError(f"{label} is larger than the {limit:,} bytes a {what} may have")
+    return data
 
 
 def _umask() -> int:
@@ -32,6 +74,9 @@ def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
         writer(tmp_path)
         os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; results are for sharing
         os.replace(tmp_path, target)
+    except OSError as exc:  # a full disk, say: name the file the user asked for
+        tmp_path.unlink(missing_ok=True)
+        raise OSError(exc.errno, exc.strerror or str(exc), str(target)) from None
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise

@@ -668,16 +668,101 @@ def sweep(
         )
 
 
+def _invoke(args: Any, env: Any) -> tuple[int, str, str]:
+    """``prolong ARGS`` in this process with ``env`` set: (exit code, stdout, stderr); an
+    exception that escapes ``main`` is a traceback in stderr and exit code -1."""
+    import contextlib
+    import io
+    import os
+    import traceback
+
+    out, err = io.StringIO(), io.StringIO()
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    code = 0
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                main(list(args))
+            except SystemExit as exc:
+                code = exc.code if isinstance(exc.code, int) else 1
+            except Exception:  # what the corpus looks for
+                err.write(traceback.format_exc())
+                code = -1
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return code, out.getvalue(), err.getvalue()
+
+
+def _input_corpus(quiet: bool, as_json: bool) -> None:
+    """``prolong faults --inputs``: the bad-input corpus of :mod:`prolong.app.corpus`."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from prolong.app.corpus import cases, check
+
+    corpus = cases()
+    problems: dict[str, str] = {}
+    codes: dict[int, int] = {}
+    root = Path(tempfile.mkdtemp(prefix="prolong-inputs-"))
+    try:
+        with _Progress("bad inputs", len(corpus), quiet) as bar:
+            for i, case in enumerate(corpus):
+                code, problem = check(case, root / f"case{i}", _invoke)
+                codes[code] = codes.get(code, 0) + 1
+                if problem:
+                    problems[case.name] = problem
+                shutil.rmtree(root / f"case{i}", ignore_errors=True)
+                bar.update(i + 1)
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+    rep = {
+        "cases": len(corpus),
+        "refused": codes.get(2, 0),
+        "accepted": codes.get(0, 0),
+        "problems": problems,
+    }
+    if as_json:
+        typer.echo(json.dumps(rep, indent=2))
+    else:
+        typer.echo(
+            f"{rep['cases']:,} bad inputs: {rep['refused']:,} refused with one line naming "
+            f"the key or file, {rep['accepted']:,} accepted and run; "
+            f"{len(problems)} broke the contract"
+        )
+        for name, problem in problems.items():
+            typer.echo(f"  {name}: {problem}")
+    if problems:
+        raise typer.Exit(1)
+
+
 @app.command()
 def faults(
     runs: Annotated[int, typer.Option(min=1, max=10_000, help="Closed-loop runs.")] = 40,
     steps: Annotated[int, typer.Option(min=10, max=1_000_000, help="Samples per run.")] = 2500,
     seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 2026,
     mode: Annotated[str, typer.Option(help="Plant mode: discrete or continuous.")] = "discrete",
+    inputs: Annotated[
+        bool,
+        typer.Option(
+            "--inputs",
+            help="Instead: feed the command its corpus of bad inputs (every key and file "
+            "input: types, extremes, encodings, nesting, sizes, paths) and report any "
+            "traceback or message that names neither key nor file.",
+        ),
+    ] = False,
     as_json: JsonFlag = False,
     quiet: QuietFlag = False,
 ) -> None:
     """Fault-injection campaign: the safety envelope under sensor, input and solver faults."""
+    if inputs:
+        _input_corpus(quiet, as_json)
+        return
     from prolong.experiments import faults as campaign
 
     if mode not in ("discrete", "continuous"):
@@ -882,6 +967,15 @@ def bench(
         )
 
 
+def _clipped(message: str, limit: int = 500) -> str:
+    """A message cut in the middle when longer than ``limit`` (errors cut their values at
+    200 characters; this is the last guard against echoing an input back)."""
+    message = " ".join(message.splitlines())
+    if len(message) <= limit:
+        return message
+    return f"{message[: limit - 160]} [...] {message[-150:]}"
+
+
 def _raise_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
@@ -930,7 +1024,7 @@ def main(argv: list[str] | None = None) -> None:
             typer.echo(f"prolong: error: {message}{hint}", err=True)
         sys.exit(getattr(exc, "exit_code", 2))
     except ProlongError as exc:
-        typer.echo(f"prolong: error: {exc}", err=True)
+        typer.echo(f"prolong: error: {_clipped(str(exc))}", err=True)
         sys.exit(2)
     except KeyboardInterrupt:
         typer.echo("prolong: interrupted", err=True)

@@ -21,6 +21,7 @@ from prolong.analysis.efficiency import (
     eta_undefined,
 )
 from prolong.app.scenario import Scenario
+from prolong.app.schema import where
 from prolong.app.systems import plant_spec
 from prolong.control.builder import setpoint_mpc
 from prolong.control.constraints import SetpointLimits
@@ -91,7 +92,10 @@ def build_reference(s: Scenario) -> Reference:
             seed=ref["seed"],
             rolloff=ref["rolloff"],
         )
-    return Tabulated.from_csv(s.base_dir / ref["path"], scale=plant_spec(s.model).csv_scale)
+    try:
+        return Tabulated.from_csv(s.base_dir / ref["path"], scale=plant_spec(s.model).csv_scale)
+    except ConfigError as exc:
+        raise ConfigError(f"{where('reference', 'path', ref['path'])}: {exc}") from None
 
 
 def phm_error(s: Scenario) -> float:

@@ -33,6 +33,7 @@ from prolong.app.schema import (
     open_unit_half,
     positive,
     read_toml,
+    shown,
     typed,
     typed_table,
     unit_interval,
@@ -199,13 +200,14 @@ def _check_sections(data: Mapping[str, Any]) -> None:
     for section in data:
         if section not in known:
             raise ConfigError(
-                f"scenario has an unknown section [{section}]; known: {', '.join(known)}"
+                f"scenario has an unknown section [{shown(section, 60)[1:-1]}]; known: "
+                f"{', '.join(known)}"
             )
         value = data[section]
         if section == "fault" and isinstance(value, list):
             continue
         if not isinstance(value, Mapping):
-            raise ConfigError(f"scenario key {section} = {value!r:.60}: expected a [section]")
+            raise ConfigError(f"scenario key {section} = {shown(value)}: expected a [section]")
 
 
 def _read_section(

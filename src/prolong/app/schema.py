@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from prolong._io import read_bytes
 from prolong.errors import ConfigError
 
 __all__ = [
@@ -79,7 +80,10 @@ def at_most(limit: float) -> Check:
 
 def shown(value: Any, limit: int = 60) -> str:
     """``repr(value)``, cut to ``limit`` characters."""
-    text = repr(value)
+    try:
+        text = repr(value)
+    except RecursionError:  # a value nested thousands deep
+        return "<nested too deeply to show>"
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
@@ -131,12 +135,26 @@ class Names:
     doc: str = ""
 
 
+# the magnitudes a scenario number may have: beyond them squares, reciprocals and products
+# of the run (weights 1/x², mean squares, time grids) overflow or vanish, and no physical
+# quantity in any unit needs them (the kernel treats |x| >= 1e100 as absurd input too)
+TINY, HUGE = 1e-100, 1e100
+
+
 def _number(section: str, key: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ConfigError(f"{where(section, key, value)}: expected a number")
-    out = float(value)
+    try:
+        out = float(value)
+    except OverflowError:  # an integer beyond any float
+        out = math.inf
     if not math.isfinite(out):
         raise ConfigError(f"{where(section, key, value)}: must be finite")
+    if out != 0.0 and not TINY <= abs(out) < HUGE:
+        raise ConfigError(
+            f"{where(section, key, value)}: its magnitude must lie in [{TINY:g}, {HUGE:g}) "
+            "(or be 0)"
+        )
     return out
 
 
@@ -228,18 +246,24 @@ def typed_matrix(section: str, key: str, value: Any, rows: int, cols: int | None
     return out
 
 
+MAX_TOML_BYTES = 4 * 2**20  # a scenario or sweep file; a 100-state plant is ~0.3 MB
+
+
 def read_toml(path: str | Path, what: str) -> tuple[dict[str, Any], Path]:
     """The tables of the TOML file at ``path`` and its resolved folder; a ConfigError
     naming ``what`` ("scenario file", "sweep file") and the path for a folder, a missing
-    file, invalid TOML or text that is not UTF-8."""
+    or unreadable file, one over :data:`MAX_TOML_BYTES`, invalid TOML, TOML nested too
+    deeply to read, or text that is not UTF-8."""
     p = Path(path)
-    if p.is_dir():
-        raise ConfigError(f"{what} {str(p)!r} is a folder, not a file")
-    if not p.is_file():
-        raise ConfigError(f"{what} {str(p)!r} does not exist")
+    label = f"{what} {shown(str(p), 200)}"
+    data = read_bytes(p, what, MAX_TOML_BYTES)
     try:
-        return tomllib.loads(p.read_text(encoding="utf-8")), p.resolve().parent
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{label} is not UTF-8 text (byte {exc.start})") from None
+    try:
+        return tomllib.loads(text), p.resolve().parent
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{what} {str(p)!r} is not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{what} {str(p)!r} is not UTF-8 text") from None
+        raise ConfigError(f"{label} is not valid TOML: {shown(str(exc), 200)}") from None
+    except RecursionError:
+        raise ConfigError(f"{label} nests arrays or tables too deeply to read") from None

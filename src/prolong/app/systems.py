@@ -441,11 +441,20 @@ def _ema_error(values: Mapping[str, Mapping[str, Any]]) -> float | None:
 
     prog = values["prognostics"]
     if prog["uncertainty"] == "dissertation":
-        return error_bound(DISSERTATION_CURRENT_SIGMA, prog["beta"])
-    from prolong.analysis.uncertainty import current_uncertainty
+        sigma = DISSERTATION_CURRENT_SIGMA
+    else:
+        from prolong.analysis.uncertainty import current_uncertainty
 
-    study = current_uncertainty(np.random.default_rng(prog["seed"]), samples=2000)
-    return error_bound(float(study.sigma.max()), prog["beta"])
+        study = current_uncertainty(np.random.default_rng(prog["seed"]), samples=2000)
+        sigma = float(study.sigma.max())
+    e = error_bound(sigma, prog["beta"])
+    if not 0.0 <= e < 1.0:
+        raise ConfigError(
+            f"{where('prognostics', 'beta', prog['beta'])}: with the current's relative sigma "
+            f"{sigma:.4g} ([prognostics] uncertainty = {prog['uncertainty']!r}) the error "
+            f"bound z(1 - beta) sigma = {e:.3g} is not below 1: raise beta"
+        )
+    return e
 
 
 _X38 = SystemSpec(

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from prolong._jit import njit
 from prolong._validation import FloatArray
 
 __all__ = ["GI_INFEASIBLE", "GI_LIMIT", "GI_OPTIMAL", "factor_inverse", "gi_solve"]
@@ -31,7 +31,7 @@ GI_LIMIT = 2  # iteration limit or a numerical breakdown
 _FEAS_TOL = 1e-10  # violation tolerated by the active-set method, in row-normalized units
 
 
-@numba.njit(cache=True)
+@njit()
 def factor_inverse(H: FloatArray, J: FloatArray) -> bool:
     """``J = L^{-T}`` with ``H = L L'`` (so ``J' H J = I``); False if H is not positive definite."""
     n = H.shape[0]
@@ -62,7 +62,7 @@ def factor_inverse(H: FloatArray, J: FloatArray) -> bool:
     return True
 
 
-@numba.njit(cache=True)
+@njit()
 def _drop(drop, q, n, J, R, u, act, isact):  # type: ignore[no-untyped-def]
     """Remove active constraint ``drop``; restore R upper triangular by Givens rotations."""
     isact[act[drop] // 2] = 0
@@ -95,7 +95,7 @@ def _drop(drop, q, n, J, R, u, act, isact):  # type: ignore[no-untyped-def]
     return q
 
 
-@numba.njit(cache=True)
+@njit()
 def _add(q, n, d, J, R):  # type: ignore[no-untyped-def]
     """Add the constraint whose ``d = J' n`` is given: rotate d[q+1:] into d[q]."""
     for j in range(n - 1, q, -1):
@@ -117,7 +117,7 @@ def _add(q, n, d, J, R):  # type: ignore[no-untyped-def]
         R[i, q] = d[i]
 
 
-@numba.njit(cache=True)
+@njit()
 def _normal_in_basis(J, M, i, sgn, q, d):  # type: ignore[no-untyped-def]
     """``d = J' n`` for the normal ``n = sgn M[i]``; returns ``(|d|², |d[q:]|²)`` (the
     second is 0 when n depends on the ``q`` active normals)."""
@@ -135,7 +135,7 @@ def _normal_in_basis(J, M, i, sgn, q, d):  # type: ignore[no-untyped-def]
     return dd, zz
 
 
-@numba.njit(cache=True)
+@njit()
 def _readd(q_warm, n, J, R, M, lo, hi, d, bS, act, isact):  # type: ignore[no-untyped-def]
     """Add the still-bounded, independent constraints of an old active set to the basis
     (``J = J0``, nothing active yet); returns how many."""
@@ -160,7 +160,7 @@ def _readd(q_warm, n, J, R, M, lo, hi, d, bS, act, isact):  # type: ignore[no-un
     return q
 
 
-@numba.njit(cache=True)
+@njit()
 def _rebound(q, lo, hi, bS, act, isact):  # type: ignore[no-untyped-def]
     """The new bounds of the active set kept from the last solve (whose J and R still
     hold); False if one of them is no longer finite."""
@@ -174,7 +174,7 @@ def _rebound(q, lo, hi, bS, act, isact):  # type: ignore[no-untyped-def]
     return True
 
 
-@numba.njit(cache=True)
+@njit()
 def _eqp(q, n, J, R, f, z, d, y, bS, u, act, isact):  # type: ignore[no-untyped-def]
     """The minimizer on the active constraints as equalities, dropping those with negative
     multipliers until none is left: a dual-feasible start; returns the active count."""
@@ -215,7 +215,7 @@ def _eqp(q, n, J, R, f, z, d, y, bS, u, act, isact):  # type: ignore[no-untyped-
         q = _drop(drop, q, n, J, R, u, act, isact)
 
 
-@numba.njit(cache=True)
+@njit()
 def _cold(J0, f, M, lo, hi, z, J, R, d, zd, rd, u, act, isact, q_warm):  # type: ignore[no-untyped-def]
     """Start from ``J = J0``: the unconstrained minimum, or the old active set re-added
     one by one; returns the active count."""
@@ -239,7 +239,7 @@ def _cold(J0, f, M, lo, hi, z, J, R, d, zd, rd, u, act, isact, q_warm):  # type:
     return np.int64(0)
 
 
-@numba.njit(cache=True)
+@njit()
 def gi_solve(J0, f, M, lo, hi, z, W, IW, maxit, q_warm, reuse):  # type: ignore[no-untyped-def]
     """``min ½ z'Hz + f'z`` s.t. ``lo <= M z <= hi``, by the dual method of Goldfarb-Idnani.
 

@@ -21,9 +21,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from prolong._jit import njit
 from prolong._validation import FloatArray
 from prolong.control._gi import GI_INFEASIBLE, GI_LIMIT, GI_OPTIMAL, factor_inverse, gi_solve
 
@@ -153,7 +153,7 @@ def pack(
     return KernelData.over(np.concatenate(consts), L, W, solve)
 
 
-@numba.njit(cache=True)
+@njit()
 def _extremes(r, rhi, rlo, foh, he, le):  # type: ignore[no-untyped-def]
     """The reference's extremes each decision is added to (as
     ``SetpointMPC._reference_extremes``); False if the given extremes are not finite."""
@@ -181,7 +181,7 @@ def _extremes(r, rhi, rlo, foh, he, le):  # type: ignore[no-untyped-def]
     return True
 
 
-@numba.njit(cache=True)
+@njit()
 def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-def]
     """θ, the bounds ``[box, rate, state]`` and the linear term into ``W``; False when the
     inputs are unusual (shapes, non-finite or huge values, an empty box)."""
@@ -237,7 +237,7 @@ def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-
     return True
 
 
-@numba.njit(cache=True)
+@njit()
 def _factor(rho, C, L, W):  # type: ignore[no-untyped-def]
     """``J0`` for ``H = 2 (ρ Hq + R I)``, renewed only when ρ changes: 0 kept, 1 renewed,
     -1 not positive definite."""
@@ -257,7 +257,7 @@ def _factor(rho, C, L, W):  # type: ignore[no-untyped-def]
     return 1
 
 
-@numba.njit(cache=True)
+@njit()
 def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: ignore[no-untyped-def]
     """One MPC step; returns ``(code, Δu, iterations)``, the plan is left in ``W``.
 
@@ -274,7 +274,7 @@ def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: igno
     return _solve(du_prev, rho, C, L, W, IW)
 
 
-@numba.njit(cache=True)
+@njit()
 def _solve(du_prev, rho, C, L, W, IW):  # type: ignore[no-untyped-def]
     """Solve the QP :func:`_form` left in ``W``; ``(code, Δu, iterations)`` as ``mpc_step``."""
     factored = _factor(rho, C, L, W)
@@ -339,7 +339,7 @@ def saturated_preview(G: FloatArray, horizon: int) -> FloatArray:
     return G[o : o + horizon + 1].copy()
 
 
-@numba.njit(cache=True)
+@njit()
 def _saturate(a, out, lo, hi):  # type: ignore[no-untyped-def]
     """``out = clip(a, lo, hi)``; False if ``a`` has a non-finite entry."""
     for i in range(a.size):
@@ -349,7 +349,7 @@ def _saturate(a, out, lo, hi):  # type: ignore[no-untyped-def]
     return True
 
 
-@numba.njit(cache=True)
+@njit()
 def guard_step(y, y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G):  # type: ignore[no-untyped-def]
     """The ordinary step of :class:`~prolong.control.guard.GuardedController` in one call.
 
@@ -402,7 +402,7 @@ def guard_step(y, y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G
     return 0, du, u, clipped, it
 
 
-@numba.njit(cache=True)
+@njit()
 def guard_step_batch(Y, Y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G, out):  # type: ignore[no-untyped-def]
     """:func:`guard_step` for S controllers of one set-up (same previews), one row each of
     ``Y``, ``Y_last``, ``W``, ``IW``, ``G``; ``out[s]`` = (code, Δu, u, clipped, target)."""

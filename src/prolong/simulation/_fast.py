@@ -19,6 +19,7 @@ import math
 import numba
 import numpy as np
 
+from prolong._jit import njit, vectorize
 from prolong.control._kernel import guard_step
 
 __all__ = [
@@ -39,13 +40,11 @@ def _command(r: float, du: float, lo: float, hi: float) -> float:
     return b if b != b else min(max(b, lo), hi)
 
 
-command = numba.njit(cache=True)(_command)
-setpoint_ufunc = numba.vectorize(["float64(float64, float64, float64, float64)"], cache=True)(
-    _command
-)
+command = njit()(_command)
+setpoint_ufunc = vectorize(["float64(float64, float64, float64, float64)"])(_command)
 
 
-@numba.njit(cache=True)
+@njit()
 def _add_product(M, v, out):  # type: ignore[no-untyped-def]
     """``out += M v``, row by row, each row summed in column order."""
     for i in range(out.size):
@@ -55,7 +54,7 @@ def _add_product(M, v, out):  # type: ignore[no-untyped-def]
         out[i] = s
 
 
-@numba.njit(cache=True)
+@njit()
 def advance(x, Ad, Gu, u, xv, out):  # type: ignore[no-untyped-def]
     """The state at an interval's end: ``out = Ad x + Gu u + xv`` (the plain path, the
     compiled stretches and the batch all call this, so a step is the same number either
@@ -67,7 +66,7 @@ def advance(x, Ad, Gu, u, xv, out):  # type: ignore[no-untyped-def]
     return out
 
 
-@numba.njit(cache=True)
+@njit()
 def free_run(x0, Ad, Gu, U, XV, out):  # type: ignore[no-untyped-def]
     """The states at the samples with the set-points ``U`` given for every interval:
     ``out[k+1] = advance(out[k], ..., U[k], XV[k])`` from ``out[0] = x0``."""
@@ -78,7 +77,7 @@ def free_run(x0, Ad, Gu, U, XV, out):  # type: ignore[no-untyped-def]
     return out
 
 
-@numba.njit(cache=True)
+@njit()
 def run_guarded(  # type: ignore[no-untyped-def]
     k0, K, zoh, x, xk, du_prev, rho, y_last, has_last,
     R, V, HI, LO, RS, Ad, Gu, XV, frac, u_lo, u_hi,
@@ -122,7 +121,7 @@ def run_guarded(  # type: ignore[no-untyped-def]
 _CHUNK = 64  # intervals per block: side by side they fill the pipeline
 
 
-@numba.njit(cache=True)
+@njit()
 def _fine_block(X, U, VS, Ad, B0, B1, out):  # type: ignore[no-untyped-def]
     # blocks of intervals that stay in cache; inside a block the intervals side by side
     # (innermost), since the recursion of each is a chain of dependent steps
@@ -168,7 +167,7 @@ def fine_states(xk, U, VS, Ad, B0, B1):  # type: ignore[no-untyped-def]
     return out
 
 
-@numba.njit(cache=True, parallel=True, fastmath={"reassoc", "contract"})
+@njit(parallel=True, fastmath={"reassoc", "contract"})
 def run_batch_guarded(  # type: ignore[no-untyped-def]
     k_start, K, zoh, X, XK, du_prev, du_given, rho, Y_last, has_last,
     R, V, HI, LO, RS, VS, frac, u_lo, u_hi,

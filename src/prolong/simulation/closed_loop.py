@@ -433,6 +433,11 @@ def _as_load(load: Load | float | Sequence[float] | None) -> Load:
     return ConstantLoad(values[0] if len(values) == 1 else values)
 
 
+def _count(n: float) -> str:
+    """``12,345`` for counts a reader can take in, ``1.23e+15`` beyond."""
+    return f"{int(n):,}" if n < 1e9 else f"{n:.3g}"
+
+
 def _checked(
     mode: str | PlantMode, Ts: float, duration: float, substeps: int, controller: SetpointMPC | None
 ) -> tuple[PlantMode, float, int]:
@@ -561,7 +566,7 @@ def run_closed_loop(
     # 33-38 bytes per fine point and signal for `prolong run` of the X-38 case
     check_budget(
         40.0 * (K * ns_est + 1) * (plant.n_x + 6 + 3 * plant.n_v),
-        f"a closed-loop run of {K:,} samples x {ns_est:,} fine steps",
+        f"a closed-loop run of {_count(K)} samples x {_count(ns_est)} fine steps",
         "the duration, the substeps or raise Ts ([simulation] duration_s, [plant] substeps, "
         "[mpc] Ts)",
     )

@@ -7,7 +7,6 @@ is the highest frequency it contains, for the aliasing bound (6.8).
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,10 +15,21 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
+from prolong._io import read_bytes
 from prolong._validation import FloatArray, check_positive
 from prolong.errors import ConfigError
 
-__all__ = ["Aperiodic", "Ramp", "Reference", "Sine", "Tabulated", "nyquist_bound_hz"]
+__all__ = [
+    "MAX_CSV_BYTES",
+    "Aperiodic",
+    "Ramp",
+    "Reference",
+    "Sine",
+    "Tabulated",
+    "nyquist_bound_hz",
+]
+
+MAX_CSV_BYTES = 256 * 2**20  # a reference table (10 million rows of "t, value")
 
 
 class Reference(Protocol):
@@ -171,29 +181,46 @@ class Tabulated:
 
     @classmethod
     def from_csv(cls, path: str | Path, *, scale: float = 1.0) -> Tabulated:
-        """Read a two-column CSV ``t [s], value`` (a header line is allowed).
+        """Read a two-column CSV ``t [s], value`` (UTF-8; a header line is allowed; lines
+        starting with ``#`` are comments; at most :data:`MAX_CSV_BYTES`).
 
-        ``scale`` multiplies the values (``pi/180`` for a file in degrees).
+        ``scale`` multiplies the values (``pi/180`` for a file in degrees). Errors name the
+        file and the line, never its contents.
         """
         p = Path(path)
-        if not p.is_file():
-            raise ConfigError(f"reference file {str(p)!r} does not exist")
+        label = f"reference file {str(p)[:200]!r}"
+        data = read_bytes(p, "reference file", MAX_CSV_BYTES)
+        try:
+            text = data.decode("utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f"{label} is not UTF-8 text (byte {exc.start})") from None
+        if "\x00" in text:
+            raise ConfigError(f"{label} holds NUL bytes: not a text table")
         rows: list[tuple[float, float]] = []
-        with p.open(newline="") as fh:
-            for lineno, row in enumerate(csv.reader(fh), start=1):
-                if not row or row[0].strip().startswith("#"):
-                    continue
-                try:
-                    t_i, v_i = float(row[0]), float(row[1])
-                except (ValueError, IndexError):
-                    if lineno == 1 and not rows:
-                        continue  # header
-                    raise ConfigError(
-                        f"reference file {str(p)!r} line {lineno}: expected two numbers, "
-                        f"got {row!r}"
-                    ) from None
-                if not (math.isfinite(t_i) and math.isfinite(v_i)):
-                    raise ConfigError(f"reference file {str(p)!r} line {lineno}: non-finite value")
-                rows.append((t_i, v_i * scale))
+        for lineno, line in enumerate(text.splitlines(), start=1):
+            row = [c.strip() for c in line.split(",")]
+            if not line.strip() or row[0].startswith("#"):
+                continue
+            try:
+                if len(row) != 2:
+                    raise ValueError
+                t_i, v_i = float(row[0]), float(row[1])
+            except ValueError:
+                if lineno == 1 and not rows:
+                    continue  # header
+                raise ConfigError(
+                    f"{label} line {lineno}: expected two numbers 't, value' separated by a "
+                    f"comma, got {len(row)} field(s)"
+                ) from None
+            if not (math.isfinite(t_i) and math.isfinite(v_i)):
+                raise ConfigError(f"{label} line {lineno}: non-finite value")
+            if max(abs(t_i), abs(v_i)) >= 1e100:
+                raise ConfigError(f"{label} line {lineno}: a magnitude of 1e100 or more")
+            rows.append((t_i, v_i * scale))
+        if len(rows) < 2:
+            raise ConfigError(f"{label} holds {len(rows)} (t, value) row(s); a table needs two")
         arr = np.array(rows, dtype=float).reshape(-1, 2)
-        return cls(t=arr[:, 0], values=arr[:, 1])
+        try:
+            return cls(t=arr[:, 0], values=arr[:, 1])
+        except ConfigError as exc:
+            raise ConfigError(f"{label}: {exc}") from None
