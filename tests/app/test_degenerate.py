@@ -14,7 +14,7 @@ SHORT = {"simulation": {"duration_s": 2.0, "steady_from_s": 1.0}, "supervisor": 
     [
         ({"amplitude_deg": 0.0}, "reference is constant"),
         ({"kind": "ramp", "slope_deg_s": 0.0, "offset_deg": 5.0}, "reference is constant"),
-        ({"phase_deg": 1e300}, "loses its digits"),
+        ({"phase_deg": 1e90}, "loses its digits"),
     ],
 )
 def test_a_degenerate_reference_is_warned_and_runs_without_fallbacks(reference, warning):

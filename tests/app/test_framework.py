@@ -471,6 +471,10 @@ def test_factory_systems_must_be_stable_and_unreachable_drivers_are_warned(tmp_p
         "fault": {"model": "power_law_wear", "driver": "a", "k_per_s": 1e-6},
         "simulation": {"duration_s": 1.0, "steady_from_s": 0.5},
     }
+    with pytest.raises(ConfigError, match=r"\[plant\] A = .*entry \(0, 0\) = -1e-300: its mag"):
+        parse_scenario(huge)
+    huge["plant"] = {**huge["plant"], "A": [[-1.0]], "B_r": [[1e99]]}  # in range, together not
+    huge["reference"] = {**huge.get("reference", {}), "amplitude": 1e99}
     with pytest.raises(
         ConfigError, match=r"the run's .*overflow \(not finite\): check the scale of \[plant\]"
     ):
@@ -480,9 +484,9 @@ def test_factory_systems_must_be_stable_and_unreachable_drivers_are_warned(tmp_p
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ({"mpc": {"normalize": {"i_m": 1e-300}}}, r"weight of 'i_m' over its normalizing value"),
-        ({"constraints": {"du_max_deg": 1e-300}}, r"1 / du_max² is not a finite positive weight"),
-        ({"reference": {"amplitude_deg": 1e300}}, r"overflow \(not finite\)"),
+        ({"mpc": {"normalize": {"i_m": 1e-300}}}, r"\[mpc.normalize\] i_m = 1e-300: its magnitude"),
+        ({"constraints": {"du_max_deg": 1e-300}}, r"\[constraints\] du_max_deg = 1e-300: its mag"),
+        ({"reference": {"amplitude_deg": 1e300}}, r"\[reference\] amplitude_deg = 1e\+300: its"),
     ],
 )
 def test_extreme_values_are_named_errors_not_tracebacks(change, message):

@@ -242,6 +242,11 @@ def typed_matrix(section: str, key: str, value: Any, rows: int, cols: int | None
                     f"{where(section, key, value)}: entry ({i}, {j}) = "
                     f"{shown(v)} is not a finite number"
                 )
+            if v != 0 and not TINY <= abs(v) < HUGE:
+                raise ConfigError(
+                    f"{where(section, key, value)}: entry ({i}, {j}) = {shown(v)}: its "
+                    f"magnitude must lie in [{TINY:g}, {HUGE:g}) (or be 0)"
+                )
             out[i, j] = float(v)
     return out
 

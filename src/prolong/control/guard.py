@@ -25,15 +25,21 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray
 from prolong.control import _kernel
-from prolong.control.mpc import _EMPTY, MPCStep, SetpointMPC, StepStatus, _f64
-from prolong.errors import ConfigError, ProlongError, ShapeError
+from prolong.control.mpc import (
+    _EMPTY,
+    MPCStep,
+    SetpointMPC,
+    StepStatus,
+    _f64,
+    name_bad_argument,
+)
+from prolong.errors import ConfigError, ProlongError
 from prolong.systems.discretize import Hold
 
 __all__ = ["GuardConfig", "GuardedController", "GuardedStep"]
@@ -63,6 +69,16 @@ class GuardConfig:
     deadline_s: float | None = None
 
     def __post_init__(self) -> None:
+        for name in ("max_missing", "max_frozen"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | np.integer):
+                raise ConfigError(f"{name} must be an integer; got {v!r:.40}")
+        if self.deadline_s is not None and (
+            isinstance(self.deadline_s, bool) or not isinstance(self.deadline_s, int | float)
+        ):
+            raise ConfigError(
+                f"deadline_s must be a number of seconds; got {self.deadline_s!r:.40}"
+            )
         if int(self.max_missing) != self.max_missing or self.max_missing < 0:
             raise ConfigError(f"max_missing must be a non-negative integer; got {self.max_missing}")
         if int(self.max_frozen) != self.max_frozen or self.max_frozen < 1:
@@ -207,7 +223,7 @@ class GuardedController:
         except ProlongError:
             raise
         except (TypeError, ValueError):
-            _name_bad_argument(
+            name_bad_argument(
                 self.mpc.horizon,
                 y=y,
                 r_knots=r_knots,
@@ -436,6 +452,17 @@ class GuardedController:
         self._x_pred = nxt if np.isfinite(nxt).all() else None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.mpc, SetpointMPC):
+            raise ConfigError(
+                f"GuardedController needs a SetpointMPC; got {type(self.mpc).__name__}"
+            )
+        if not isinstance(self.config, GuardConfig):
+            raise ConfigError(
+                f"GuardedController's config must be a GuardConfig; got "
+                f"{type(self.config).__name__}"
+            )
+        if not callable(self.clock):
+            raise ConfigError("GuardedController's clock must be a function returning seconds")
         lim = self.mpc.limits
         if not (
             isinstance(self.du_prev, int | float | np.floating)
@@ -455,25 +482,6 @@ class GuardedController:
             if k is not None and k.solve
             else None
         )
-
-
-def _name_bad_argument(horizon: int, **args: Any) -> None:
-    """Raise the error that names the argument of :meth:`GuardedController.step` that is
-    not numbers of the right shape (called when the step failed on one)."""
-    shapes = {"r_interval_max": horizon, "r_interval_min": horizon}
-    for name, value in args.items():
-        if value is None:
-            continue
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(f"{name} must be numbers; got {value!r:.60}") from None
-        if name == "rho" and arr.ndim != 0:
-            raise ShapeError(f"rho must be one number; got shape {arr.shape}")
-        if name in shapes and arr.size != shapes[name]:
-            raise ShapeError(
-                f"{name} has {arr.size} entries; expected {shapes[name]} (one per interval)"
-            )
 
 
 def _within(a: ArrayLike, lo: float, hi: float) -> FloatArray:

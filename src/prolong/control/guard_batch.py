@@ -17,13 +17,22 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from prolong._memory import check_budget
 from prolong._validation import FloatArray
 from prolong.control import _kernel
 from prolong.control.guard import GuardedController, GuardedStep
-from prolong.control.mpc import _EMPTY, StepStatus, _f64
-from prolong.errors import ShapeError
+from prolong.control.mpc import _EMPTY, StepStatus, _f64, name_bad_argument
+from prolong.errors import ConfigError, ShapeError
 
 __all__ = ["BatchStep", "GuardedBatch"]
+
+
+def _work_size(prototype: GuardedController) -> int:
+    """Numbers each controller of a batch keeps for the compiled step (its QP's work rows)."""
+    k, G = prototype.mpc._kernel, prototype._G
+    if k is None or G is None:
+        return 0
+    return int(k.W.size + k.IW.size + G.size)
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,8 +59,19 @@ class GuardedBatch:
     """
 
     def __init__(self, prototype: GuardedController, size: int) -> None:
-        if int(size) != size or size < 1:
-            raise ShapeError(f"a batch needs at least one controller; got size {size!r}")
+        if not isinstance(prototype, GuardedController):
+            raise ConfigError(
+                f"GuardedBatch needs a GuardedController prototype; got {type(prototype).__name__}"
+            )
+        if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 1:
+            raise ShapeError(
+                f"a batch needs a whole number of controllers >= 1; got size {size!r:.40}"
+            )
+        check_budget(  # per controller: its rows, its work arrays and a guard when it needs one
+            8.0 * int(size) * (4 * prototype.mpc.pred.n_x + 2 * _work_size(prototype) + 16),
+            f"a batch of {int(size):,} guarded controllers",
+            "the batch size",
+        )
         # fresh copies are made when a controller first needs its own step (or
         # :attr:`guards` is read): until then the batch's rows are its whole state
         self._prototype = prototype
@@ -179,11 +199,22 @@ class GuardedBatch:
         the guard uses its model's prediction, as for ``y = None``)."""
         S = self.size
         p = self._prototype.mpc.horizon
-        Ya = np.array(Y, dtype=np.float64, order="C")  # a copy: rows are kept as last samples
+        try:
+            Ya = np.array(Y, dtype=np.float64, order="C")  # a copy: rows are kept as last samples
+        except (TypeError, ValueError):
+            raise ConfigError(f"Y must be numbers, one row per controller; got {Y!r:.60}") from None
+        try:
+            float(rho)
+        except (TypeError, ValueError):
+            raise ConfigError(f"rho must be a number; got {rho!r:.60}") from None
         if Ya.shape != self._Y_last.shape:
             raise ShapeError(f"Y has shape {Ya.shape}; expected {self._Y_last.shape}")
-        r = _f64(r_knots).reshape(-1)
-        v = None if v_knots is None else np.array(v_knots, dtype=np.float64).reshape(-1)
+        try:
+            r = _f64(r_knots).reshape(-1)
+            v = None if v_knots is None else np.array(v_knots, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            name_bad_argument(p, r_knots=r_knots, v_knots=v_knots)
+            raise
         codes = np.full(S, float(_kernel.GUARD_PATH))
         k, out = self._kernel, self._out
         if k is not None:

@@ -28,7 +28,7 @@ import copy
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -38,7 +38,7 @@ from prolong.control import _kernel
 from prolong.control.constraints import SetpointLimits, rate_matrix, stack_constraints
 from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
-from prolong.errors import ConfigError, ShapeError
+from prolong.errors import ConfigError, ProlongError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant, Hold
 
 __all__ = ["MPCStep", "QPProblem", "QPSolver", "SetpointMPC", "StateCost", "StepStatus"]
@@ -48,6 +48,26 @@ _EMPTY = np.zeros(0)
 # basis) solves the QP; beyond, daqp on the kernel's data is faster (measured crossover
 # p ≈ 45 on the benchmark's duty: at p = 50, 103 against 122 µs).
 _KERNEL_SOLVE_MAX_HORIZON = 40
+
+
+def name_bad_argument(horizon: int, **args: Any) -> None:
+    """Raise the error that names the argument of a step (:meth:`SetpointMPC.step`,
+    ``GuardedController.step``, ``GuardedBatch.step``) that is not numbers of the right
+    shape; returns when every argument is (called when the step failed on one)."""
+    shapes = {"r_interval_max": horizon, "r_interval_min": horizon}
+    for name, value in args.items():
+        if value is None:
+            continue
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{name} must be numbers; got {value!r:.60}") from None
+        if name in ("rho", "du_prev") and arr.ndim != 0:
+            raise ShapeError(f"{name} must be one number; got shape {arr.shape}")
+        if name in shapes and arr.size != shapes[name]:
+            raise ShapeError(
+                f"{name} has {arr.size} entries; expected {shapes[name]} (one per interval)"
+            )
 
 
 def _f64(a: ArrayLike) -> FloatArray:
@@ -429,7 +449,7 @@ class SetpointMPC:
                     k.IW,
                     k.solve,
                 )
-            except (TypeError, ValueError):  # not numbers: the reference path says why
+            except Exception:  # not numbers (numba's TypingError too): the reference says why
                 code = _kernel.UNUSUAL
             if code == _kernel.PREPARED:
                 code, du, iters = self._solve_prepared(k, float(du_prev), float(rho))
@@ -480,8 +500,23 @@ class SetpointMPC:
         on random, infeasible and non-finite inputs); this one builds the
         :class:`QPProblem` with numpy, solves it with daqp and is the reference; every
         step the compiled path does not handle ends here. Parameters as for :meth:`step`.
+        Arguments that are not numbers of the right shape raise a ConfigError or ShapeError
+        naming them.
         """
-        x, r, v = self._inputs(x0, r_knots, v_knots)
+        try:
+            x, r, v = self._inputs(x0, r_knots, v_knots)
+            du_prev, rho = float(du_prev), float(rho)
+            if r_interval_max is not None or r_interval_min is not None:
+                name_bad_argument(
+                    self.horizon, r_interval_max=r_interval_max, r_interval_min=r_interval_min
+                )
+        except ProlongError:
+            raise
+        except (TypeError, ValueError):
+            name_bad_argument(
+                self.horizon, x0=x0, r_knots=r_knots, v_knots=v_knots, du_prev=du_prev, rho=rho
+            )
+            raise
         # the kernel's rule (_kernel.ABSURD): non-finite or absurdly large inputs are not data
         ordinary = all(
             bool(np.all(np.abs(a) < _kernel.ABSURD)) for a in (x, r, v, du_prev, rho)
