@@ -230,3 +230,57 @@ def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_allocates(plant
     monkeypatch.setenv("PROLONG_MEMORY_BUDGET_GB", "lots")
     with pytest.raises(ConfigError, match="PROLONG_MEMORY_BUDGET_GB"):
         run_closed_loop(plant, SINE_2HZ, duration=1.0, Ts=0.02)
+
+
+@pytest.mark.parametrize(
+    ("mode", "supervised"),
+    [("continuous", True), ("continuous", False), ("discrete", True), ("continuous", None)],
+)
+def test_a_long_run_in_blocks_equals_the_whole_run_where_it_is_kept(monkeypatch, mode, supervised):
+    """#15, item 2: a run past BLOCK_POINTS is simulated block by block and keeps only the
+    fine grid from record_from on. Against the same run kept whole: the kept grid, every
+    sample, every status and ρ are identical, and the extremes of the dropped start are the
+    whole run's."""
+    import prolong.simulation.closed_loop as cl
+    from prolong.app.runner import build_controller, build_phm, build_reference
+    from prolong.app.scenario import parse_scenario
+    from prolong.supervision.adaptation import InflectionSearch
+    from prolong.supervision.supervisor import LowLevelSupervisor
+
+    sc = parse_scenario({"plant": {"mode": mode, "substeps": 20}, "supervisor": {"law": "off"}})
+
+    def run(record_from):
+        guard, _, _ = build_controller(sc)
+        if supervised is None:  # the production loop alone
+            guard = None
+        sup = None
+        if supervised:
+            sup = LowLevelSupervisor(
+                law=InflectionSearch(rho_min=1.0, rho_max=1e5, gain=1.0, variance=1e-2,
+                                     threshold=1e-3),
+                phm=build_phm(sc), t_mission_h=4700.0, period=25,
+                rng=np.random.default_rng(0), cost_state=0,
+            )  # fmt: skip
+        return cl.run_closed_loop(
+            sc.system, build_reference(sc), duration=3.0, Ts=0.02, mode=mode,
+            controller=guard, rho=1e4, load=0.0, substeps=20, supervisor=sup,
+            record_from=record_from,
+        )  # fmt: skip
+
+    whole = run(None)
+    points = 200 if mode == "continuous" else 16  # blocks of 10 and 16 samples
+    monkeypatch.setattr(cl._Recorder, "BLOCK_POINTS", points)
+    part = run(2.0)
+    block_s = points // (20 if mode == "continuous" else 1) * 0.02
+    assert part.unrecorded is not None and part.t[0] <= 2.0 < part.t[0] + block_s + 1e-9
+    n0 = whole.t.size - part.t.size
+    np.testing.assert_array_equal(part.t, whole.t[n0:])
+    for name in ("x", "r", "delta_u", "u", "v"):
+        np.testing.assert_array_equal(getattr(part, name), getattr(whole, name)[n0:], name)
+    for name in ("delta_u_k", "rho_k", "iterations", "clipped"):
+        np.testing.assert_array_equal(getattr(part, name), getattr(whole, name), name)
+    assert part.status == whole.status
+    for j in range(whole.x.shape[1]):
+        assert part.max_abs(j) == float(np.abs(whole.x[:, j]).max())
+        assert part.max_abs_error(j) == float(np.abs(whole.r - whole.x[:, j]).max())
+    assert part.unrecorded.u_max == float(whole.u[: n0 + 1].max())

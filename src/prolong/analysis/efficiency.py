@@ -49,7 +49,7 @@ def eta_undefined(
     nothing (η of -18 or -5e16 was printed for a loop at rest).
     """
     rms = float(np.sqrt(nominal.mean_square(state, t_from)))
-    peak = max(float(np.abs(r.x[:, state]).max()) for r in (nominal, reconfigured))
+    peak = max(r.max_abs(state) for r in (nominal, reconfigured))
     ref, what = (scale, "its limit") if scale else (peak, "its peak over both runs")
     if rms > ETA_RESOLUTION * ref and rms > 0.0:
         return ""
@@ -99,27 +99,31 @@ def check_constraints(
     ``tol`` (rounding) are not counted.
     """
     steps = np.diff(np.concatenate([[0.0], result.delta_u_k]))
+    early = result.unrecorded  # a long run's start, kept as its extremes
+    u_hi, u_lo = float(result.u.max()), float(result.u.min())
+    du_hi, du_lo = float(result.delta_u.max()), float(result.delta_u.min())
+    if early is not None:
+        u_hi, u_lo = max(u_hi, early.u_max), min(u_lo, early.u_min)
+        du_hi, du_lo = max(du_hi, early.delta_u_max), min(du_lo, early.delta_u_min)
     excess = {
-        "u_max": result.u.max() - limits.u_max,
-        "u_min": limits.u_min - result.u.min(),
-        "du_max": result.delta_u.max() - limits.du_max,
-        "du_min": limits.du_min - result.delta_u.min(),
+        "u_max": u_hi - limits.u_max,
+        "u_min": limits.u_min - u_lo,
+        "du_max": du_hi - limits.du_max,
+        "du_min": limits.du_min - du_lo,
         "rate_max": steps.max() - limits.delta_max,
         "rate_min": limits.delta_min - steps.min(),
     }
     names = result.state_names or tuple(f"x{i}" for i in range(result.x.shape[1]))
-    max_state = float(np.abs(result.x[:, state]).max()) if state is not None else 0.0
+    max_state = result.max_abs(state) if state is not None else 0.0
     if state is not None:
         excess[f"|{names[state]}|"] = max_state - state_limit
     for j, lim in (state_limits or {}).items():
-        excess[f"|{names[j]}|"] = max(
-            excess.get(f"|{names[j]}|", -np.inf), float(np.abs(result.x[:, j]).max()) - lim
-        )
+        excess[f"|{names[j]}|"] = max(excess.get(f"|{names[j]}|", -np.inf), result.max_abs(j) - lim)
     which = max(excess, key=lambda k: excess[k])
     worst = excess[which]
     return ConstraintReport(
-        max_abs_u=float(np.abs(result.u).max()),
-        max_abs_delta_u=float(np.abs(result.delta_u).max()),
+        max_abs_u=max(abs(u_hi), abs(u_lo)),
+        max_abs_delta_u=max(abs(du_hi), abs(du_lo)),
         max_abs_delta_u_step=float(np.abs(steps).max()),
         max_abs_state=max_state,
         violation=float(worst) if worst > tol else 0.0,

@@ -529,6 +529,8 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         mode=s["plant"]["mode"],
         load=loads,  # constant, one per disturbance
         substeps=s["plant"]["substeps"],
+        # a long run keeps the fine grid of its steady part only (the figures use it)
+        record_from=sim_cfg["steady_from_s"],
     )
     warnings += _reach_warnings(s)
     nominal = run_closed_loop(system, reference, hold=s.hold, **common)
@@ -567,13 +569,13 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         eta=None if why else efficiency(nominal, reconf, state=j, t_from=t0),
         rms_driver_nominal=math.sqrt(nominal.mean_square(j, t0)),
         rms_driver_reconfigured=math.sqrt(reconf.mean_square(j, t0)),
-        max_abs_driver_nominal=float(np.abs(nominal.x[:, j]).max()),
-        max_abs_driver_reconfigured=float(np.abs(reconf.x[:, j]).max()),
+        max_abs_driver_nominal=nominal.max_abs(j),
+        max_abs_driver_reconfigured=reconf.max_abs(j),
         max_abs_delta_u=report.max_abs_delta_u,
         max_abs_delta_u_step=report.max_abs_delta_u_step,
         max_abs_u=report.max_abs_u,
-        tracking_error_max=float(np.abs(reconf.r - reconf.x[:, k]).max()),
-        tracking_error_max_nominal=float(np.abs(nominal.r - nominal.x[:, k]).max()),
+        tracking_error_max=reconf.max_abs_error(k),
+        tracking_error_max_nominal=nominal.max_abs_error(k),
         constraint_violation=report.violation,
         nyquist_bound_hz=nyquist_bound_hz(s["mpc"]["Ts"]),
         rho_final=float(reconf.rho_k[-1]),

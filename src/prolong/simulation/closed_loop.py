@@ -80,6 +80,7 @@ class ClosedLoopResult:
     units: Mapping[str, str] = field(default_factory=dict)
     tracked: str | None = None
     long_names: Mapping[str, str] = field(default_factory=dict)
+    unrecorded: Unrecorded | None = None  # a long run's start, kept as extremes only
 
     def to_pandas(self) -> Any:
         """The signals on the simulation grid as a ``pandas.DataFrame`` indexed by time [s]
@@ -118,6 +119,22 @@ class ClosedLoopResult:
             raise ConfigError(
                 f"{name!r} is not a {what} of this run; {what}s: {', '.join(names) or 'none'}"
             ) from None
+
+    def max_abs(self, state: int | str) -> float:
+        """Largest ``|x[:, state]|`` over the whole run (its unrecorded start included)."""
+        j = self.index(state) if isinstance(state, str) else state
+        peak = float(np.abs(self.x[:, j]).max())
+        if self.unrecorded is not None:
+            peak = max(peak, float(self.unrecorded.x_abs_max[j]))
+        return peak
+
+    def max_abs_error(self, state: int | str) -> float:
+        """Largest ``|r - x[:, state]|`` over the whole run (the tracking error)."""
+        j = self.index(state) if isinstance(state, str) else state
+        peak = float(np.abs(self.r - self.x[:, j]).max())
+        if self.unrecorded is not None:
+            peak = max(peak, float(self.unrecorded.error_abs_max[j]))
+        return peak
 
     def index(self, name: str) -> int:
         """Column of state ``name`` in ``x``."""
@@ -181,9 +198,18 @@ class _Schedule:
 
     @classmethod
     def over(
-        cls, reference: Reference, load: Load, Ts: float, ns: int, K: int, p: int, n_v: int
+        cls,
+        reference: Reference,
+        load: Load,
+        Ts: float,
+        ns: int,
+        K: int,
+        p: int,
+        n_v: int,
+        k0: int = 0,
     ) -> _Schedule:
-        t = np.arange((K + p) * ns + 1) * (Ts / ns)
+        # samples k0 .. k0+K (a block of a long run): the same grid points as the whole run's
+        t = np.arange(k0 * ns, (k0 + K + p) * ns + 1) * (Ts / ns)
         r = np.asarray(reference(t), dtype=float).reshape(-1)
         v = _load_at(load, t, n_v)
         win = np.lib.stride_tricks.sliding_window_view
@@ -363,18 +389,29 @@ class _Supervision:
     def __init__(
         self,
         supervisor: LowLevelSupervisor,
-        model: _Loop,
         plant: LinearPlant,
-        sched: _Schedule,
         x0: FloatArray,
         K: int,
         Ts: float,
+        n_v: int,
     ) -> None:
-        self.sup, self.model, self.sched, self.Ts = supervisor, model, sched, Ts
+        self.sup, self.Ts, self.n_v = supervisor, Ts, n_v
         self.gain_v = plant.steady_state_gains()[1]
         self.x = np.zeros((K, plant.n_x))
         self.du = np.zeros(K)
-        self.x_nom = model.free_run(x0)[:K]  # the model without adjustment: known in advance
+        self.r = np.zeros(K)  # the reference at the samples
+        self.v = np.zeros((K + 1, n_v))  # the loads at the samples
+        self.x_nom = np.zeros((K, plant.n_x))  # the model without adjustment
+        self._x_nom_next = np.asarray(x0, dtype=float).copy()
+
+    def block(self, model: _Loop, sched: _Schedule, k0: int, k1: int) -> None:
+        """Samples ``k0 .. k1`` are next: their reference, loads and the model's nominal run
+        (known in advance), continued from the last block's end."""
+        self.r[k0:k1] = sched.R[: k1 - k0, 0]
+        self.v[k0 : k1 + 1] = sched.v[:: sched.ns][: k1 - k0 + 1]
+        run = model.free_run(self._x_nom_next)
+        self.x_nom[k0:k1] = run[: k1 - k0]
+        self._x_nom_next = run[k1 - k0].copy()
 
     def rho_at(self, k: int, x: FloatArray) -> float:
         """Record sample ``k``, evaluate the supervisor when due, return ρ for this sample."""
@@ -382,16 +419,15 @@ class _Supervision:
         N = self.sup.period
         if k > 0 and k % N == 0:
             sl = slice(k - N, k)
-            s = self.sched
             self.sup.evaluate(
                 SupervisorWindow(
                     t_end=k * self.Ts,
                     dt=self.Ts,
-                    r=s.R[sl, 0],
+                    r=self.r[sl],
                     delta_u=self.du[sl],
                     x=self.x[sl],
                     x_nominal=self.x_nom[sl],
-                    steady_offset=self.gain_v @ s.V[k, : s.n_v],
+                    steady_offset=self.gain_v @ self.v[k],
                 )
             )
         return self.sup.rho
@@ -499,6 +535,89 @@ class _Stretches:
         return int(k_end), float(du)
 
 
+@dataclass(frozen=True)
+class Unrecorded:
+    """What a long run's unrecorded start held (see ``record_from`` of
+    :func:`run_closed_loop`): its extremes, so that every limit is still checked at every
+    grid point."""
+
+    t_end: float  # the recorded grid starts here [s]
+    u_min: float
+    u_max: float
+    delta_u_min: float
+    delta_u_max: float
+    x_abs_max: FloatArray  # (n_x,)
+    error_abs_max: FloatArray  # (n_x,): the largest |r - x_j|
+
+
+class _Recorder:
+    """The blocks of samples a run is simulated in and what it keeps of their fine grid.
+
+    A run of at most :attr:`BLOCK_POINTS` fine points, or one asked to keep everything
+    (``record_from=None``), is one block, kept whole. A longer one is simulated in blocks
+    of that many points (schedule, loop and trajectories exist for one block at a time),
+    and only the blocks that reach past ``record_from`` are kept; of the others, their
+    extremes (:class:`Unrecorded`)."""
+
+    BLOCK_POINTS = 2**21
+
+    def __init__(self, K: int, ns: int, Ts: float, record_from: float | None) -> None:
+        self.K, self.ns, self.Ts, self.record_from = K, ns, Ts, record_from
+        whole = record_from is None or K * ns + 1 <= self.BLOCK_POINTS
+        self.size = K if whole else max(1, self.BLOCK_POINTS // ns)
+        self.parts: list[tuple[int, tuple[FloatArray, ...]]] = []
+        self.early: list[tuple[float, ...]] = []
+        self.x_abs: FloatArray | None = None
+        self.err_abs: FloatArray | None = None
+
+    @staticmethod
+    def points(K: int, ns: int, Ts: float, record_from: float | None) -> int:
+        """Fine points held at once: the kept part and one block."""
+        if record_from is None or K * ns + 1 <= _Recorder.BLOCK_POINTS:
+            return K * ns + 1
+        size = max(1, _Recorder.BLOCK_POINTS // ns)
+        first = min(K - 1, int(record_from / Ts) // size * size)
+        return (K - first) * ns + 1 + size * ns
+
+    def blocks(self) -> list[tuple[int, int]]:
+        return [(k0, min(self.K, k0 + self.size)) for k0 in range(0, self.K, self.size)]
+
+    def add(self, k0: int, k1: int, *traj: FloatArray) -> None:
+        """A block's fine-grid trajectories (x, r, Δu, u, v): kept, or reduced to extremes."""
+        if self.record_from is None or k1 * self.Ts > self.record_from or k1 == self.K:
+            self.parts.append((k0, traj))
+            return
+        x, r, du, u, _v = traj
+        self.early.append((float(u.min()), float(u.max()), float(du.min()), float(du.max())))
+        ax, ae = np.abs(x).max(axis=0), np.abs(r[:, None] - x).max(axis=0)
+        self.x_abs = ax if self.x_abs is None else np.maximum(self.x_abs, ax)
+        self.err_abs = ae if self.err_abs is None else np.maximum(self.err_abs, ae)
+
+    def result(self) -> tuple[FloatArray, ...]:
+        """``t`` and the kept trajectories, blocks joined at their shared grid points."""
+        k_first = self.parts[0][0]
+        t = np.arange(k_first * self.ns, self.K * self.ns + 1) * (self.Ts / self.ns)
+        if len(self.parts) == 1:
+            return (t, *self.parts[0][1])
+        cols = zip(*(traj for _, traj in self.parts), strict=True)
+        joined = [np.concatenate([*(a[:-1] for a in arrays[:-1]), arrays[-1]]) for arrays in cols]
+        return (t, *joined)
+
+    def unrecorded(self) -> Unrecorded | None:
+        if not self.early or self.x_abs is None or self.err_abs is None:
+            return None
+        e = np.array(self.early)
+        return Unrecorded(
+            t_end=self.parts[0][0] * self.Ts,
+            u_min=float(e[:, 0].min()),
+            u_max=float(e[:, 1].max()),
+            delta_u_min=float(e[:, 2].min()),
+            delta_u_max=float(e[:, 3].max()),
+            x_abs_max=self.x_abs,
+            error_abs_max=self.err_abs,
+        )
+
+
 def run_closed_loop(
     plant: LinearPlant | System | Any,
     reference: Reference,
@@ -514,6 +633,7 @@ def run_closed_loop(
     x0: FloatArray | None = None,
     supervisor: LowLevelSupervisor | None = None,
     sensor: Sensor | None = None,
+    record_from: float | None = None,
 ) -> ClosedLoopResult:
     """Simulate the plant with (or, with ``controller=None``, without) the MPC.
 
@@ -550,6 +670,12 @@ def run_closed_loop(
     sensor : callable, optional
         ``sensor(k, x) -> y or None``: what the controller measures at sample ``k``
         (default: the true state). For fault injection: dropouts, NaN bursts, stale data.
+    record_from : float, optional
+        For long runs: the fine grid before this time [s] need not be kept. A run of more
+        than 2**21 fine points is then simulated in blocks of that many, and the blocks
+        that end before ``record_from`` are reduced to their extremes
+        (``ClosedLoopResult.unrecorded``); the samples (Δu, ρ, statuses) are kept whole.
+        Default: keep the whole fine grid.
     """
     system = plant if isinstance(plant, System) else None
     plant = system.plant if system is not None else as_plant(plant)
@@ -565,7 +691,7 @@ def run_closed_loop(
     # and what a scenario run makes of them (both loops, the PHM's window): measured at
     # 33-38 bytes per fine point and signal for `prolong run` of the X-38 case
     check_budget(
-        40.0 * (K * ns_est + 1) * (plant.n_x + 6 + 3 * plant.n_v),
+        40.0 * _Recorder.points(K, ns_est, Ts, record_from) * (plant.n_x + 6 + 3 * plant.n_v),
         f"a closed-loop run of {_count(K)} samples x {_count(ns_est)} fine steps",
         "the duration, the substeps or raise Ts ([simulation] duration_s, [plant] substeps, "
         "[mpc] Ts)",
@@ -584,9 +710,7 @@ def run_closed_loop(
     sim = _plant_sim(plant, mode, Ts, h, int(substeps))
     ns = sim.substeps
     p = guard.horizon if guard is not None else 0
-    sched = _Schedule.over(reference, v_of, Ts, ns, K, p, plant.n_v)
     limits = (mpc.limits.u_min, mpc.limits.u_max) if mpc is not None else None
-    loop = sim.loop(sched, K, limits)
     xk = np.zeros((K + 1, plant.n_x))
     du_k, iters, rho_k = np.zeros(K), np.zeros(K, dtype=int), np.full(K, float(rho))
     d0_k = np.zeros(K)
@@ -594,59 +718,70 @@ def run_closed_loop(
     status: list[StepStatus] = []
     x = _initial_state(plant, reference, v_of, x0)
     xk[0] = x
-    sup = None
+    sup = model_sim = None
     if supervisor is not None and mpc is not None:
         # the supervisor's nominal estimate runs the reference model the MPC believes in
         model_sim = _plant_sim(mpc.model.plant, mode, Ts, h, int(substeps))
-        sup = _Supervision(supervisor, model_sim.loop(sched, K, None), plant, sched, x, K, Ts)
+        sup = _Supervision(supervisor, plant, x, K, Ts, plant.n_v)
     du_prev = 0.0
     seen = x.copy()  # what the supervisor last measured (it sees the sensor, not the truth)
-    fast = _Stretches(guard, loop, sched, h) if sensor is None else None
-    k = 0
-    if guard is None and sensor is None:  # the production loop alone: linear, known inputs
-        xk[:] = loop.free_run(x)
-        status = [StepStatus.NOMINAL] * K
-        k = K
-    while k < K:
-        y = sensor(k, x.copy()) if sensor is not None else x
-        stop = K
-        if sup is not None:
-            if y is not None and np.shape(y) == seen.shape and np.isfinite(y).all():
-                seen = np.asarray(y, dtype=float)
-            rho_k[k] = sup.rho_at(k, seen)
-            stop = min(K, (k // sup.sup.period + 1) * sup.sup.period)  # the next evaluation
-        if fast is not None:
-            rho_now = float(rho_k[k])
-            k_end, du_prev = fast.run(k, stop, x, xk, du_prev, rho_now, du_k, d0_k, iters, clipped)
-            if k_end > k:
-                status.extend([StepStatus.solved(rho_now)] * (k_end - k))
-                rho_k[k:k_end] = rho_now
-                if sup is not None:  # what it saw at the samples in between (no evaluation)
-                    sup.du[k:k_end] = d0_k[k:k_end]
-                    sup.x[k + 1 : k_end] = xk[k + 1 : k_end]
-                k, x = k_end, xk[k_end].copy()
-                continue
-        if guard is None:
-            du, st = 0.0, StepStatus.NOMINAL
-        else:
-            r_kn, v_kn, r_hi, r_lo = sched.preview(k)
-            res = guard.step(
-                y, r_kn, v_kn, rho=float(rho_k[k]), r_interval_max=r_hi, r_interval_min=r_lo
-            )
-            du, st, clipped[k] = res.delta_u, res.status, res.clipped
-            iters[k] = res.mpc.iterations if res.mpc is not None else 0
-        du_k[k] = du
-        status.append(st)
-        d0 = du if h is Hold.ZOH else du_prev
-        d0_k[k] = d0
-        if sup is not None:
-            sup.du[k] = d0
-        x = loop.step(k, x, d0, du)
-        xk[k + 1] = x
-        du_prev = du
-        k += 1
-    x_out, r_out, du_out, u_out, v_out = loop.trajectories(xk, d0_k, du_k)
-    t = np.arange(K * ns + 1) * (Ts / ns)
+    keep = _Recorder(K, ns, Ts, record_from)
+    for k0, k1 in keep.blocks():
+        sched = _Schedule.over(reference, v_of, Ts, ns, k1 - k0, p, plant.n_v, k0)
+        loop = sim.loop(sched, k1 - k0, limits)
+        if sup is not None and model_sim is not None:
+            sup.block(model_sim.loop(sched, k1 - k0, None), sched, k0, k1)
+        fast = _Stretches(guard, loop, sched, h) if sensor is None else None
+        # the block's views of the run's sample arrays: local index j is sample k0 + j
+        xb, dub, d0b = xk[k0 : k1 + 1], du_k[k0:k1], d0_k[k0:k1]
+        itb, rhb, clb = iters[k0:k1], rho_k[k0:k1], clipped[k0:k1]
+        Kb, j = k1 - k0, 0
+        if guard is None and sensor is None:  # the production loop alone: linear, known inputs
+            xb[:] = loop.free_run(x)
+            status += [StepStatus.NOMINAL] * Kb
+            j, x = Kb, xb[Kb].copy()
+        while j < Kb:
+            k = k0 + j
+            y = sensor(k, x.copy()) if sensor is not None else x
+            stop = Kb
+            if sup is not None:
+                if y is not None and np.shape(y) == seen.shape and np.isfinite(y).all():
+                    seen = np.asarray(y, dtype=float)
+                rhb[j] = sup.rho_at(k, seen)
+                stop = min(K, (k // sup.sup.period + 1) * sup.sup.period) - k0  # next evaluation
+                stop = min(stop, Kb)
+            if fast is not None:
+                rho_now = float(rhb[j])
+                j_end, du_prev = fast.run(j, stop, x, xb, du_prev, rho_now, dub, d0b, itb, clb)
+                if j_end > j:
+                    status.extend([StepStatus.solved(rho_now)] * (j_end - j))
+                    rhb[j:j_end] = rho_now
+                    if sup is not None:  # what it saw at the samples in between (no evaluation)
+                        sup.du[k : k0 + j_end] = d0b[j:j_end]
+                        sup.x[k + 1 : k0 + j_end] = xb[j + 1 : j_end]
+                    j, x = j_end, xb[j_end].copy()
+                    continue
+            if guard is None:
+                du, st = 0.0, StepStatus.NOMINAL
+            else:
+                r_kn, v_kn, r_hi, r_lo = sched.preview(j)
+                res = guard.step(
+                    y, r_kn, v_kn, rho=float(rhb[j]), r_interval_max=r_hi, r_interval_min=r_lo
+                )
+                du, st, clb[j] = res.delta_u, res.status, res.clipped
+                itb[j] = res.mpc.iterations if res.mpc is not None else 0
+            dub[j] = du
+            status.append(st)
+            d0 = du if h is Hold.ZOH else du_prev
+            d0b[j] = d0
+            if sup is not None:
+                sup.du[k] = d0
+            x = loop.step(j, x, d0, du)
+            xb[j + 1] = x
+            du_prev = du
+            j += 1
+        keep.add(k0, k1, *loop.trajectories(xb, d0b, dub))
+    t, x_out, r_out, du_out, u_out, v_out = keep.result()
     return ClosedLoopResult(
         mode=mode,
         hold=h,
@@ -668,6 +803,7 @@ def run_closed_loop(
         units=dict(system.roles.units) if system is not None else {},
         tracked=system.roles.tracked if system is not None else None,
         long_names=dict(system.roles.long_names) if system is not None else {},
+        unrecorded=keep.unrecorded(),
     )
 
 
