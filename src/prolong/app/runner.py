@@ -338,6 +338,46 @@ def _fallback_warning(result: ClosedLoopResult) -> list[str]:
     return []
 
 
+def _supervisor_warnings(
+    history: tuple[SupervisorRecord, ...], rho_max: float, met: bool, t_lb_h: float, t_h: float
+) -> list[str]:
+    """What a supervised run's end says about its figures (issue 16): ρ still moving, at its
+    bound, switching back and forth, or the mission missed."""
+    out: list[str] = []
+    if not history:
+        return out
+    rhos = np.array([h.rho for h in history])
+    last = history[-1]
+    # changes below 1 % of rho are the random step of (7.10) dithering, not adaptation
+    moves = np.diff(rhos)
+    moves[np.abs(moves) <= 0.01 * np.maximum(np.abs(rhos[1:]), 1e-300)] = 0.0
+    if last.active and moves.size and moves[-1] != 0.0:
+        out.append(
+            f"the supervisor's rho was still changing at the end of the run ({rhos[-2]:.4g} -> "
+            f"{rhos[-1]:.4g} at t = {last.t:g} s): the figures are those of a loop still "
+            "adapting; run longer"
+        )
+    if last.active and rhos[-1] >= rho_max:
+        out.append(
+            f"rho reached [supervisor] rho_max = {rho_max:g}: low-level reconfiguration cannot "
+            "give more life"
+        )
+    steps = np.sign(moves)
+    steps = steps[steps != 0]
+    turns = int(np.count_nonzero(np.diff(steps)))
+    if turns > 3:
+        out.append(
+            f"rho changed direction {turns} times (by more than 1 %) over {len(rhos)} "
+            "evaluations: the adaptation chatters between values"
+        )
+    if not met:
+        out.append(
+            f"the mission is missed with the supervisor: t_RUL(lb) = {t_lb_h:,.0f} h < "
+            f"{t_h:,.0f} h at rho = {rhos[-1]:.4g}"
+        )
+    return out
+
+
 def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -> int:
     """Samples between the supervisor's evaluations: ``[supervisor] period``, by default one
     period of a sine reference (the window the PHM takes as the repeating duty; 25 samples
@@ -618,6 +658,9 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         for b, a in zip(before.modes, after.modes, strict=True)
     )
     history = tuple(supervisor.history) if supervisor is not None else ()
+    warnings += _supervisor_warnings(
+        history, sup_cfg["rho_max"], prog.mission_met, after.t_lb_h, t_mission
+    )
     return ScenarioOutcome(
         scenario=s,
         nominal=nominal,

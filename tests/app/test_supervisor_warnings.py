@@ -1,0 +1,50 @@
+"""A supervised run's end is warned when its figures are not those of a settled loop
+(issue 16, item 1, the warnings): ρ still moving, at its bound, chattering, mission missed."""
+
+from prolong.app.runner import _supervisor_warnings
+from prolong.supervision.supervisor import SupervisorRecord
+
+
+def _history(rhos, active=True):
+    return tuple(
+        SupervisorRecord(t=0.5 * i, rho=r, t_rul_lb_h=5000.0, t_rul_ub_h=6000.0, eta=0.1,
+                         active=active)
+        for i, r in enumerate(rhos)
+    )  # fmt: skip
+
+
+def test_a_settled_run_that_meets_the_mission_is_not_warned():
+    # the random step of (7.10) dithers rho by a fraction of a percent: not adaptation
+    assert _supervisor_warnings(_history([1.0, 5.0, 20.0, 85.4, 85.5, 85.45]), 1e5, True,
+                                5000.0, 4700.0) == []  # fmt: skip
+
+
+def test_each_unsettled_end_is_named():
+    w = _supervisor_warnings(_history([1.0, 2.0, 4.0]), 1e5, True, 5000.0, 4700.0)
+    assert len(w) == 1 and "still changing" in w[0] and "2 -> 4" in w[0]
+    w = _supervisor_warnings(_history([1.0, 1e5, 1e5]), 1e5, True, 5000.0, 4700.0)
+    assert len(w) == 1 and "rho_max" in w[0]
+    w = _supervisor_warnings(_history([57.7, 86.5] * 5), 1e5, True, 5000.0, 4700.0)
+    assert any("changed direction 8 times" in x for x in w), w
+    w = _supervisor_warnings(_history([1.0, 1.0]), 1e5, False, 3732.0, 4700.0)
+    assert w == ["the mission is missed with the supervisor: t_RUL(lb) = 3,732 h < 4,700 h at "
+                 "rho = 1"]  # fmt: skip
+
+
+def test_the_loaded_x38_case_warns_that_its_mission_is_missed():
+    """§7.8's 30 in*lbf on the default supervised case: rho wanders near 47 and the mission
+    is missed; the run says so instead of warnings: []."""
+    import tomllib
+    from importlib import resources
+
+    from prolong.app.runner import run_scenario
+    from prolong.app.scenario import parse_scenario
+
+    data = tomllib.loads(
+        resources.files("prolong").joinpath("scenarios/default.toml").read_text("utf-8")
+    )
+    data["load"] = {"torque_inlbf": 30.0}
+    data["simulation"] = {"duration_s": 20.0, "steady_from_s": 18.0}
+    out = run_scenario(parse_scenario(data))
+    assert not out.prognostics.mission_met
+    assert any("mission is missed with the supervisor" in w for w in out.warnings)
