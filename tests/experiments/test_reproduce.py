@@ -60,3 +60,14 @@ def test_key_comparisons_against_the_dissertation():
     assert eta["η_high, continuous plant, ZOH as printed"] < 0
     # §7.2.3.2's target on the continuous plant, reached only by the FOH design
     assert eta["η_high, continuous plant, FOH (prolong's design)"] >= 0.15
+
+
+def test_fig_7_7_does_not_climb_with_the_printed_q_of_7_8():
+    """(7.8)'s Q = 1.778e-4 (75 A): η gains less than ε_η per step of ρ and (7.10) stalls;
+    with the current normalized by 20 A it climbs (the report shows both)."""
+    from prolong.experiments._adaptation import supervised
+
+    _, _, printed_q = supervised(20.0, 0, 75.0)
+    _, _, ours = supervised(20.0, 0)
+    assert printed_q[-1].rho < 5.0 and abs(printed_q[-1].eta) < 1e-3
+    assert ours[-1].rho > 15.0 and ours[-1].eta > 0.05

@@ -86,5 +86,6 @@ def test_metrics_against_section_7_7_1():
     )
     assert delta_t_rul(before, after) == pytest.approx(617.8)
     assert rli(before, after) == pytest.approx(0.113, abs=5e-4)
+    assert abs(rli(before, after) - 0.116) > 0.002  # the printed RLI needs t_RUL = 5,326 h
     assert pui(before, after) == pytest.approx(-0.0723, abs=5e-4)
     assert abs(pui(before, after) - (-0.080)) > 0.005

@@ -14,9 +14,10 @@ from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorRecord
 
 @lru_cache(maxsize=4)
 def supervised(
-    duration_s: float, seed: int
+    duration_s: float, seed: int, q_norm_A: float | None = None
 ) -> tuple[ClosedLoopResult, ClosedLoopResult, tuple[SupervisorRecord, ...]]:
-    """Nominal and supervised runs at 2 Hz, 60 deg, Table 7.2, a mission the nominal misses."""
+    """Nominal and supervised runs at 2 Hz, 60 deg, Table 7.2, a mission the nominal misses
+    (the MPC's Q normalized by 20 A, or by ``q_norm_A``)."""
     sup = LowLevelSupervisor(
         law=InflectionSearch(),
         phm=phm(),
@@ -30,7 +31,7 @@ def supervised(
         sine(),
         duration=duration_s,
         Ts=TS,
-        controller=mpc("foh", current_limit=True),
+        controller=mpc("foh", current_limit=True, q_norm_A=q_norm_A),
         supervisor=sup,
     )
     return nominal, rec, tuple(sup.history)

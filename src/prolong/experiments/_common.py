@@ -32,9 +32,11 @@ def mpc(
     *,
     current_limit: bool = False,
     solver_factory: SolverFactory | None = None,
+    q_norm_A: float | None = None,
 ) -> SetpointMPC:
     """The set-point MPC of §7.2.3.2 (p = 5, Ts = 0.02 s, Table 7.1): weights (7.7) on the
-    motor current normalized by Table 7.1's 20 A, optionally that limit as soft rows."""
+    motor current normalized by Table 7.1's 20 A (or by ``q_norm_A``: (7.8)'s printed
+    Q = 1.778e-4 is 1/75²), optionally that limit as soft rows."""
     return setpoint_mpc(
         SYSTEM,
         Ts=TS,
@@ -42,6 +44,7 @@ def mpc(
         hold=hold,
         limits=LIMITS,
         weights={"i_m": 1.0},
+        normalize=None if q_norm_A is None else {"i_m": q_norm_A},
         state_max={"i_m": I_MAX_A},
         enforce_state_limits=current_limit,
         solver_factory=solver_factory,

@@ -29,6 +29,7 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
     rhos = np.array(config.rhos)
     cols: dict[str, np.ndarray] = {"rho": rhos}
     comps = []
+    dips: dict[str, float] = {}
     controller = mpc("foh")
     for f in config.frequencies_hz:
         t_from = max(0.5, config.duration_s - 2.0 / f) if f < 1 else config.duration_s / 3
@@ -43,6 +44,8 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
         )
         cols[f"eta_{f:g}Hz"] = eta
         monotone = float(np.min(np.diff(eta)))
+        if monotone < 0:
+            dips[f"{f:g} Hz"] = monotone
         comps.append(
             Comparison(
                 f"smallest step of η between neighbouring ρ, {f:g} Hz",
@@ -70,9 +73,19 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
         SECTION,
         comps,
         tables={"eta_vs_rho": cols},
-        notes="η rises with ρ and saturates at every frequency "
-        "(continuous plant, FOH). Where the curves bend depends on "
-        "the scale of Q: prolong normalizes by 20 A, (7.8) by 75 A.",
+        notes=(
+            "η rises with ρ and saturates at every frequency (continuous plant, FOH)"
+            + (
+                "; it is monotone at every frequency."
+                if not dips
+                else ", but not strictly: once saturated, the curve at "
+                + ", ".join(f"{k} falls by {-v:.1g}" for k, v in dips.items())
+                + " between neighbouring ρ (the smallest-step rows), a flat top with ripple "
+                "where the dissertation draws it monotone."
+            )
+            + " Where the curves bend depends on the scale of Q: prolong normalizes by 20 A, "
+            "(7.8) by 75 A."
+        ),
     )
 
 

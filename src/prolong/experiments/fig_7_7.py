@@ -28,6 +28,9 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
     rho = np.array([h.rho for h in hist])
     t = np.array([h.t for h in hist])
     settled = rho[t >= 0.8 * t[-1]]
+    # the same run with (7.8)'s printed Q = 1.778e-4 = 1/75²: ρ hardly climbs
+    _, _, hist75 = supervised(config.duration_s, config.seed, 75.0)
+    rho75 = np.array([h.rho for h in hist75])
     comps = [
         Comparison(
             "ρ where the adaptation settles",
@@ -36,6 +39,21 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
             "",
             "§7.4, Fig. 7.7a",
             "quick mode stops before it settles" if config.duration_s < 45 else "",
+        ),
+        Comparison(
+            "ρ at the end with (7.8)'s printed Q = 1.778e-4 (75 A)",
+            75.0,
+            float(rho75[-1]),
+            "",
+            "§7.4, (7.8), Fig. 7.7a",
+            "not reproducible: with this Q, η gains less than ε_η per unit step of ρ",
+        ),
+        Comparison(
+            "η at the end with (7.8)'s printed Q",
+            None,
+            float(hist75[-1].eta),
+            "",
+            "(7.8), (7.10)",
         ),
         Comparison(
             "largest |Δu| at the end",
@@ -60,11 +78,20 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
                 "eta": np.array([h.eta for h in hist]),
                 "t_rul_lb_h": np.array([h.t_rul_lb_h for h in hist]),
             },
+            "supervisor_q_7_8": {
+                "t_s": np.array([h.t for h in hist75]),
+                "rho": rho75,
+                "eta": np.array([h.eta for h in hist75]),
+            },
         },
-        notes="ρ climbs by γ_ρ = 1 per evaluation (N = 25 samples) while η still gains at "
-        "least ε_η = 1e-3, then wanders: ≈ 86 against the printed ≈ 75. The scales differ "
-        "(Q normalized by 20 A here, 75 A in (7.8): the same ρ weighs the current 14 times "
-        "more here), so the agreement is a coincidence of where η(ρ) flattens.",
+        notes="Fig. 7.7 is NOT reproducible with the Q the dissertation prints. With (7.8)'s "
+        "Q = 1.778e-4 (the current normalized by 75 A) and Table 7.2's law, η gains less than "
+        "ε_η = 1e-3 per unit step of ρ, so (7.10) never climbs: ρ ends near "
+        f"{rho75[-1]:.3g} with η = {hist75[-1].eta:.2g} (second row). Only with the current "
+        "normalized by Table 7.1's 20 A (prolong's default, 14 times the weight) does ρ climb "
+        "by γ_ρ = 1 per evaluation (N = 25 samples) while η gains at least ε_η, then wander "
+        "near 86 against the printed ≈ 75: a match of where η(ρ) flattens under another Q, "
+        "not a reproduction. Both runs are in the CSVs (supervisor, supervisor_q_7_8).",
     )
 
 
@@ -72,10 +99,14 @@ def render(result: ExperimentResult, outdir: Path) -> list[Path]:
     from prolong.plotting.figures import Panel, Series, line_figure, save_png_svg
 
     c, d = result.tables["rho"], result.tables["delta_u"]
+    q = result.tables["supervisor_q_7_8"]
     fig = line_figure(
         [
             Panel(
-                [Series(c["t_s"], c["rho"], "ρ", color="C2")],
+                [
+                    Series(c["t_s"], c["rho"], "ρ, Q by 20 A (prolong)", color="C2"),
+                    Series(q["t_s"], q["rho"], "ρ, (7.8)'s Q (75 A)", color="C7", width=0.9),
+                ],
                 "time [s]",
                 "ρ [-]",
                 "(a) adaptation parameter",
