@@ -48,3 +48,28 @@ def test_the_loaded_x38_case_warns_that_its_mission_is_missed():
     out = run_scenario(parse_scenario(data))
     assert not out.prognostics.mission_met
     assert any("mission is missed with the supervisor" in w for w in out.warnings)
+
+
+def test_the_window_in_seconds():
+    """[supervisor] window_s: whole samples or refused by name; whole periods or warned;
+    the evaluations come every window_s."""
+    import pytest
+
+    from prolong.app.runner import run_scenario
+    from prolong.app.scenario import parse_scenario
+    from prolong.errors import ConfigError
+
+    base = {"supervisor": {"law": "inflection"}, "simulation": {"duration_s": 3.0,
+                                                                "steady_from_s": 2.0}}  # fmt: skip
+    with pytest.raises(ConfigError, match=r"\[supervisor\] window_s = 0.55: must be a whole"):
+        parse_scenario({**base, "supervisor": {"law": "inflection", "window_s": 0.55}})
+    with pytest.raises(ConfigError, match="window_s .* or period .*, not both"):
+        parse_scenario({**base, "supervisor": {"law": "inflection", "window_s": 0.5,
+                                               "period": 25}})  # fmt: skip
+    out = run_scenario(parse_scenario({**base, "supervisor": {"law": "inflection",
+                                                              "window_s": 0.6}}))  # fmt: skip
+    assert [h.t for h in out.supervisor_history][:3] == pytest.approx([0.6, 1.2, 1.8])
+    assert any("window_s = 0.6 (30 samples) is 1.2 periods" in w for w in out.warnings)
+    ramp = {**base, "reference": {"kind": "ramp", "slope_deg_s": 5.0}}
+    out = run_scenario(parse_scenario(ramp))
+    assert out.supervisor_history[0].t == pytest.approx(0.5)  # the 0.5 s default, in seconds

@@ -378,14 +378,18 @@ def _supervisor_warnings(
     return out
 
 
+DEFAULT_WINDOW_S = 0.5  # the supervisor's window for a reference without a period [s]
+
+
 def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -> int:
-    """Samples between the supervisor's evaluations: ``[supervisor] period``, by default one
-    period of a sine reference (the window the PHM takes as the repeating duty; 25 samples
-    for the X-38 case), else 25; a period that is not whole periods of a sine is warned."""
-    given = s["supervisor"]["period"]
-    Ts = s["mpc"]["Ts"]
+    """Samples between the supervisor's evaluations: ``[supervisor] window_s`` (seconds) or
+    ``period`` (samples); by default one period of a sine reference (the window the PHM takes
+    as the repeating duty; 25 samples for the X-38 case), else :data:`DEFAULT_WINDOW_S`; a
+    window that is not whole periods of a sine is warned."""
+    sup, Ts = s["supervisor"], s["mpc"]["Ts"]
+    given = sup["period"] if sup["window_s"] is None else round(sup["window_s"] / Ts)
     if not isinstance(reference, Sine):
-        return int(given or 25)
+        return int(given or max(1, round(DEFAULT_WINDOW_S / Ts)))
     per = 1.0 / (reference.frequency_hz * Ts)  # samples per reference period
     if given is None:
         n = max(1, round(per))
@@ -397,10 +401,12 @@ def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -
         return n
     cycles = given / per
     if abs(cycles - round(cycles)) > 1e-6 * max(1.0, cycles) or round(cycles) < 1:
+        key = "period" if sup["window_s"] is None else "window_s"
         warnings.append(
-            f"[supervisor] period = {given} samples is {cycles:.3g} periods of the reference: "
+            f"[supervisor] {key} = {sup[key]:g} ({given} samples) is {cycles:.3g} periods of "
+            "the reference: "
             "the PHM takes each window as the repeating duty, so its RUL estimates will "
-            f"alternate; use a multiple of {per:.4g}"
+            f"alternate; use a multiple of {per:.4g} samples"
         )
     return int(given)
 

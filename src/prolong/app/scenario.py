@@ -110,7 +110,14 @@ SCHEMA: dict[str, dict[str, Spec]] = {
             int,
             None,
             at_most(100_000),
-            "samples between evaluations (N of 7.10); default one period of a sine, else 25",
+            "samples between evaluations (N of 7.10); or give window_s",
+        ),
+        "window_s": Key(
+            float,
+            None,
+            positive,
+            "evaluation window [s]: a whole number of samples; default one period of a sine, "
+            "else 0.5 s",
         ),
         "rho0": Key(float, 1.0, positive, "rho when reconfiguration starts"),
         "rho_min": Key(float, 1.0, positive, "Table 7.2"),
@@ -368,6 +375,22 @@ def _cross_checks(values: dict[str, dict[str, Any]], model: str) -> None:
             raise ConfigError(
                 f"{where('prognostics', 'driver_sigma', prog['driver_sigma'])}: with beta = "
                 f"{prog['beta']!r} the error bound z(1 - beta) sigma = {e:.3g} is not below 1"
+            )
+    if sup["period"] is not None and sup["window_s"] is not None:
+        raise ConfigError(
+            "scenario key [supervisor] window_s: give window_s (seconds) or period (samples), "
+            "not both"
+        )
+    if sup["window_s"] is not None:
+        n = sup["window_s"] / values["mpc"]["Ts"]
+        if round(n) < 1 or abs(n - round(n)) > 1e-6 * max(1.0, n):
+            raise ConfigError(
+                f"{where('supervisor', 'window_s', sup['window_s'])}: must be a whole number "
+                f"of samples Ts = {values['mpc']['Ts']!r} ({n:.4g} here)"
+            )
+        if round(n) > 100_000:
+            raise ConfigError(
+                f"{where('supervisor', 'window_s', sup['window_s'])}: at most 100,000 samples"
             )
     if sup["law"] == "rul_tracking" and not sup["factor"] > 1.0:
         raise ConfigError(
