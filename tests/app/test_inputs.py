@@ -145,17 +145,17 @@ def test_a_huge_scenario_file_is_refused_before_it_is_read(tmp_path):
 
 def test_no_writable_numba_cache_still_runs(tmp_path):
     """numba refuses cache=True at import where it can write no cache ("no locator
-    available", a read-only install): prolong compiles without the cache instead."""
+    available", a read-only install): prolong's kernels compile without the cache instead
+    (the error came at import, so importing them and running one is the test)."""
     code = (
         "import numba.core.caching as c\n"
         "c.CacheImpl._locator_classes = []\n"
-        "import sys\n"
-        "from prolong.cli import main\n"
-        f"main(['run', '--out', {str(tmp_path / 'o')!r}, '--no-plots', '--timeseries', 'none'])\n"
+        "import prolong.control._gi, prolong.control._kernel\n"
+        "from prolong.simulation import _fast\n"
+        "print(_fast.command(0.5, 0.7, -1.0, 1.0))\n"
     )
-    (tmp_path / "s.toml").write_text("[simulation]\nduration_s = 1.0\nsteady_from_s = 0.5\n")
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=600, cwd=tmp_path
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    assert (tmp_path / "o" / "results.json").is_file()
+    assert out.stdout.strip() == "1.0"

@@ -65,7 +65,7 @@ class GuardedBatch:
             )
         if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 1:
             raise ShapeError(
-                f"a batch needs a whole number of controllers >= 1; got size {size!r:.40}"
+                f"a batch needs at least one controller (a whole number); got size {size!r:.40}"
             )
         check_budget(  # per controller: its rows, its work arrays and a guard when it needs one
             8.0 * int(size) * (4 * prototype.mpc.pred.n_x + 2 * _work_size(prototype) + 16),
