@@ -11,16 +11,20 @@ from __future__ import annotations
 import importlib
 
 from prolong._version import __version__
-from prolong.errors import ConfigError, NumericalError, ProlongError, ShapeError
 
 TYPE_CHECKING = False  # (typing itself is not imported: Ctrl-C at start-up, see __main__)
 if TYPE_CHECKING:
+    from prolong.errors import ConfigError, NumericalError, ProlongError, ShapeError
     from prolong.plants import EMAParameters, ema_plant
     from prolong.prognostics import HazardZone, WindingInsulationModel, WindingParameters, preset
     from prolong.systems import LinearPlant, discretize
 
 # loaded on first use (PEP 562): ``import prolong`` itself imports no numerical library
 _LAZY = {
+    "ConfigError": "prolong.errors",
+    "NumericalError": "prolong.errors",
+    "ProlongError": "prolong.errors",
+    "ShapeError": "prolong.errors",
     "EMAParameters": "prolong.plants",
     "ema_plant": "prolong.plants",
     "HazardZone": "prolong.prognostics",

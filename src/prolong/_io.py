@@ -17,6 +17,7 @@ __all__ = [
     "folder_lock",
     "manifest",
     "read_bytes",
+    "sweep_folder",
     "write_json",
     "write_text",
 ]
@@ -136,16 +137,33 @@ def manifest(
 _WRITTEN_BY = "prolong"
 
 
-def _is_prolong_folder(folder: Path) -> bool:
-    """``folder`` holds a manifest that prolong wrote (so it may be replaced as a whole)."""
+def _manifest_files(folder: Path) -> set[str] | None:
+    """The files a manifest prolong wrote in ``folder`` lists (None: no such manifest)."""
     try:
         data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
-        return False
-    return isinstance(data, dict) and (
+        return None
+    ours = isinstance(data, dict) and (
         data.get("written_by") == _WRITTEN_BY
         or (isinstance(data.get("packages"), dict) and "prolong" in data["packages"])
     )
+    files = data.get("files") if ours else None
+    return set(files) if isinstance(files, dict) else None
+
+
+def _is_prolong_folder(folder: Path) -> bool:
+    """``folder`` holds a manifest that prolong wrote."""
+    return _manifest_files(folder) is not None
+
+
+def _unlisted(folder: Path) -> list[str]:
+    """What ``folder`` holds beyond the files its prolong manifest lists (everything, when it
+    has none): what replacing it as a whole would destroy."""
+    listed = _manifest_files(folder)
+    names = sorted(p.name for p in folder.iterdir())
+    if listed is None:
+        return names
+    return [n for n in names if n not in listed and n != "manifest.json"]
 
 
 def _exchange(a: Path, b: Path) -> bool:
@@ -174,7 +192,12 @@ def folder_lock(out: Path, option: str = "--out") -> Any:
     from prolong.errors import ConfigError
 
     out.parent.mkdir(parents=True, exist_ok=True)
-    lock = FileLock(str(out.parent / f".{out.name}.lock"), timeout=0)
+    path = out.parent / f".{out.name}.lock"
+    try:  # a folder where no lock can be made is not a busy one
+        os.close(os.open(path, os.O_RDWR | os.O_CREAT, 0o666))
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+    lock = FileLock(str(path), timeout=0)
     try:
         lock.acquire()
     except Timeout:
@@ -183,6 +206,21 @@ def folder_lock(out: Path, option: str = "--out") -> Any:
             "to finish or give another folder"
         ) from None
     return lock
+
+
+def sweep_folder(out: Path, option: str = "--out") -> None:
+    """Refuse a sweep's folder that is, or lies inside, the folder of a run (a sweep keeps
+    its points there; a run replaces its folder as a whole)."""
+    from prolong.errors import ConfigError
+
+    out = Path(os.path.abspath(out))
+    for folder in (out, *out.parents):
+        if _is_prolong_folder(folder):
+            where = "is" if folder == out else f"lies inside {str(folder)!r},"
+            raise ConfigError(
+                f"{option} {str(out)!r} {where} the folder of a prolong run (manifest.json), "
+                "which the next run replaces as a whole; give a sweep a folder of its own"
+            )
 
 
 class OutputFolder:
@@ -224,11 +262,20 @@ class OutputFolder:
         cwd = Path.cwd().resolve()
         if out.exists() and (cwd == out.resolve() or out.resolve() in cwd.parents):
             self._refuse("holds the current folder; give a folder of its own")
-        if out.is_dir() and any(out.iterdir()) and not _is_prolong_folder(out):
-            first = sorted(p.name for p in out.iterdir())[0]
+        for above in out.parents:  # a run inside another's folder is lost when that is replaced
+            if _is_prolong_folder(above):
+                self._refuse(
+                    f"lies inside {str(above)!r}, a folder prolong wrote (and replaces as a "
+                    "whole on its next run); give a folder outside it"
+                )
+        if out.is_dir() and (out / "sweep.json").is_file():
+            self._refuse("holds a sweep (sweep.json, points/); give a folder of its own")
+        extra = _unlisted(out) if out.is_dir() else []
+        if extra:
             self._refuse(
-                f"holds files prolong did not write (e.g. {first[:80]!r}) and would be "
-                "replaced as a whole; give an empty or new folder, or one prolong wrote"
+                f"holds {extra[0][:80]!r}, which prolong did not write (its manifest.json "
+                "does not list it), and would be replaced as a whole: move it out, or give an "
+                "empty or new folder"
             )
 
     def _tidy(self) -> None:

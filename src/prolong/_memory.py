@@ -43,12 +43,17 @@ def budget_bytes() -> float:
     return 0.5 * _available_bytes()
 
 
+def _gib(n: float) -> str:
+    gib = n / 2**30
+    return f"{gib:,.1f}" if gib < 1e6 else f"{gib:.3g}"
+
+
 def check_budget(needed: float, what: str, keys: str) -> None:
     """Raise a :class:`ConfigError` when ``needed`` bytes exceed the budget; ``what`` says
     what would have been made, ``keys`` which settings size it."""
     budget = budget_bytes()
     if needed > budget:
         raise ConfigError(
-            f"{what} needs about {needed / 2**30:,.1f} GiB, more than the memory budget of "
+            f"{what} needs about {_gib(needed)} GiB, more than the memory budget of "
             f"{budget / 2**30:,.1f} GiB: reduce {keys} (or set PROLONG_MEMORY_BUDGET_GB)"
         )

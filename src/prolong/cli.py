@@ -608,13 +608,14 @@ def sweep(
     import logging
     from pathlib import Path
 
-    from prolong._io import folder_lock, write_json
+    from prolong._io import folder_lock, sweep_folder, write_json
     from prolong.app.sweep import load_sweep, run_sweep
     from prolong.errors import Interrupted
 
     logging.getLogger("distributed").setLevel(logging.CRITICAL)  # its own noise on Ctrl-C
     sw = load_sweep(sweep_file)
     outdir = Path(out)
+    sweep_folder(outdir)
     lock = folder_lock(outdir.absolute())  # one sweep at a time per folder
     try:
         stopped = None

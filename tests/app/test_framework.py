@@ -504,7 +504,7 @@ def test_clipping_and_a_wrong_sign_are_warned():
             }
         )
     )
-    assert any("beyond [constraints] setpoint_max" in w for w in clip.warnings)
+    assert any("beyond the set-point limit" in w and "of [constraints]" in w for w in clip.warnings)
     flipped = voice_coil(ARRHENIUS_TOML).replace(
         f"B_r = {B_R}", f"B_r = {[[0.0], [0.0], [-KP / TAU]]}"
     )

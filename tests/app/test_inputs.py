@@ -91,7 +91,7 @@ def _run(tmp_path: Path, scenario: dict, extra: dict[str, bytes] | None = None) 
         (
             {"reference": {"kind": "csv", "path": "r.csv"}},
             {"r.csv": b"0," + b"1" * 200_000 + b"\n1,2\n"},  # over csv's field limit
-            "line 1: non-finite value",
+            "line 1: a value that is not a finite number",
         ),
         (
             {"reference": {"kind": "csv", "path": "r.csv"}},

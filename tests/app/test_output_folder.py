@@ -84,7 +84,7 @@ def test_folders_prolong_did_not_write_are_refused(tmp_path, monkeypatch, what):
     elif what == "foreign":
         out.mkdir()
         (out / "thesis.tex").write_text("mine")
-        match = "did not write .*thesis.tex"
+        match = "thesis.tex.*did not write"
     else:
         (out / "sub").mkdir(parents=True)
         monkeypatch.chdir(out / "sub")
@@ -166,3 +166,26 @@ def test_kill_at_random_moments_leaves_a_complete_run(tmp_path):
         assert _start(tmp_path, k, out).wait(120) == 0
     left = sorted(p.name for p in tmp_path.iterdir() if ".prolong-" in p.name)
     assert left == [], left
+
+
+def test_what_a_replaced_folder_would_lose_is_refused(tmp_path):
+    """Found by a hostile review: a prolong folder holding a user's file, a run inside
+    another run's folder, a sweep and a run sharing one."""
+    from prolong._io import sweep_folder
+
+    out = tmp_path / "o"
+    _stage_one(out, "first")
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(ConfigError, match="'notes.txt', which prolong did not write"):
+        _stage_one(out, "second")
+    assert (out / "notes.txt").read_text() == "mine"
+    (out / "notes.txt").unlink()
+    with pytest.raises(ConfigError, match="lies inside"):
+        _stage_one(out / "sub", "nested")
+    with pytest.raises(ConfigError, match="folder of a prolong run"):
+        sweep_folder(out)
+    swept = tmp_path / "sw"
+    swept.mkdir()
+    (swept / "sweep.json").write_text("{}")
+    with pytest.raises(ConfigError, match="holds a sweep"):
+        _stage_one(swept, "x")

@@ -296,5 +296,13 @@ def test_the_envelope_holds_from_construction_and_bad_arguments_are_named():
         y, rk = kwargs.pop("y"), kwargs.pop("r_knots")
         with pytest.raises(err, match=name):
             g.fresh().step(y, rk, **kwargs)
-    assert g.fresh().step(np.zeros(3), r, v, rho=1e3).status.value == "fallback_measurement"
-    assert g.fresh().step(x, np.zeros(4), v, rho=1e3).status.value == "fallback_input"
+    # a wrong shape is the caller's mistake, named; a NaN is a sample gone bad (a status)
+    with pytest.raises(ShapeError, match=r"y has shape \(3,\)"):
+        g.fresh().step(np.zeros(3), r, v, rho=1e3)
+    with pytest.raises(ShapeError, match=r"r_knots has shape \(4,\)"):
+        g.fresh().step(x, np.zeros(4), v, rho=1e3)
+    with pytest.raises(ShapeError, match="r_interval_max"):
+        g.fresh().step(x, r, v, rho=1e3, r_interval_max=np.zeros(2))
+    with pytest.raises(ConfigError, match="rho must be a real number"):
+        g.fresh().step(None, r, v, rho="1")
+    assert g.fresh().step(np.full(5, np.nan), r, v, rho=1e3).status.value != "ok"

@@ -121,3 +121,35 @@ def test_supervisor_sees_the_sensor_and_survives_its_faults(plant, weights, limi
     assert all(math.isfinite(h.eta) and math.isfinite(h.t_rul_lb_h) for h in sup.history)
     assert sup.history[-1].rho > 1.0
     assert check_constraints(res, limits, tol=1e-12).ok
+
+
+def test_one_eta_the_report_and_the_supervisor_agree_on_the_same_window():
+    """#16, item 2: η of (7.4) has one definition (prolong.control.cost.efficiency, on the
+    MPC's samples). The supervisor's last η, over its window [t - N Ts, t), equals η
+    computed from the run's own nominal and reconfigured results over those samples; the
+    report's η is the same function over the steady window."""
+    import tomllib
+    from importlib import resources
+
+    from prolong.app.runner import run_scenario
+    from prolong.app.scenario import parse_scenario
+    from prolong.control.cost import efficiency
+
+    data = tomllib.loads(
+        resources.files("prolong").joinpath("scenarios/default.toml").read_text("utf-8")
+    )
+    data["simulation"] = {"duration_s": 12.0, "steady_from_s": 10.0}
+    out = run_scenario(parse_scenario(data))
+    last = out.supervisor_history[-1]
+    n, r = out.nominal, out.reconfigured
+    ns = round(r.Ts / (r.t[1] - r.t[0]))
+    tk = n.t[::ns]
+    N = out.scenario["supervisor"]["period"]
+    window = (tk >= last.t - N * r.Ts - 1e-9) & (tk < last.t - 1e-9)
+    assert window.sum() == N
+    j = out.scenario.system.index(out.scenario.driver)
+    on_window = efficiency(r.x[::ns][window, j], n.x[::ns][window, j])
+    np.testing.assert_allclose(last.eta, on_window, rtol=1e-12)
+    steady = tk >= 10.0 - 1e-12
+    assert out.metrics.eta == efficiency(r.x[::ns][steady, j], n.x[::ns][steady, j])
+    assert out.to_json()["eta"] == out.metrics.eta

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from prolong.control.constraints import SetpointLimits
+from prolong.control.cost import efficiency as sampled_efficiency
 from prolong.simulation.closed_loop import ClosedLoopResult
 
 __all__ = ["ETA_RESOLUTION", "ConstraintReport", "check_constraints", "efficiency", "eta_undefined"]
@@ -21,15 +22,22 @@ ETA_RESOLUTION = 1e-3
 def efficiency(
     nominal: ClosedLoopResult, reconfigured: ClosedLoopResult, *, state: int, t_from: float
 ) -> float:
-    """η of (7.4): the relative reduction of the state cost, nominal vs reconfigured.
+    """η of (7.4): the relative reduction of the state cost, nominal vs reconfigured, over
+    the MPC's samples at ``t >= t_from`` (the steady part of the run; the last grid point
+    included): :func:`prolong.control.cost.efficiency`, the supervisor's definition.
 
     With ``Q`` selecting one state (the motor current for the EMA), ``ρ`` cancels in
-    (7.4) and ``η = 1 - mean(x_s²)_reconf / mean(x_s²)_nominal`` over ``t >= t_from``
-    (the steady part of the run). ``η > 0`` means less fault-driving cost, hence more life.
+    (7.4). ``η > 0`` means less fault-driving cost, hence more life.
     """
-    j0 = nominal.mean_square(state, t_from)
-    j1 = reconfigured.mean_square(state, t_from)
-    return float((j0 - j1) / j0) if j0 > 0 else 0.0
+    a, b = _samples(nominal, state, t_from), _samples(reconfigured, state, t_from)
+    return sampled_efficiency(b, a)
+
+
+def _samples(r: ClosedLoopResult, state: int, t_from: float) -> np.ndarray:
+    """The state at the MPC's samples (and the last grid point) from ``t_from`` on."""
+    step = max(1, round(r.Ts / float(r.t[1] - r.t[0]))) if r.t.size > 1 else 1
+    t, x = r.t[::step], r.x[::step, state]
+    return np.asarray(x[t >= t_from - 1e-12])
 
 
 def eta_undefined(

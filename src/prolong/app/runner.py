@@ -284,14 +284,23 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
         )
     if isinstance(reference, Tabulated) and reference.end_s < s["simulation"]["duration_s"]:
         out.append(f"reference table ends at {reference.end_s:g} s; its last value is held")
+    if isinstance(reference, Tabulated) and reference.t[0] > 0.0:
+        out.append(
+            f"reference table starts at {reference.t[0]:g} s; its first value is held before"
+        )
     t = np.linspace(0.0, s["simulation"]["duration_s"], 2001)
     values = reference(t)
     out += _degenerate_reference(s, reference, values)
     peak = float(np.max(np.abs(values)))
     u_max = s["constraints"]["setpoint_max"]
     if peak > u_max:
+        from prolong.simulation.labels import SignalLabels
+
+        k, unit = SignalLabels.for_system(s.system).setpoint()
+        u = f" {unit}" if unit else ""
         out.append(
-            f"the reference reaches {peak:.4g}, beyond [constraints] setpoint_max = {u_max:.4g}: "
+            f"the reference reaches {peak * k:.4g}{u}, beyond the set-point limit "
+            f"{u_max * k:.4g}{u} of [constraints]: "
             "the reconfigured loop saturates it and the nominal one does not, so eta and the "
             "life gained include the clipping, not only the MPC's adjustment"
         )
@@ -315,7 +324,7 @@ def _degenerate_reference(s: Scenario, reference: Reference, values: np.ndarray)
             "2 pi f t + phase loses its digits: the sine is not the one written (keep the "
             "phase within a few turns)"
         )
-    if float(np.ptp(values)) == 0.0 and s["reference"]["kind"] in ("sine", "ramp", "aperiodic"):
+    if float(np.ptp(values)) == 0.0:
         out.append(
             f"the {s['reference']['kind']} reference is constant over the run "
             f"(r = {float(values[0]):.6g}): the plant sits at rest, so eta and the life "

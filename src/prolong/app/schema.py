@@ -89,9 +89,15 @@ def shown(value: Any, limit: int = 60) -> str:
 
 def where(section: str, key: str, value: Any = None, *, with_value: bool = True) -> str:
     """``scenario key [section] key = value`` for messages."""
+    section, key = _name(section), _name(key)
     if not with_value:
         return f"scenario key [{section}] {key}"
     return f"scenario key [{section}] {key} = {shown(value)}"
+
+
+def _name(text: str, limit: int = 60) -> str:
+    """A key or section name cut to ``limit`` characters (a file may hold any key)."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def unknown_key(
@@ -99,7 +105,8 @@ def unknown_key(
 ) -> ConfigError:
     """The error for a key the schema does not have, listing the ones it does."""
     return ConfigError(
-        f"scenario has an unknown key [{section}] {key} = {shown(value)}{context}; known keys "
+        f"scenario has an unknown key [{_name(section)}] {_name(key)} = {shown(value)}{context}; "
+        "known keys "
         f"of [{section}]: {', '.join(known) or 'none'}"
     )
 

@@ -25,6 +25,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -38,8 +39,9 @@ from prolong.control.mpc import (
     StepStatus,
     _f64,
     name_bad_argument,
+    real_number,
 )
-from prolong.errors import ConfigError, ProlongError
+from prolong.errors import ConfigError, ProlongError, ShapeError
 from prolong.systems.discretize import Hold
 
 __all__ = ["GuardConfig", "GuardedController", "GuardedStep"]
@@ -73,12 +75,19 @@ class GuardConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | np.integer):
                 raise ConfigError(f"{name} must be an integer; got {v!r:.40}")
-        if self.deadline_s is not None and (
-            isinstance(self.deadline_s, bool) or not isinstance(self.deadline_s, int | float)
-        ):
-            raise ConfigError(
-                f"deadline_s must be a number of seconds; got {self.deadline_s!r:.40}"
-            )
+        if self.deadline_s is not None:
+            if isinstance(self.deadline_s, bool) or not isinstance(
+                self.deadline_s, int | float | np.integer | np.floating
+            ):
+                raise ConfigError(
+                    f"deadline_s must be a number of seconds; got {self.deadline_s!r:.40}"
+                )
+            try:
+                float(self.deadline_s)
+            except OverflowError:
+                raise ConfigError(
+                    f"deadline_s must be a finite number of seconds; got {self.deadline_s!r:.40}"
+                ) from None
         if int(self.max_missing) != self.max_missing or self.max_missing < 0:
             raise ConfigError(f"max_missing must be a non-negative integer; got {self.max_missing}")
         if int(self.max_frozen) != self.max_frozen or self.max_frozen < 1:
@@ -210,6 +219,7 @@ class GuardedController:
         compiled MPC solves) is one compiled call (:func:`prolong.control._kernel.guard_step`);
         everything else takes the path below, which is the reference (tests compare them).
         """
+        rho = real_number("rho", rho)
         code = _kernel.GUARD_PATH
         if self._G is not None and y is not None:
             fast, code = self._step_compiled(
@@ -234,6 +244,17 @@ class GuardedController:
             )
             raise
 
+    def _took(self, t0: Any) -> float:
+        """Seconds since ``t0`` by the clock; a ConfigError when it does not count seconds
+        (a deadline cannot be checked against text or NaN)."""
+        try:
+            took = float(self.clock() - t0)
+        except (TypeError, ValueError):
+            took = math.nan
+        if not math.isfinite(took):
+            raise ConfigError("the clock of GuardedController must return finite seconds")
+        return took
+
     def _step_own(
         self,
         y: ArrayLike | None,
@@ -249,6 +270,8 @@ class GuardedController:
         is called directly rather than through the kernel a second time."""
         solve = self.mpc.step_reference if kernel_tried else self.mpc.step
         lim = self.mpc.limits
+        _check_shapes(self.mpc.pred.n_x, self.mpc.horizon, y, r_knots, r_interval_max,
+                      r_interval_min)  # fmt: skip
         r_in = np.asarray(r_knots, dtype=float).reshape(-1)
         r = _within(r_in, lim.u_min, lim.u_max)
         x, predicted = self._state(y)
@@ -265,7 +288,8 @@ class GuardedController:
             raw = solve(
                 x, r, v_knots, du_prev=self.du_prev, rho=rho, r_interval_max=hi, r_interval_min=lo
             )
-            late = self.config.deadline_s is not None and self.clock() - t0 > self.config.deadline_s
+            deadline = self.config.deadline_s
+            late = deadline is not None and self._took(t0) > deadline
             status = StepStatus.FALLBACK_DEADLINE if late else raw.status
             if predicted and status in (
                 StepStatus.OK,
@@ -323,6 +347,8 @@ class GuardedController:
         take it."""
         k, G = self.mpc._kernel, self._G
         assert k is not None and G is not None
+        if np.iscomplexobj(y) or np.iscomplexobj(r_knots):
+            return None, _kernel.GUARD_PATH  # the own path names the argument
         try:
             ya = np.array(y, dtype=np.float64).reshape(-1)  # a copy: kept as the last sample
             v = _EMPTY if v_knots is None else _f64(v_knots).reshape(-1)
@@ -348,7 +374,7 @@ class GuardedController:
         if code != 0:
             return None, code
         deadline = self.config.deadline_s
-        late = deadline is not None and self.clock() - t0 > deadline
+        late = deadline is not None and self._took(t0) > deadline
         r_sat = _kernel.saturated_preview(G, self.mpc.horizon)
         status = StepStatus.solved(rho)
         raw = MPCStep(float(G[-1]), k.plan.copy(), status, iters)
@@ -463,6 +489,15 @@ class GuardedController:
             )
         if not callable(self.clock):
             raise ConfigError("GuardedController's clock must be a function returning seconds")
+        lim_m = self.config.measurement_limits
+        n = self.mpc.pred.n_x
+        if lim_m is not None:
+            for side, a in zip(("low", "high"), lim_m, strict=True):
+                if np.ndim(a) not in (0, 1) or (np.ndim(a) == 1 and np.size(a) != n):
+                    raise ShapeError(
+                        f"GuardConfig.measurement_limits ({side}) has shape {np.shape(a)}; "
+                        f"expected one number or ({n},), one per measured state"
+                    )
         lim = self.mpc.limits
         if not (
             isinstance(self.du_prev, int | float | np.floating)
@@ -482,6 +517,36 @@ class GuardedController:
             if k is not None and k.solve
             else None
         )
+
+
+def _check_shapes(
+    n: int,
+    p: int,
+    y: ArrayLike | None,
+    r_knots: ArrayLike,
+    r_interval_max: ArrayLike | None,
+    r_interval_min: ArrayLike | None,
+) -> None:
+    """A ShapeError (or ConfigError) naming the argument of :meth:`GuardedController.step`
+    that is not real numbers of its shape: a wrong shape is a caller's mistake, not a
+    missing sample or an absurd input (NaN and inf values are those, and keep their
+    statuses)."""
+    for name, value, shape in (
+        ("y", y, (n,)),
+        ("r_knots", r_knots, (p + 1,)),
+        ("r_interval_max", r_interval_max, (p,)),
+        ("r_interval_min", r_interval_min, (p,)),
+    ):
+        if value is None:
+            continue
+        try:
+            arr = np.asarray(value)
+        except Exception:
+            raise ConfigError(f"{name} must be real numbers; got {value!r:.60}") from None
+        if arr.dtype.kind not in "iuf":
+            raise ConfigError(f"{name} must be real numbers; got {value!r:.60}")
+        if arr.shape != shape:
+            raise ShapeError(f"{name} has shape {arr.shape}; expected {shape}")
 
 
 def _within(a: ArrayLike, lo: float, hi: float) -> FloatArray:

@@ -21,7 +21,7 @@ from prolong._memory import check_budget
 from prolong._validation import FloatArray
 from prolong.control import _kernel
 from prolong.control.guard import GuardedController, GuardedStep
-from prolong.control.mpc import _EMPTY, StepStatus, _f64, name_bad_argument
+from prolong.control.mpc import _EMPTY, StepStatus, _f64, name_bad_argument, real_number
 from prolong.errors import ConfigError, ShapeError
 
 __all__ = ["BatchStep", "GuardedBatch"]
@@ -203,17 +203,23 @@ class GuardedBatch:
             Ya = np.array(Y, dtype=np.float64, order="C")  # a copy: rows are kept as last samples
         except (TypeError, ValueError):
             raise ConfigError(f"Y must be numbers, one row per controller; got {Y!r:.60}") from None
-        try:
-            float(rho)
-        except (TypeError, ValueError):
-            raise ConfigError(f"rho must be a number; got {rho!r:.60}") from None
+        rho = real_number("rho", rho)
         if Ya.shape != self._Y_last.shape:
             raise ShapeError(f"Y has shape {Ya.shape}; expected {self._Y_last.shape}")
         try:
             r = _f64(r_knots).reshape(-1)
             v = None if v_knots is None else np.array(v_knots, dtype=np.float64).reshape(-1)
+            for a in (r_interval_max, r_interval_min):
+                if a is not None:
+                    _f64(a)
         except (TypeError, ValueError):
-            name_bad_argument(p, r_knots=r_knots, v_knots=v_knots)
+            name_bad_argument(
+                p,
+                r_knots=r_knots,
+                v_knots=v_knots,
+                r_interval_max=r_interval_max,
+                r_interval_min=r_interval_min,
+            )
             raise
         codes = np.full(S, float(_kernel.GUARD_PATH))
         k, out = self._kernel, self._out

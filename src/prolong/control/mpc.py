@@ -25,6 +25,7 @@ Two state costs: ``samples`` (the sum over predicted samples, (6.6)) and
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -68,6 +69,28 @@ def name_bad_argument(horizon: int, **args: Any) -> None:
             raise ShapeError(
                 f"{name} has {arr.size} entries; expected {shapes[name]} (one per interval)"
             )
+
+
+def real_number(name: str, value: Any) -> float:
+    """``value`` as a float when it is one real number (an integer beyond any float becomes
+    ±inf: absurd input, a fallback, not an error); a ConfigError naming ``name`` for text,
+    bytes, None, booleans, complex numbers, arrays of more than one number."""
+    if type(value) is float:  # the common case, checked first
+        return value
+    if isinstance(value, bool | str | bytes) or value is None:
+        raise ConfigError(f"{name} must be a real number; got {value!r:.40}")
+    if isinstance(value, int):
+        try:
+            return float(value)
+        except OverflowError:
+            return math.inf if value > 0 else -math.inf
+    try:
+        arr = np.asarray(value)
+    except Exception:
+        raise ConfigError(f"{name} must be a real number; got {value!r:.40}") from None
+    if arr.ndim != 0 or arr.dtype.kind not in "iuf":
+        raise ConfigError(f"{name} must be one real number; got {value!r:.40}")
+    return float(arr)
 
 
 def _f64(a: ArrayLike) -> FloatArray:
@@ -432,6 +455,7 @@ class SetpointMPC:
         which is the reference: tests compare the two.
         """
 
+        rho, du_prev = real_number("rho", rho), real_number("du_prev", du_prev)
         k = self._kernel
         if k is not None:
             try:

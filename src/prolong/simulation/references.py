@@ -197,23 +197,26 @@ class Tabulated:
         if "\x00" in text:
             raise ConfigError(f"{label} holds NUL bytes: not a text table")
         rows: list[tuple[float, float]] = []
-        for lineno, line in enumerate(text.splitlines(), start=1):
+        header_seen = False
+        lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+        for lineno, line in enumerate(lines, start=1):
             row = [c.strip() for c in line.split(",")]
             if not line.strip() or row[0].startswith("#"):
                 continue
             try:
-                if len(row) != 2:
+                if len(row) != 2 or "_" in line:
                     raise ValueError
                 t_i, v_i = float(row[0]), float(row[1])
             except ValueError:
-                if lineno == 1 and not rows:
-                    continue  # header
+                if not rows and not header_seen:
+                    header_seen = True
+                    continue  # the header: the first line that is not a comment
                 raise ConfigError(
                     f"{label} line {lineno}: expected two numbers 't, value' separated by a "
                     f"comma, got {len(row)} field(s)"
                 ) from None
             if not (math.isfinite(t_i) and math.isfinite(v_i)):
-                raise ConfigError(f"{label} line {lineno}: non-finite value")
+                raise ConfigError(f"{label} line {lineno}: a value that is not a finite number")
             if max(abs(t_i), abs(v_i)) >= 1e100:
                 raise ConfigError(f"{label} line {lineno}: a magnitude of 1e100 or more")
             rows.append((t_i, v_i * scale))

@@ -9,8 +9,9 @@ PHM module for the RUL that this duty leaves, and decides ρ:
   law updates ρ at every evaluation;
 * when ρ reaches ``ρ_max`` no further adaptation is attempted.
 
-η (7.4) is measured over the window: the measured fault-driving state against the
-reference model run without adjustment, ``η = 1 - Σ x_s² / Σ x_nom,s²``.
+η (7.4) is measured over the window by :func:`prolong.control.cost.efficiency` (the one
+definition the report of a run uses too): the measured fault-driving state against the
+reference model run without adjustment, ``η = 1 - Σ x_s² / Σ x_nom,s²`` over the samples.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from prolong._validation import FloatArray, check_positive
+from prolong.control.cost import efficiency
 from prolong.errors import ConfigError
 from prolong.prognostics.phm import PHMModule, PrognosticInput, RULPrediction
 from prolong.supervision.adaptation import AdaptationLaw
@@ -95,8 +97,7 @@ class LowLevelSupervisor:
     def evaluate(self, w: SupervisorWindow) -> float:
         """Decide ρ from one window; returns the new ρ."""
         s = self.cost_state
-        den = float(np.sum(w.x_nominal[:, s] ** 2))
-        eta = 1.0 - float(np.sum(w.x[:, s] ** 2)) / den if den > 0 else 0.0
+        eta = efficiency(w.x[:, s], w.x_nominal[:, s])
         pred = self.phm.predict(
             PrognosticInput(
                 dt=w.dt, r=w.r, delta_u=w.delta_u, x_m=w.x, steady_offset=w.steady_offset
