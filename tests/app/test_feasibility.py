@@ -18,8 +18,8 @@ def test_x38_default_is_feasible_and_the_supervised_run_meets_the_mission():
     rep = feasibility(s)
     assert rep.rul_controllable and rep.rul_observable and rep.rul_stabilizable
     assert rep.feasible and rep.du_max_needed is None
-    # eta at rho high is the README's fixed-rho figure (0.178), independent of the short run
-    assert rep.eta_high == pytest.approx(0.178, abs=0.003)
+    # eta at rho high is the README's fixed-rho figure (0.174), independent of the short run
+    assert rep.eta_high == pytest.approx(0.174, abs=0.003)
     assert rep.delta_t_rul_max_h > rep.required_delta_t_rul_h > 0
     # the gain from the set-point to the current: scipy's frequency response of the plant
     from scipy.signal import StateSpace, freqresp

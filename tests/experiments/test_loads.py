@@ -13,9 +13,9 @@ def sweep():
 
 def test_eta_falls_with_the_load_fig_7_15(sweep):
     """Fig. 7.15 / §7.8 print η = 0.190 at no load and 0.056 at 50 in*lbf. On the continuous
-    plant with the FOH design prolong finds 0.178 and 0.065."""
+    plant with the FOH design prolong finds 0.171 and 0.059 (η on the samples)."""
     eta = dict(zip(sweep.loads_inlbf, sweep.eta, strict=True))
-    assert eta[0.1] == pytest.approx(0.178, abs=0.01)
+    assert eta[0.1] == pytest.approx(0.171, abs=0.01)
     assert eta[50.0] == pytest.approx(0.056, abs=0.015)
     assert np.all(np.diff(sweep.eta) < 0)
 

@@ -63,7 +63,7 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
         notes="With §7.7.1's own inputs the printed numbers reproduce within "
         "a few percent (c0 from Table 7.3, H_ub from ε_RUL). End to end, "
         "prolong's simulated current is larger (5.86 A RMS) and its η "
-        "0.178, so the RUL is shorter and the RLI larger.",
+        "0.174, so the RUL is shorter and the RLI larger.",
     )
 
 

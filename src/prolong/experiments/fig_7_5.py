@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prolong.experiments._common import DEG, pair, sine, window
+from prolong.experiments._common import DEG, Pair, pair, sine, window
 from prolong.experiments.base import Comparison, ExperimentResult
 
 ID, TITLE, SECTION = "Figure 7.5", "Position and current before/after reconfiguration", "7.2.3.2"
@@ -38,6 +38,21 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
             "§7.2.3.2",
             "every ZOH step of Δu kicks the current loop",
         ),
+        Comparison(
+            "mean-square current reduction on the fine grid, continuous, ZOH",
+            None,
+            _fine(zoh),
+            "",
+            "(7.4) between samples",
+            "the kicks fall between the samples η is defined on",
+        ),
+        Comparison(
+            "mean-square current reduction on the fine grid, continuous, FOH",
+            None,
+            _fine(cont),
+            "",
+            "(7.4) between samples",
+        ),
     ]
     w = window(cont.reconfigured, config.duration_s - 1.0)
     n, r = cont.nominal, cont.reconfigured
@@ -56,10 +71,18 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
         SECTION,
         comps,
         tables={"reconfiguration": cols},
-        notes="The matched discrete case reproduces η ≈ 0.19. On the "
-        "continuous plant the printed ZOH form heats the motor more; "
-        "prolong's FOH hold and prediction recover η ≈ 0.18.",
+        notes="The matched discrete case reproduces η ≈ 0.19. On the continuous plant the "
+        "printed ZOH form heats the motor more: η, on the MPC's samples as (7.2)-(7.4) "
+        "define it, is slightly negative, and the mean-square current on the fine grid rises "
+        "by 18 % (the kicks of each ZOH step fall between the samples). prolong's FOH hold and "
+        "prediction recover η ≈ 0.17 (0.18 on the fine grid).",
     )
+
+
+def _fine(p: Pair) -> float:
+    """1 - mean(i²)_reconf / mean(i²)_nominal over the whole fine grid (what the winding
+    heats with), beside η, which (7.2)-(7.4) define on the MPC's samples."""
+    return 1.0 - p.reconfigured.mean_square(0, p.t_from) / p.nominal.mean_square(0, p.t_from)
 
 
 def render(result: ExperimentResult, outdir: Path) -> list[Path]:
