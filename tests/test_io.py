@@ -66,3 +66,19 @@ def test_same_scenario_and_seed_give_identical_results():
 def test_fault_campaign_is_deterministic():
     cfg = faults.FaultCampaignConfig(runs=2, steps_per_run=300)
     assert faults.run(cfg, np.random.default_rng(1)) == faults.run(cfg, np.random.default_rng(1))
+
+
+def test_a_full_disk_names_the_file_the_user_asked_for(tmp_path):
+    """#15: a disk-full error named no file (or a hidden temporary one)."""
+    import errno
+
+    import pytest
+
+    def full(p):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    with pytest.raises(OSError) as info:
+        atomic_write(tmp_path / "results.json", full)
+    assert info.value.filename == str(tmp_path / "results.json")
+    assert info.value.errno == errno.ENOSPC
+    assert list(tmp_path.iterdir()) == []  # no temporary file left
