@@ -287,7 +287,11 @@ def _print_run(outcome: Any, files: list[str]) -> None:
         f"{lim['rate_max'] * sp:g}",
     )
     con.print(table)
-    counts = ", ".join(f"{k} {v}" for k, v in outcome.reconfigured.status_counts().items())
+    sc = outcome.reconfigured.status_counts()
+    clipped = sc.pop("setpoint_clipped", 0)  # a flag beside the statuses, not one of them
+    counts = ", ".join(f"{k} {v}" for k, v in sc.items())
+    if clipped:
+        counts += f"; set-point clipped in {clipped}"
     eta = "undefined" if m.eta is None else f"{m.eta:.3f}"
     sat = "   [red]saturated[/red]" if m.saturated else ""
     con.print(
@@ -733,7 +737,8 @@ def _input_corpus(quiet: bool, as_json: bool) -> None:
     else:
         typer.echo(
             f"{rep['cases']:,} bad inputs: {rep['refused']:,} refused with one line naming "
-            f"the key or file, {rep['accepted']:,} accepted and run; "
+            f"the key or file; {rep['accepted']:,} accepted (extremes that are valid, e.g. a "
+            "weight of 1e-12 or a load of -1: run to the end, checked for tracebacks); "
             f"{len(problems)} broke the contract"
         )
         for name, problem in problems.items():

@@ -71,3 +71,14 @@ def test_a_saturating_reconfigured_loop_is_flagged():
     clipped = int(out.reconfigured.clipped[out.reconfigured.t_k >= 1.0].sum())
     assert f"in {clipped} of" in js["saturation"] and clipped > 0
     assert any("saturates" in w and "cut off" in w for w in js["warnings"])
+
+
+def test_a_streamed_run_says_where_its_fine_grid_starts(monkeypatch):
+    import prolong.simulation.closed_loop as cl
+
+    monkeypatch.setattr(cl._Recorder, "BLOCK_POINTS", 1000)  # blocks of 10 samples
+    out = run_scenario(parse_scenario({**SHORT, "simulation": {"duration_s": 2.0,
+                                                               "steady_from_s": 1.5}}))  # fmt: skip
+    w = [x for x in out.warnings if "streamed" in x]
+    assert len(w) == 1 and "starts at t = 1.4 s" in w[0], out.warnings
+    assert out.reconfigured.t[0] == pytest.approx(1.4)

@@ -325,9 +325,13 @@ def _degenerate_reference(s: Scenario, reference: Reference, values: np.ndarray)
             "phase within a few turns)"
         )
     if float(np.ptp(values)) == 0.0:
+        from prolong.simulation.labels import SignalLabels
+
+        k, unit = SignalLabels.for_system(s.system).setpoint()
         out.append(
             f"the {s['reference']['kind']} reference is constant over the run "
-            f"(r = {float(values[0]):.6g}): the plant sits at rest, so eta and the life "
+            f"(r = {float(values[0]) * k:.6g}{' ' + unit if unit else ''}): the plant sits at "
+            "rest, so eta and the life "
             "gained measure only the load's steady state"
         )
     return out
@@ -348,36 +352,52 @@ def _fallback_warning(result: ClosedLoopResult) -> list[str]:
 
 
 def _supervisor_warnings(
-    history: tuple[SupervisorRecord, ...], rho_max: float, met: bool, t_lb_h: float, t_h: float
-) -> list[str]:
+    history: tuple[SupervisorRecord, ...], cfg: Mapping[str, Any], met: bool, t_lb_h: float,
+    t_h: float,
+) -> list[str]:  # fmt: skip
     """What a supervised run's end says about its figures (issue 16): ρ still moving, at its
-    bound, switching back and forth, or the mission missed."""
+    bound, switching back and forth, stalled, or the mission missed. Moves within the
+    random step of (7.10) (three of its standard deviations, or 1 % of ρ) are dither, not
+    adaptation."""
     out: list[str] = []
     if not history:
         return out
     rhos = np.array([h.rho for h in history])
     last = history[-1]
-    # changes below 1 % of rho are the random step of (7.10) dithering, not adaptation
+    dither = 3.0 * math.sqrt(cfg["variance"]) if cfg["law"] == "inflection" else 0.0
     moves = np.diff(rhos)
-    moves[np.abs(moves) <= 0.01 * np.maximum(np.abs(rhos[1:]), 1e-300)] = 0.0
+    moves[np.abs(moves) <= np.maximum(0.01 * np.abs(rhos[1:]), dither)] = 0.0
     if last.active and moves.size and moves[-1] != 0.0:
         out.append(
             f"the supervisor's rho was still changing at the end of the run ({rhos[-2]:.4g} -> "
             f"{rhos[-1]:.4g} at t = {last.t:g} s): the figures are those of a loop still "
             "adapting; run longer"
         )
-    if last.active and rhos[-1] >= rho_max:
+    if last.active and rhos[-1] >= cfg["rho_max"]:
         out.append(
-            f"rho reached [supervisor] rho_max = {rho_max:g}: low-level reconfiguration cannot "
-            "give more life"
+            f"rho reached [supervisor] rho_max = {cfg['rho_max']:g}: low-level "
+            "reconfiguration cannot give more life"
         )
     steps = np.sign(moves)
     steps = steps[steps != 0]
     turns = int(np.count_nonzero(np.diff(steps)))
     if turns > 3:
         out.append(
-            f"rho changed direction {turns} times (by more than 1 %) over {len(rhos)} "
-            "evaluations: the adaptation chatters between values"
+            f"rho changed direction {turns} times (beyond the law's random step) over "
+            f"{len(rhos)} evaluations: the adaptation chatters between values"
+        )
+    stalled = (
+        cfg["law"] == "inflection"
+        and last.active
+        and not met
+        and float(rhos.max() - rhos[rhos > 0].min()) < 5.0 * cfg["gain"]
+    )
+    if stalled:
+        out.append(
+            f"the inflection law (7.10) never climbed (rho {rhos[rhos > 0].min():.3g} to "
+            f"{rhos.max():.3g}): eta gained less than [supervisor] threshold = "
+            f"{cfg['threshold']:g} per step of rho (eta = {last.eta:.3g} at the end); try "
+            "law = 'rul_tracking', or a larger weight on the driver"
         )
     if not met:
         out.append(
@@ -385,6 +405,16 @@ def _supervisor_warnings(
             f"{t_h:,.0f} h at rho = {rhos[-1]:.4g}"
         )
     return out
+
+
+def _whole_periods(per: float, Ts: float) -> str:
+    """Advice: the shortest window of whole samples that holds whole periods (``per``
+    samples each), if one of at most 100 periods exists."""
+    for m in range(1, 101):
+        n = m * per
+        if abs(n - round(n)) <= 1e-6 * n:
+            return f"use {round(n)} samples (window_s = {round(n) * Ts:.6g}, {m} period(s))"
+    return f"use a multiple of {per:.4g} samples (no whole number within 100 periods)"
 
 
 DEFAULT_WINDOW_S = 0.5  # the supervisor's window for a reference without a period [s]
@@ -415,7 +445,7 @@ def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -
             f"[supervisor] {key} = {sup[key]:g} ({given} samples) is {cycles:.3g} periods of "
             "the reference: "
             "the PHM takes each window as the repeating duty, so its RUL estimates will "
-            f"alternate; use a multiple of {per:.4g} samples"
+            f"alternate; {_whole_periods(per, Ts)}"
         )
     return int(given)
 
@@ -673,9 +703,14 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         for b, a in zip(before.modes, after.modes, strict=True)
     )
     history = tuple(supervisor.history) if supervisor is not None else ()
-    warnings += _supervisor_warnings(
-        history, sup_cfg["rho_max"], prog.mission_met, after.t_lb_h, t_mission
-    )
+    warnings += _supervisor_warnings(history, sup_cfg, prog.mission_met, after.t_lb_h, t_mission)
+    if reconf.unrecorded is not None:
+        warnings.append(
+            f"the run was streamed (over {2**21:,} fine-grid points): its fine grid, hence the "
+            f"time series and the plots of states and delta_u, starts at t = "
+            f"{reconf.unrecorded.t_end:g} s; every sample's delta_u, rho and status, and "
+            "every limit's check, cover the whole run"
+        )
     return ScenarioOutcome(
         scenario=s,
         nominal=nominal,
