@@ -79,16 +79,19 @@ def test_discrete_matched_case_reproduces_section_7_2_3_2(plant, weights, limits
 
 
 def test_continuous_plant_zoh_heats_foh_helps(plant, weights, limits):
-    """On the continuous plant ZOH steps of Δu kick the current loop (eta < 0); FOH does not."""
-    eta, peak = {}, {}
+    """On the continuous plant ZOH steps of Δu kick the current loop; FOH does not. η (on the
+    samples) is negative with ZOH, and the mean-square current over the fine grid, which the
+    kicks between the samples dominate, rises by more than 10 %."""
+    eta, fine, peak = {}, {}, {}
     for hold in ("zoh", "foh"):
         nominal, rec = _pair(
             plant, _mpc(plant, weights, limits, hold), SINE_2HZ, "continuous", rho=1e4
         )
         eta[hold] = efficiency(nominal, rec, state=0, t_from=1.0)
+        fine[hold] = 1.0 - rec.mean_square(0, 1.0) / nominal.mean_square(0, 1.0)
         peak[hold] = np.abs(rec.x[:, 0]).max()
-    assert eta["zoh"] < -0.1
-    assert eta["foh"] >= 0.15
+    assert eta["zoh"] < 0.0 and fine["zoh"] < -0.1
+    assert eta["foh"] >= 0.15 and fine["foh"] >= 0.15
     assert peak["zoh"] > 20.0 > peak["foh"]
 
 
