@@ -34,6 +34,7 @@ __all__ = [
     "GI_OPTIMAL",
     "GUARD_PATH",
     "PREPARED",
+    "SQUARE_SAFE",
     "KernelData",
     "guard_step",
     "guard_step_batch",
@@ -48,6 +49,9 @@ UNUSUAL = 10  # mpc_step: inputs the kernel does not handle (the caller takes th
 NOT_PD = 11  # mpc_step: the Hessian is not positive definite
 GUARD_PATH = 12  # guard_step: not an ordinary sample or reference (the MPC was not tried)
 ABSURD = 1e100  # |θ| or ρ at or above this is an absurd input (fallback_input), not data
+# |v| below this squares without overflow (1e150² = 1e300): the reference's extremes and a
+# prediction's inputs beyond it go to the reference path, which says what they are
+SQUARE_SAFE = 1e150
 
 # indices into the layout array L: sizes, then offsets into C, then offsets into W
 (_P, _NX, _NTH, _MS, _NVK, _HOLD, _MAXIT) = range(7)
@@ -159,9 +163,9 @@ def _extremes(r, rhi, rlo, foh, he, le):  # type: ignore[no-untyped-def]
     ``SetpointMPC._reference_extremes``); False if the given extremes are not finite."""
     p = he.size
     for j in range(p):
-        if rhi.size and not abs(rhi[j]) < 1e150:
+        if rhi.size and not abs(rhi[j]) < SQUARE_SAFE:
             return False
-        if rlo.size and not abs(rlo[j]) < 1e150:
+        if rlo.size and not abs(rlo[j]) < SQUARE_SAFE:
             return False
     for j in range(p):
         if not foh:

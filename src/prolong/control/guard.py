@@ -469,8 +469,8 @@ class GuardedController:
             w[2:] = v[: 2 * n_v]
         if not (
             np.isfinite(w).all()
-            and float(np.abs(w).max()) < 1e150
-            and float(np.abs(x).max()) < 1e150
+            and float(np.abs(w).max()) < _kernel.SQUARE_SAFE
+            and float(np.abs(x).max()) < _kernel.SQUARE_SAFE
         ):
             self._x_pred = None
             return
