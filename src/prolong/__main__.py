@@ -26,9 +26,8 @@ _signal.signal(_signal.SIGINT, _interrupted_at_start)  # only when run as the co
 
 def main() -> None:
     """Import the command with Ctrl-C guarded, then run it."""
-    import signal
+    import signal  # (the guard of import time is already set, above)
 
-    signal.signal(signal.SIGINT, _interrupted_at_start)
     from prolong.cli import main as cli
 
     code: int | str | None = 0

@@ -302,6 +302,16 @@ class OutputFolder:
             raise
         return self.stage
 
+    def seal(self, written: list[Any], *, scenario: dict[str, Any], seeds: dict[str, int]) -> None:
+        """Write the manifest of the staged files ``written`` last (it marks the folder as
+        prolong's and lists exactly what it holds); ``written`` gains it."""
+        written.append(
+            write_json(
+                self.stage / "manifest.json",
+                manifest([str(p) for p in written], scenario=scenario, seeds=seeds),
+            )
+        )
+
     def final(self, paths: list[Any]) -> list[str]:
         """Where the staged ``paths`` are once swapped in."""
         return [str(self.given / Path(p).relative_to(self.stage)) for p in paths]

@@ -375,7 +375,7 @@ def run(
     ] = "samples",
 ) -> None:
     """Run a scenario: the nominal and the reconfigured loop side by side."""
-    from prolong._io import OutputFolder, manifest, write_json
+    from prolong._io import OutputFolder, write_json
     from prolong.app.runner import run_scenario
 
     if timeseries not in ("samples", "fine", "none"):
@@ -397,12 +397,7 @@ def run(
         }
         if "seed" in sc["prognostics"]:
             seeds["prognostics"] = sc["prognostics"]["seed"]
-        paths = [str(p) for p in written]
-        written.append(
-            write_json(
-                outdir / "manifest.json", manifest(paths, scenario=sc.as_dict(), seeds=seeds)
-            )
-        )
+        folder.seal(written, scenario=sc.as_dict(), seeds=seeds)
     files = folder.final(written)
     if as_json:
         typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
@@ -554,7 +549,7 @@ def _write_feasibility(
     """The feasibility map (CSV, PNG), ``feasibility.json`` and a manifest, as one folder."""
     from pathlib import Path
 
-    from prolong._io import OutputFolder, atomic_write, manifest, write_json
+    from prolong._io import OutputFolder, atomic_write, write_json
     from prolong.app.feasibility import feasibility_map, map_centre
     from prolong.plotting import save_figure
     from prolong.plotting.feasibility import plot_feasibility_map
@@ -583,10 +578,7 @@ def _write_feasibility(
             ),
             write_json(outdir / "feasibility.json", data),
         ]
-        paths = [str(p) for p in written]
-        written.append(
-            write_json(outdir / "manifest.json", manifest(paths, scenario=sc.as_dict(), seeds={}))
-        )
+        folder.seal(written, scenario=sc.as_dict(), seeds={})
     return folder.final(written)
 
 
@@ -840,7 +832,7 @@ def reproduce(
     """Reproduce the figures and tables of Chapters 6 and 7, with a side-by-side report."""
     import time
 
-    from prolong._io import OutputFolder, manifest, write_json
+    from prolong._io import OutputFolder
     from prolong.errors import Interrupted
     from prolong.experiments.registry import EXPERIMENTS, experiment, run_experiments
     from prolong.experiments.report import write_reports
@@ -871,15 +863,9 @@ def reproduce(
         written = write_reports(
             outcomes, outdir, quick=quick, seconds=seconds, complete=stopped is None
         )
-        produced = [str(f) for o in outcomes for f in o.files] + [str(f) for f in written]
-        written.append(
-            write_json(
-                outdir / "manifest.json",
-                manifest(
-                    produced, scenario={"items": chosen, "quick": quick}, seeds={"seed": seed}
-                ),
-            )
-        )
+        listed = [f for o in outcomes for f in o.files] + written
+        folder.seal(listed, scenario={"items": chosen, "quick": quick}, seeds={"seed": seed})
+        written.append(listed[-1])  # the manifest
     files = folder.final(written)
     if stopped is not None:
         typer.echo(f"PARTIAL report of {len(outcomes)} of {len(chosen)} items: {files[0]}")

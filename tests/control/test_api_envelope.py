@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -46,10 +47,12 @@ def _rate_ok(du: float, du_prev: float) -> bool:
     return LIMITS.delta_min - TOL <= du - du_prev <= LIMITS.delta_max + TOL
 
 
+NAMED = re.compile(r"\b(x0|r_knots|v_knots|du_prev|rho|r_interval_max|r_interval_min|Y|y|size)\b")
+
+
 def _named(exc: ProlongError) -> None:
-    names = ("x0", "r_knots", "v_knots", "du_prev", "rho", "r_interval", "Y", "y", "size")
-    text = str(exc)
-    assert any(n in text for n in names) or "step needs" in text, text
+    """The message names an argument as a word (not merely contains its letters)."""
+    assert NAMED.search(str(exc)), str(exc)
 
 
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])

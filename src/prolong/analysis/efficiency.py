@@ -35,7 +35,7 @@ def efficiency(
 
 def _samples(r: ClosedLoopResult, state: int, t_from: float) -> np.ndarray:
     """The state at the MPC's samples (and the last grid point) from ``t_from`` on."""
-    step = max(1, round(r.Ts / float(r.t[1] - r.t[0]))) if r.t.size > 1 else 1
+    step = r.points_per_sample
     t, x = r.t[::step], r.x[::step, state]
     return np.asarray(x[t >= t_from - 1e-12])
 

@@ -294,13 +294,9 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
     peak = float(np.max(np.abs(values)))
     u_max = s["constraints"]["setpoint_max"]
     if peak > u_max:
-        from prolong.simulation.labels import SignalLabels
-
-        k, unit = SignalLabels.for_system(s.system).setpoint()
-        u = f" {unit}" if unit else ""
         out.append(
-            f"the reference reaches {peak * k:.4g}{u}, beyond the set-point limit "
-            f"{u_max * k:.4g}{u} of [constraints]: "
+            f"the reference reaches {_setpoint_text(s, peak, '.4g')}, beyond the set-point "
+            f"limit {_setpoint_text(s, u_max, '.4g')} of [constraints]: "
             "the reconfigured loop saturates it and the nominal one does not, so eta and the "
             "life gained include the clipping, not only the MPC's adjustment"
         )
@@ -315,6 +311,14 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
     return out
 
 
+def _setpoint_text(s: Scenario, value: float, fmt: str) -> str:
+    """A set-point value in the unit the user writes it in (degrees for the X-38)."""
+    from prolong.simulation.labels import SignalLabels
+
+    k, unit = SignalLabels.for_system(s.system).setpoint()
+    return f"{value * k:{fmt}}" + (f" {unit}" if unit else "")
+
+
 def _degenerate_reference(s: Scenario, reference: Reference, values: np.ndarray) -> list[str]:
     """Reference parameters that make it something else than the user wrote (issue 15)."""
     out = []
@@ -325,12 +329,9 @@ def _degenerate_reference(s: Scenario, reference: Reference, values: np.ndarray)
             "phase within a few turns)"
         )
     if float(np.ptp(values)) == 0.0:
-        from prolong.simulation.labels import SignalLabels
-
-        k, unit = SignalLabels.for_system(s.system).setpoint()
         out.append(
             f"the {s['reference']['kind']} reference is constant over the run "
-            f"(r = {float(values[0]) * k:.6g}{' ' + unit if unit else ''}): the plant sits at "
+            f"(r = {_setpoint_text(s, float(values[0]), '.6g')}): the plant sits at "
             "rest, so eta and the life "
             "gained measure only the load's steady state"
         )
@@ -706,7 +707,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
     warnings += _supervisor_warnings(history, sup_cfg, prog.mission_met, after.t_lb_h, t_mission)
     if reconf.unrecorded is not None:
         warnings.append(
-            f"the run was streamed (over {2**21:,} fine-grid points): its fine grid, hence the "
+            "the run was streamed in blocks (it is long): its fine grid, hence the "
             f"time series and the plots of states and delta_u, starts at t = "
             f"{reconf.unrecorded.t_end:g} s; every sample's delta_u, rho and status, and "
             "every limit's check, cover the whole run"

@@ -38,6 +38,7 @@ from prolong.control.mpc import (
     SetpointMPC,
     StepStatus,
     _f64,
+    check_argument,
     name_bad_argument,
     real_number,
 )
@@ -71,31 +72,21 @@ class GuardConfig:
     deadline_s: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("max_missing", "max_frozen"):
+        for name, least in (("max_missing", 0), ("max_frozen", 1)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | np.integer):
-                raise ConfigError(f"{name} must be an integer; got {v!r:.40}")
-        if self.deadline_s is not None:
-            if isinstance(self.deadline_s, bool) or not isinstance(
-                self.deadline_s, int | float | np.integer | np.floating
-            ):
-                raise ConfigError(
-                    f"deadline_s must be a number of seconds; got {self.deadline_s!r:.40}"
-                )
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < least:
+                raise ConfigError(f"{name} must be an integer >= {least}; got {v!r:.40}")
+        d = self.deadline_s
+        if d is not None:
+            number = not isinstance(d, bool) and isinstance(
+                d, int | float | np.integer | np.floating
+            )
             try:
-                float(self.deadline_s)
+                seconds = float(d) if number else math.nan
             except OverflowError:
-                raise ConfigError(
-                    f"deadline_s must be a finite number of seconds; got {self.deadline_s!r:.40}"
-                ) from None
-        if int(self.max_missing) != self.max_missing or self.max_missing < 0:
-            raise ConfigError(f"max_missing must be a non-negative integer; got {self.max_missing}")
-        if int(self.max_frozen) != self.max_frozen or self.max_frozen < 1:
-            raise ConfigError(f"max_frozen must be a positive integer; got {self.max_frozen}")
-        if self.deadline_s is not None and not (
-            self.deadline_s > 0 and math.isfinite(self.deadline_s)
-        ):
-            raise ConfigError(f"deadline_s must be a positive number; got {self.deadline_s!r}")
+                seconds = math.inf
+            if not 0 < seconds < math.inf:
+                raise ConfigError(f"deadline_s must be a positive number of seconds; got {d!r:.40}")
         if self.measurement_limits is not None:
             try:
                 lo, hi = (np.asarray(a, dtype=float) for a in self.measurement_limits)
@@ -537,16 +528,8 @@ def _check_shapes(
         ("r_interval_max", r_interval_max, (p,)),
         ("r_interval_min", r_interval_min, (p,)),
     ):
-        if value is None:
-            continue
-        try:
-            arr = np.asarray(value)
-        except Exception:
-            raise ConfigError(f"{name} must be real numbers; got {value!r:.60}") from None
-        if arr.dtype.kind not in "iuf":
-            raise ConfigError(f"{name} must be real numbers; got {value!r:.60}")
-        if arr.shape != shape:
-            raise ShapeError(f"{name} has shape {arr.shape}; expected {shape}")
+        if value is not None:
+            check_argument(name, value, shape)
 
 
 def _within(a: ArrayLike, lo: float, hi: float) -> FloatArray:

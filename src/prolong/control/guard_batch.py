@@ -209,9 +209,8 @@ class GuardedBatch:
         try:
             r = _f64(r_knots).reshape(-1)
             v = None if v_knots is None else np.array(v_knots, dtype=np.float64).reshape(-1)
-            for a in (r_interval_max, r_interval_min):
-                if a is not None:
-                    _f64(a)
+            hi = _EMPTY if r_interval_max is None else _f64(r_interval_max)
+            lo = _EMPTY if r_interval_min is None else _f64(r_interval_min)
         except (TypeError, ValueError):
             name_bad_argument(
                 p,
@@ -230,8 +229,8 @@ class GuardedBatch:
                 self._has_last,
                 r,
                 _EMPTY if v is None else v,
-                _EMPTY if r_interval_max is None else _f64(r_interval_max),
-                _EMPTY if r_interval_min is None else _f64(r_interval_min),
+                hi,
+                lo,
                 self._du_prev,
                 float(rho),
                 k.C,

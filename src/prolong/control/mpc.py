@@ -51,24 +51,28 @@ _EMPTY = np.zeros(0)
 _KERNEL_SOLVE_MAX_HORIZON = 40
 
 
+def check_argument(name: str, value: Any, shape: tuple[int, ...] | None = None) -> None:
+    """A ConfigError naming the step argument ``name`` unless ``value`` is real numbers, a
+    ShapeError unless it has ``shape`` (when given). One rule for every step
+    (:meth:`SetpointMPC.step`, ``GuardedController.step``, ``GuardedBatch.step``)."""
+    try:
+        arr = np.asarray(value)
+    except Exception:
+        raise ConfigError(f"{name} must be real numbers; got {value!r:.60}") from None
+    if arr.dtype.kind not in "iuf":
+        raise ConfigError(f"{name} must be real numbers; got {value!r:.60}")
+    if shape is not None and arr.shape != shape:
+        raise ShapeError(f"{name} has shape {arr.shape}; expected {shape}")
+
+
 def name_bad_argument(horizon: int, **args: Any) -> None:
-    """Raise the error that names the argument of a step (:meth:`SetpointMPC.step`,
-    ``GuardedController.step``, ``GuardedBatch.step``) that is not numbers of the right
+    """Raise the error that names the argument of a step that is not real numbers of its
     shape; returns when every argument is (called when the step failed on one)."""
-    shapes = {"r_interval_max": horizon, "r_interval_min": horizon}
+    shapes = {"r_interval_max": (horizon,), "r_interval_min": (horizon,), "rho": (),
+              "du_prev": ()}  # fmt: skip
     for name, value in args.items():
-        if value is None:
-            continue
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(f"{name} must be numbers; got {value!r:.60}") from None
-        if name in ("rho", "du_prev") and arr.ndim != 0:
-            raise ShapeError(f"{name} must be one number; got shape {arr.shape}")
-        if name in shapes and arr.size != shapes[name]:
-            raise ShapeError(
-                f"{name} has {arr.size} entries; expected {shapes[name]} (one per interval)"
-            )
+        if value is not None:
+            check_argument(name, value, shapes.get(name))
 
 
 def real_number(name: str, value: Any) -> float:
@@ -529,7 +533,7 @@ class SetpointMPC:
         """
         try:
             x, r, v = self._inputs(x0, r_knots, v_knots)
-            du_prev, rho = float(du_prev), float(rho)
+            du_prev, rho = real_number("du_prev", du_prev), real_number("rho", rho)
             if r_interval_max is not None or r_interval_min is not None:
                 name_bad_argument(
                     self.horizon, r_interval_max=r_interval_max, r_interval_min=r_interval_min

@@ -120,6 +120,12 @@ class ClosedLoopResult:
                 f"{name!r} is not a {what} of this run; {what}s: {', '.join(names) or 'none'}"
             ) from None
 
+    @property
+    def points_per_sample(self) -> int:
+        """Fine-grid points per MPC sample (1 in discrete mode): ``x[::points_per_sample]``
+        are the states at the samples."""
+        return max(1, round(self.Ts / float(self.t[1] - self.t[0]))) if self.t.size > 1 else 1
+
     def max_abs(self, state: int | str) -> float:
         """Largest ``|x[:, state]|`` over the whole run (its unrecorded start included)."""
         j = self.index(state) if isinstance(state, str) else state

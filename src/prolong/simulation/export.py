@@ -49,7 +49,7 @@ def on_samples(r: ClosedLoopResult) -> ClosedLoopResult:
     point of the fine grid; a discrete-mode result is returned as it is."""
     from dataclasses import replace
 
-    step = max(1, round(r.Ts / float(r.t[1] - r.t[0]))) if r.t.size > 1 else 1
+    step = r.points_per_sample
     if step == 1:
         return r
     keep = np.arange(0, r.t.size, step)
