@@ -624,6 +624,87 @@ class _Recorder:
         )
 
 
+class _Samples:
+    """One run's sample-level record (states at the samples, adjustments, ρ, statuses) and
+    the sample loop that fills it, block by block (:class:`_Recorder`); the state, the last
+    adjustment and what the supervisor last saw carry over from one block to the next."""
+
+    def __init__(
+        self,
+        K: int,
+        x0: FloatArray,
+        rho: float,
+        guard: GuardedController | None,
+        h: Hold,
+        sensor: Sensor | None,
+    ) -> None:
+        self.guard, self.h, self.sensor = guard, h, sensor
+        self.xk = np.zeros((K + 1, x0.size))
+        self.xk[0] = x0
+        self.du_k, self.d0_k = np.zeros(K), np.zeros(K)
+        self.iters, self.rho_k = np.zeros(K, dtype=int), np.full(K, float(rho))
+        self.clipped = np.zeros(K, dtype=bool)
+        self.status: list[StepStatus] = []
+        self.x, self.du_prev = x0.copy(), 0.0
+        self.seen = x0.copy()  # what the supervisor last measured (the sensor, not the truth)
+        self.K = K
+
+    def block(
+        self, k0: int, k1: int, sched: _Schedule, loop: _Loop, sup: _Supervision | None
+    ) -> tuple[FloatArray, ...]:
+        """Samples ``k0 .. k1`` on the block's schedule and loop (local index ``j`` is
+        sample ``k0 + j``); returns the block's fine-grid trajectories."""
+        guard, h = self.guard, self.h
+        xb, dub, d0b = self.xk[k0 : k1 + 1], self.du_k[k0:k1], self.d0_k[k0:k1]
+        itb, rhb, clb = self.iters[k0:k1], self.rho_k[k0:k1], self.clipped[k0:k1]
+        fast = _Stretches(guard, loop, sched, h) if self.sensor is None else None
+        Kb, j, x, du_prev = k1 - k0, 0, self.x, self.du_prev
+        if guard is None and self.sensor is None:  # the production loop alone: known inputs
+            xb[:] = loop.free_run(x)
+            self.status += [StepStatus.NOMINAL] * Kb
+            j, x = Kb, xb[Kb].copy()
+        while j < Kb:
+            k = k0 + j
+            y = self.sensor(k, x.copy()) if self.sensor is not None else x
+            stop = Kb
+            if sup is not None:
+                if y is not None and np.shape(y) == self.seen.shape and np.isfinite(y).all():
+                    self.seen = np.asarray(y, dtype=float)
+                rhb[j] = sup.rho_at(k, self.seen)
+                stop = min(self.K, (k // sup.sup.period + 1) * sup.sup.period, k1) - k0
+            if fast is not None:
+                rho_now = float(rhb[j])
+                j_end, du_prev = fast.run(j, stop, x, xb, du_prev, rho_now, dub, d0b, itb, clb)
+                if j_end > j:
+                    self.status.extend([StepStatus.solved(rho_now)] * (j_end - j))
+                    rhb[j:j_end] = rho_now
+                    if sup is not None:  # what it saw at the samples in between
+                        sup.du[k : k0 + j_end] = d0b[j:j_end]
+                        sup.x[k + 1 : k0 + j_end] = xb[j + 1 : j_end]
+                    j, x = j_end, xb[j_end].copy()
+                    continue
+            du, st = 0.0, StepStatus.NOMINAL
+            if guard is not None:
+                r_kn, v_kn, r_hi, r_lo = sched.preview(j)
+                res = guard.step(
+                    y, r_kn, v_kn, rho=float(rhb[j]), r_interval_max=r_hi, r_interval_min=r_lo
+                )
+                du, st, clb[j] = res.delta_u, res.status, res.clipped
+                itb[j] = res.mpc.iterations if res.mpc is not None else 0
+            dub[j] = du
+            self.status.append(st)
+            d0 = du if h is Hold.ZOH else du_prev
+            d0b[j] = d0
+            if sup is not None:
+                sup.du[k] = d0
+            x = loop.step(j, x, d0, du)
+            xb[j + 1] = x
+            du_prev = du
+            j += 1
+        self.x, self.du_prev = x, du_prev
+        return loop.trajectories(xb, d0b, dub)
+
+
 def run_closed_loop(
     plant: LinearPlant | System | Any,
     reference: Reference,
@@ -717,76 +798,20 @@ def run_closed_loop(
     ns = sim.substeps
     p = guard.horizon if guard is not None else 0
     limits = (mpc.limits.u_min, mpc.limits.u_max) if mpc is not None else None
-    xk = np.zeros((K + 1, plant.n_x))
-    du_k, iters, rho_k = np.zeros(K), np.zeros(K, dtype=int), np.full(K, float(rho))
-    d0_k = np.zeros(K)
-    clipped = np.zeros(K, dtype=bool)
-    status: list[StepStatus] = []
     x = _initial_state(plant, reference, v_of, x0)
-    xk[0] = x
+    run = _Samples(K, x, rho, guard, h, sensor)
     sup = model_sim = None
     if supervisor is not None and mpc is not None:
         # the supervisor's nominal estimate runs the reference model the MPC believes in
         model_sim = _plant_sim(mpc.model.plant, mode, Ts, h, int(substeps))
         sup = _Supervision(supervisor, plant, x, K, Ts, plant.n_v)
-    du_prev = 0.0
-    seen = x.copy()  # what the supervisor last measured (it sees the sensor, not the truth)
     keep = _Recorder(K, ns, Ts, record_from)
     for k0, k1 in keep.blocks():
         sched = _Schedule.over(reference, v_of, Ts, ns, k1 - k0, p, plant.n_v, k0)
         loop = sim.loop(sched, k1 - k0, limits)
         if sup is not None and model_sim is not None:
             sup.block(model_sim.loop(sched, k1 - k0, None), sched, k0, k1)
-        fast = _Stretches(guard, loop, sched, h) if sensor is None else None
-        # the block's views of the run's sample arrays: local index j is sample k0 + j
-        xb, dub, d0b = xk[k0 : k1 + 1], du_k[k0:k1], d0_k[k0:k1]
-        itb, rhb, clb = iters[k0:k1], rho_k[k0:k1], clipped[k0:k1]
-        Kb, j = k1 - k0, 0
-        if guard is None and sensor is None:  # the production loop alone: linear, known inputs
-            xb[:] = loop.free_run(x)
-            status += [StepStatus.NOMINAL] * Kb
-            j, x = Kb, xb[Kb].copy()
-        while j < Kb:
-            k = k0 + j
-            y = sensor(k, x.copy()) if sensor is not None else x
-            stop = Kb
-            if sup is not None:
-                if y is not None and np.shape(y) == seen.shape and np.isfinite(y).all():
-                    seen = np.asarray(y, dtype=float)
-                rhb[j] = sup.rho_at(k, seen)
-                stop = min(K, (k // sup.sup.period + 1) * sup.sup.period) - k0  # next evaluation
-                stop = min(stop, Kb)
-            if fast is not None:
-                rho_now = float(rhb[j])
-                j_end, du_prev = fast.run(j, stop, x, xb, du_prev, rho_now, dub, d0b, itb, clb)
-                if j_end > j:
-                    status.extend([StepStatus.solved(rho_now)] * (j_end - j))
-                    rhb[j:j_end] = rho_now
-                    if sup is not None:  # what it saw at the samples in between (no evaluation)
-                        sup.du[k : k0 + j_end] = d0b[j:j_end]
-                        sup.x[k + 1 : k0 + j_end] = xb[j + 1 : j_end]
-                    j, x = j_end, xb[j_end].copy()
-                    continue
-            if guard is None:
-                du, st = 0.0, StepStatus.NOMINAL
-            else:
-                r_kn, v_kn, r_hi, r_lo = sched.preview(j)
-                res = guard.step(
-                    y, r_kn, v_kn, rho=float(rhb[j]), r_interval_max=r_hi, r_interval_min=r_lo
-                )
-                du, st, clb[j] = res.delta_u, res.status, res.clipped
-                itb[j] = res.mpc.iterations if res.mpc is not None else 0
-            dub[j] = du
-            status.append(st)
-            d0 = du if h is Hold.ZOH else du_prev
-            d0b[j] = d0
-            if sup is not None:
-                sup.du[k] = d0
-            x = loop.step(j, x, d0, du)
-            xb[j + 1] = x
-            du_prev = du
-            j += 1
-        keep.add(k0, k1, *loop.trajectories(xb, d0b, dub))
+        keep.add(k0, k1, *run.block(k0, k1, sched, loop, sup))
     t, x_out, r_out, du_out, u_out, v_out = keep.result()
     return ClosedLoopResult(
         mode=mode,
@@ -799,11 +824,11 @@ def run_closed_loop(
         u=u_out,
         v=v_out,
         t_k=Ts * np.arange(K),
-        delta_u_k=du_k,
-        status=tuple(status),
-        iterations=iters,
-        rho_k=rho_k,
-        clipped=clipped,
+        delta_u_k=run.du_k,
+        status=tuple(run.status),
+        iterations=run.iters,
+        rho_k=run.rho_k,
+        clipped=run.clipped,
         state_names=plant.state_names,
         disturbance_names=plant.disturbance_names,
         units=dict(system.roles.units) if system is not None else {},
