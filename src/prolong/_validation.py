@@ -14,6 +14,11 @@ from prolong.errors import ConfigError, ShapeError
 FloatArray = NDArray[np.floating[Any]]
 T = TypeVar("T")
 
+# The largest magnitude prolong takes as data, in any unit and on every path: a scenario
+# number or CSV value at or beyond it is refused, a controller input beyond it is absurd
+# (the guard's fallback). Squares, reciprocals and products of the run stay finite below it.
+HUGE = 1e100
+
 
 def as_matrix(name: str, value: ArrayLike, shape: tuple[int, int] | None = None) -> FloatArray:
     """Return ``value`` as a finite, C-contiguous float64 2-D array.

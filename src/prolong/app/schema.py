@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from prolong._io import read_bytes
+from prolong._validation import HUGE
 from prolong.errors import ConfigError
 
 __all__ = [
@@ -144,8 +145,8 @@ class Names:
 
 # the magnitudes a scenario number may have: beyond them squares, reciprocals and products
 # of the run (weights 1/x², mean squares, time grids) overflow or vanish, and no physical
-# quantity in any unit needs them (the kernel treats |x| >= 1e100 as absurd input too)
-TINY, HUGE = 1e-100, 1e100
+# quantity in any unit needs them (HUGE is the kernel's "absurd input" too)
+TINY = 1.0 / HUGE
 
 
 def _number(section: str, key: str, value: Any) -> float:

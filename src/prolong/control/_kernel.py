@@ -24,11 +24,26 @@ from dataclasses import dataclass
 import numpy as np
 
 from prolong._jit import njit
-from prolong._validation import FloatArray
+from prolong._validation import HUGE, FloatArray
 from prolong.control._gi import GI_INFEASIBLE, GI_LIMIT, GI_OPTIMAL, factor_inverse, gi_solve
+from prolong.control._rules import (
+    DELTA_MAX,
+    DELTA_MIN,
+    LIMIT_FIELDS,
+    U_MAX,
+    U_MIN,
+    box_bounds,
+    boxes,
+    envelope,
+    first_move_garbage,
+    project,
+    reference_extremes,
+    stack_theta,
+)
 
 __all__ = [
     "ABSURD",
+    "FAULTS",
     "GI_INFEASIBLE",
     "GI_LIMIT",
     "GI_OPTIMAL",
@@ -36,8 +51,11 @@ __all__ = [
     "PREPARED",
     "SQUARE_SAFE",
     "KernelData",
+    "guard_offsets",
     "guard_step",
     "guard_step_batch",
+    "guard_target",
+    "guard_work",
     "mpc_step",
     "pack",
     "saturated_preview",
@@ -48,16 +66,23 @@ PREPARED = 3  # mpc_step(solve=False): the QP data are ready in the work array
 UNUSUAL = 10  # mpc_step: inputs the kernel does not handle (the caller takes the reference)
 NOT_PD = 11  # mpc_step: the Hessian is not positive definite
 GUARD_PATH = 12  # guard_step: not an ordinary sample or reference (the MPC was not tried)
-ABSURD = 1e100  # |θ| or ρ at or above this is an absurd input (fallback_input), not data
+ABSURD = HUGE  # |θ| or ρ at or above this is an absurd input (fallback_input), not data
 # |v| below this squares without overflow (1e150² = 1e300): the reference's extremes and a
 # prediction's inputs beyond it go to the reference path, which says what they are
 SQUARE_SAFE = 1e150
 
-# indices into the layout array L: sizes, then offsets into C, then offsets into W
+# indices into the layout array L: sizes, then offsets into C (constants shared by every
+# controller of a set-up), then offsets into W (each controller's own: work arrays, its
+# limits, which a supervisor may widen, and the injected faults)
 (_P, _NX, _NTH, _MS, _NVK, _HOLD, _MAXIT) = range(7)
-(_LIM, _HQ, _F2, _EX, _XLO, _XHI, _M, _SCALE, _RW) = range(7, 16)
-(_W_THETA, _W_LO, _W_HI, _W_F, _W_Z, _W_J0, _W_GI, _W_HE, _W_LE, _W_H, _W_RHO) = range(16, 27)
-_L_SIZE = 27
+(_HQ, _F2, _EX, _XLO, _XHI, _M, _SCALE, _RW) = range(7, 15)
+_W_FIELDS = ("theta", "lo", "hi", "f", "z", "J0", "gi", "he", "le", "H", "rho", "lim", "fault")
+(_W_THETA, _W_LO, _W_HI, _W_F, _W_Z, _W_J0, _W_GI, _W_HE, _W_LE, _W_H, _W_RHO, _W_LIM,
+ _W_FAULT) = range(15, 15 + len(_W_FIELDS))  # fmt: skip
+_L_SIZE = 15 + len(_W_FIELDS)
+_N_LIM = len(LIMIT_FIELDS)
+# faults a test can inject into the compiled solve (KernelData.inject): the code it returns
+FAULTS = {"infeasible": GI_INFEASIBLE, "iteration_limit": GI_LIMIT, "not_positive_definite": NOT_PD}
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,6 +128,25 @@ class KernelData:
         """Independent work arrays over the same constants (for another controller)."""
         return KernelData.over(self.C, self.L, self.W.copy(), self.solve)
 
+    @property
+    def limits(self) -> FloatArray:
+        """This controller's limits vector (layout :data:`~prolong.control._rules.LIMIT_FIELDS`),
+        a view: writing it changes the limits of the next step."""
+        return self.W[self.L[_W_LIM] : self.L[_W_LIM] + _N_LIM]
+
+    def inject(self, fault: str, steps: int = 1) -> None:
+        """Make the next ``steps`` compiled solves fail with ``fault`` (a key of
+        :data:`FAULTS`), as if the dual method had: for tests of the paths that take over."""
+        if fault not in FAULTS:
+            raise ValueError(f"fault must be one of {sorted(FAULTS)}; got {fault!r}")
+        o = self.L[_W_FAULT]
+        self.W[o], self.W[o + 1] = FAULTS[fault], max(0, int(steps))
+
+    @property
+    def faults_pending(self) -> int:
+        """Injected faults not yet met by a compiled solve."""
+        return int(self.W[self.L[_W_FAULT] + 1])
+
 
 def pack(
     *,
@@ -111,7 +155,7 @@ def pack(
     n_theta: int,
     n_v_knots: int,
     foh: bool,
-    limits: tuple[float, ...],
+    limits: FloatArray,
     Hq: FloatArray,
     R: float,
     F2: FloatArray,
@@ -123,7 +167,7 @@ def pack(
 ) -> KernelData:
     """Pack the MPC's constant data and allocate its work arrays.
 
-    ``limits`` is ``(u_min, u_max, du_min, du_max, delta_min, delta_max, garbage_tol)``;
+    ``limits`` is the limits vector (layout :data:`~prolong.control._rules.LIMIT_FIELDS`);
     ``A`` the general rows (rate rows, then state rows); the box rows are added here.
     """
     p, ms = horizon, E_x.shape[0]
@@ -131,8 +175,9 @@ def pack(
     norms = np.linalg.norm(M, axis=1)
     norms[norms == 0.0] = 1.0
     m = M.shape[0]
+    if np.shape(limits) != (_N_LIM,):
+        raise ValueError(f"limits must be the {_N_LIM} fields {LIMIT_FIELDS}")
     consts = [
-        np.asarray(limits, dtype=float),
         np.asarray(Hq, dtype=float).ravel(),
         np.asarray(F2, dtype=float).ravel(),
         np.asarray(E_x, dtype=float).ravel(),
@@ -143,45 +188,32 @@ def pack(
         np.array([float(R)]),
     ]
     off = np.concatenate([[0], np.cumsum([c.size for c in consts])]).astype(np.int64)
-    # theta, lo, hi, f, z, J0, active-set work, he, le, H, rho
-    work_sizes = [n_theta, m, m, p, p, p * p, 2 * p * p + 4 * p + 1 + m, p, p, p * p, 1]
+    # in the order of _W_FIELDS
+    work_sizes = [n_theta, m, m, p, p, p * p, 2 * p * p + 4 * p + 1 + m, p, p, p * p, 1, _N_LIM, 2]
     woff = np.concatenate([[0], np.cumsum(work_sizes)]).astype(np.int64)
     L = np.zeros(_L_SIZE, dtype=np.int64)
     L[_P], L[_NX], L[_NTH], L[_MS], L[_NVK] = p, n_x, n_theta, ms, n_v_knots
     L[_HOLD] = 1 if foh else 0
     L[_MAXIT] = 5 * (m + p) + 50
-    L[_LIM : _RW + 1] = off[:9]
-    L[_W_THETA : _W_RHO + 1] = woff[:11]
+    L[_HQ : _RW + 1] = off[:-1]
+    L[_W_THETA : _W_FAULT + 1] = woff[:-1]
     W = np.zeros(int(woff[-1]))
     W[L[_W_RHO]] = np.nan  # no factor yet
+    W[L[_W_LIM] : L[_W_LIM] + _N_LIM] = limits
     return KernelData.over(np.concatenate(consts), L, W, solve)
 
 
 @njit()
 def _extremes(r, rhi, rlo, foh, he, le):  # type: ignore[no-untyped-def]
-    """The reference's extremes each decision is added to (as
-    ``SetpointMPC._reference_extremes``); False if the given extremes are not finite."""
-    p = he.size
-    for j in range(p):
-        if rhi.size and not abs(rhi[j]) < SQUARE_SAFE:
+    """:func:`~prolong.control._rules.reference_extremes`; False (unusual) if the given
+    extremes are not finite or too large to square."""
+    for j in range(rhi.size):
+        if not abs(rhi[j]) < SQUARE_SAFE:
             return False
-        if rlo.size and not abs(rlo[j]) < SQUARE_SAFE:
+    for j in range(rlo.size):
+        if not abs(rlo[j]) < SQUARE_SAFE:
             return False
-    for j in range(p):
-        if not foh:
-            he[j] = rhi[j] if rhi.size else r[j]
-            le[j] = rlo[j] if rlo.size else r[j]
-        else:  # decision j ramps over intervals j and j+1
-            a = rhi[j] if rhi.size else max(r[j], r[j + 1])
-            b = rlo[j] if rlo.size else min(r[j], r[j + 1])
-            if j + 1 < p:
-                a2 = rhi[j + 1] if rhi.size else max(r[j + 1], r[j + 2])
-                b2 = rlo[j + 1] if rlo.size else min(r[j + 1], r[j + 2])
-            else:
-                a2 = r[p]
-                b2 = r[p]
-            he[j] = max(a, a2)
-            le[j] = min(b, b2)
+    reference_extremes(r, rhi, rlo, foh, he, le)
     return True
 
 
@@ -196,16 +228,10 @@ def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-
         return False
     if not (rho >= 0.0 and rho < ABSURD):
         return False
-    lim = C[L[_LIM] : L[_LIM] + 7]
+    lim = W[L[_W_LIM] : L[_W_LIM] + _N_LIM]
     th = W[L[_W_THETA] : L[_W_THETA] + nth]
-    for i in range(n):  # (explicit loops throughout: array expressions compile slowly)
-        th[i] = x[i]
-    for j in range(p + 1):
-        th[n + j] = r[j]
-    for j in range(nvk):
-        th[n + p + 1 + j] = v[j] if v.size else 0.0
-    th[nth - 1] = du_prev
-    for i in range(nth):
+    stack_theta(x, r, v, du_prev, th)  # (explicit loops throughout: array expressions
+    for i in range(nth):  # compile slowly)
         if not abs(th[i]) < ABSURD:  # NaN fails this too (max() would skip it)
             return False
     he = W[L[_W_HE] : L[_W_HE] + p]
@@ -215,14 +241,11 @@ def _form(x, r, v, rhi, rlo, du_prev, rho, C, L, W):  # type: ignore[no-untyped-
     m = 2 * p + ms
     lo = W[L[_W_LO] : L[_W_LO] + m]
     hi = W[L[_W_HI] : L[_W_HI] + m]
-    for j in range(p):  # (C.11)-(C.12)
-        lo[j] = max(lim[0] - le[j], lim[2])
-        hi[j] = min(lim[1] - he[j], lim[3])
-        if not lo[j] <= hi[j]:
-            return False
+    if not boxes(lim, he, le, lo[:p], hi[:p]):  # (C.11)-(C.12)
+        return False
     for j in range(p):  # (C.3)-(C.4)
-        lo[p + j] = lim[4] + (du_prev if j == 0 else 0.0)
-        hi[p + j] = lim[5] + (du_prev if j == 0 else 0.0)
+        lo[p + j] = lim[DELTA_MIN] + (du_prev if j == 0 else 0.0)
+        hi[p + j] = lim[DELTA_MAX] + (du_prev if j == 0 else 0.0)
     Ex = C[L[_EX] : L[_EX] + ms * nth].reshape(ms, nth)
     x_lo, x_hi = C[L[_XLO] : L[_XLO] + ms], C[L[_XHI] : L[_XHI] + ms]
     for i in range(ms):  # (loops: no temporaries on the hot path)
@@ -281,6 +304,10 @@ def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: igno
 @njit()
 def _solve(du_prev, rho, C, L, W, IW):  # type: ignore[no-untyped-def]
     """Solve the QP :func:`_form` left in ``W``; ``(code, Δu, iterations)`` as ``mpc_step``."""
+    fo = L[_W_FAULT]
+    if W[fo + 1] > 0.0:  # an injected fault (KernelData.inject)
+        W[fo + 1] -= 1.0
+        return int(W[fo]), 0.0, 0
     factored = _factor(rho, C, L, W)
     if factored < 0:
         return NOT_PD, 0.0, 0
@@ -315,21 +342,27 @@ def _solve(du_prev, rho, C, L, W, IW):  # type: ignore[no-untyped-def]
     for j in range(p):
         if not math.isfinite(z[j]):
             return GI_LIMIT, 0.0, it
-    # the applied move, exactly inside the limits (SetpointLimits.project; box never empty)
-    lim = C[L[_LIM] : L[_LIM] + 7]
+    # the applied move, exactly inside the limits (the box is never empty here)
+    lim = W[L[_W_LIM] : L[_W_LIM] + _N_LIM]
     he, le = W[L[_W_HE]], W[L[_W_LE]]
-    lb0, ub0 = max(lim[0] - le, lim[2]), min(lim[1] - he, lim[3])
-    z0, dmin, dmax, gtol = z[0], lim[4], lim[5], lim[6]
-    step = z0 - du_prev
-    if z0 < lb0 - gtol or z0 > ub0 + gtol or step < dmin - gtol or step > dmax + gtol:
+    lb0, ub0 = box_bounds(lim, he, le)
+    if first_move_garbage(z[0], du_prev, lb0, ub0, lim):
         return GI_LIMIT, 0.0, it
-    val = min(max(z0, du_prev + dmin), du_prev + dmax)
-    return 0, min(max(val, lb0), ub0), it
+    return 0, project(z[0], du_prev, lim, he, le), it
+
+
+@njit()
+def guard_offsets(n_x, horizon):  # type: ignore[no-untyped-def]
+    """The layout of the guard's work array ``G``: ``[flag, y_lo (n_x), y_hi (n_x), r_sat
+    (p+1), r_hi_sat (p), r_lo_sat (p), target]``; returns the offsets of ``r_sat``,
+    ``r_hi_sat``, ``r_lo_sat``, the MPC's move ``target``, and the size of ``G``."""
+    o = 1 + 2 * n_x
+    return o, o + horizon + 1, o + 2 * horizon + 1, o + 3 * horizon + 1, o + 3 * horizon + 2
 
 
 def guard_work(n_x: int, horizon: int, limits: tuple[FloatArray, FloatArray] | None) -> FloatArray:
-    """Work array of :func:`guard_step`: measurement limits, saturated previews, Δu of the MPC."""
-    G = np.zeros(1 + 2 * n_x + 3 * horizon + 1 + 1)
+    """Work array of :func:`guard_step` (layout :func:`guard_offsets`)."""
+    G = np.zeros(guard_offsets(n_x, horizon)[4])
     if limits is not None:
         G[0] = 1.0
         G[1 : 1 + n_x] = np.broadcast_to(np.asarray(limits[0], dtype=float), (n_x,))
@@ -337,10 +370,15 @@ def guard_work(n_x: int, horizon: int, limits: tuple[FloatArray, FloatArray] | N
     return G
 
 
-def saturated_preview(G: FloatArray, horizon: int) -> FloatArray:
+def saturated_preview(G: FloatArray, n_x: int, horizon: int) -> FloatArray:
     """A copy of the saturated reference preview :func:`guard_step` left in ``G``."""
-    o = G.size - 3 * horizon - 2  # after the flag and the limits: [r_sat, hi, lo, target]
+    o = guard_offsets(n_x, horizon)[0]
     return G[o : o + horizon + 1].copy()
+
+
+def guard_target(G: FloatArray, n_x: int, horizon: int) -> float:
+    """The MPC's move (before the envelope) :func:`guard_step` left in ``G``."""
+    return float(G[guard_offsets(n_x, horizon)[3]])
 
 
 @njit()
@@ -379,12 +417,12 @@ def guard_step(y, y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G
             same = False
     if same:  # counting toward a frozen sensor is the guard's business
         return GUARD_PATH, 0.0, 0.0, False, 0
-    lim = C[L[_LIM] : L[_LIM] + 7]
-    u_min, u_max, du_min, du_max, dmin, dmax = lim[0], lim[1], lim[2], lim[3], lim[4], lim[5]
-    o = 1 + 2 * n
-    rs = G[o : o + p + 1]
-    rhs = G[o + p + 1 : o + p + 1 + (p if rhi.size else 0)]
-    rls = G[o + 2 * p + 1 : o + 2 * p + 1 + (p if rlo.size else 0)]
+    lim = W[L[_W_LIM] : L[_W_LIM] + _N_LIM]
+    u_min, u_max = lim[U_MIN], lim[U_MAX]
+    o_r, o_hi, o_lo, o_t, _ = guard_offsets(n, p)
+    rs = G[o_r : o_r + p + 1]
+    rhs = G[o_hi : o_hi + (p if rhi.size else 0)]
+    rls = G[o_lo : o_lo + (p if rlo.size else 0)]
     if rhi.size not in (0, p) or rlo.size not in (0, p):
         return GUARD_PATH, 0.0, 0.0, False, 0
     if not (_saturate(r, rs, u_min, u_max) and _saturate(rhi, rhs, u_min, u_max)):
@@ -396,11 +434,8 @@ def guard_step(y, y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, G
     code, target, it = _solve(du_prev, rho, C, L, W, IW)
     if code != 0:
         return code, 0.0, 0.0, False, it
-    G[o + 3 * p + 1] = target
-    # GuardedController._envelope
-    val = min(max(target, du_prev + dmin), du_prev + dmax)
-    val = min(max(val, du_min), du_max)
-    du = min(max(val, du_prev + dmin), du_prev + dmax)
+    G[o_t] = target
+    du = envelope(target, du_prev, lim)
     u = min(max(rs[0] + du, u_min), u_max)
     clipped = not (u_min <= r[0] <= u_max) or rs[0] + du != u
     return 0, du, u, clipped, it
@@ -418,4 +453,4 @@ def guard_step_batch(Y, Y_last, has_last, r, v, rhi, rlo, du_prev, rho, C, L, W,
         out[s, 1] = du
         out[s, 2] = u
         out[s, 3] = 1.0 if clipped else 0.0
-        out[s, 4] = G[s, G.shape[1] - 1]
+        out[s, 4] = G[s, guard_offsets(L[_NX], L[_P])[3]]

@@ -15,12 +15,13 @@ They are kept as bounds and as double-sided rows for the dual active-set solver
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray
+from prolong.control import _rules
 from prolong.errors import ConfigError
 
 __all__ = ["SetpointLimits", "rate_matrix", "stack_constraints"]
@@ -39,6 +40,7 @@ class SetpointLimits:
     du_max: float  # highest adjustment Δu (>= 0)
     delta_min: float  # lowest change of Δu between samples (< 0)
     delta_max: float  # highest change of Δu between samples (> 0)
+    _vector: FloatArray = field(init=False, repr=False, compare=False)  # vector(), kept
 
     def __post_init__(self) -> None:
         for name in ("u_min", "u_max", "du_min", "du_max", "delta_min", "delta_max"):
@@ -56,6 +58,7 @@ class SetpointLimits:
             raise ConfigError(
                 f"need delta_min < 0 < delta_max; got {self.delta_min} and {self.delta_max}"
             )
+        object.__setattr__(self, "_vector", self.vector())
 
     @classmethod
     def from_tracking_error(
@@ -100,6 +103,11 @@ class SetpointLimits:
             delta_max=delta_max,
         )
 
+    def vector(self, garbage_tol: float = 0.0) -> FloatArray:
+        """The limits as the vector both paths read (:data:`prolong.control._rules.LIMIT_FIELDS`),
+        with the tolerance beyond which a solver's first move counts as garbage."""
+        return np.array([*(getattr(self, f) for f in _rules.LIMIT_FIELDS[:-1]), garbage_tol])
+
     def box(self, r_hi: ArrayLike, r_lo: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
         """Bounds (C.11)-(C.12) on the adjustments given the reference they add to.
 
@@ -110,8 +118,10 @@ class SetpointLimits:
         """
         hi = np.asarray(r_hi, dtype=float)
         lo = hi if r_lo is None else np.asarray(r_lo, dtype=float)
-        lb = np.maximum(self.u_min - lo, self.du_min)
-        ub = np.minimum(self.u_max - hi, self.du_max)
+        hi, lo = np.broadcast_arrays(hi, lo)
+        lb, ub = np.empty(hi.shape), np.empty(hi.shape)
+        flat = [np.ascontiguousarray(a).reshape(-1) for a in (hi, lo, lb, ub)]
+        _rules.boxes(self._vector, *flat)
         return lb, ub
 
     def rate(self, du_prev: float, horizon: int) -> tuple[FloatArray, FloatArray]:
@@ -128,12 +138,7 @@ class SetpointLimits:
         If the two conflict (the box moved faster than the rate limit allows), the box
         wins: the set-point limit protects the actuator, the rate limit only smooths.
         """
-        lo = max(self.u_min - r_lo, self.du_min)
-        hi = min(self.u_max - r_hi, self.du_max)
-        v = min(max(value, du_prev + self.delta_min), du_prev + self.delta_max)
-        if lo > hi:  # reference outside the set-point limits: stay as close to it as allowed
-            return float(min(max(0.0, self.du_min), self.du_max))
-        return float(min(max(v, lo), hi))
+        return float(_rules.project(value, du_prev, self._vector, r_hi, r_lo))
 
 
 def rate_matrix(horizon: int) -> FloatArray:

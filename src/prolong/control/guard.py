@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray
-from prolong.control import _kernel
+from prolong.control import _kernel, _rules
 from prolong.control.mpc import (
     _EMPTY,
     MPCStep,
@@ -366,9 +366,14 @@ class GuardedController:
             return None, code
         deadline = self.config.deadline_s
         late = deadline is not None and self._took(t0) > deadline
-        r_sat = _kernel.saturated_preview(G, self.mpc.horizon)
+        r_sat = _kernel.saturated_preview(G, self.mpc.pred.n_x, self.mpc.horizon)
         status = StepStatus.solved(rho)
-        raw = MPCStep(float(G[-1]), k.plan.copy(), status, iters)
+        raw = MPCStep(
+            _kernel.guard_target(G, self.mpc.pred.n_x, self.mpc.horizon),
+            k.plan.copy(),
+            status,
+            iters,
+        )
         if late:  # discarded, not retried: the sample itself was fine
             self._took_sample(ya)
             r_in = _f64(r_knots).reshape(-1)
@@ -404,7 +409,7 @@ class GuardedController:
             raise ConfigError("this controller has no compiled step")
         self.du_prev = float(du_before)
         v = None if v_knots is None else np.array(v_knots, dtype=float).reshape(-1)
-        r_sat = _kernel.saturated_preview(self._G, self.mpc.horizon)
+        r_sat = _kernel.saturated_preview(self._G, self.mpc.pred.n_x, self.mpc.horizon)
         self._accept(np.array(y, dtype=float).reshape(-1), r_sat, v, float(delta_u))
 
     def _took_sample(self, y: FloatArray) -> None:
@@ -424,13 +429,7 @@ class GuardedController:
 
     def _envelope(self, target: float) -> float:
         """``target`` inside the magnitude and rate limits (toward it as far as allowed)."""
-        lim = self.mpc.limits
-        prev = self.du_prev
-        t = target if math.isfinite(target) else 0.0
-        v = min(max(t, prev + lim.delta_min), prev + lim.delta_max)
-        v = min(max(v, lim.du_min), lim.du_max)
-        # keep the rate limit exact even after the magnitude clip (prev is always inside)
-        return float(min(max(v, prev + lim.delta_min), prev + lim.delta_max))
+        return float(_rules.envelope(float(target), self.du_prev, self.mpc.limits_vector))
 
     def _predict(
         self,

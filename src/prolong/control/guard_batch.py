@@ -148,7 +148,7 @@ class GuardedBatch:
         self._stale[which] = True
         self._du_before[which] = du_before
         for s in np.flatnonzero(which):
-            self._r_sat[s] = _kernel.saturated_preview(self._G[s], p)
+            self._r_sat[s] = _kernel.saturated_preview(self._G[s], self._prototype.mpc.pred.n_x, p)
         if self._v_last is None:
             self._v_last = np.zeros((self.size, v.shape[-1]))
         self._v_last[which] = v
@@ -273,7 +273,9 @@ class GuardedBatch:
             counts[solved.value] += n_ok
             self._stale[ok] = True
             self._du_before[ok] = self._du_prev[ok]
-            self._r_sat[ok] = _kernel.saturated_preview(self._G[int(np.argmax(ok))], p)
+            self._r_sat[ok] = _kernel.saturated_preview(
+                self._G[int(np.argmax(ok))], self._prototype.mpc.pred.n_x, p
+            )
             if v is not None:
                 if self._v_last is None:
                     self._v_last = np.zeros((S, v.size))

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray, check_positive
-from prolong.control import _kernel
+from prolong.control import _kernel, _rules
 from prolong.control.constraints import SetpointLimits, rate_matrix, stack_constraints
 from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
@@ -253,7 +253,7 @@ class SetpointMPC:
         self._factory: SolverFactory = solver_factory or DaqpSolver
         self._soft = soft
         self._solver = self._factory(self.hessian(0.0), self._A, soft)
-        self._garbage_tol = max(1e-5, 1e-4 * limits.du_max)
+        self._lim = limits.vector(_garbage_tol(limits))
         self._kernel = None if solver_factory is not None else self._pack_kernel()
 
     def fresh(self) -> SetpointMPC:
@@ -264,6 +264,35 @@ class SetpointMPC:
         new._rho = 0.0
         new._kernel = None if self._kernel is None else self._kernel.fresh()
         return new
+
+    def set_limits(self, limits: SetpointLimits) -> None:
+        """Take ``limits`` from the next step on (the supervisor's adoption of new
+        ``e_min+``/``e_max+``, (4.13)-(4.14)); nothing else of the set-up changes. A
+        :class:`~prolong.control.guard_batch.GuardedBatch` made from this controller
+        keeps the limits it was made with."""
+        if not isinstance(limits, SetpointLimits):
+            raise ConfigError(f"limits must be SetpointLimits; got {type(limits).__name__}")
+        self.limits = limits
+        self._lim = limits.vector(_garbage_tol(limits))
+        if self._kernel is not None:
+            self._kernel.limits[:] = self._lim
+
+    @property
+    def limits_vector(self) -> FloatArray:
+        """The limits as both paths read them (:data:`prolong.control._rules.LIMIT_FIELDS`)."""
+        return self._lim
+
+    def inject_compiled_fault(self, fault: str, steps: int = 1) -> None:
+        """Make the next ``steps`` compiled solves fail with ``fault`` ("infeasible",
+        "iteration_limit" or "not_positive_definite"), for tests of what takes over (the
+        reference path, the guard, the closed loop's plain path). A controller without
+        the compiled path (a ``solver_factory`` of the caller's) has nothing to inject."""
+        if self._kernel is None:
+            raise ConfigError("this controller has no compiled path (a solver_factory was given)")
+        try:
+            self._kernel.inject(fault, steps)
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
 
     # ---------------------------------------------------------------- setup
     @property
@@ -322,22 +351,13 @@ class SetpointMPC:
         return E[rows], D[rows], np.tile(lo[idx], blocks), np.tile(hi[idx], blocks)
 
     def _pack_kernel(self) -> _kernel.KernelData:
-        lim = self.limits
         return _kernel.pack(
             horizon=self.horizon,
             n_x=self.pred.n_x,
             n_theta=self.pred.n_theta,
             n_v_knots=self.pred.n_v * (self.horizon + 1),
             foh=self.hold is Hold.FOH,
-            limits=(
-                lim.u_min,
-                lim.u_max,
-                lim.du_min,
-                lim.du_max,
-                lim.delta_min,
-                lim.delta_max,
-                self._garbage_tol,
-            ),
+            limits=self._lim,
             Hq=self.Hq,
             R=self.R,
             F2=2.0 * self.F,
@@ -352,17 +372,17 @@ class SetpointMPC:
     def _reference_extremes(
         self, r_knots: FloatArray, r_hi: FloatArray | None, r_lo: FloatArray | None
     ) -> tuple[FloatArray, FloatArray]:
-        """Highest / lowest reference each decision is added to (for the box)."""
-        p = self.horizon
-        if self.hold is Hold.ZOH:
-            hi = r_knots[:p] if r_hi is None else r_hi
-            lo = r_knots[:p] if r_lo is None else r_lo
-            return hi, lo
-        hi_int = np.maximum(r_knots[:-1], r_knots[1:]) if r_hi is None else r_hi
-        lo_int = np.minimum(r_knots[:-1], r_knots[1:]) if r_lo is None else r_lo
-        # decision j (knot j+1) ramps over interval j and, after it, interval j+1
-        hi = np.maximum(hi_int, np.append(hi_int[1:], r_knots[-1]))
-        lo = np.minimum(lo_int, np.append(lo_int[1:], r_knots[-1]))
+        """Highest / lowest reference each decision is added to (for the box):
+        :func:`prolong.control._rules.reference_extremes`."""
+        hi, lo = np.empty(self.horizon), np.empty(self.horizon)
+        _rules.reference_extremes(
+            np.ascontiguousarray(r_knots, dtype=float),
+            _EMPTY if r_hi is None else np.ascontiguousarray(r_hi, dtype=float).reshape(-1),
+            _EMPTY if r_lo is None else np.ascontiguousarray(r_lo, dtype=float).reshape(-1),
+            self.hold is Hold.FOH,
+            hi,
+            lo,
+        )
         return hi, lo
 
     def _inputs(
@@ -599,14 +619,7 @@ class SetpointMPC:
         box or the rate limit beyond the solver's tolerance, is garbage."""
         if z.shape != (self.horizon,) or not np.isfinite(z).all():
             return True
-        z0, tol, lim = float(z[0]), self._garbage_tol, self.limits
-        step = z0 - du_prev
-        return (
-            z0 < lb0 - tol
-            or z0 > ub0 + tol
-            or step < lim.delta_min - tol
-            or step > lim.delta_max + tol
-        )
+        return bool(_rules.first_move_garbage(float(z[0]), du_prev, lb0, ub0, self._lim))
 
     def _fallback(
         self, du_prev: float, hi: FloatArray, lo: FloatArray, status: StepStatus
@@ -617,3 +630,9 @@ class SetpointMPC:
         lw = float(lo[0]) if np.isfinite(lo[0]) else 0.0
         du = self.limits.project(0.0, prev, h, lw)
         return MPCStep(du, np.zeros(self.horizon), status, 0)
+
+
+def _garbage_tol(limits: SetpointLimits) -> float:
+    """How far beyond the limits a solver's first move may land and still be taken
+    (then projected): the solver's tolerance, at least 1e-5."""
+    return max(1e-5, 1e-4 * limits.du_max)

@@ -27,7 +27,8 @@ import numpy as np
 import scipy.linalg
 
 from prolong._validation import FloatArray
-from prolong.errors import ConfigError
+from prolong.control import _rules
+from prolong.errors import ConfigError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant, Hold, hold_matrices, lift
 
 __all__ = ["Prediction", "build_prediction", "interval_cost_matrix"]
@@ -74,8 +75,17 @@ class Prediction:
     def theta(
         self, x0: FloatArray, r_knots: FloatArray, v_knots: FloatArray, du_prev: float
     ) -> FloatArray:
-        """Stack the parameter vector ``θ``."""
-        return np.concatenate([x0, r_knots, v_knots.reshape(-1), [du_prev]])
+        """Stack the parameter vector ``θ`` (:func:`prolong.control._rules.stack_theta`)."""
+        th = np.empty(self.n_theta)
+        v = np.ascontiguousarray(v_knots, dtype=float).reshape(-1)
+        x, r = (np.ascontiguousarray(a, dtype=float).reshape(-1) for a in (x0, r_knots))
+        if x.size + r.size + v.size + 1 != th.size:
+            raise ShapeError(
+                f"theta needs {th.size} values (x, r knots, v knots, du_prev); got "
+                f"{x.size + r.size + v.size + 1}"
+            )
+        _rules.stack_theta(x, r, v, float(du_prev), th)
+        return th
 
     def state_at_knot(self, j: int) -> tuple[FloatArray, FloatArray]:
         """``x_j = E θ + D z`` for ``j = 0..p``, as ``(E, D)``."""

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from prolong._io import read_bytes
-from prolong._validation import FloatArray, check_positive
+from prolong._validation import HUGE, FloatArray, check_positive
 from prolong.errors import ConfigError
 
 __all__ = [
@@ -217,8 +217,8 @@ class Tabulated:
                 ) from None
             if not (math.isfinite(t_i) and math.isfinite(v_i)):
                 raise ConfigError(f"{label} line {lineno}: a value that is not a finite number")
-            if max(abs(t_i), abs(v_i)) >= 1e100:
-                raise ConfigError(f"{label} line {lineno}: a magnitude of 1e100 or more")
+            if max(abs(t_i), abs(v_i)) >= HUGE:
+                raise ConfigError(f"{label} line {lineno}: a magnitude of {HUGE:g} or more")
             rows.append((t_i, v_i * scale))
         if len(rows) < 2:
             raise ConfigError(f"{label} holds {len(rows)} (t, value) row(s); a table needs two")
