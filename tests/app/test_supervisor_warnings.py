@@ -20,23 +20,23 @@ INFLECTION = {**CFG, "law": "inflection"}
 
 def test_a_settled_run_that_meets_the_mission_is_not_warned():
     # the random step of (7.10) (sigma_w = 0.1) dithers rho: not adaptation, at 86 or at 1
-    assert _supervisor_warnings(_history([1.0, 5.0, 20.0, 85.4, 85.5, 85.45]), INFLECTION,
+    assert _supervisor_warnings(_history([1.0, 5.0, 20.0, 85.4, 85.5, 85.45]), (), INFLECTION,
                                 True, 5000.0, 4700.0) == []  # fmt: skip
-    assert _supervisor_warnings(_history([1.0, 1.2, 0.95, 1.1, 1.0, 1.25, 1.05]), INFLECTION,
+    assert _supervisor_warnings(_history([1.0, 1.2, 0.95, 1.1, 1.0, 1.25, 1.05]), (), INFLECTION,
                                 True, 5000.0, 4700.0) == []  # fmt: skip
 
 
 def test_each_unsettled_end_is_named():
-    w = _supervisor_warnings(_history([1.0, 2.0, 4.0]), CFG, True, 5000.0, 4700.0)
+    w = _supervisor_warnings(_history([1.0, 2.0, 4.0]), (), CFG, True, 5000.0, 4700.0)
     assert len(w) == 1 and "still changing" in w[0] and "2 -> 4" in w[0]
-    w = _supervisor_warnings(_history([1.0, 1e5, 1e5]), CFG, True, 5000.0, 4700.0)
+    w = _supervisor_warnings(_history([1.0, 1e5, 1e5]), (), CFG, True, 5000.0, 4700.0)
     assert len(w) == 1 and "rho_max" in w[0]
-    w = _supervisor_warnings(_history([57.7, 86.5] * 5), CFG, True, 5000.0, 4700.0)
+    w = _supervisor_warnings(_history([57.7, 86.5] * 5), (), CFG, True, 5000.0, 4700.0)
     assert any("changed direction 8 times" in x for x in w), w
-    w = _supervisor_warnings(_history([1.0, 1.0]), CFG, False, 3732.0, 4700.0)
+    w = _supervisor_warnings(_history([1.0, 1.0]), (), CFG, False, 3732.0, 4700.0)
     assert w == ["the mission is missed with the supervisor: t_RUL(lb) = 3,732 h < 4,700 h at "
                  "rho = 1"]  # fmt: skip
-    w = _supervisor_warnings(_history([1.0, 1.2, 1.1, 1.3]), INFLECTION, False, 3732.0, 4700.0)
+    w = _supervisor_warnings(_history([1.0, 1.2, 1.1, 1.3]), (), INFLECTION, False, 3732.0, 4700.0)
     assert any("never climbed" in x and "threshold" in x for x in w), w
 
 

@@ -8,7 +8,7 @@ state), the state limits, the plausible measurement range, the units.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -39,7 +39,12 @@ from prolong.simulation.references import (
     nyquist_bound_hz,
 )
 from prolong.supervision.adaptation import AdaptationLaw, InflectionSearch, RULTracking
-from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorRecord
+from prolong.supervision.supervisor import (
+    AdjustmentAuthority,
+    LowLevelSupervisor,
+    SupervisorDecision,
+    SupervisorRecord,
+)
 from prolong.systems.linear import LinearPlant
 
 __all__ = [
@@ -131,7 +136,13 @@ def _build_law(cfg: Any) -> AdaptationLaw:
             variance=cfg["variance"],
             threshold=cfg["threshold"],
         )
-    return RULTracking(rho_min=cfg["rho_min"], rho_max=cfg["rho_max"], factor=cfg["factor"])
+    return RULTracking(
+        rho_min=cfg["rho_min"],
+        rho_max=cfg["rho_max"],
+        factor=cfg["factor"],
+        margin=cfg["margin"],
+        min_step=min(1e-3, 0.5 * (cfg["factor"] - 1.0)),
+    )
 
 
 @dataclass(frozen=True)
@@ -204,6 +215,7 @@ class ScenarioOutcome:
     constraints: ConstraintReport
     warnings: tuple[str, ...]
     undefined: Mapping[str, str] = field(default_factory=dict)  # metric -> why it is null
+    supervisor_decisions: tuple[SupervisorDecision, ...] = ()  # engage/release/widen/exhausted
     saturation: str = ""  # how the reconfigured loop saturated ("" when it did not)
 
     def to_json(self) -> dict[str, Any]:
@@ -232,6 +244,7 @@ class ScenarioOutcome:
                 "hold": self.reconfigured.hold.value,
                 "plant_mode": self.reconfigured.mode.value,
                 "supervisor": [asdict(h) for h in self.supervisor_history],
+                "supervisor_decisions": [asdict(d) for d in self.supervisor_decisions],
                 "warnings": list(self.warnings),
                 "undefined": dict(self.undefined),
                 "saturation": self.saturation,
@@ -353,8 +366,8 @@ def _fallback_warning(result: ClosedLoopResult) -> list[str]:
 
 
 def _supervisor_warnings(
-    history: tuple[SupervisorRecord, ...], cfg: Mapping[str, Any], met: bool, t_lb_h: float,
-    t_h: float,
+    history: tuple[SupervisorRecord, ...], decisions: Sequence[SupervisorDecision],
+    cfg: Mapping[str, Any], met: bool, t_lb_h: float, t_h: float,
 ) -> list[str]:  # fmt: skip
     """What a supervised run's end says about its figures (issue 16): ρ still moving, at its
     bound, switching back and forth, stalled, or the mission missed. Moves within the
@@ -400,6 +413,9 @@ def _supervisor_warnings(
             f"{cfg['threshold']:g} per step of rho (eta = {last.eta:.3g} at the end); try "
             "law = 'rul_tracking', or a larger weight on the driver"
         )
+    exhausted = [d for d in decisions if d.action == "exhausted"]
+    if exhausted and not met:
+        out.append(f"at t = {exhausted[-1].t:g} s {exhausted[-1].reason}")
     if not met:
         out.append(
             f"the mission is missed with the supervisor: t_RUL(lb) = {t_lb_h:,.0f} h < "
@@ -449,6 +465,25 @@ def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -
             f"alternate; {_whole_periods(per, Ts)}"
         )
     return int(given)
+
+
+def _supervisor_horizon(s: Scenario, reference: Reference, period: int) -> int:
+    """Samples of duty the PHM sees at each evaluation: ``[supervisor] horizon_s``, or the
+    window; for an aperiodic profile at least one period of its slowest component (the RUL
+    of a shorter stretch of it swings with the stretch, and the supervisor would engage
+    and release on the swings)."""
+    sup, Ts = s["supervisor"], s["mpc"]["Ts"]
+    if sup["horizon_s"] is not None:
+        n = round(sup["horizon_s"] / Ts)
+        if n < period:
+            raise ConfigError(
+                f"{where('supervisor', 'horizon_s', sup['horizon_s'])}: must be at least the "
+                f"evaluation window ({period} samples, {period * Ts:g} s)"
+            )
+        return int(n)
+    if isinstance(reference, Aperiodic):
+        return max(period, period * math.ceil(1.0 / (reference.low_hz * Ts * period)))
+    return period
 
 
 def _reach_warnings(s: Scenario) -> list[str]:
@@ -603,10 +638,19 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
             law=_build_law(sup_cfg),
             phm=phm,
             t_mission_h=t_mission,
-            period=_supervisor_period(s, reference, warnings),
+            period=(period := _supervisor_period(s, reference, warnings)),
+            horizon=_supervisor_horizon(s, reference, period),
             rho0=sup_cfg["rho0"],
             cost_state=j,
             rng=np.random.default_rng(sup_cfg["seed"]),
+            margin=sup_cfg["margin"],
+            patience=sup_cfg["patience"],
+            # e+ of (4.14) adopted and widened by the supervisor (none to widen at 1)
+            authority=None
+            if sup_cfg["du_start"] == 1.0
+            else AdjustmentAuthority(
+                limits=limits, start=sup_cfg["du_start"], growth=sup_cfg["du_growth"]
+            ),
         )
     loads = _loads(s)
     common: dict[str, Any] = dict(
@@ -704,7 +748,10 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         for b, a in zip(before.modes, after.modes, strict=True)
     )
     history = tuple(supervisor.history) if supervisor is not None else ()
-    warnings += _supervisor_warnings(history, sup_cfg, prog.mission_met, after.t_lb_h, t_mission)
+    decisions = tuple(supervisor.decisions) if supervisor is not None else ()
+    warnings += _supervisor_warnings(
+        history, decisions, sup_cfg, prog.mission_met, after.t_lb_h, t_mission
+    )
     if reconf.unrecorded is not None:
         warnings.append(
             "the run was streamed in blocks (it is long): its fine grid, hence the "
@@ -722,6 +769,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         rul_nominal=before,
         rul_reconfigured=after,
         supervisor_history=history,
+        supervisor_decisions=decisions,
         constraints=report,
         warnings=tuple(warnings + _undefined_warnings(undefined, saturation, metrics.eta)),
         undefined=undefined,

@@ -119,13 +119,41 @@ SCHEMA: dict[str, dict[str, Spec]] = {
             "evaluation window [s]: a whole number of samples; default one period of a sine, "
             "else 0.5 s",
         ),
+        "horizon_s": Key(
+            float,
+            None,
+            positive,
+            "duty the PHM sees at each evaluation [s], >= the window; default the window "
+            "(for an aperiodic reference: one period of its slowest component)",
+        ),
         "rho0": Key(float, 1.0, positive, "rho when reconfiguration starts"),
         "rho_min": Key(float, 1.0, positive, "Table 7.2"),
         "rho_max": Key(float, 1.0e5, positive, "Table 7.2"),
         "gain": Key(float, 1.0, positive, "gamma_rho, Table 7.2"),
         "variance": Key(float, 1.0e-2, non_negative, "sigma_w^2, Table 7.2"),
         "threshold": Key(float, 1.0e-3, non_negative, "epsilon_eta, Table 7.2"),
-        "factor": Key(float, 1.5, positive, "rul_tracking: geometric step of rho"),
+        "factor": Key(float, 1.5, positive, "rul_tracking: largest geometric step of rho"),
+        "margin": Key(
+            float,
+            0.02,
+            non_negative,
+            "band above the mission: rul_tracking lowers rho beyond (1 + margin) t_mission; "
+            "the production loop gets the duty back when the unadjusted duty leaves that much",
+        ),
+        "patience": Key(
+            int,
+            4,
+            at_most(10_000),
+            "evaluations with the mission missed and rho not rising (> 1 %) before the Δu "
+            "bounds widen or the tier is exhausted",
+        ),
+        "du_start": Key(
+            float,
+            1.0,
+            at_most(1.0),
+            "fraction of [constraints] du_max adopted when reconfiguration starts (e+ of 4.14)",
+        ),
+        "du_growth": Key(float, 2.0, positive, "factor the Δu bounds widen by (> 1)"),
         "seed": Key(int, 0, non_negative, "seed of the random step of (7.10)"),
     },
     "safety": {
@@ -392,9 +420,21 @@ def _cross_checks(values: dict[str, dict[str, Any]], model: str) -> None:
             raise ConfigError(
                 f"{where('supervisor', 'window_s', sup['window_s'])}: at most 100,000 samples"
             )
+    if sup["horizon_s"] is not None:
+        n = sup["horizon_s"] / values["mpc"]["Ts"]
+        if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) > 10_000_000:
+            raise ConfigError(
+                f"{where('supervisor', 'horizon_s', sup['horizon_s'])}: must be a whole number "
+                f"of samples Ts = {values['mpc']['Ts']!r} ({n:.4g} here), at most 1e7"
+            )
     if sup["law"] == "rul_tracking" and not sup["factor"] > 1.0:
         raise ConfigError(
             f"{where('supervisor', 'factor', sup['factor'])}: must be > 1 (the geometric step)"
+        )
+    if not sup["du_growth"] > 1.0:
+        raise ConfigError(
+            f"{where('supervisor', 'du_growth', sup['du_growth'])}: must be > 1 (the bounds "
+            "widen by it)"
         )
 
 

@@ -395,13 +395,14 @@ class _Supervision:
     def __init__(
         self,
         supervisor: LowLevelSupervisor,
+        controller: GuardedController,
         plant: LinearPlant,
         x0: FloatArray,
         K: int,
         Ts: float,
         n_v: int,
     ) -> None:
-        self.sup, self.Ts, self.n_v = supervisor, Ts, n_v
+        self.sup, self.controller, self.Ts, self.n_v = supervisor, controller, Ts, n_v
         self.gain_v = plant.steady_state_gains()[1]
         self.x = np.zeros((K, plant.n_x))
         self.du = np.zeros(K)
@@ -422,9 +423,9 @@ class _Supervision:
     def rho_at(self, k: int, x: FloatArray) -> float:
         """Record sample ``k``, evaluate the supervisor when due, return ρ for this sample."""
         self.x[k] = x
-        N = self.sup.period
-        if k > 0 and k % N == 0:
-            sl = slice(k - N, k)
+        N, H = self.sup.period, self.sup.horizon or self.sup.period
+        if k >= H and k % N == 0:
+            sl = slice(k - H, k)
             self.sup.evaluate(
                 SupervisorWindow(
                     t_end=k * self.Ts,
@@ -434,8 +435,12 @@ class _Supervision:
                     x=self.x[sl],
                     x_nominal=self.x_nom[sl],
                     steady_offset=self.gain_v @ self.v[k],
+                    recent=N,
                 )
             )
+            lim = self.sup.limits  # new e_min+/e_max+ (Fig. 4.5) from the next sample on
+            if lim is not None and lim != self.controller.mpc.limits:
+                self.controller.mpc.set_limits(lim)
         return self.sup.rho
 
 
@@ -801,10 +806,10 @@ def run_closed_loop(
     x = _initial_state(plant, reference, v_of, x0)
     run = _Samples(K, x, rho, guard, h, sensor)
     sup = model_sim = None
-    if supervisor is not None and mpc is not None:
+    if supervisor is not None and mpc is not None and guard is not None:
         # the supervisor's nominal estimate runs the reference model the MPC believes in
         model_sim = _plant_sim(mpc.model.plant, mode, Ts, h, int(substeps))
-        sup = _Supervision(supervisor, plant, x, K, Ts, plant.n_v)
+        sup = _Supervision(supervisor, guard, plant, x, K, Ts, plant.n_v)
     keep = _Recorder(K, ns, Ts, record_from)
     for k0, k1 in keep.blocks():
         sched = _Schedule.over(reference, v_of, Ts, ns, k1 - k0, p, plant.n_v, k0)

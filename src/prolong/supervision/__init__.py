@@ -6,13 +6,21 @@ from prolong.supervision.adaptation import (
     RULTracking,
     inflection_rho,
 )
-from prolong.supervision.supervisor import LowLevelSupervisor, SupervisorRecord, SupervisorWindow
+from prolong.supervision.supervisor import (
+    AdjustmentAuthority,
+    LowLevelSupervisor,
+    SupervisorDecision,
+    SupervisorRecord,
+    SupervisorWindow,
+)
 
 __all__ = [
     "AdaptationLaw",
+    "AdjustmentAuthority",
     "InflectionSearch",
     "LowLevelSupervisor",
     "RULTracking",
+    "SupervisorDecision",
     "SupervisorRecord",
     "SupervisorWindow",
     "inflection_rho",

@@ -1,11 +1,22 @@
 """Adaptation laws for ρ: Definition 4.4 (4.17)-(4.19) and the concrete law (7.10)-(7.11).
 
 A law is evaluated every ``N`` samples by the supervisor and returns the next ρ.
+
+The two laws the dissertation prints disagree: Definition 4.4 asks for ``Γ < 0`` whenever
+``t_RUL >= t_mission`` (4.18), while Ch. 7's concrete law (7.10)-(7.11) climbs η and never
+looks at the RUL, so on the X-38 case it keeps raising ρ long after the mission is met (from
+ρ ≈ 44 at 22 s to ρ ≈ 86, Fig. 7.7). :class:`InflectionSearch` is (7.10)-(7.11) as
+printed (it reproduces Ch. 7); :class:`RULTracking` has the property (4.18) with a
+hysteresis band and steps that shrink on every reversal, so it settles instead of
+chattering. The supervisor (:mod:`prolong.supervision.supervisor`) adds the parts of
+Fig. 4.5 that hold for both: the return to the production loop alone, and the
+escalation when ρ can do no more.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -34,13 +45,16 @@ class AdaptationLaw(Protocol):
         self,
         rho: float,
         *,
+        moves: Sequence[float] = (),
         t_rul_h: float,
         t_mission_h: float,
         eta: float,
         eta_prev: float,
         rng: np.random.Generator,
     ) -> float:
-        """The next ρ, inside ``[rho_min, rho_max]``."""
+        """The next ρ, inside ``[rho_min, rho_max]``. ``moves``: the law's past moves of ρ
+        since reconfiguration started, as ``log(ρ_after / ρ_before)``, latest last (holds
+        are not moves)."""
         ...
 
 
@@ -77,13 +91,15 @@ class InflectionSearch:
         self,
         rho: float,
         *,
+        moves: Sequence[float] = (),
         t_rul_h: float,
         t_mission_h: float,
         eta: float,
         eta_prev: float,
         rng: np.random.Generator,
     ) -> float:
-        """(7.10) then (7.11)."""
+        """(7.10) then (7.11), as printed: the RUL and the mission are not used (see the
+        module: this is where Ch. 7's law departs from (4.18))."""
         d = eta - eta_prev
         if not math.isfinite(d):
             step = 0.0
@@ -96,10 +112,16 @@ class InflectionSearch:
 
 @dataclass(frozen=True, kw_only=True)
 class RULTracking:
-    """A law with the property (4.18): ρ grows while ``t_RUL < t_mission``, shrinks otherwise.
+    """A law with the property (4.18): ρ grows while ``t_RUL < t_mission``, shrinks once
+    ``t_RUL`` exceeds the mission by ``margin``, and holds in between.
 
-    Steps are geometric (ρ spans decades): ``ρ · factor`` or ``ρ / factor``, clipped to
-    ``[ρ_min, ρ_max]`` (4.19); a small margin above the mission avoids chattering. It
+    Steps are geometric (ρ spans decades), ``ρ · f`` or ``ρ / f``, clipped to
+    ``[ρ_min, ρ_max]`` (4.19). ``f`` starts at ``factor``; a reversal of direction halves
+    ``log f``, a third move in the same direction doubles it again (up to ``factor``: a
+    trend, e.g. the plant changed), so the law brackets the ρ where the RUL crosses into
+    the band ``[t_mission, (1 + margin) t_mission]`` instead of jumping across it forever,
+    also when the RUL estimates alternate between windows. A step smaller than
+    ``min_step`` is taken only upward (the mission needs it); downward ρ then holds. It
     settles where the RUL just covers the mission: the smallest loss of tracking
     performance that meets it (scenario (c) of Fig. 4.1).
     """
@@ -108,30 +130,55 @@ class RULTracking:
     rho_max: float = 1.0e5
     factor: float = 1.5
     margin: float = 0.02  # ρ only shrinks once t_RUL exceeds the mission by this fraction
+    min_step: float = 1.0e-3  # smallest relative step of ρ
 
     def __post_init__(self) -> None:
         _check_range(self.rho_min, self.rho_max)
         if not self.factor > 1.0:
             raise ConfigError(f"factor must be > 1; got {self.factor!r}")
         check_positive("margin", self.margin, allow_zero=True)
+        check_positive("min_step", self.min_step)
+        if not self.min_step < self.factor - 1.0:
+            raise ConfigError(
+                f"min_step must be smaller than factor - 1; got {self.min_step} and {self.factor}"
+            )
+
+    def direction(self, t_rul_h: float, t_mission_h: float) -> int:
+        """+1 below the mission, -1 above the band, 0 inside it (Γ's sign, (4.18))."""
+        if t_rul_h < t_mission_h:
+            return 1
+        return -1 if t_rul_h > (1.0 + self.margin) * t_mission_h else 0
 
     def update(
         self,
         rho: float,
         *,
+        moves: Sequence[float] = (),
         t_rul_h: float,
         t_mission_h: float,
         eta: float,
         eta_prev: float,
         rng: np.random.Generator,
     ) -> float:
-        """Multiply ρ by ``factor`` while ``t_RUL < t_mission``; divide once it has margin."""
-        if t_rul_h < t_mission_h:
-            nxt = rho * self.factor
-        elif t_rul_h > (1.0 + self.margin) * t_mission_h:
-            nxt = rho / self.factor
+        """The next ρ (see the class)."""
+        d = self.direction(t_rul_h, t_mission_h)
+        if d == 0:
+            return float(min(max(rho, self.rho_min), self.rho_max))
+        full = math.log(self.factor)
+        if not moves:
+            size = full
+        elif (moves[-1] > 0) != (d > 0):  # a reversal
+            size = 0.5 * abs(moves[-1])
+        elif len(moves) >= 2 and (moves[-2] > 0) == (d > 0):  # a trend
+            size = min(2.0 * abs(moves[-1]), full)
         else:
-            nxt = rho
+            size = abs(moves[-1])
+        smallest = math.log1p(self.min_step)
+        if size < smallest:
+            if d < 0:
+                return float(min(max(rho, self.rho_min), self.rho_max))
+            size = smallest
+        nxt = rho * math.exp(d * size)
         return float(min(max(nxt, self.rho_min), self.rho_max))
 
 

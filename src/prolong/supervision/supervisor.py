@@ -1,13 +1,30 @@
-"""The low-level supervisor of Fig. 4.5.
+"""The low-level supervisor of Fig. 4.5, with Definition 4.4 (4.17)-(4.19).
 
-Every ``period`` samples it receives the last window of the closed loop, asks the
-PHM module for the RUL that this duty leaves, and decides ρ:
+Every ``period`` samples it receives the last window of the closed loop, asks the PHM
+module for the RUL that this duty leaves, and decides:
 
 * while ``t_RUL(lb) >= t_mission`` and no reconfiguration has started, ``ρ = 0``: the
   production controller works alone (the remark under (4.19));
-* once ``t_RUL(lb) < t_mission``, reconfiguration starts at ``ρ_0`` and the adaptation
+* once ``t_RUL(lb) < t_mission``, reconfiguration starts at ``ρ_0`` with the Δu bounds
+  ``e_min+``/``e_max+`` of :class:`AdjustmentAuthority` (4.13)-(4.14), and the adaptation
   law updates ρ at every evaluation;
-* when ρ reaches ``ρ_max`` no further adaptation is attempted.
+* the production loop alone is given back the duty (``ρ = 0``, the bounds reset) when the
+  RUL the *unadjusted* duty would leave, predicted from the reference model run without
+  adjustment over the same window, has covered the mission by the margin for ``patience``
+  evaluations in a row: reconfiguration is no longer needed (4.18);
+* when ρ can do no more — it reached ``ρ_max``, or the mission has been missed for
+  ``patience`` evaluations while ρ no longer rose (the (7.10) law at the knee of η(ρ)) —
+  the Δu bounds widen by :attr:`AdjustmentAuthority.growth`, up to Table 7.1's hard
+  limits; when they are at those limits too, low-level reconfiguration is exhausted: the
+  supervisor says so once, calls ``on_exhausted`` (the next tier of the hierarchy, §4.2),
+  and makes no further adaptation attempt at ``ρ_max`` (Fig. 4.5). :attr:`exhausted`
+  clears again if the mission is met later (the duty changed).
+
+The law is told its past moves of ρ (``moves``, holds left out), so that a law whose step
+size follows its moves (:class:`~prolong.supervision.adaptation.RULTracking`) keeps it
+across the evaluations it holds.
+
+Every decision is logged (:class:`SupervisorDecision`: time, tier, action, reason).
 
 η (7.4) is measured over the window by :func:`prolong.control.cost.efficiency` (the one
 definition the report of a run uses too): the measured fault-driving state against the
@@ -16,22 +33,36 @@ reference model run without adjustment, ``η = 1 - Σ x_s² / Σ x_nom,s²`` ove
 
 from __future__ import annotations
 
+import dataclasses
+import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from prolong._validation import FloatArray, check_positive
+from prolong.control.constraints import SetpointLimits
 from prolong.control.cost import efficiency
 from prolong.errors import ConfigError
 from prolong.prognostics.phm import PHMModule, PrognosticInput, RULPrediction
 from prolong.supervision.adaptation import AdaptationLaw
 
-__all__ = ["LowLevelSupervisor", "SupervisorRecord", "SupervisorWindow"]
+__all__ = [
+    "AdjustmentAuthority",
+    "LowLevelSupervisor",
+    "SupervisorDecision",
+    "SupervisorRecord",
+    "SupervisorWindow",
+]
+
+TIER = "reconfiguration"  # the tier of §4.2 this supervisor is
 
 
 @dataclass(frozen=True, eq=False)
 class SupervisorWindow:
-    """The last ``period`` samples of the loop, as the supervisor sees them."""
+    """The last ``horizon`` samples of the loop, as the supervisor sees them: the PHM takes
+    them as the duty that repeats; η is measured over the last ``recent`` (the evaluation
+    window, 0: all)."""
 
     t_end: float
     dt: float
@@ -40,6 +71,7 @@ class SupervisorWindow:
     x: FloatArray  # measured / estimated state (N, n_x)
     x_nominal: FloatArray  # reference model without adjustment (N, n_x)
     steady_offset: FloatArray  # state explained by the constant disturbance (n_x,)
+    recent: int = 0
 
 
 @dataclass(frozen=True)
@@ -54,9 +86,55 @@ class SupervisorRecord:
     active: bool
 
 
+@dataclass(frozen=True)
+class SupervisorDecision:
+    """A change of course: ``action`` is ``engage``, ``release``, ``widen`` (new
+    ``e_min+``/``e_max+``) or ``exhausted``; ``reason`` says why, with the numbers."""
+
+    t: float
+    tier: str
+    action: str
+    reason: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class AdjustmentAuthority:
+    """The Δu bounds of (4.13)-(4.14) the supervisor adopts, within Table 7.1's.
+
+    Parameters
+    ----------
+    limits : SetpointLimits
+        Table 7.1's hard limits (the widest the supervisor may adopt).
+    start : float
+        Fraction of the hard Δu bounds adopted when reconfiguration starts, in (0, 1]
+        (1: the hard bounds from the start, nothing left to widen).
+    growth : float
+        Factor by which the bounds widen each time ρ can do no more (> 1).
+    """
+
+    limits: SetpointLimits
+    start: float = 1.0
+    growth: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.limits, SetpointLimits):
+            raise ConfigError("AdjustmentAuthority.limits must be SetpointLimits")
+        if not (isinstance(self.start, int | float) and 0.0 < self.start <= 1.0):
+            raise ConfigError(f"start must lie in (0, 1]; got {self.start!r}")
+        if not (isinstance(self.growth, int | float) and self.growth > 1.0):
+            raise ConfigError(f"growth must be > 1; got {self.growth!r}")
+
+    def at(self, fraction: float) -> SetpointLimits:
+        """The limits with the Δu bounds at ``fraction`` of the hard ones."""
+        f = min(max(float(fraction), 0.0), 1.0)
+        lim = self.limits
+        return dataclasses.replace(lim, du_min=f * lim.du_min, du_max=f * lim.du_max)
+
+
 @dataclass
 class LowLevelSupervisor:
-    """Fig. 4.5: trigger reconfiguration when the RUL misses the mission, adapt ρ.
+    """Fig. 4.5: trigger reconfiguration when the RUL misses the mission, adapt ρ and the
+    Δu bounds, give the duty back when it is not needed, escalate when it is not enough.
 
     Parameters
     ----------
@@ -66,12 +144,29 @@ class LowLevelSupervisor:
         Mission time [h] the RUL lower bound must cover.
     period : int
         Samples between evaluations (the ``N`` of (7.10)).
+    horizon : int, optional
+        Samples of the duty the PHM sees at each evaluation (the last ``horizon``; at least
+        ``period``, the default). Longer than the window for a reference whose slow content
+        a window does not hold (an aperiodic profile): the RUL of a short window of it
+        swings with the window. The first evaluation waits until it has that many.
+    rng : numpy.random.Generator
+        For the random step ϖ of (7.10).
     rho0 : float
         ρ when reconfiguration starts (Table 7.2: ρ[0] = 1).
     cost_state : int
         Index of the fault-driving state used for η.
-    rng : numpy.random.Generator
-        For the random step ϖ of (7.10).
+    margin : float
+        The band above the mission: the unadjusted duty must leave ``(1 + margin)
+        t_mission`` before the production loop gets it back (hysteresis).
+    patience : int
+        Evaluations with the mission missed and ρ not rising by more than 1 % that count
+        as "ρ can do no more"; and evaluations in a row the unadjusted duty must meet the
+        mission with the margin before the duty is given back.
+    authority : AdjustmentAuthority, optional
+        The Δu bounds to adopt and widen; None: the controller's own, never changed.
+    on_exhausted : callable, optional
+        ``on_exhausted(t, prediction)``, called once when low-level reconfiguration is
+        exhausted: the hook of the next tier.
     """
 
     law: AdaptationLaw
@@ -81,44 +176,83 @@ class LowLevelSupervisor:
     rng: np.random.Generator
     rho0: float = 1.0
     cost_state: int = 0
+    horizon: int | None = None
+    margin: float = 0.02
+    patience: int = 4
+    authority: AdjustmentAuthority | None = None
+    on_exhausted: Callable[[float, RULPrediction], None] | None = None
     rho: float = 0.0
     active: bool = False
     stopped: bool = False
+    exhausted: bool = False
+    fraction: float = 1.0  # of the hard Δu bounds, now
     history: list[SupervisorRecord] = field(default_factory=list)
+    decisions: list[SupervisorDecision] = field(default_factory=list)
     last_prediction: RULPrediction | None = None
     _eta_prev: float = float("nan")
+    _moves: list[float] = field(default_factory=list)
+    _nominal_lb: float = float("nan")
+    _release_votes: int = 0
+    _stall: list[float] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         check_positive("t_mission_h", self.t_mission_h)
         if int(self.period) != self.period or self.period < 1:
             raise ConfigError(f"supervisor period must be a positive integer; got {self.period}")
         check_positive("rho0", self.rho0)
+        if self.horizon is None:
+            self.horizon = int(self.period)
+        if int(self.horizon) != self.horizon or self.horizon < self.period:
+            raise ConfigError(
+                f"supervisor horizon must be a whole number of samples >= the period "
+                f"({self.period}); got {self.horizon}"
+            )
+        check_positive("margin", self.margin, allow_zero=True)
+        if int(self.patience) != self.patience or self.patience < 1:
+            raise ConfigError(f"patience must be a positive integer; got {self.patience}")
+        if self.authority is not None:
+            self.fraction = self.authority.start
+
+    @property
+    def limits(self) -> SetpointLimits | None:
+        """The Δu bounds adopted now (None: the controller's own)."""
+        return None if self.authority is None else self.authority.at(self.fraction)
+
+    def _decide(self, t: float, action: str, reason: str) -> None:
+        self.decisions.append(SupervisorDecision(t, TIER, action, reason))
 
     def evaluate(self, w: SupervisorWindow) -> float:
-        """Decide ρ from one window; returns the new ρ."""
-        s = self.cost_state
-        eta = efficiency(w.x[:, s], w.x_nominal[:, s])
+        """Decide ρ (and the Δu bounds, :attr:`limits`) from one window; returns ρ."""
+        s, n = self.cost_state, -int(w.recent) if w.recent else 0
+        eta = efficiency(w.x[n:, s], w.x_nominal[n:, s])
         pred = self.phm.predict(
             PrognosticInput(
                 dt=w.dt, r=w.r, delta_u=w.delta_u, x_m=w.x, steady_offset=w.steady_offset
             )
         )
         self.last_prediction = pred
-        t_rul = pred.t_lb_h
+        t_rul, mission = pred.t_lb_h, self.t_mission_h
+        rho_before = self.rho
+        if t_rul >= mission:
+            self.exhausted = False
         if not self.active:
-            if t_rul < self.t_mission_h:
-                self.active = True
-                self.rho = self.rho0
+            if t_rul < mission:
+                self._engage(w.t_end, t_rul)
+        elif self._unneeded(w):
+            self._release(w.t_end)
         elif not self.stopped:
             self.rho = self.law.update(
                 self.rho,
+                moves=tuple(self._moves[-2:]),
                 t_rul_h=t_rul,
-                t_mission_h=self.t_mission_h,
+                t_mission_h=mission,
                 eta=eta,
                 eta_prev=self._eta_prev,
                 rng=self.rng,
             )
-            self.stopped = self.rho >= self.law.rho_max
+            self._escalate(w.t_end, t_rul, pred)
+        if self.active and rho_before > 0 and self.rho != rho_before:
+            self._moves.append(math.log(self.rho / rho_before))
         self._eta_prev = eta
         self.history.append(
             SupervisorRecord(
@@ -131,3 +265,81 @@ class LowLevelSupervisor:
             )
         )
         return self.rho
+
+    def _engage(self, t: float, t_rul: float) -> None:
+        self.active, self.rho, self._stall, self._moves = True, self.rho0, [], []
+        extra = (
+            "" if self.authority is None else f" with Δu bounds at {self.fraction:.3g} of the hard"
+        )
+        self._decide(
+            t,
+            "engage",
+            f"t_RUL(lb) = {t_rul:,.0f} h < t_mission = {self.t_mission_h:,.0f} h: "
+            f"reconfiguration starts at rho = {self.rho0:g}{extra}",
+        )
+
+    def _unneeded(self, w: SupervisorWindow) -> bool:
+        """The unadjusted duty (the model's run without Δu over this window) leaves the
+        mission plus the margin: reconfiguration is not needed any more."""
+        nominal = self.phm.predict(
+            PrognosticInput(
+                dt=w.dt,
+                r=w.r,
+                delta_u=np.zeros_like(w.delta_u),
+                x_m=w.x_nominal,
+                steady_offset=w.steady_offset,
+            )
+        )
+        self._nominal_lb = nominal.t_lb_h
+        met = nominal.t_lb_h >= (1.0 + self.margin) * self.t_mission_h
+        self._release_votes = self._release_votes + 1 if met else 0
+        return self._release_votes >= self.patience
+
+    def _release(self, t: float) -> None:
+        self.active, self.stopped, self.exhausted, self.rho = False, False, False, 0.0
+        self._release_votes, self._moves = 0, []
+        if self.authority is not None:
+            self.fraction = self.authority.start
+        self._decide(
+            t,
+            "release",
+            f"the unadjusted duty has left t_RUL(lb) >= {1.0 + self.margin:g} x t_mission for "
+            f"{self.patience} evaluations ({self._nominal_lb:,.0f} h now): the production "
+            "loop works alone (rho = 0)",
+        )
+
+    def _escalate(self, t: float, t_rul: float, pred: RULPrediction) -> None:
+        """Widen the Δu bounds, or declare the tier exhausted, when ρ can do no more."""
+        missed = t_rul < self.t_mission_h
+        self._stall = [*self._stall, self.rho][-self.patience :] if missed else []
+        at_max = self.rho >= self.law.rho_max
+        stalled = len(self._stall) == self.patience and max(self._stall) <= 1.01 * self._stall[0]
+        if not (missed and (at_max or stalled)):
+            return
+        why = (
+            "rho reached rho_max"
+            if at_max
+            else (f"rho rose by less than 1 % over {self.patience} evaluations")
+        )
+        self._stall = []
+        if self.authority is not None and self.fraction < 1.0:
+            self.fraction = min(1.0, self.fraction * self.authority.growth)
+            self._decide(
+                t,
+                "widen",
+                f"mission missed (t_RUL(lb) = {t_rul:,.0f} h) and {why}: new e_min+/e_max+, "
+                f"Δu bounds at {self.fraction:.3g} of the hard limits",
+            )
+            return
+        if not self.exhausted:
+            self.exhausted = True
+            self._decide(
+                t,
+                "exhausted",
+                f"mission missed (t_RUL(lb) = {t_rul:,.0f} h < {self.t_mission_h:,.0f} h), "
+                f"{why} and the Δu bounds are at the hard limits: low-level "
+                "reconfiguration cannot give more life; the next tier is needed",
+            )
+            if self.on_exhausted is not None:
+                self.on_exhausted(t, pred)
+        self.stopped = at_max
