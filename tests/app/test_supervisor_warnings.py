@@ -1,6 +1,8 @@
 """A supervised run's end is warned when its figures are not those of a settled loop
 (issue 16, item 1, the warnings): ρ still moving, at its bound, chattering, mission missed."""
 
+import pytest
+
 from prolong.app.runner import _supervisor_warnings
 from prolong.supervision.supervisor import SupervisorRecord
 
@@ -89,3 +91,75 @@ def test_the_window_advice_is_a_whole_number():
 
     assert _whole_periods(100 / 3, 0.02) == "use 100 samples (window_s = 2, 3 period(s))"
     assert _whole_periods(25.0, 0.02) == "use 25 samples (window_s = 0.5, 1 period(s))"
+
+
+def _default(**sections):
+    import tomllib
+    from importlib import resources
+
+    from prolong.app.scenario import parse_scenario
+
+    data = tomllib.loads(
+        resources.files("prolong").joinpath("scenarios/default.toml").read_text("utf-8")
+    )
+    for k, v in sections.items():
+        data[k] = {**data.get(k, {}), **v} if k != "reference" else v
+    return parse_scenario(data)
+
+
+def _turns(history, dither):
+    import numpy as np
+
+    rhos = np.array([h.rho for h in history])
+    moves = np.diff(rhos)
+    moves[np.abs(moves) <= np.maximum(0.01 * np.abs(rhos[1:]), dither)] = 0.0
+    steps = np.sign(moves[moves != 0])
+    return int(np.count_nonzero(np.diff(steps)))
+
+
+@pytest.mark.parametrize("law", ["inflection", "rul_tracking"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        {"reference": {"kind": "sine", "frequency_hz": 1.5, "amplitude_deg": 60.0},
+         "mission": {"t_mission_h": 6500.0}, "supervisor": {"period": 25}},
+        {"load": {"torque_inlbf": 30.0}},
+        {"reference": {"kind": "aperiodic", "amplitude_deg": 60.0},
+         "mission": {"t_mission_h": 8000.0}},
+        {"reference": {"kind": "aperiodic", "amplitude_deg": 60.0},
+         "mission": {"t_mission_h": 9200.0}},
+    ],
+    ids=["1.5Hz-window-0.75-periods", "30inlbf", "aperiodic-met", "aperiodic-hard"],
+)  # fmt: skip
+def test_the_supervised_default_meets_the_mission_or_says_why(law, case):
+    """Issue 16's cases, both laws: a run either meets its mission or warns why, and
+    once the mission is met ρ turns (beyond the random step) a bounded number of times."""
+    from prolong.app.runner import run_scenario
+
+    case = {**case, "supervisor": {"law": law, **case.get("supervisor", {})}}
+    out = run_scenario(_default(**case))
+    if not out.prognostics.mission_met:
+        assert any("mission is missed" in w for w in out.warnings), out.warnings
+    met_from = next(
+        (i for i, h in enumerate(out.supervisor_history) if h.t_rul_lb_h >= 0 and h.active
+         and h.t_rul_lb_h >= out.prognostics.t_mission_h), None,
+    )  # fmt: skip
+    if out.prognostics.mission_met and met_from is not None:
+        turns = _turns(out.supervisor_history[met_from:], 0.3 if law == "inflection" else 0.0)
+        chatter = any("changed direction" in w for w in out.warnings)
+        assert turns <= 3 or chatter, turns  # bounded, or said
+
+
+@pytest.mark.parametrize("law", ["inflection", "rul_tracking"])
+def test_over_five_minutes_the_default_settles_and_stays(law):
+    """A 300 s supervised run of the default case: after the mission is met, ρ changes
+    direction (beyond dither) at most three times, and the run is not warned."""
+    from prolong.app.runner import run_scenario
+
+    out = run_scenario(
+        _default(supervisor={"law": law}, simulation={"duration_s": 300.0, "steady_from_s": 298.0})
+    )
+    hist = out.supervisor_history
+    met_from = next(i for i, h in enumerate(hist) if h.t_rul_lb_h >= 4700.0)
+    assert _turns(hist[met_from:], 0.3 if law == "inflection" else 0.0) <= 3
+    assert out.prognostics.mission_met and out.warnings == ()

@@ -389,8 +389,12 @@ def _supervisor_warnings(
         )
     if last.active and rhos[-1] >= cfg["rho_max"]:
         out.append(
-            f"rho reached [supervisor] rho_max = {cfg['rho_max']:g}: low-level "
-            "reconfiguration cannot give more life"
+            f"rho reached [supervisor] rho_max = {cfg['rho_max']:g}: "
+            + (
+                "the mission is met only at the largest weight the law allows"
+                if met
+                else "low-level reconfiguration cannot give more life"
+            )
         )
     steps = np.sign(moves)
     steps = steps[steps != 0]
@@ -399,6 +403,13 @@ def _supervisor_warnings(
         out.append(
             f"rho changed direction {turns} times (beyond the law's random step) over "
             f"{len(rhos)} evaluations: the adaptation chatters between values"
+            + (
+                "; (7.10) steps on the change of eta between windows, which a duty that "
+                "differs from window to window moves by itself: law = 'rul_tracking' does "
+                "not use eta"
+                if cfg["law"] == "inflection"
+                else ""
+            )
         )
     stalled = (
         cfg["law"] == "inflection"
