@@ -91,7 +91,11 @@ def run(config: Config, rng: np.random.Generator) -> ExperimentResult:
         "normalized by Table 7.1's 20 A (prolong's default, 14 times the weight) does ρ climb "
         "by γ_ρ = 1 per evaluation (N = 25 samples) while η gains at least ε_η, then wander "
         "near 86 against the printed ≈ 75: a match of where η(ρ) flattens under another Q, "
-        "not a reproduction. Both runs are in the CSVs (supervisor, supervisor_q_7_8).",
+        "not a reproduction. Both runs are in the CSVs (supervisor, supervisor_q_7_8). "
+        "A second inconsistency: (7.10) does not read the RUL, so with a mission the loop can "
+        "reach it climbs past the ρ that meets it, where Definition 4.4's (4.18) requires "
+        "Γ < 0; this run's mission (1e5 h) is out of reach, so it does not show here "
+        "(law = 'rul_tracking' is (4.18) whole; see docs/supervisor.md).",
     )
 
 
