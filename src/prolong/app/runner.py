@@ -656,6 +656,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
             rng=np.random.default_rng(sup_cfg["seed"]),
             margin=sup_cfg["margin"],
             patience=sup_cfg["patience"],
+            phm_input=sup_cfg["phm_input"],
             # e+ of (4.14) adopted and widened by the supervisor (none to widen at 1)
             authority=None
             if sup_cfg["du_start"] == 1.0

@@ -154,6 +154,12 @@ SCHEMA: dict[str, dict[str, Spec]] = {
             "fraction of [constraints] du_max adopted when reconfiguration starts (e+ of 4.14)",
         ),
         "du_growth": Key(float, 2.0, positive, "factor the Δu bounds widen by (> 1)"),
+        "phm_input": Key(
+            str,
+            "measured",
+            one_of("measured", "theorem_5_4"),
+            "x_m of (4.16): the measured state, or x_nominal + Δx̂ of Theorem 5.4 (5.27)",
+        ),
         "seed": Key(int, 0, non_negative, "seed of the random step of (7.10)"),
     },
     "safety": {

@@ -389,7 +389,10 @@ class _Supervision:
 
     Keeps the state at the samples and runs the MPC's reference model without adjustment
     (the nominal estimate that η compares against), simulated like the plant: exactly
-    on the fine grid in continuous mode, sampled in discrete mode.
+    on the fine grid in continuous mode, sampled in discrete mode. Beside it, the model's
+    response to the applied adjustment alone, Δx̂ of Theorem 5.4 (5.27), exact at the
+    samples for the hold (``Δx̂[k+1] = Ad Δx̂[k] + Br0 Δu(t_k) + Br1 Δu(t_k+1)``): the
+    state the model predicts for the adjusted duty is ``x_nom + Δx̂``.
     """
 
     def __init__(
@@ -410,6 +413,10 @@ class _Supervision:
         self.v = np.zeros((K + 1, n_v))  # the loads at the samples
         self.x_nom = np.zeros((K, plant.n_x))  # the model without adjustment
         self._x_nom_next = np.asarray(x0, dtype=float).copy()
+        m = controller.mpc.model
+        self._Ad, self._B0, self._B1 = m.Ad, m.Br0[:, 0], m.Br1[:, 0]
+        self.dx_hat = np.zeros((K, plant.n_x))  # Theorem 5.4's Δx̂ at the samples
+        self._dx_done = 1  # Δx̂[0] = 0: the run starts without adjustment
 
     def block(self, model: _Loop, sched: _Schedule, k0: int, k1: int) -> None:
         """Samples ``k0 .. k1`` are next: their reference, loads and the model's nominal run
@@ -426,6 +433,7 @@ class _Supervision:
         N, H = self.sup.period, self.sup.horizon or self.sup.period
         if k >= H and k % N == 0:
             sl = slice(k - H, k)
+            self._extend_dx_hat(k)
             self.sup.evaluate(
                 SupervisorWindow(
                     t_end=k * self.Ts,
@@ -436,12 +444,21 @@ class _Supervision:
                     x_nominal=self.x_nom[sl],
                     steady_offset=self.gain_v @ self.v[k],
                     recent=N,
+                    x_predicted=self.x_nom[sl] + self.dx_hat[sl],
                 )
             )
             lim = self.sup.limits  # new e_min+/e_max+ (Fig. 4.5) from the next sample on
             if lim is not None and lim != self.controller.mpc.limits:
                 self.controller.mpc.set_limits(lim)
         return self.sup.rho
+
+    def _extend_dx_hat(self, k: int) -> None:
+        """Δx̂ up to sample ``k - 1`` (interval ``j`` runs from Δu at sample ``j`` to Δu at
+        ``j + 1``, both known once sample ``k - 1`` was taken)."""
+        dx, du, Ad, B0, B1 = self.dx_hat, self.du, self._Ad, self._B0, self._B1
+        for j in range(self._dx_done - 1, k - 1):
+            dx[j + 1] = Ad @ dx[j] + B0 * du[j] + B1 * du[j + 1]
+        self._dx_done = max(self._dx_done, k)
 
 
 def _load_at(load: Load, t: FloatArray, n_v: int) -> FloatArray:

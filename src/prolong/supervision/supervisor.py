@@ -72,6 +72,7 @@ class SupervisorWindow:
     x_nominal: FloatArray  # reference model without adjustment (N, n_x)
     steady_offset: FloatArray  # state explained by the constant disturbance (n_x,)
     recent: int = 0
+    x_predicted: FloatArray | None = None  # x_nominal + Δx̂ of Theorem 5.4 (N, n_x)
 
 
 @dataclass(frozen=True)
@@ -167,6 +168,11 @@ class LowLevelSupervisor:
     on_exhausted : callable, optional
         ``on_exhausted(t, prediction)``, called once when low-level reconfiguration is
         exhausted: the hook of the next tier.
+    phm_input : {"measured", "theorem_5_4"}
+        The state the PHM takes as ``x_m`` of (4.16): the measured one (default), or the
+        model's prediction for the adjusted duty, ``x_nominal + Δx̂`` with Δx̂ the model's
+        response to Δu alone (Theorem 5.4, (5.27)); they agree when the model is matched
+        (docs/prognostics.md says by how much, and where they part).
     """
 
     law: AdaptationLaw
@@ -181,6 +187,7 @@ class LowLevelSupervisor:
     patience: int = 4
     authority: AdjustmentAuthority | None = None
     on_exhausted: Callable[[float, RULPrediction], None] | None = None
+    phm_input: str = "measured"
     rho: float = 0.0
     active: bool = False
     stopped: bool = False
@@ -212,6 +219,10 @@ class LowLevelSupervisor:
             raise ConfigError(f"patience must be a positive integer; got {self.patience}")
         if self.authority is not None:
             self.fraction = self.authority.start
+        if self.phm_input not in ("measured", "theorem_5_4"):
+            raise ConfigError(
+                f"phm_input must be 'measured' or 'theorem_5_4'; got {self.phm_input!r}"
+            )
 
     @property
     def limits(self) -> SetpointLimits | None:
@@ -225,9 +236,14 @@ class LowLevelSupervisor:
         """Decide ρ (and the Δu bounds, :attr:`limits`) from one window; returns ρ."""
         s, n = self.cost_state, -int(w.recent) if w.recent else 0
         eta = efficiency(w.x[n:, s], w.x_nominal[n:, s])
+        x_m = w.x
+        if self.phm_input == "theorem_5_4":
+            if w.x_predicted is None:
+                raise ConfigError("phm_input = 'theorem_5_4' needs the window's x_predicted")
+            x_m = w.x_predicted
         pred = self.phm.predict(
             PrognosticInput(
-                dt=w.dt, r=w.r, delta_u=w.delta_u, x_m=w.x, steady_offset=w.steady_offset
+                dt=w.dt, r=w.r, delta_u=w.delta_u, x_m=x_m, steady_offset=w.steady_offset
             )
         )
         self.last_prediction = pred
