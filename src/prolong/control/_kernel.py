@@ -51,6 +51,7 @@ __all__ = [
     "PREPARED",
     "SQUARE_SAFE",
     "KernelData",
+    "guard_layout",
     "guard_offsets",
     "guard_step",
     "guard_step_batch",
@@ -362,7 +363,7 @@ def guard_offsets(n_x, horizon):  # type: ignore[no-untyped-def]
 
 def guard_work(n_x: int, horizon: int, limits: tuple[FloatArray, FloatArray] | None) -> FloatArray:
     """Work array of :func:`guard_step` (layout :func:`guard_offsets`)."""
-    G = np.zeros(guard_offsets(n_x, horizon)[4])
+    G = np.zeros(guard_layout(n_x, horizon)[4])
     if limits is not None:
         G[0] = 1.0
         G[1 : 1 + n_x] = np.broadcast_to(np.asarray(limits[0], dtype=float), (n_x,))
@@ -370,15 +371,20 @@ def guard_work(n_x: int, horizon: int, limits: tuple[FloatArray, FloatArray] | N
     return G
 
 
-def saturated_preview(G: FloatArray, n_x: int, horizon: int) -> FloatArray:
-    """A copy of the saturated reference preview :func:`guard_step` left in ``G``."""
-    o = guard_offsets(n_x, horizon)[0]
-    return G[o : o + horizon + 1].copy()
+def guard_layout(n_x: int, horizon: int) -> tuple[int, int, int, int, int]:
+    """:func:`guard_offsets` run by Python (the same definition), for callers that keep it."""
+    return tuple(int(o) for o in guard_offsets.py_func(n_x, horizon))  # type: ignore[return-value]
 
 
-def guard_target(G: FloatArray, n_x: int, horizon: int) -> float:
+def saturated_preview(G: FloatArray, layout: tuple[int, ...]) -> FloatArray:
+    """A copy of the saturated reference preview :func:`guard_step` left in ``G``
+    (``layout``: :func:`guard_layout`)."""
+    return G[layout[0] : layout[1]].copy()
+
+
+def guard_target(G: FloatArray, layout: tuple[int, ...]) -> float:
     """The MPC's move (before the envelope) :func:`guard_step` left in ``G``."""
-    return float(G[guard_offsets(n_x, horizon)[3]])
+    return float(G[layout[3]])
 
 
 @njit()

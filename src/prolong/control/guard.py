@@ -366,10 +366,10 @@ class GuardedController:
             return None, code
         deadline = self.config.deadline_s
         late = deadline is not None and self._took(t0) > deadline
-        r_sat = _kernel.saturated_preview(G, self.mpc.pred.n_x, self.mpc.horizon)
+        r_sat = _kernel.saturated_preview(G, self._layout)
         status = StepStatus.solved(rho)
         raw = MPCStep(
-            _kernel.guard_target(G, self.mpc.pred.n_x, self.mpc.horizon),
+            _kernel.guard_target(G, self._layout),
             k.plan.copy(),
             status,
             iters,
@@ -409,7 +409,7 @@ class GuardedController:
             raise ConfigError("this controller has no compiled step")
         self.du_prev = float(du_before)
         v = None if v_knots is None else np.array(v_knots, dtype=float).reshape(-1)
-        r_sat = _kernel.saturated_preview(self._G, self.mpc.pred.n_x, self.mpc.horizon)
+        r_sat = _kernel.saturated_preview(self._G, self._layout)
         self._accept(np.array(y, dtype=float).reshape(-1), r_sat, v, float(delta_u))
 
     def _took_sample(self, y: FloatArray) -> None:
@@ -502,6 +502,7 @@ class GuardedController:
         self._B_all = np.ascontiguousarray(np.hstack([m.Br0, m.Br1, m.Bv0, m.Bv1]))
         self._w = np.zeros(2 + 2 * m.plant.n_v)
         k = self.mpc._kernel
+        self._layout = _kernel.guard_layout(m.plant.n_x, self.mpc.horizon)
         self._G = (
             _kernel.guard_work(m.plant.n_x, self.mpc.horizon, self.config.measurement_limits)
             if k is not None and k.solve

@@ -144,11 +144,10 @@ class GuardedBatch:
         """Controllers ``which`` ended on an ordinary step a compiled caller took (the last
         sample is in the rows, the saturated preview in ``G``); ``du_before``: the Δu
         before that step, ``v``: its load preview. They are brought up to date when needed."""
-        p = self._prototype.mpc.horizon
         self._stale[which] = True
         self._du_before[which] = du_before
         for s in np.flatnonzero(which):
-            self._r_sat[s] = _kernel.saturated_preview(self._G[s], self._prototype.mpc.pred.n_x, p)
+            self._r_sat[s] = _kernel.saturated_preview(self._G[s], self._prototype._layout)
         if self._v_last is None:
             self._v_last = np.zeros((self.size, v.shape[-1]))
         self._v_last[which] = v
@@ -274,7 +273,7 @@ class GuardedBatch:
             self._stale[ok] = True
             self._du_before[ok] = self._du_prev[ok]
             self._r_sat[ok] = _kernel.saturated_preview(
-                self._G[int(np.argmax(ok))], self._prototype.mpc.pred.n_x, p
+                self._G[int(np.argmax(ok))], self._prototype._layout
             )
             if v is not None:
                 if self._v_last is None:
