@@ -1,0 +1,213 @@
+"""The life a channel's duty leaves over a mission of several phases (§4.2.3).
+
+A mission is a list of :class:`Phase` (a name, the fraction of the mission time it lasts,
+a priority, and how far its demand may be scaled down). A channel runs each phase's duty;
+its steady window in each phase (:class:`DutyWindow`) is what the PHM sees. Two facts
+make the whole mission's life cheap to forecast for any allocation:
+
+* on the periodic orbit of each phase the damage grows at a constant rate (the PHM's
+  prediction is for the window repeated), so over the mission the rates add weighted by
+  the phases' fractions (phases long against the thermal time constant; the transitions
+  between phases are neglected): ``t_RUL = (H - L0) / Σ_p f_p (H / t_p)`` with ``t_p`` the
+  phase's life from no damage to ``H`` (``H_lb`` for ``t_RUL(lb)``, ``H_ub`` for the upper
+  bound);
+* the plant is linear, so scaling the demand (the reference a channel follows: its share
+  of the command, or a phase's scale) scales the part of every state the reference drives:
+  ``x(a) = x_v + a (x - x_v)`` with ``x_v`` the part the steady disturbance explains (the
+  same split as the PHM's ``gain`` rule). Exact for the production loop, an approximation
+  once the MPC adjusts (its bounds are not linear); the hierarchy confirms every decision
+  by simulating it (:mod:`prolong.app.hierarchy`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from prolong._validation import FloatArray
+from prolong.errors import ConfigError
+from prolong.prognostics.phm import PHMModule, PrognosticInput
+
+__all__ = ["ChannelForecast", "DutyWindow", "Phase", "check_phases", "mission_life", "window_rates"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Phase:
+    """One phase of the mission.
+
+    Parameters
+    ----------
+    name : str
+    fraction : float
+        Fraction of the mission time, in (0, 1]; the phases' fractions sum to 1.
+    priority : int
+        1 = highest; mission adaptation scales the largest numbers first.
+    min_scale : float
+        The smallest scale of the phase's demand (reference amplitude or slope), in (0, 1].
+    """
+
+    name: str
+    fraction: float
+    priority: int = 1
+    min_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.fraction, int | float) and 0.0 < self.fraction <= 1.0):
+            raise ConfigError(f"phase {self.name!r}: fraction must lie in (0, 1]")
+        if not (isinstance(self.priority, int) and self.priority >= 1):
+            raise ConfigError(f"phase {self.name!r}: priority must be an integer >= 1")
+        if not (isinstance(self.min_scale, int | float) and 0.0 < self.min_scale <= 1.0):
+            raise ConfigError(f"phase {self.name!r}: min_scale must lie in (0, 1]")
+
+
+def check_phases(phases: Sequence[Phase]) -> tuple[Phase, ...]:
+    """The phases, checked: at least one, unique names, fractions summing to 1."""
+    out = tuple(phases)
+    if not out:
+        raise ConfigError("a mission needs at least one phase")
+    names = [p.name for p in out]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"phase names must be unique; got {names}")
+    total = math.fsum(p.fraction for p in out)
+    if abs(total - 1.0) > 1e-9:
+        raise ConfigError(f"the phases' fractions must sum to 1; they sum to {total:.6g}")
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class DutyWindow:
+    """A channel's steady window in one phase, as the PHM takes it (4.16): sample step,
+    reference, adjustment, state (N, n_x) and the state the steady disturbance explains."""
+
+    dt: float
+    r: FloatArray
+    delta_u: FloatArray
+    x: FloatArray
+    steady_offset: FloatArray
+
+    def scaled(self, scale: float, damage: float | Sequence[float] = 0.0) -> PrognosticInput:
+        """The prognostic input of this duty with its demand scaled by ``scale``."""
+        a = float(scale)
+        off = np.asarray(self.steady_offset, dtype=float)
+        x = off + a * (np.asarray(self.x, dtype=float) - off)
+        return PrognosticInput(
+            dt=self.dt,
+            r=a * np.asarray(self.r, dtype=float),
+            delta_u=a * np.asarray(self.delta_u, dtype=float),
+            x_m=x,
+            steady_offset=off,
+            damage=damage,
+        )
+
+
+def window_rates(phm: PHMModule, window: DutyWindow, scale: float) -> list[tuple[float, float]]:
+    """Per fault mode, the damage rates [1/h] toward ``H_lb`` and ``H_ub`` (the worst and
+    best case) of ``window`` repeated at ``scale``, from no damage; 0 where a case never
+    gets there."""
+    pred = phm.predict(window.scaled(scale, 0.0))
+    out = []
+    for m in pred.modes:
+        lo, hi = m.zone.lower, m.zone.upper
+        t_lb, t_ub = m.estimate.t_lb, m.estimate.t_ub
+        out.append(
+            (
+                lo / t_lb if t_lb > 0 and math.isfinite(t_lb) else (math.inf if t_lb <= 0 else 0.0),
+                hi / t_ub if t_ub > 0 and math.isfinite(t_ub) else (math.inf if t_ub <= 0 else 0.0),
+            )
+        )
+    return out
+
+
+def mission_life(
+    phm: PHMModule,
+    windows: Sequence[DutyWindow],
+    fractions: Sequence[float],
+    scales: Sequence[float],
+    damage: float | Sequence[float] = 0.0,
+    zones: Sequence[tuple[float, float]] | None = None,
+) -> tuple[float, float]:
+    """``(t_RUL(lb), t_RUL(ub))`` [h] of a channel over the mission: phase ``p`` runs
+    ``windows[p]`` at demand ``scales[p]`` for the fraction ``fractions[p]`` of the time;
+    ``damage``: the life fraction already consumed, per mode or one for all. The first
+    mode to fail sets each bound (as :class:`~prolong.prognostics.phm.FaultPHM` does)."""
+    if not (len(windows) == len(fractions) == len(scales)) or not windows:
+        raise ConfigError("mission_life needs one window, fraction and scale per phase")
+    per_phase = [window_rates(phm, w, a) for w, a in zip(windows, scales, strict=True)]
+    n_modes = len(per_phase[0])
+    if zones is None:
+        pred = phm.predict(windows[0].scaled(scales[0], 0.0))
+        zones = [(m.zone.lower, m.zone.upper) for m in pred.modes]
+    L0 = [float(damage)] * n_modes if isinstance(damage, int | float) else list(damage)
+    t_lb = t_ub = math.inf
+    for j in range(n_modes):
+        r_lb = math.fsum(f * rates[j][0] for f, rates in zip(fractions, per_phase, strict=True))
+        r_ub = math.fsum(f * rates[j][1] for f, rates in zip(fractions, per_phase, strict=True))
+        lo, hi = zones[j]
+        t_lb = min(t_lb, _time(lo - L0[j], r_lb))
+        t_ub = min(t_ub, _time(hi - L0[j], r_ub))
+    return t_lb, t_ub
+
+
+def _time(remaining: float, rate: float) -> float:
+    if remaining <= 0.0:
+        return 0.0
+    if rate <= 0.0:
+        return math.inf
+    return remaining / rate
+
+
+class ChannelForecast:
+    """A channel's mission life for any demand scales, from its windows (one per phase).
+
+    The damage rates of each phase are computed by the PHM on a grid of demand scales
+    ``a`` in ``[0, a_max]`` (``points`` each) and interpolated, monotone (PCHIP), in
+    ``log rate``: a forecast then costs microseconds, where :func:`mission_life` costs one
+    PHM prediction per phase (a test holds the two within 0.2 %).
+    """
+
+    def __init__(
+        self,
+        phm: PHMModule,
+        windows: Sequence[DutyWindow],
+        fractions: Sequence[float],
+        damage: float | Sequence[float],
+        a_max: float,
+        points: int = 40,
+    ) -> None:
+        from scipy.interpolate import PchipInterpolator
+
+        if not (math.isfinite(a_max) and a_max > 0):
+            raise ConfigError(f"a_max must be a positive number; got {a_max!r}")
+        self.fractions = np.asarray(fractions, dtype=float)
+        self.grid = np.linspace(0.0, float(a_max), int(points))
+        pred = phm.predict(windows[0].scaled(1.0, 0.0))
+        self.zones = [(m.zone.lower, m.zone.upper) for m in pred.modes]
+        n_modes = len(self.zones)
+        self.damage = [float(damage)] * n_modes if isinstance(damage, int | float) else list(damage)
+        self._curves = []  # [phase][mode] -> (lb, ub) interpolants of log rate
+        for w in windows:
+            rates = np.array([window_rates(phm, w, a) for a in self.grid])  # (G, modes, 2)
+            logs = np.log(np.clip(rates, 1e-300, 1e300))
+            self._curves.append(
+                [
+                    (PchipInterpolator(self.grid, logs[:, j, 0]),
+                     PchipInterpolator(self.grid, logs[:, j, 1]))
+                    for j in range(n_modes)
+                ]
+            )  # fmt: skip
+
+    def life(self, scales: Sequence[float]) -> tuple[float, float]:
+        """``(t_RUL(lb), t_RUL(ub))`` [h] with phase ``p``'s demand at ``scales[p]``."""
+        a = np.clip(np.asarray(scales, dtype=float), 0.0, self.grid[-1])
+        t_lb = t_ub = math.inf
+        for j, (lo, hi) in enumerate(self.zones):
+            r_lb = sum(f * math.exp(float(c[j][0](x))) for f, c, x in
+                       zip(self.fractions, self._curves, a, strict=True))  # fmt: skip
+            r_ub = sum(f * math.exp(float(c[j][1](x))) for f, c, x in
+                       zip(self.fractions, self._curves, a, strict=True))  # fmt: skip
+            t_lb = min(t_lb, _time(lo - self.damage[j], r_lb))
+            t_ub = min(t_ub, _time(hi - self.damage[j], r_ub))
+        return t_lb, t_ub
