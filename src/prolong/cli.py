@@ -382,6 +382,9 @@ def run(
         raise ConfigError(f"--timeseries must be 'samples', 'fine' or 'none'; got {timeseries!r}")
     sc = _scenario(scenario)
     folder = OutputFolder(out)
+    if sc.hierarchy is not None:
+        _run_hierarchy(sc, folder, as_json=as_json, plots=plots)
+        return
     with folder as outdir:  # refused before the run if --out is busy or not prolong's
         outcome = run_scenario(sc)
         for w in outcome.warnings:
@@ -403,6 +406,55 @@ def run(
         typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
         return
     _print_run(outcome, files)
+
+
+def _run_hierarchy(sc: Any, folder: Any, *, as_json: bool, plots: bool) -> None:
+    """``prolong run`` on a scenario with [[channels]] or [[mission.phases]]: the three
+    tiers of §4.2 (results.json as docs/hierarchy.md describes, two figures)."""
+    from prolong._io import write_json
+    from prolong.app.hierarchy import run_hierarchy
+
+    with folder as outdir:
+        outcome = run_hierarchy(sc)
+        for w in outcome.warnings:
+            typer.echo(f"prolong: warning: {w}", err=True)
+        written: list[Any] = [write_json(outdir / "results.json", outcome.to_json())]
+        if plots:
+            from prolong.plotting import save_figure
+            from prolong.plotting.hierarchy import plot_allocation, plot_channels
+
+            written.append(str(save_figure(plot_channels(outcome), outdir / "channels.png")))
+            written.append(str(save_figure(plot_allocation(outcome), outdir / "allocation.png")))
+        folder.seal(written, scenario=sc.as_dict(), seeds={"supervisor": sc["supervisor"]["seed"]})
+    files = folder.final(written)
+    if as_json:
+        typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
+        return
+    con = _console()
+    con.print(
+        f"[bold]Scenario[/bold] {sc.source}: {len(outcome.channels)} channel(s), "
+        f"{len(outcome.phases)} phase(s), mission {outcome.t_mission_h:,.0f} h"
+    )
+    from rich.table import Table
+
+    tab = Table(title=f"level: {outcome.level}")
+    for col in ("channel", "damage", "share", "t_RUL(lb) [h]", "t_RUL(ub) [h]", "mission"):
+        tab.add_column(col, justify="right")
+    for c in outcome.channels:
+        tab.add_row(c.name, f"{c.initial_damage:g}", f"{c.share:.3f}", f"{c.t_rul_lb_h:,.0f}",
+                    f"{c.t_rul_ub_h:,.0f}", "met" if c.mission_met else "missed")  # fmt: skip
+    con.print(tab)
+    if len(outcome.phases) > 1 or outcome.scales[0] != 1.0:
+        con.print("phases: " + ", ".join(
+            f"{p.phase.name} (priority {p.phase.priority}) x{a:.3f}"
+            for p, a in zip(outcome.phases, outcome.scales, strict=True)))  # fmt: skip
+    if not outcome.mission_met:
+        con.print(f"mission infeasible by {outcome.infeasible_by_h:,.0f} h")
+    for d in outcome.decisions:
+        if d.tier != "reconfiguration" or d.action == "exhausted":
+            con.print(f"  t = {d.t:g} s \\[{d.tier}] {d.action}: {d.reason}")
+    for f in files:
+        con.print(f"  {f}")
 
 
 def _write_timeseries(outcome: Any, outdir: Any, *, fine: bool) -> list[str]:

@@ -37,8 +37,10 @@ from prolong.simulation.references import (
     Sine,
     Tabulated,
     nyquist_bound_hz,
+    scaled,
 )
 from prolong.supervision.adaptation import AdaptationLaw, InflectionSearch, RULTracking
+from prolong.supervision.mission import DutyWindow
 from prolong.supervision.supervisor import (
     AdjustmentAuthority,
     LowLevelSupervisor,
@@ -78,7 +80,11 @@ _EMA_JSON = (
 
 
 def build_reference(s: Scenario) -> Reference:
-    """The reference of ``[reference]`` in the plant's units."""
+    """The reference of ``[reference]`` in the plant's units, times ``[reference] scale``."""
+    return scaled(_reference(s), s["reference"]["scale"])
+
+
+def _reference(s: Scenario) -> Reference:
     ref = s["reference"]
     kind = ref["kind"]
     if kind == "sine":
@@ -216,6 +222,26 @@ class ScenarioOutcome:
     warnings: tuple[str, ...]
     undefined: Mapping[str, str] = field(default_factory=dict)  # metric -> why it is null
     supervisor_decisions: tuple[SupervisorDecision, ...] = ()  # engage/release/widen/exhausted
+    steady_from_s: float = 0.0  # start of the steady window the figures are taken over [s]
+
+    def duty_window(self, loop: str = "reconfigured", points: int | None = None) -> DutyWindow:
+        """The steady window of one loop as the PHM takes it (the prognostic input (4.16)),
+        for forecasts over other demands (:mod:`prolong.supervision.mission`); with
+        ``points``, every k-th grid point so that at most that many remain."""
+        res = self.reconfigured if loop == "reconfigured" else self.nominal
+        s = self.scenario
+        keep = np.flatnonzero(res.t >= self.steady_from_s - 1e-12)
+        stride = 1 if points is None else max(1, -(-keep.size // int(points)))
+        keep = keep[::stride]
+        gain_v = s.system.plant.steady_state_gains()[1]
+        return DutyWindow(
+            dt=float(res.t[1] - res.t[0]) * stride,
+            r=res.r[keep],
+            delta_u=res.delta_u[keep],
+            x=res.x[keep],
+            steady_offset=gain_v @ np.atleast_1d(np.asarray(_loads(s), dtype=float)),
+        )
+
     saturation: str = ""  # how the reconfigured loop saturated ("" when it did not)
 
     def to_json(self) -> dict[str, Any]:
@@ -270,9 +296,11 @@ def predict_rul(
     result: ClosedLoopResult,
     t_from: float,
     load: float | np.ndarray,
+    damage: float = 0.0,
 ) -> RULPrediction:
     """RUL if the steady part of ``result`` repeats until failure; ``load`` holds the
-    constant disturbances (one per disturbance of the plant)."""
+    constant disturbances (one per disturbance of the plant), ``damage`` the life fraction
+    already consumed."""
     keep = result.t >= t_from - 1e-12
     dt = float(result.t[1] - result.t[0])
     offset = plant.steady_state_gains()[1] @ np.atleast_1d(np.asarray(load, dtype=float))
@@ -283,6 +311,7 @@ def predict_rul(
             delta_u=result.delta_u[keep],
             x_m=result.x[keep],
             steady_offset=offset,
+            damage=damage,
         )
     )
 
@@ -657,6 +686,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
             margin=sup_cfg["margin"],
             patience=sup_cfg["patience"],
             phm_input=sup_cfg["phm_input"],
+            damage=s["prognostics"]["initial_damage"],
             # e+ of (4.14) adopted and widened by the supervisor (none to widen at 1)
             authority=None
             if sup_cfg["du_start"] == 1.0
@@ -729,8 +759,9 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
             f"the run's {', '.join(bad)} overflow (not finite): check the scale of [plant] A, "
             "B_r, B_v against [reference] and [load]"
         )
-    before = predict_rul(phm, plant, nominal, t0, np.array(loads))
-    after = predict_rul(phm, plant, reconf, t0, np.array(loads))
+    damage = s["prognostics"]["initial_damage"]
+    before = predict_rul(phm, plant, nominal, t0, np.array(loads), damage)
+    after = predict_rul(phm, plant, reconf, t0, np.array(loads), damage)
     prog = PrognosticMetrics(
         t_mission_h=t_mission,
         t_rul_lb_nominal_h=before.t_lb_h,
@@ -782,6 +813,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         rul_reconfigured=after,
         supervisor_history=history,
         supervisor_decisions=decisions,
+        steady_from_s=t0,
         constraints=report,
         warnings=tuple(warnings + _undefined_warnings(undefined, saturation, metrics.eta)),
         undefined=undefined,

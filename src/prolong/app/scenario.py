@@ -59,6 +59,9 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "amplitude": Key(float, None, non_negative, "sine / aperiodic amplitude [set-point unit]"),
         "phase_deg": Key(float, 0.0, None, "sine phase [deg]"),
         "offset": Key(float, 0.0, None, "constant offset added to sine / ramp [set-point unit]"),
+        "scale": Key(
+            float, 1.0, non_negative, "multiplies the whole reference (a channel's share, a phase)"
+        ),
         "slope": Key(float, None, None, "ramp slope [set-point unit / s]"),
         "bandwidth_hz": Key(float, 3.0, positive, "aperiodic: highest frequency [Hz]"),
         "seed": Key(int, 0, non_negative, "aperiodic: random seed"),
@@ -86,9 +89,15 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "enforce_state_limits": Key(bool, True, None, "enforce state_max in the MPC (soft)"),
         "state_max": Table("states", positive, doc="|state| limit per state (soft)"),
     },
-    "mission": {"t_mission_h": Key(float, 4700.0, positive, "mission time the RUL must cover [h]")},
+    "mission": {
+        "t_mission_h": Key(float, 4700.0, positive, "mission time the RUL must cover [h]"),
+        "phases": Key(list, None, None, "[[mission.phases]]: name, fraction, priority, ..."),
+    },
     "prognostics": {
         "beta": Key(float, 0.025, open_unit_half, "type-II error; CL = 1 - 2 beta"),
+        "initial_damage": Key(
+            float, 0.0, non_negative, "life fraction L already consumed (every fault mode)"
+        ),
         "driver_error_bound": Key(
             float, None, unit_interval, "relative driver error bound e (7.12)"
         ),
@@ -200,6 +209,7 @@ class Scenario:
     source: str = "<default>"
     base_dir: Path = field(default_factory=Path.cwd)
     given: Mapping[str, Any] = field(default_factory=dict)
+    hierarchy: Any = None  # prolong.app.hierarchy.Hierarchy: channels and mission phases
 
     def __getitem__(self, section: str) -> Mapping[str, Any]:
         return self.values[section]
@@ -237,7 +247,7 @@ class Scenario:
 
 
 def _check_sections(data: Mapping[str, Any]) -> None:
-    known = [*SCHEMA, "plant", "fault"]
+    known = [*SCHEMA, "plant", "fault", "channels"]
     for section in data:
         if section not in known:
             raise ConfigError(
@@ -245,7 +255,7 @@ def _check_sections(data: Mapping[str, Any]) -> None:
                 f"{', '.join(known)}"
             )
         value = data[section]
-        if section == "fault" and isinstance(value, list):
+        if section in ("fault", "channels") and isinstance(value, list):
             continue
         if not isinstance(value, Mapping):
             raise ConfigError(f"scenario key {section} = {shown(value)}: expected a [section]")
@@ -321,7 +331,7 @@ def parse_scenario(
     faults = build_faults(
         data.get("fault"), values, system, spec, base, frozenset(data.get("prognostics", {}))
     )
-    return Scenario(
+    out = Scenario(
         values=values,
         system=system,
         faults=faults,
@@ -329,6 +339,11 @@ def parse_scenario(
         base_dir=base,
         given={k: v for k, v in data.items()},
     )
+    if data.get("channels") is not None or values["mission"]["phases"] is not None:
+        from prolong.app.hierarchy import parse_hierarchy
+
+        object.__setattr__(out, "hierarchy", parse_hierarchy(data, out))
+    return out
 
 
 # sub-tables whose defaults stay unless the file names the same entry (the EMA's current limit)

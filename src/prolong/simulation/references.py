@@ -7,6 +7,7 @@ is the highest frequency it contains, for the aliasing bound (6.8).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -227,3 +228,26 @@ class Tabulated:
             return cls(t=arr[:, 0], values=arr[:, 1])
         except ConfigError as exc:
             raise ConfigError(f"{label}: {exc}") from None
+
+
+def scaled(reference: Reference, scale: float) -> Reference:
+    """``reference`` with its demand multiplied by ``scale`` (>= 0): the amplitude and offset
+    of a sine, the amplitude of an aperiodic profile, the slope and offset of a ramp, the
+    values of a table; of the same kind, so what is known of it (its period) stays."""
+    a = float(scale)
+    if not (math.isfinite(a) and a >= 0.0):
+        raise ConfigError(f"a reference scale must be a number >= 0; got {scale!r}")
+    if a == 1.0:
+        return reference
+    if isinstance(reference, Sine):
+        return dataclasses.replace(reference, amplitude=a * reference.amplitude,
+                                   offset=a * reference.offset)  # fmt: skip
+    if isinstance(reference, Aperiodic):
+        return dataclasses.replace(reference, amplitude=a * reference.amplitude)
+    if isinstance(reference, Ramp):
+        return dataclasses.replace(
+            reference, slope=a * reference.slope, offset=a * reference.offset
+        )
+    if isinstance(reference, Tabulated):
+        return Tabulated(reference.t, a * reference.values)
+    raise ConfigError(f"cannot scale a reference of type {type(reference).__name__}")

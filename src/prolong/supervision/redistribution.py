@@ -30,6 +30,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray
 from prolong.errors import ConfigError
@@ -88,8 +89,8 @@ def _project(nominal: FloatArray, caps: FloatArray) -> FloatArray:
 
 def allocate(
     life: Life,
-    effectiveness: Sequence[float],
-    limit_shares: Sequence[float],
+    effectiveness: ArrayLike,
+    limit_shares: ArrayLike,
     t_mission_h: float,
 ) -> Allocation:
     """The shares of the command (see the module).

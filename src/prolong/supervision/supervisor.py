@@ -168,6 +168,9 @@ class LowLevelSupervisor:
     on_exhausted : callable, optional
         ``on_exhausted(t, prediction)``, called once when low-level reconfiguration is
         exhausted: the hook of the next tier.
+    damage : float or sequence of float
+        The life fraction already consumed (per fault mode, or one for all): the PHM's
+        predictions start from it.
     phm_input : {"measured", "theorem_5_4"}
         The state the PHM takes as ``x_m`` of (4.16): the measured one (default), or the
         model's prediction for the adjusted duty, ``x_nominal + Δx̂`` with Δx̂ the model's
@@ -188,6 +191,7 @@ class LowLevelSupervisor:
     authority: AdjustmentAuthority | None = None
     on_exhausted: Callable[[float, RULPrediction], None] | None = None
     phm_input: str = "measured"
+    damage: float | tuple[float, ...] = 0.0
     rho: float = 0.0
     active: bool = False
     stopped: bool = False
@@ -243,7 +247,12 @@ class LowLevelSupervisor:
             x_m = w.x_predicted
         pred = self.phm.predict(
             PrognosticInput(
-                dt=w.dt, r=w.r, delta_u=w.delta_u, x_m=x_m, steady_offset=w.steady_offset
+                dt=w.dt,
+                r=w.r,
+                delta_u=w.delta_u,
+                x_m=x_m,
+                steady_offset=w.steady_offset,
+                damage=self.damage,
             )
         )
         self.last_prediction = pred
@@ -304,6 +313,7 @@ class LowLevelSupervisor:
                 delta_u=np.zeros_like(w.delta_u),
                 x_m=w.x_nominal,
                 steady_offset=w.steady_offset,
+                damage=self.damage,
             )
         )
         self._nominal_lb = nominal.t_lb_h

@@ -1,0 +1,659 @@
+"""The three tiers of §4.2 on a scenario: ``[[channels]]`` and ``[[mission.phases]]``.
+
+Several channels (actuators of the same plant, each with its own production loop,
+guarded set-point MPC, low-level supervisor and PHM, and its own fault state) produce one
+effect: ``E = Σ_i e_i u_i`` with effectiveness ``e_i`` (``Σ e_i = 1``). Channel ``i``
+follows ``(s_i / e_i) σ_p r_p`` in phase ``p``: its share ``s_i`` of the command
+(``Σ s_i = 1``) times the phase's demand scale ``σ_p``, so the commanded effect is
+``σ_p r_p`` whatever the shares. One escalating supervisor (Fig. 4.5 extended):
+
+1. **none / reconfiguration** — every channel runs every phase with the nominal shares;
+   if the production loops alone leave every channel ``t_RUL(lb) >= t_mission`` over the
+   mission the level is ``none``; if the low-level supervisors (ρ, new e+) make it, it is
+   ``reconfiguration``;
+2. **redistribution** — otherwise the shares move (:func:`~prolong.supervision.
+   redistribution.allocate`) on a forecast of each channel's mission life as its share
+   changes, from its steady windows (:class:`~prolong.supervision.mission.
+   ChannelForecast`); the new shares are simulated (the low-level tier keeps running on
+   each channel on top) and the simulated lives decide;
+3. **mission adaptation** — otherwise the lowest-priority phases' demand is scaled
+   (:func:`~prolong.supervision.redistribution.adapt_mission`), simulated likewise; if
+   even the smallest scales miss, the level is ``infeasible`` and the shortfall in hours
+   is reported.
+
+The tiers run as stages of ``[simulation] duration_s`` each on one clock (stage ``k``
+starts at ``k · duration_s``); every decision is logged with its time, tier and reason.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from prolong.app.scenario import Scenario, parse_scenario
+from prolong.app.schema import shown
+from prolong.errors import ConfigError
+from prolong.supervision.mission import ChannelForecast, Phase, check_phases, mission_life
+from prolong.supervision.redistribution import Allocation, adapt_mission, allocate
+
+__all__ = [
+    "ChannelSpec",
+    "Hierarchy",
+    "HierarchyOutcome",
+    "PhaseSpec",
+    "parse_hierarchy",
+    "run_hierarchy",
+]
+
+LEVELS = ("none", "reconfiguration", "redistribution", "mission_adaptation", "infeasible")
+_CHANNEL_KEYS = ("name", "initial_damage", "ambient_K", "effectiveness", "share")
+_PHASE_KEYS = ("name", "fraction", "priority", "min_scale")
+_CONFIRM = 3  # redistributions tried on the simulated windows before the next tier
+# grid points of a window the forecasts take (every k-th of the fine grid): the current is
+# smooth on it (2 Hz on 5 kHz), and the decision is confirmed on the whole grid anyway
+FORECAST_POINTS = 1000
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """One actuator: name, life fraction already consumed, ambient temperature override
+    [K] (None: the fault's own), effectiveness ``e_i`` and nominal share (both normalized
+    to sum 1)."""
+
+    name: str
+    initial_damage: float
+    ambient_K: float | None
+    effectiveness: float
+    share: float
+
+
+@dataclass(frozen=True)
+class PhaseSpec:
+    """One mission phase and the ``[reference]`` keys it sets (the file's vocabulary)."""
+
+    phase: Phase
+    reference: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Hierarchy:
+    """The channels and the mission phases of a scenario."""
+
+    channels: tuple[ChannelSpec, ...]
+    phases: tuple[PhaseSpec, ...]
+
+
+def _number(label: str, key: str, value: Any, *, low: float, high: float, open_low: bool) -> float:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    ok = ok and (value > low if open_low else value >= low) and value <= high
+    if not ok:
+        lo = "(" if open_low else "["
+        raise ConfigError(
+            f"scenario key {label} {key} = {shown(value)}: must lie in {lo}{low:g}, {high:g}]"
+        )
+    return float(value)
+
+
+def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
+    if raw is None:
+        d = s["prognostics"]["initial_damage"]
+        return (ChannelSpec("channel", d, None, 1.0, 1.0),)
+    if not isinstance(raw, list) or not raw or not all(isinstance(c, Mapping) for c in raw):
+        raise ConfigError("scenario key [[channels]]: expected one or more [[channels]] tables")
+    out, names = [], set()
+    for n, c in enumerate(raw, 1):
+        name = c.get("name")
+        if not isinstance(name, str) or not name or len(name) > 60:
+            raise ConfigError(
+                f"scenario key [[channels]] {n} name = {shown(name)}: required, a short text"
+            )
+        label = f"[[channels]] {name!r}"
+        if name in names:
+            raise ConfigError(f"scenario key {label} name: duplicate channel name")
+        names.add(name)
+        for key in c:
+            if key not in _CHANNEL_KEYS:
+                raise ConfigError(
+                    f"scenario key {label} {shown(key, 40)[1:-1]}: unknown; known: "
+                    + ", ".join(_CHANNEL_KEYS)
+                )
+        dmg = _number(
+            label, "initial_damage", c.get("initial_damage", 0.0), low=0.0, high=1e3, open_low=False
+        )
+        amb = c.get("ambient_K")
+        amb = (
+            None
+            if amb is None
+            else _number(label, "ambient_K", amb, low=0.0, high=1e4, open_low=True)
+        )
+        eff = _number(
+            label, "effectiveness", c.get("effectiveness", 1.0), low=0.0, high=1e6, open_low=True
+        )
+        share = c.get("share")
+        share = (
+            None
+            if share is None
+            else _number(label, "share", share, low=0.0, high=1.0, open_low=True)
+        )
+        out.append((name, dmg, amb, eff, share))
+    given = [o[4] for o in out]
+    if any(g is not None for g in given) and any(g is None for g in given):
+        raise ConfigError("scenario key [[channels]] share: give it for every channel or none")
+    total_e = sum(o[3] for o in out)
+    if given[0] is not None:
+        total = math.fsum(g for g in given if g is not None)
+        if abs(total - 1.0) > 1e-9:
+            raise ConfigError(
+                "scenario key [[channels]] share: the shares must sum to 1; they sum to "
+                f"{total:.6g}"
+            )
+    return tuple(
+        ChannelSpec(name, dmg, amb, eff / total_e, (eff / total_e) if sh is None else sh)
+        for name, dmg, amb, eff, sh in out
+    )
+
+
+def _phases(raw: Any, data: Mapping[str, Any], s: Scenario) -> tuple[PhaseSpec, ...]:
+    if raw is None:
+        return (PhaseSpec(Phase(name="mission", fraction=1.0), {}),)
+    if not isinstance(raw, list) or not raw or not all(isinstance(p, Mapping) for p in raw):
+        raise ConfigError("scenario key [[mission.phases]]: expected one or more tables")
+    ref_keys = set(s["reference"]) | set(data.get("reference", {}))
+    from prolong.app.systems import plant_spec
+
+    spec = plant_spec(s.model)
+    ref_keys |= {a.key for a in spec.aliases if a.section == "reference"}
+    ref_keys |= set(spec.extra_keys.get("reference", {}))
+    out = []
+    for n, p in enumerate(raw, 1):
+        name = p.get("name")
+        if not isinstance(name, str) or not name or len(name) > 60:
+            raise ConfigError(
+                f"scenario key [[mission.phases]] {n} name = {shown(name)}: required, a short text"
+            )
+        label = f"[[mission.phases]] {name!r}"
+        for key in p:
+            if key not in _PHASE_KEYS and key not in ref_keys:
+                raise ConfigError(
+                    f"scenario key {label} {shown(key, 40)[1:-1]}: unknown; a phase has "
+                    f"{', '.join(_PHASE_KEYS)} and the [reference] keys"
+                )
+        if "fraction" not in p:
+            raise ConfigError(f"scenario key {label} fraction: required")
+        frac = _number(label, "fraction", p["fraction"], low=0.0, high=1.0, open_low=True)
+        prio = p.get("priority", 1)
+        if not isinstance(prio, int) or isinstance(prio, bool) or not 1 <= prio <= 1000:
+            raise ConfigError(
+                f"scenario key {label} priority = {shown(prio)}: an integer in [1, 1000]"
+            )
+        ms = _number(label, "min_scale", p.get("min_scale", 1.0), low=0.0, high=1.0, open_low=True)
+        ref = {k: v for k, v in p.items() if k not in _PHASE_KEYS}
+        out.append(PhaseSpec(Phase(name=name, fraction=frac, priority=prio, min_scale=ms), ref))
+    try:
+        check_phases([o.phase for o in out])
+    except ConfigError as exc:
+        raise ConfigError(f"scenario key [[mission.phases]] fraction/name: {exc}") from None
+    for o in out:  # each phase's reference must make a valid scenario
+        try:
+            parse_scenario(_variant_data(data, o.reference, None, 1.0), base_dir=s.base_dir)
+        except ConfigError as exc:
+            raise ConfigError(f"[[mission.phases]] {o.phase.name!r}: {exc}") from None
+    return tuple(out)
+
+
+def parse_hierarchy(data: Mapping[str, Any], s: Scenario) -> Hierarchy:
+    """The channels and phases of the scenario ``data`` (already parsed as ``s``)."""
+    channels = _channels(data.get("channels"), s)
+    phases = _phases(s["mission"]["phases"], data, s)
+    for c in channels:  # each channel's overrides must make a valid scenario
+        try:
+            parse_scenario(_variant_data(data, {}, c, 1.0), base_dir=s.base_dir)
+        except ConfigError as exc:
+            raise ConfigError(f"[[channels]] {c.name!r}: {exc}") from None
+    return Hierarchy(channels, phases)
+
+
+def _variant_data(
+    data: Mapping[str, Any],
+    reference: Mapping[str, Any],
+    channel: ChannelSpec | None,
+    scale: float,
+) -> dict[str, Any]:
+    """The single-loop scenario of one channel in one phase at demand ``scale``."""
+    d = copy.deepcopy({k: v for k, v in data.items() if k != "channels"})
+    mission = dict(d.get("mission", {}))
+    mission.pop("phases", None)
+    d["mission"] = mission
+    d["reference"] = {**d.get("reference", {}), **reference, "scale": float(scale)}
+    if channel is not None:
+        prog = dict(d.get("prognostics", {}))
+        prog["initial_damage"] = channel.initial_damage
+        if channel.ambient_K is not None:
+            if isinstance(d.get("fault"), list | dict):
+                faults = d["fault"] if isinstance(d["fault"], list) else [d["fault"]]
+                for f in faults:
+                    f["ambient_K"] = channel.ambient_K
+            else:
+                prog["ambient_K"] = channel.ambient_K
+        d["prognostics"] = prog
+    return d
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A decision of one tier: time on the run's clock [s], tier, action, reason."""
+
+    t: float
+    tier: str
+    action: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class ChannelResult:
+    """One channel over the whole mission with the final allocation."""
+
+    name: str
+    share: float
+    effectiveness: float
+    initial_damage: float
+    t_rul_lb_h: float
+    t_rul_ub_h: float
+    mission_met: bool
+    rho_final: tuple[float, ...]  # per phase
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of the run: from ``t_start`` [s] on, these shares and phase scales."""
+
+    t_start: float
+    tier: str
+    shares: tuple[float, ...]
+    scales: tuple[float, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class HierarchyOutcome:
+    """The level reached, each channel's and phase's figures, the decisions and stages,
+    and the final stage's runs (``runs[i][p]``, a ScenarioOutcome each)."""
+
+    scenario: Scenario
+    level: str
+    mission_met: bool
+    t_mission_h: float
+    infeasible_by_h: float
+    channels: tuple[ChannelResult, ...]
+    phases: tuple[PhaseSpec, ...]
+    scales: tuple[float, ...]
+    decisions: tuple[Decision, ...]
+    stages: tuple[Stage, ...]
+    runs: tuple[tuple[Any, ...], ...]
+    constraint_violation: float
+    effect_error_max: float
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON object of ``prolong run --json`` for a scenario with channels/phases."""
+        from dataclasses import asdict
+
+        from prolong.app.runner import _json_safe
+
+        return _json_safe(
+            {
+                "level": self.level,
+                "mission_met": self.mission_met,
+                "t_mission_h": self.t_mission_h,
+                "infeasible_by_h": self.infeasible_by_h,
+                "channels": [
+                    {k: v for k, v in asdict(c).items() if k != "rho_final"}
+                    | {"rho_final": list(c.rho_final)}
+                    for c in self.channels
+                ],
+                "phases": [
+                    {
+                        "name": p.phase.name,
+                        "priority": p.phase.priority,
+                        "fraction": p.phase.fraction,
+                        "min_scale": p.phase.min_scale,
+                        "scale": float(a),
+                    }
+                    for p, a in zip(self.phases, self.scales, strict=True)
+                ],
+                "decisions": [asdict(d) for d in self.decisions],
+                "stages": [
+                    asdict(st) | {"shares": list(st.shares), "scales": list(st.scales)}
+                    for st in self.stages
+                ],
+                "constraint_violation": self.constraint_violation,
+                "effect_error_max": self.effect_error_max,
+                "warnings": list(self.warnings),
+                "scenario": self.scenario.as_dict(),
+            }
+        )
+
+
+class _Runner:
+    """The stages of :func:`run_hierarchy`: simulate an allocation, forecast from it."""
+
+    def __init__(self, s: Scenario) -> None:
+        from prolong.app.runner import build_phm
+
+        self.s, self.h = s, s.hierarchy
+        self.data = dict(s.given)
+        self.T = float(s["mission"]["t_mission_h"])
+        self.fractions = [p.phase.fraction for p in self.h.phases]
+        self.e = np.array([c.effectiveness for c in self.h.channels])
+        self.nominal = np.array([c.share for c in self.h.channels])
+        self.duration = float(s["simulation"]["duration_s"])
+        self.u_max = float(s["constraints"]["setpoint_max"])
+        # each channel's PHM (its fault modes, its ambient) and each phase's peak reference
+        self.phm = [build_phm(self._scenario(c, self.h.phases[0], 1.0)) for c in self.h.channels]
+        self.peak = []
+        for p in self.h.phases:
+            from prolong.app.runner import build_reference
+
+            ref = build_reference(self._scenario(None, p, 1.0))
+            t = np.linspace(0.0, self.duration, 20_001)
+            self.peak.append(float(np.max(np.abs(ref(t)))))
+
+    def _scenario(self, c: ChannelSpec | None, p: PhaseSpec, scale: float) -> Scenario:
+        return parse_scenario(
+            _variant_data(self.data, p.reference, c, scale),
+            source=self.s.source,
+            base_dir=self.s.base_dir,
+        )
+
+    def simulate(self, shares: np.ndarray, scales: np.ndarray) -> list[list[Any]]:
+        from prolong.app.runner import run_scenario
+
+        return [
+            [
+                run_scenario(self._scenario(c, p, float(shares[i] / c.effectiveness * scales[k])))
+                for k, p in enumerate(self.h.phases)
+            ]
+            for i, c in enumerate(self.h.channels)
+        ]
+
+    def lives(self, runs: list[list[Any]], loop: str) -> list[tuple[float, float]]:
+        return [
+            mission_life(
+                self.phm[i],
+                [r.duty_window(loop) for r in runs[i]],
+                self.fractions,
+                [1.0] * len(runs[i]),
+                c.initial_damage,
+            )
+            for i, c in enumerate(self.h.channels)
+        ]
+
+    def limit_shares(self, scales: np.ndarray) -> np.ndarray:
+        """The largest share each channel's set-point limit allows in every phase."""
+        peak = max(a * pk for a, pk in zip(scales, self.peak, strict=True))
+        return np.full(self.e.size, np.inf) if peak == 0 else self.e * self.u_max / peak
+
+    def forecasts(self, runs: list[list[Any]], shares: np.ndarray, scales: np.ndarray) -> Any:
+        """``life(σ)(i, s)``: channel i's forecast t_RUL(lb) with share s at phase scales σ,
+        from the windows ``runs`` ran at ``shares`` and ``scales``."""
+        # the largest demand a forecast is asked for: a channel's largest share (at the
+        # smallest phase scales) over the share and scale its windows ran at
+        lowest = np.array([p.phase.min_scale for p in self.h.phases])
+        widest = np.minimum(self.limit_shares(lowest), 1.0)
+        a_max = [
+            min(20.0, max(2.0, 1.1 * widest[i] / shares[i] / float(np.min(scales)) + 0.05))
+            for i in range(self.e.size)
+        ]
+        fc = [
+            ChannelForecast(
+                self.phm[i],
+                [r.duty_window(points=FORECAST_POINTS) for r in runs[i]],
+                self.fractions,
+                c.initial_damage,
+                a_max=a_max[i],
+            )
+            for i, c in enumerate(self.h.channels)
+        ]
+
+        def life(sigma: np.ndarray) -> Any:
+            def at(i: int, s: float) -> float:
+                return fc[i].life(
+                    [s / shares[i] * sg / sc for sg, sc in zip(sigma, scales, strict=True)]
+                )[0]
+
+            return at
+
+        return life
+
+    def allocate(self, life: Any, sigma: np.ndarray) -> Allocation:
+        return allocate(life(sigma), self.nominal, self.limit_shares(sigma), self.T)
+
+
+def run_hierarchy(s: Scenario) -> HierarchyOutcome:
+    """The escalating supervisor over the channels and phases of ``s`` (see the module)."""
+    run = _Runner(s)
+    chans, T, D = s.hierarchy.channels, run.T, run.duration
+    n_ph = len(s.hierarchy.phases)
+    decisions: list[Decision] = []
+    shares, scales = run.nominal.copy(), np.ones(n_ph)
+    runs = run.simulate(shares, scales)
+    stages = [Stage(0.0, "reconfiguration", tuple(shares), tuple(scales))]
+    _log_low_level(runs, chans, s.hierarchy.phases, decisions, 0.0)
+    nominal = run.lives(runs, "nominal")
+    lives = run.lives(runs, "reconfigured")
+    level = "none" if all(lb >= T for lb, _ in nominal) else "reconfiguration"
+    short = [c.name for c, (lb, _) in zip(chans, lives, strict=True) if lb < T]
+    infeasible_by = 0.0
+    if short:
+        decisions.append(
+            Decision(
+                D,
+                "reconfiguration",
+                "exhausted",
+                _short_text(chans, lives, T, "low-level reconfiguration leaves"),
+            )
+        )
+        level, shares, runs, lives, t = _redistribute(run, runs, shares, scales, decisions, stages)
+        if level != "redistribution":
+            level, shares, scales, runs, lives, infeasible_by = _adapt(
+                run, runs, shares, scales, decisions, stages, t
+            )
+    met = all(lb >= T for lb, _ in lives)
+    results = tuple(
+        ChannelResult(
+            c.name,
+            float(shares[i]),
+            c.effectiveness,
+            c.initial_damage,
+            lb,
+            ub,
+            lb >= T,
+            tuple(r.metrics.rho_final for r in runs[i]),
+        )
+        for i, (c, (lb, ub)) in enumerate(zip(chans, lives, strict=True))
+    )
+    warnings = sorted({w for row in runs for r in row for w in r.warnings})
+    return HierarchyOutcome(
+        scenario=s,
+        level=level if met or level == "infeasible" else "infeasible",
+        mission_met=met,
+        t_mission_h=T,
+        infeasible_by_h=0.0 if met else max(infeasible_by, T - min(lb for lb, _ in lives)),
+        channels=results,
+        phases=s.hierarchy.phases,
+        scales=tuple(float(a) for a in scales),
+        decisions=tuple(decisions),
+        stages=tuple(stages),
+        runs=tuple(tuple(row) for row in runs),
+        constraint_violation=max(r.constraints.violation for row in runs for r in row),
+        effect_error_max=_effect_error(runs, chans, scales, run),
+        warnings=tuple(warnings),
+    )
+
+
+def _short_text(
+    chans: Sequence[ChannelSpec], lives: Sequence[tuple[float, float]], T: float, what: str
+) -> str:
+    parts = [f"{c.name} {lb:,.0f} h" for c, (lb, _) in zip(chans, lives, strict=True) if lb < T]
+    return f"{what} t_RUL(lb) < t_mission = {T:,.0f} h for " + ", ".join(parts)
+
+
+def _log_low_level(
+    runs: list[list[Any]],
+    chans: Sequence[ChannelSpec],
+    phases: Sequence[PhaseSpec],
+    out: list[Decision],
+    t0: float,
+) -> None:
+    for i, c in enumerate(chans):
+        for k, p in enumerate(phases):
+            for d in runs[i][k].supervisor_decisions:
+                where = c.name if len(phases) == 1 else f"{c.name}, phase {p.phase.name}"
+                out.append(Decision(t0 + d.t, d.tier, d.action, f"{where}: {d.reason}"))
+
+
+def _redistribute(
+    run: _Runner,
+    runs: Any,
+    shares: np.ndarray,
+    scales: np.ndarray,
+    decisions: list[Decision],
+    stages: list[Stage],
+) -> Any:
+    """Tier 2: move the shares on the forecast, simulate, up to :data:`_CONFIRM` times."""
+    T, t = run.T, run.duration
+    lives = run.lives(runs, "reconfigured")
+    for _ in range(_CONFIRM):
+        alloc = run.allocate(run.forecasts(runs, shares, scales), scales)
+        if not alloc.feasible:
+            decisions.append(
+                Decision(
+                    t,
+                    "redistribution",
+                    "exhausted",
+                    f"no shares give every channel t_RUL(lb) >= {T:,.0f} h within the set-point "
+                    f"limits (best smallest margin {alloc.min_margin:+.1%}); the next tier is "
+                    "needed",
+                )
+            )
+            return "insufficient", shares, runs, lives, t
+        shares = alloc.shares
+        decisions.append(
+            Decision(
+                t,
+                "redistribution",
+                "shares",
+                "new shares "
+                + ", ".join(
+                    f"{c.name} {s_:.3f}" for c, s_ in zip(run.h.channels, shares, strict=True)
+                )
+                + " (forecast t_RUL(lb) "
+                + ", ".join(f"{v:,.0f}" for v in alloc.t_rul_lb_h)
+                + " h)",
+            )
+        )
+        stages.append(Stage(t, "redistribution", tuple(shares), tuple(scales)))
+        runs = run.simulate(shares, scales)
+        _log_low_level(runs, run.h.channels, run.h.phases, decisions, t)
+        lives = run.lives(runs, "reconfigured")
+        t += run.duration
+        if all(lb >= T for lb, _ in lives):
+            return "redistribution", shares, runs, lives, t
+        decisions.append(
+            Decision(
+                t,
+                "redistribution",
+                "confirm",
+                _short_text(run.h.channels, lives, T, "the simulated shares leave"),
+            )
+        )
+    return "insufficient", shares, runs, lives, t
+
+
+def _adapt(
+    run: _Runner,
+    runs: Any,
+    shares: np.ndarray,
+    scales: np.ndarray,
+    decisions: list[Decision],
+    stages: list[Stage],
+    t: float,
+) -> Any:
+    """Tier 3: scale the lowest-priority phases (with the redistribution under each)."""
+    T, phases = run.T, [p.phase for p in run.h.phases]
+    base_shares, base_scales = shares.copy(), scales.copy()
+    for _ in range(_CONFIRM):
+        life = run.forecasts(runs, base_shares, base_scales)
+        plan = adapt_mission(phases, functools.partial(run.allocate, life), T)
+        scales, shares = plan.scales, plan.allocation.shares
+        if not plan.feasible:
+            decisions.append(
+                Decision(
+                    t,
+                    "mission_adaptation",
+                    "infeasible",
+                    f"even at every phase's min_scale the weakest channel's forecast t_RUL(lb) "
+                    f"falls {plan.shortfall_h:,.0f} h short of {T:,.0f} h",
+                )
+            )
+        else:
+            decisions.append(
+                Decision(
+                    t,
+                    "mission_adaptation",
+                    "scales",
+                    "phase scales "
+                    + ", ".join(f"{p.name} {a:.3f}" for p, a in zip(phases, scales, strict=True)),
+                )
+            )
+        stages.append(Stage(t, "mission_adaptation", tuple(shares), tuple(scales)))
+        runs = run.simulate(shares, scales)
+        _log_low_level(runs, run.h.channels, run.h.phases, decisions, t)
+        lives = run.lives(runs, "reconfigured")
+        t += run.duration
+        if not plan.feasible:
+            return "infeasible", shares, scales, runs, lives, plan.shortfall_h
+        if all(lb >= T for lb, _ in lives):
+            return "mission_adaptation", shares, scales, runs, lives, 0.0
+        decisions.append(
+            Decision(
+                t,
+                "mission_adaptation",
+                "confirm",
+                _short_text(run.h.channels, lives, T, "the simulated plan leaves"),
+            )
+        )
+        base_shares, base_scales = shares, scales
+    return "infeasible", shares, scales, runs, lives, T - min(lb for lb, _ in lives)
+
+
+def _effect_error(
+    runs: Any, chans: Sequence[ChannelSpec], scales: np.ndarray, run: _Runner
+) -> float:
+    """Largest |Σ e_i r_i - σ_p r_p| over the final stage's steady grids where no channel's
+    reference saturates (the allocation preserves the commanded effect)."""
+    worst = 0.0
+    for k, p in enumerate(run.h.phases):
+        ref = _reference_of(run, p, float(scales[k]))
+        first = runs[0][k].reconfigured
+        t = first.t
+        total = np.zeros_like(t)
+        free = np.ones(t.shape, dtype=bool)
+        for i, c in enumerate(chans):
+            r_i = runs[i][k].reconfigured.r
+            total += c.effectiveness * np.clip(r_i, -run.u_max, run.u_max)
+            free &= np.abs(r_i) < run.u_max
+        if free.any():
+            worst = max(worst, float(np.max(np.abs(total - ref(t))[free])))
+    return worst
+
+
+def _reference_of(run: _Runner, p: PhaseSpec, scale: float) -> Any:
+    from prolong.app.runner import build_reference
+
+    return build_reference(run._scenario(None, p, scale))
