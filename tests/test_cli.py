@@ -136,7 +136,12 @@ def test_progress_is_silent_on_a_pipe_and_ctrl_c_leaves_a_partial_result():
     import sys
     import time
 
-    quick = prolong("faults", "--runs", "2", "--steps", "50", "--json")
+    t0 = time.perf_counter()
+    quick = subprocess.run(
+        [sys.executable, "-m", "prolong", "faults", "--runs", "2", "--steps", "50", "--json"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    startup = time.perf_counter() - t0  # imports and compiled kernels: slower on a busy machine
     assert quick.returncode == 0 and quick.stderr == ""
     assert _json.loads(quick.stdout)["complete"] is True
     proc = subprocess.Popen(
@@ -144,7 +149,7 @@ def test_progress_is_silent_on_a_pipe_and_ctrl_c_leaves_a_partial_result():
          "--json"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    time.sleep(8)
+    time.sleep(max(8.0, 4.0 * startup))  # runs have finished by then, also when busy
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
@@ -165,3 +170,27 @@ def test_usage_errors_are_one_line_with_exit_2():
         assert r.returncode == 2, (args, r.stderr)
         assert r.stderr.count("\n") == 1 and words in r.stderr and "╭" not in r.stderr
         assert r.stderr.startswith("prolong: error: ")
+
+
+def test_a_ctrl_c_that_python_wrapped_is_still_an_interrupt(monkeypatch, capsys):
+    """Ctrl-C while a class body is being imported (matplotlib, lazily) comes out of Python
+    as "RuntimeError: Error calling __set_name__" caused by the KeyboardInterrupt: exit 130
+    and one line, no traceback (found by the kill test on a busy machine)."""
+    import pytest
+
+    from prolong import cli
+
+    def wrapped(*a, **k):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as e:
+            raise RuntimeError("Error calling __set_name__ on '_axis_method_wrapper'") from e
+
+    monkeypatch.setattr(cli, "app", wrapped)
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["run"])
+    assert exc.value.code == 130
+    assert capsys.readouterr().err == "prolong: interrupted\n"
+    monkeypatch.setattr(cli, "app", lambda *a, **k: (_ for _ in ()).throw(RuntimeError("bug")))
+    with pytest.raises(RuntimeError, match="bug"):  # a real bug is not hidden
+        cli.main(["run"])

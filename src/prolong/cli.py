@@ -1040,6 +1040,18 @@ def _unraisable(args: Any) -> None:
     sys.__unraisablehook__(args)
 
 
+def _interrupt_inside(exc: BaseException) -> bool:
+    """Whether a KeyboardInterrupt is in ``exc``'s chain of causes and contexts."""
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI; prolong's own errors become one line on stderr and exit 2.
 
@@ -1077,6 +1089,13 @@ def main(argv: list[str] | None = None) -> None:
         where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
         typer.echo(f"prolong: error: cannot write{where}: {exc.strerror or exc}", err=True)
         sys.exit(2)
+    except Exception as exc:
+        if not _interrupt_inside(exc):
+            raise
+        # Ctrl-C that Python wrapped: in a class body being imported it comes out as
+        # "RuntimeError: Error calling __set_name__ ..." with the KeyboardInterrupt as cause
+        typer.echo("prolong: interrupted", err=True)
+        sys.exit(130)
     if code == 130:  # typer turns Ctrl-C inside a command into exit code 130, silently
         typer.echo("prolong: interrupted", err=True)
     if isinstance(code, int) and code:

@@ -187,27 +187,32 @@ class ChannelForecast:
         self.zones = [(m.zone.lower, m.zone.upper) for m in pred.modes]
         n_modes = len(self.zones)
         self.damage = [float(damage)] * n_modes if isinstance(damage, int | float) else list(damage)
-        self._curves = []  # [phase][mode] -> (lb, ub) interpolants of log rate
+        # log rates per phase on a fine grid (from the PCHIP through the PHM's points), so
+        # that a forecast is a linear interpolation: (phases, fine grid, modes, 2)
+        self.fine = np.linspace(0.0, float(a_max), 4001)
+        tabs = []
         for w in windows:
             rates = np.array([window_rates(phm, w, a) for a in self.grid])  # (G, modes, 2)
             logs = np.log(np.clip(rates, 1e-300, 1e300))
-            self._curves.append(
-                [
-                    (PchipInterpolator(self.grid, logs[:, j, 0]),
-                     PchipInterpolator(self.grid, logs[:, j, 1]))
-                    for j in range(n_modes)
-                ]
-            )  # fmt: skip
+            tabs.append(PchipInterpolator(self.grid, logs, axis=0)(self.fine))
+        self._tab = np.exp(np.array(tabs))  # rates, (P, F, modes, 2)
+        self._f3 = self.fractions[:, None, None]
+        self._lo = np.array([z[0] for z in self.zones]) - np.asarray(self.damage)
+        self._hi = np.array([z[1] for z in self.zones]) - np.asarray(self.damage)
+
+    def rates(self, scales: Sequence[float]) -> FloatArray:
+        """Mission damage rates [1/h] toward ``H_lb`` and ``H_ub``, per mode: (modes, 2)."""
+        a = np.clip(np.asarray(scales, dtype=float), 0.0, self.fine[-1])
+        pos = a / self.fine[-1] * (self.fine.size - 1)
+        i0 = np.minimum(pos.astype(int), self.fine.size - 2)
+        w = (pos - i0)[:, None, None]
+        P = np.arange(a.size)
+        per_phase = (1.0 - w) * self._tab[P, i0] + w * self._tab[P, i0 + 1]
+        return np.asarray((self._f3 * per_phase).sum(axis=0))
 
     def life(self, scales: Sequence[float]) -> tuple[float, float]:
         """``(t_RUL(lb), t_RUL(ub))`` [h] with phase ``p``'s demand at ``scales[p]``."""
-        a = np.clip(np.asarray(scales, dtype=float), 0.0, self.grid[-1])
-        t_lb = t_ub = math.inf
-        for j, (lo, hi) in enumerate(self.zones):
-            r_lb = sum(f * math.exp(float(c[j][0](x))) for f, c, x in
-                       zip(self.fractions, self._curves, a, strict=True))  # fmt: skip
-            r_ub = sum(f * math.exp(float(c[j][1](x))) for f, c, x in
-                       zip(self.fractions, self._curves, a, strict=True))  # fmt: skip
-            t_lb = min(t_lb, _time(lo - self.damage[j], r_lb))
-            t_ub = min(t_ub, _time(hi - self.damage[j], r_ub))
+        r = self.rates(scales)
+        t_lb = min(_time(float(lo), float(x)) for lo, x in zip(self._lo, r[:, 0], strict=True))
+        t_ub = min(_time(float(hi), float(x)) for hi, x in zip(self._hi, r[:, 1], strict=True))
         return t_lb, t_ub

@@ -54,21 +54,39 @@ class Allocation:
     min_margin: float  # the smallest t_RUL(lb) / t_mission - 1
 
 
-def _largest_share(life: Life, i: int, cap: float, target: float) -> float:
-    """The largest share in ``[0, cap]`` whose life is at least ``target`` (life falls with
-    the share); -1 if even no share leaves that much."""
-    if life(i, cap) >= target:
-        return cap
-    if life(i, 0.0) < target:
-        return -1.0
-    lo, hi = 0.0, cap
-    for _ in range(_BISECT):
-        mid = 0.5 * (lo + hi)
-        if life(i, mid) >= target:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+_TABLE = 257  # shares at which a channel's life is tabulated per allocation
+
+
+class _Tabulated:
+    """A channel's life at :data:`_TABLE` shares in ``[0, cap]`` (life falls with the
+    share): brackets for the bisections, so each costs a few evaluations, not ~50."""
+
+    def __init__(self, life: Life, i: int, cap: float) -> None:
+        self.life, self.i, self.cap = life, i, cap
+        self.s = np.linspace(0.0, cap, _TABLE)
+        self.t = np.array([life(i, float(x)) for x in self.s])
+
+    def largest(self, target: float, exact: bool = True) -> float:
+        """The largest share in ``[0, cap]`` whose life is at least ``target``; -1 if even
+        no share leaves that much. ``exact``: bisect inside the bracket (else interpolate)."""
+        ok = self.t >= target
+        if ok[-1]:
+            return self.cap
+        if not ok[0]:
+            return -1.0
+        k = int(np.argmin(ok)) - 1  # last share that still leaves target (t falls)
+        lo, hi = float(self.s[k]), float(self.s[k + 1])
+        if not exact:
+            t0, t1 = self.t[k], self.t[k + 1]
+            w = 0.0 if not np.isfinite(t0) or t0 == t1 else (t0 - target) / (t0 - t1)
+            return lo + min(max(w, 0.0), 1.0) * (hi - lo)
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            if self.life(self.i, mid) >= target:
+                lo = mid
+            else:
+                hi = mid
+        return lo
 
 
 def _project(nominal: FloatArray, caps: FloatArray) -> FloatArray:
@@ -117,12 +135,13 @@ def allocate(
             "the channels' set-point limits cannot carry the command together "
             f"(their shares sum to {lim.sum():.4g} < 1)"
         )
-    caps = np.array([_largest_share(life, i, float(lim[i]), t_mission_h) for i in range(n)])
+    tables = [_Tabulated(life, i, float(min(lim[i], 1.0))) for i in range(n)]
+    caps = np.array([tb.largest(t_mission_h) for tb in tables])
     if np.all(caps >= 0) and caps.sum() >= 1.0:
         shares = _project(e, np.maximum(caps, 0.0))
         feasible = True
     else:
-        shares = _max_min_margin(life, lim, t_mission_h)
+        shares = _max_min_margin(tables, t_mission_h)
         feasible = False
     t = np.array([life(i, float(shares[i])) for i in range(n)])
     feasible = feasible and bool(np.all(t >= t_mission_h * (1.0 - 1e-9)))
@@ -135,27 +154,37 @@ def allocate(
     )
 
 
-def _max_min_margin(life: Life, lim: FloatArray, t_mission_h: float) -> FloatArray:
+def _max_min_margin(tables: Sequence[_Tabulated], t_mission_h: float) -> FloatArray:
     """Shares that maximize the smallest relative margin: bisection on the margin ``m``;
     each channel takes the largest share that keeps ``m`` (0 if none does), and the shares
-    must carry the command."""
-    n = lim.size
-    floor = [life(i, float(lim[i])) / t_mission_h - 1.0 for i in range(n)]
-    lo = min(floor)  # every channel at its limit keeps at least this margin
-    hi = max(life(i, 0.0) / t_mission_h - 1.0 for i in range(n))
+    must carry the command (interpolated in the tables while bisecting, exact at the end)."""
+    lo = min(float(tb.t[-1]) for tb in tables) / t_mission_h - 1.0  # all at their caps
+    hi = max(float(tb.t[0]) for tb in tables) / t_mission_h - 1.0
     if not math.isfinite(hi):
         hi = max(lo, 0.0) + 1e6
-    best = lim / lim.sum()
+
+    def caps(m: float, exact: bool) -> FloatArray:
+        target = (1.0 + m) * t_mission_h
+        return np.array([max(tb.largest(target, exact), 0.0) for tb in tables])
+
+    floor = lo  # every channel at its cap: feasible by construction
     for _ in range(_BISECT):
         m = 0.5 * (lo + hi)
-        target = (1.0 + m) * t_mission_h
-        caps = np.array(
-            [max(_largest_share(life, i, float(lim[i]), target), 0.0) for i in range(n)]
-        )
-        if caps.sum() >= 1.0:
-            lo, best = m, caps
+        if caps(m, exact=False).sum() >= 1.0:
+            lo = m
         else:
             hi = m
+    best = caps(lo, exact=True)
+    if best.sum() < 1.0:  # the interpolation was optimistic: bisect on the exact lives
+        good, bad = floor, lo
+        best = caps(good, exact=True)
+        for _ in range(30):
+            m = 0.5 * (good + bad)
+            trial = caps(m, exact=True)
+            if trial.sum() >= 1.0:
+                good, best = m, trial
+            else:
+                bad = m
     return best / best.sum()
 
 
