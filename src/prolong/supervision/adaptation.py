@@ -77,6 +77,7 @@ class InflectionSearch:
 
     rho_min: float = 1.0  # Table 7.2
     rho_max: float = 1.0e5
+    reads_rul = False  # (7.10) steps on η only (class attribute, not a field)
     gain: float = 1.0  # γ_ρ
     variance: float = 1.0e-2  # σ_ϖ²
     threshold: float = 1.0e-3  # ε_η
@@ -101,10 +102,8 @@ class InflectionSearch:
         """(7.10) then (7.11), as printed: the RUL and the mission are not used (see the
         module: this is where Ch. 7's law departs from (4.18))."""
         d = eta - eta_prev
-        if not math.isfinite(d):
-            step = 0.0
-        elif abs(d) >= self.threshold:
-            step = self.gain * math.copysign(1.0, d)
+        if abs(d) >= self.threshold:  # (7.10); a NaN difference fails this: the random step
+            step = self.gain * (1.0 if d > 0 else -1.0 if d < 0 else 0.0)
         else:
             step = math.sqrt(self.variance) * float(rng.standard_normal())
         return float(min(max(rho + step, self.rho_min), self.rho_max))
@@ -117,13 +116,16 @@ class RULTracking:
 
     Steps are geometric (ρ spans decades), ``ρ · f`` or ``ρ / f``, clipped to
     ``[ρ_min, ρ_max]`` (4.19). ``f`` starts at ``factor``; a reversal of direction halves
-    ``log f``, a third move in the same direction doubles it again (up to ``factor``: a
-    trend, e.g. the plant changed), so the law brackets the ρ where the RUL crosses into
-    the band ``[t_mission, (1 + margin) t_mission]`` instead of jumping across it forever,
-    also when the RUL estimates alternate between windows. A step smaller than
-    ``min_step`` is taken only upward (the mission needs it); downward ρ then holds. It
-    settles where the RUL just covers the mission: the smallest loss of tracking
-    performance that meets it (scenario (c) of Fig. 4.1).
+    ``log f``; only a third move in a row in the same direction, with no hold between,
+    doubles it again (up to ``factor``: a trend, e.g. the plant changed), so the law
+    brackets the ρ where the RUL crosses into the band ``[t_mission, (1 + margin)
+    t_mission]`` instead of jumping across it, also when the RUL estimates alternate
+    between windows. A step smaller than ``min_step`` is taken only upward (the mission
+    needs it); downward ρ then holds. It settles where the RUL just covers the mission:
+    the smallest loss of tracking performance that meets it (scenario (c) of Fig. 4.1).
+    Under noisy estimates it cannot settle exactly: its steps shrink to ``min_step`` and
+    it dithers there (a reading's noise larger than the band also moves it, by that much).
+    ``moves`` holds its past moves, 0 for a hold.
     """
 
     rho_min: float = 1.0
@@ -165,14 +167,20 @@ class RULTracking:
         if d == 0:
             return float(min(max(rho, self.rho_min), self.rho_max))
         full = math.log(self.factor)
-        if not moves:
+        last = next((m for m in reversed(moves) if m != 0.0), 0.0)
+        if last == 0.0:
             size = full
-        elif (moves[-1] > 0) != (d > 0):  # a reversal
-            size = 0.5 * abs(moves[-1])
-        elif len(moves) >= 2 and (moves[-2] > 0) == (d > 0):  # a trend
-            size = min(2.0 * abs(moves[-1]), full)
+        elif (last > 0) != (d > 0):  # a reversal
+            size = 0.5 * abs(last)
+        elif (
+            len(moves) >= 2
+            and moves[-1] != 0.0
+            and moves[-2] != 0.0
+            and ((moves[-2] > 0) == (d > 0))
+        ):  # a trend: the last two evaluations moved this way, no hold between
+            size = min(2.0 * abs(last), full)
         else:
-            size = abs(moves[-1])
+            size = abs(last)
         smallest = math.log1p(self.min_step)
         if size < smallest:
             if d < 0:

@@ -204,6 +204,8 @@ class LowLevelSupervisor:
     _moves: list[float] = field(default_factory=list)
     _nominal_lb: float = float("nan")
     _release_votes: int = 0
+    _settling: int = 0  # evaluations left before the law may move ρ again
+    _lag: int = 0  # evaluations the PHM's horizon needs to hold only the new ρ's duty
     _stall: list[float] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -218,6 +220,7 @@ class LowLevelSupervisor:
                 f"supervisor horizon must be a whole number of samples >= the period "
                 f"({self.period}); got {self.horizon}"
             )
+        self._lag = math.ceil(self.horizon / self.period) - 1
         check_positive("margin", self.margin, allow_zero=True)
         if int(self.patience) != self.patience or self.patience < 1:
             raise ConfigError(f"patience must be a positive integer; got {self.patience}")
@@ -263,21 +266,26 @@ class LowLevelSupervisor:
         if not self.active:
             if t_rul < mission:
                 self._engage(w.t_end, t_rul)
-        elif self._unneeded(w):
+        elif self._unneeded(w, t_rul):
             self._release(w.t_end)
-        elif not self.stopped:
-            self.rho = self.law.update(
-                self.rho,
-                moves=tuple(self._moves[-2:]),
-                t_rul_h=t_rul,
-                t_mission_h=mission,
-                eta=eta,
-                eta_prev=self._eta_prev,
-                rng=self.rng,
-            )
-            self._escalate(w.t_end, t_rul, pred)
-        if self.active and rho_before > 0 and self.rho != rho_before:
-            self._moves.append(math.log(self.rho / rho_before))
+        elif self._settling > 0:  # the horizon still holds the duty of an earlier ρ
+            self._settling -= 1
+        else:
+            if not self.stopped:
+                self.rho = self.law.update(
+                    self.rho,
+                    moves=tuple(self._moves[-8:]),
+                    t_rul_h=t_rul,
+                    t_mission_h=mission,
+                    eta=eta,
+                    eta_prev=self._eta_prev,
+                    rng=self.rng,
+                )
+                moved = self.rho != rho_before and rho_before > 0
+                self._moves.append(math.log(self.rho / rho_before) if moved else 0.0)
+                if moved and getattr(self.law, "reads_rul", True):
+                    self._settling = self._lag
+            self._escalate(w.t_end, t_rul, pred, rho_before)
         self._eta_prev = eta
         self.history.append(
             SupervisorRecord(
@@ -303,9 +311,14 @@ class LowLevelSupervisor:
             f"reconfiguration starts at rho = {self.rho0:g}{extra}",
         )
 
-    def _unneeded(self, w: SupervisorWindow) -> bool:
+    def _unneeded(self, w: SupervisorWindow, t_rul: float) -> bool:
         """The unadjusted duty (the model's run without Δu over this window) leaves the
-        mission plus the margin: reconfiguration is not needed any more."""
+        mission plus the margin: reconfiguration is not needed any more.
+
+        The model's figure is corrected by how far the plant is from the model right now:
+        the ratio of the RUL of the measured state to that of the state the model predicts
+        for the same adjusted duty (Theorem 5.4, ``x_predicted``); 1 when they agree. A
+        hotter plant than its model does not get the duty back on the model's word."""
         nominal = self.phm.predict(
             PrognosticInput(
                 dt=w.dt,
@@ -316,14 +329,41 @@ class LowLevelSupervisor:
                 damage=self.damage,
             )
         )
-        self._nominal_lb = nominal.t_lb_h
-        met = nominal.t_lb_h >= (1.0 + self.margin) * self.t_mission_h
+        bias = 1.0
+        if w.x_predicted is not None:
+            model = self.phm.predict(
+                PrognosticInput(
+                    dt=w.dt,
+                    r=w.r,
+                    delta_u=w.delta_u,
+                    x_m=w.x_predicted,
+                    steady_offset=w.steady_offset,
+                    damage=self.damage,
+                )
+            ).t_lb_h
+            measured = t_rul if self.phm_input == "measured" else self._measured_lb(w)
+            if math.isfinite(model) and model > 0 and math.isfinite(measured):
+                bias = measured / model
+        self._nominal_lb = nominal.t_lb_h * bias
+        met = self._nominal_lb >= (1.0 + self.margin) * self.t_mission_h
         self._release_votes = self._release_votes + 1 if met else 0
         return self._release_votes >= self.patience
 
+    def _measured_lb(self, w: SupervisorWindow) -> float:
+        return self.phm.predict(
+            PrognosticInput(
+                dt=w.dt,
+                r=w.r,
+                delta_u=w.delta_u,
+                x_m=w.x,
+                steady_offset=w.steady_offset,
+                damage=self.damage,
+            )
+        ).t_lb_h
+
     def _release(self, t: float) -> None:
         self.active, self.stopped, self.exhausted, self.rho = False, False, False, 0.0
-        self._release_votes, self._moves = 0, []
+        self._release_votes, self._moves, self._settling = 0, [], 0
         if self.authority is not None:
             self.fraction = self.authority.start
         self._decide(
@@ -334,11 +374,13 @@ class LowLevelSupervisor:
             "loop works alone (rho = 0)",
         )
 
-    def _escalate(self, t: float, t_rul: float, pred: RULPrediction) -> None:
-        """Widen the Δu bounds, or declare the tier exhausted, when ρ can do no more."""
+    def _escalate(self, t: float, t_rul: float, pred: RULPrediction, rho_run: float) -> None:
+        """Widen the Δu bounds, or declare the tier exhausted, when ρ can do no more: the
+        window was run at ``rho_run``, so "at ρ_max" is judged on it (the step that reaches
+        ρ_max has not been seen yet)."""
         missed = t_rul < self.t_mission_h
         self._stall = [*self._stall, self.rho][-self.patience :] if missed else []
-        at_max = self.rho >= self.law.rho_max
+        at_max = rho_run >= self.law.rho_max
         stalled = len(self._stall) == self.patience and max(self._stall) <= 1.01 * self._stall[0]
         if not (missed and (at_max or stalled)):
             return
