@@ -58,6 +58,7 @@ _CONFIRM = 3  # redistributions tried on the simulated windows before the next t
 # grid points of a window the forecasts take (every k-th of the fine grid): the current is
 # smooth on it (2 Hz on 5 kHz), and the decision is confirmed on the whole grid anyway
 FORECAST_POINTS = 1000
+PLAN_MARGIN = 0.002  # the tiers above aim this far above the mission (forecast error ~0.1 %)
 
 
 @dataclass(frozen=True)
@@ -431,7 +432,11 @@ class _Runner:
         return life
 
     def allocate(self, life: Any, sigma: np.ndarray) -> Allocation:
-        return allocate(life(sigma), self.nominal, self.limit_shares(sigma), self.T)
+        """The redistribution at phase scales ``sigma``, aiming :data:`PLAN_MARGIN` above
+        the mission (the forecast's error; the simulation then judges against the mission)."""
+        return allocate(
+            life(sigma), self.nominal, self.limit_shares(sigma), self.T * (1.0 + PLAN_MARGIN)
+        )
 
 
 def run_hierarchy(s: Scenario) -> HierarchyOutcome:
@@ -477,7 +482,7 @@ def run_hierarchy(s: Scenario) -> HierarchyOutcome:
         )
         for i, (c, (lb, ub)) in enumerate(zip(chans, lives, strict=True))
     )
-    warnings = sorted({w for row in runs for r in row for w in r.warnings})
+    warnings = _final_warnings(runs, chans, s.hierarchy.phases)
     return HierarchyOutcome(
         scenario=s,
         level=level if met or level == "infeasible" else "infeasible",
@@ -494,6 +499,25 @@ def run_hierarchy(s: Scenario) -> HierarchyOutcome:
         effect_error_max=_effect_error(runs, chans, scales, run),
         warnings=tuple(warnings),
     )
+
+
+# a single run's verdicts on its own phase: the mission is judged over all phases here
+_PHASE_VERDICTS = ("the mission is missed with the supervisor", "at t = ")
+
+
+def _final_warnings(
+    runs: Any, chans: Sequence[ChannelSpec], phases: Sequence[PhaseSpec]
+) -> list[str]:
+    """The final stage's warnings, each said once per channel (and phase), without the
+    single runs' verdicts on a mission that a phase alone does not decide."""
+    out: list[str] = []
+    for i, c in enumerate(chans):
+        for k, p in enumerate(phases):
+            where = c.name if len(phases) == 1 else f"{c.name}, {p.phase.name}"
+            for w in runs[i][k].warnings:
+                if not w.startswith(_PHASE_VERDICTS) and f"[{where}] {w}" not in out:
+                    out.append(f"[{where}] {w}")
+    return out
 
 
 def _short_text(
@@ -589,7 +613,7 @@ def _adapt(
     base_shares, base_scales = shares.copy(), scales.copy()
     for _ in range(_CONFIRM):
         life = run.forecasts(runs, base_shares, base_scales)
-        plan = adapt_mission(phases, functools.partial(run.allocate, life), T)
+        plan = adapt_mission(phases, functools.partial(run.allocate, life), T * (1 + PLAN_MARGIN))
         scales, shares = plan.scales, plan.allocation.shares
         if not plan.feasible:
             decisions.append(
@@ -608,7 +632,11 @@ def _adapt(
                     "mission_adaptation",
                     "scales",
                     "phase scales "
-                    + ", ".join(f"{p.name} {a:.3f}" for p, a in zip(phases, scales, strict=True)),
+                    + ", ".join(f"{p.name} {a:.3f}" for p, a in zip(phases, scales, strict=True))
+                    + "; shares "
+                    + ", ".join(
+                        f"{c.name} {x:.3f}" for c, x in zip(run.h.channels, shares, strict=True)
+                    ),
                 )
             )
         stages.append(Stage(t, "mission_adaptation", tuple(shares), tuple(scales)))
