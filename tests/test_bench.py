@@ -22,3 +22,12 @@ def test_controller_bench_reports_every_key():
 
 def test_guarded_bench_reports_its_key():
     assert bench_guarded(steps=200)["guarded_step_us_p5"] > 0
+
+
+def test_hierarchy_bench_reports_its_keys():
+    from prolong.bench import bench_hierarchy
+
+    rep = bench_hierarchy(duration_s=6.0)
+    assert rep["hierarchy_decision_s"] > 0 and rep["hierarchy_run_over_single"] > 1
+    assert rep["hierarchy_level"] in ("none", "reconfiguration", "redistribution",
+                                      "mission_adaptation", "infeasible")  # fmt: skip

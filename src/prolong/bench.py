@@ -411,6 +411,64 @@ def bench_import(repeats: int = 5) -> dict[str, Any]:
     }
 
 
+def bench_hierarchy(duration_s: float = 30.0) -> dict[str, Any]:
+    """The tiers of §4.2 on the two-rudder case (examples/two_rudders, right rudder at
+    0.45 damage: mission adaptation): one escalation decision (a redistribution and a
+    mission-adaptation plan on the forecast, no simulation), the whole supervised run,
+    and beside them the single-channel run of the same duty."""
+    import json
+
+    from prolong.app import parse_scenario, run_scenario
+    from prolong.app.hierarchy import _Runner, run_hierarchy
+    from prolong.supervision.redistribution import adapt_mission
+
+    data = json.loads(json.dumps(_TWO_RUDDERS))
+    data["simulation"] = {"duration_s": duration_s, "steady_from_s": duration_s - 2.0}
+    s = parse_scenario(data)
+    t0 = time.perf_counter()
+    out = run_hierarchy(s)
+    whole = time.perf_counter() - t0
+    one = {k: v for k, v in data.items() if k != "channels"}
+    one["mission"] = {"t_mission_h": data["mission"]["t_mission_h"]}
+    t0 = time.perf_counter()
+    run_scenario(parse_scenario(one))
+    single = time.perf_counter() - t0
+    run = _Runner(s)
+    shares, scales = run.nominal, np.ones(len(s.hierarchy.phases))
+    runs = run.simulate(shares, scales)
+    t0 = time.perf_counter()
+    life = run.forecasts(runs, shares, scales)
+    forecast = time.perf_counter() - t0
+    phases = [p.phase for p in s.hierarchy.phases]
+    t0 = time.perf_counter()
+    run.allocate(life, scales)
+    adapt_mission(phases, lambda sigma: run.allocate(life, sigma), run.T)
+    decision = time.perf_counter() - t0
+    return {
+        "hierarchy_level": out.level,
+        "hierarchy_run_s": whole,
+        "hierarchy_single_channel_run_s": single,
+        "hierarchy_run_over_single": whole / single,
+        "hierarchy_forecast_s": forecast,
+        "hierarchy_decision_s": decision,
+    }
+
+
+_TWO_RUDDERS: dict[str, Any] = {
+    "reference": {"kind": "sine", "frequency_hz": 2.0, "amplitude_deg": 40.0},
+    "mission": {
+        "t_mission_h": 5000.0,
+        "phases": [
+            {"name": "cruise", "fraction": 0.7, "priority": 1},
+            {"name": "training", "fraction": 0.3, "priority": 2, "amplitude_deg": 45.0,
+             "min_scale": 0.5},
+        ],
+    },
+    "supervisor": {"law": "inflection"},
+    "channels": [{"name": "left"}, {"name": "right", "initial_damage": 0.45}],
+}  # fmt: skip
+
+
 def run_bench(
     quick: bool = False, progress: Callable[[str, int, int], None] | None = None
 ) -> dict[str, Any]:
@@ -437,6 +495,7 @@ def run_bench(
             lambda: bench_batch(100, 2.0, 1) if quick else bench_batch(1000, 10.0, 2),
         ),
         ("sweep", lambda: bench_sweep(4 if quick else 16)),
+        ("hierarchy", lambda: bench_hierarchy(10.0 if quick else 30.0)),
         ("import", bench_import),
     ]
     rep: dict[str, Any] = {"quick": quick}

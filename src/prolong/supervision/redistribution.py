@@ -54,7 +54,7 @@ class Allocation:
     min_margin: float  # the smallest t_RUL(lb) / t_mission - 1
 
 
-_TABLE = 257  # shares at which a channel's life is tabulated per allocation
+_TABLE = 65  # shares at which a channel's life is tabulated per allocation
 
 
 class _Tabulated:

@@ -1,0 +1,136 @@
+"""The three tiers of §4.2 on the two-rudder case (issue 12): escalation, what backs each
+figure, the allocation's arithmetic, and bad input."""
+
+import json
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+from prolong.app import parse_scenario, run_scenario
+from prolong.app.hierarchy import LEVELS, run_hierarchy
+from prolong.errors import ConfigError
+
+EXAMPLE = Path(__file__).parents[2] / "examples" / "two_rudders" / "redistribution.toml"
+DATA = tomllib.loads(EXAMPLE.read_text())
+SCHEMA = json.loads(
+    resources.files("prolong").joinpath("schemas/hierarchy.schema.json").read_text()
+)
+
+
+def _with(damage=None, **sections):
+    d = json.loads(json.dumps(DATA))
+    if damage is not None:
+        d["channels"][1]["initial_damage"] = damage
+    for k, v in sections.items():
+        d[k] = v
+    return d
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    """The right rudder's damage grows; the left stays healthy."""
+    return {d: run_hierarchy(parse_scenario(_with(d))) for d in (0.0, 0.25, 0.35, 0.45, 0.5)}
+
+
+def test_the_tier_escalates_in_order_as_the_damage_grows(sweep):
+    levels = [sweep[d].level for d in sorted(sweep)]
+    assert levels == list(LEVELS)  # none, reconfiguration, redistribution, mission, infeasible
+    assert [LEVELS.index(x) for x in levels] == sorted(LEVELS.index(x) for x in levels)
+
+
+def test_every_mission_met_is_backed_by_every_channel(sweep):
+    for o in sweep.values():
+        T = o.t_mission_h
+        assert o.mission_met == all(c.t_rul_lb_h >= T for c in o.channels)
+        for c in o.channels:
+            assert c.mission_met == (c.t_rul_lb_h >= T)
+        assert o.mission_met == (o.level != "infeasible")
+        assert (o.infeasible_by_h > 0) == (not o.mission_met)
+
+
+def test_the_degraded_rudder_carries_less_and_the_effect_is_the_command(sweep):
+    for o in sweep.values():
+        left, right = o.channels
+        assert math.isclose(left.share + right.share, 1.0, abs_tol=1e-12)
+        if o.level in ("redistribution", "mission_adaptation", "infeasible"):
+            assert right.share < left.share
+        assert o.constraint_violation == 0.0  # Table 7.1 at every grid point, every run
+        assert o.effect_error_max < 1e-9  # Σ e_i r_i = σ_p r_p wherever nothing saturates
+        for row in o.runs:
+            for run in row:
+                assert run.constraints.violation == 0.0
+
+
+def test_mission_adaptation_scales_only_the_lowest_priority_and_only_when_needed(sweep):
+    o = sweep[0.45]
+    cruise, training = o.scales
+    assert cruise == 1.0 and 0.5 <= training < 1.0
+    tiers = [(d.tier, d.action) for d in o.decisions]
+    assert ("redistribution", "exhausted") in tiers  # the tier below was tried first
+    assert tiers.index(("redistribution", "exhausted")) < tiers.index(
+        ("mission_adaptation", "scales")
+    )
+    # independent: with the training phase held at scale 1 the same case misses
+    held = _with(0.45)
+    held["mission"]["phases"][1]["min_scale"] = 1.0
+    assert run_hierarchy(parse_scenario(held)).level == "infeasible"
+
+
+def test_a_channels_mission_life_is_the_weighted_damage_rate_of_its_phases(sweep):
+    """Recomputed from single-loop runs of each phase with the channel's damage (the
+    runner's own prediction, no forecast): each phase's damage rate is (H_lb - L0) / t_p,
+    so over the mission t_RUL(lb) = 1 / Σ_p (f_p / t_p)."""
+    o = sweep[0.35]
+    right = o.channels[1]
+    rates = []
+    for k, p in enumerate(o.phases):
+        one = _with(0.0)
+        del one["channels"]
+        one["mission"] = {"t_mission_h": o.t_mission_h}
+        one["prognostics"] = {"initial_damage": 0.35}
+        share = right.share / right.effectiveness * o.scales[k]
+        one["reference"] = {**one["reference"], **p.reference, "scale": share}
+        res = run_scenario(parse_scenario(one))
+        rates.append(p.phase.fraction / res.prognostics.t_rul_lb_reconfigured_h)
+    assert right.t_rul_lb_h == pytest.approx(1.0 / sum(rates), rel=1e-6)
+
+
+def test_the_json_validates_and_names_every_field(sweep):
+    jsonschema = pytest.importorskip("jsonschema")
+    docs = (Path(__file__).parents[2] / "docs" / "hierarchy.md").read_text()
+    for o in sweep.values():
+        jsonschema.validate(o.to_json(), SCHEMA)
+    for key in SCHEMA["properties"]:
+        assert f"`{key}`" in docs, key
+
+
+@pytest.mark.parametrize(
+    "change, key",
+    [
+        (lambda d: d["channels"].append({"name": "left"}), "duplicate channel name"),
+        (lambda d: d["mission"]["phases"][0].update(fraction=0.6), "sum to 1"),
+        (lambda d: d["mission"]["phases"][1].update(min_scale=0.0), "min_scale"),
+        (lambda d: d["mission"]["phases"][1].update(min_scale=1.5), "min_scale"),
+        (lambda d: [c.update(share=0.6) for c in d["channels"]], "share"),
+        (lambda d: d["channels"][0].update(share=0.5), "share: give it for every channel"),
+        (lambda d: d["channels"][0].update(colour="red"), "colour"),
+        (lambda d: d["mission"]["phases"][0].update(speed=3), "speed"),
+        (lambda d: d["mission"]["phases"][1].update(amplitude_deg="x"), "amplitude"),
+        (lambda d: d["channels"][1].update(initial_damage=-0.1), "initial_damage"),
+        (lambda d: d["channels"][1].update(ambient_K=0.0), "ambient_K"),
+        (lambda d: d["mission"]["phases"][0].update(priority=0), "priority"),
+        (lambda d: d["mission"]["phases"][0].pop("fraction"), "fraction"),
+        (lambda d: d.update(channels=[]), "channels"),
+        (lambda d: d["mission"].update(phases="cruise"), "phases"),
+    ],
+)
+def test_bad_input_is_one_line_naming_the_key(change, key):
+    d = _with()
+    change(d)
+    with pytest.raises(ConfigError) as exc:
+        parse_scenario(d)
+    msg = str(exc.value)
+    assert key in msg and "\n" not in msg, msg
