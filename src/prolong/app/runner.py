@@ -271,6 +271,13 @@ class ScenarioOutcome:
                 "plant_mode": self.reconfigured.mode.value,
                 "supervisor": [asdict(h) for h in self.supervisor_history],
                 "supervisor_decisions": [asdict(d) for d in self.supervisor_decisions],
+                "level": (
+                    "none"
+                    if self.prognostics.mission_met_nominal
+                    else "reconfiguration"
+                    if self.prognostics.mission_met
+                    else "infeasible"
+                ),
                 "warnings": list(self.warnings),
                 "undefined": dict(self.undefined),
                 "saturation": self.saturation,
