@@ -110,7 +110,7 @@ def test_the_json_validates_and_names_every_field(sweep):
 @pytest.mark.parametrize(
     "change, key",
     [
-        (lambda d: d["channels"].append({"name": "left"}), "duplicate channel name"),
+        (lambda d: d["channels"].append({"name": "left"}), "duplicate name"),
         (lambda d: d["mission"]["phases"][0].update(fraction=0.6), "sum to 1"),
         (lambda d: d["mission"]["phases"][1].update(min_scale=0.0), "min_scale"),
         (lambda d: d["mission"]["phases"][1].update(min_scale=1.5), "min_scale"),

@@ -101,29 +101,38 @@ def _number(label: str, key: str, value: Any, *, low: float, high: float, open_l
     return float(value)
 
 
-def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
-    if raw is None:
-        d = s["prognostics"]["initial_damage"]
-        return (ChannelSpec("channel", d, None, 1.0, 1.0),)
+def _named(raw: Any, section: str, known: Any, hint: str) -> list[tuple[str, Mapping[str, Any]]]:
+    """The tables of ``[[section]]``, each with its label: a name (unique, short), and
+    only keys for which ``known(key)`` holds (``hint`` lists them in the error)."""
     if not isinstance(raw, list) or not raw or not all(isinstance(c, Mapping) for c in raw):
-        raise ConfigError("scenario key [[channels]]: expected one or more [[channels]] tables")
-    out, names = [], set()
+        raise ConfigError(f"scenario key [[{section}]]: expected one or more [[{section}]] tables")
+    out: list[tuple[str, Mapping[str, Any]]] = []
+    names: set[str] = set()
     for n, c in enumerate(raw, 1):
         name = c.get("name")
         if not isinstance(name, str) or not name or len(name) > 60:
             raise ConfigError(
-                f"scenario key [[channels]] {n} name = {shown(name)}: required, a short text"
+                f"scenario key [[{section}]] {n} name = {shown(name)}: required, a short text"
             )
-        label = f"[[channels]] {name!r}"
+        label = f"[[{section}]] {name!r}"
         if name in names:
-            raise ConfigError(f"scenario key {label} name: duplicate channel name")
+            raise ConfigError(f"scenario key {label} name: duplicate name")
         names.add(name)
         for key in c:
-            if key not in _CHANNEL_KEYS:
-                raise ConfigError(
-                    f"scenario key {label} {shown(key, 40)[1:-1]}: unknown; known: "
-                    + ", ".join(_CHANNEL_KEYS)
-                )
+            if not known(key):
+                raise ConfigError(f"scenario key {label} {shown(key, 40)[1:-1]}: unknown; {hint}")
+        out.append((label, c))
+    return out
+
+
+def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
+    if raw is None:
+        d = s["prognostics"]["initial_damage"]
+        return (ChannelSpec("channel", d, None, 1.0, 1.0),)
+    out = []
+    known = "known: " + ", ".join(_CHANNEL_KEYS)
+    for label, c in _named(raw, "channels", _CHANNEL_KEYS.__contains__, known):
+        name = c["name"]
         dmg = _number(
             label, "initial_damage", c.get("initial_damage", 0.0), low=0.0, high=1e3, open_low=False
         )
@@ -163,8 +172,6 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
 def _phases(raw: Any, data: Mapping[str, Any], s: Scenario) -> tuple[PhaseSpec, ...]:
     if raw is None:
         return (PhaseSpec(Phase(name="mission", fraction=1.0), {}),)
-    if not isinstance(raw, list) or not raw or not all(isinstance(p, Mapping) for p in raw):
-        raise ConfigError("scenario key [[mission.phases]]: expected one or more tables")
     ref_keys = set(s["reference"]) | set(data.get("reference", {}))
     from prolong.app.systems import plant_spec
 
@@ -172,19 +179,11 @@ def _phases(raw: Any, data: Mapping[str, Any], s: Scenario) -> tuple[PhaseSpec, 
     ref_keys |= {a.key for a in spec.aliases if a.section == "reference"}
     ref_keys |= set(spec.extra_keys.get("reference", {}))
     out = []
-    for n, p in enumerate(raw, 1):
-        name = p.get("name")
-        if not isinstance(name, str) or not name or len(name) > 60:
-            raise ConfigError(
-                f"scenario key [[mission.phases]] {n} name = {shown(name)}: required, a short text"
-            )
-        label = f"[[mission.phases]] {name!r}"
-        for key in p:
-            if key not in _PHASE_KEYS and key not in ref_keys:
-                raise ConfigError(
-                    f"scenario key {label} {shown(key, 40)[1:-1]}: unknown; a phase has "
-                    f"{', '.join(_PHASE_KEYS)} and the [reference] keys"
-                )
+    hint = f"a phase has {', '.join(_PHASE_KEYS)} and the [reference] keys"
+    for label, p in _named(
+        raw, "mission.phases", lambda k: k in _PHASE_KEYS or k in ref_keys, hint
+    ):
+        name = p["name"]
         if "fraction" not in p:
             raise ConfigError(f"scenario key {label} fraction: required")
         frac = _number(label, "fraction", p["fraction"], low=0.0, high=1.0, open_low=True)

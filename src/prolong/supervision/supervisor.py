@@ -236,6 +236,22 @@ class LowLevelSupervisor:
         """The Δu bounds adopted now (None: the controller's own)."""
         return None if self.authority is None else self.authority.at(self.fraction)
 
+    def _predict(
+        self, w: SupervisorWindow, x_m: FloatArray, delta_u: FloatArray | None = None
+    ) -> RULPrediction:
+        """The PHM on the window with state ``x_m`` (and ``delta_u``, the window's own by
+        default), from the damage already consumed."""
+        return self.phm.predict(
+            PrognosticInput(
+                dt=w.dt,
+                r=w.r,
+                delta_u=w.delta_u if delta_u is None else delta_u,
+                x_m=x_m,
+                steady_offset=w.steady_offset,
+                damage=self.damage,
+            )
+        )
+
     def _decide(self, t: float, action: str, reason: str) -> None:
         self.decisions.append(SupervisorDecision(t, TIER, action, reason))
 
@@ -248,16 +264,7 @@ class LowLevelSupervisor:
             if w.x_predicted is None:
                 raise ConfigError("phm_input = 'theorem_5_4' needs the window's x_predicted")
             x_m = w.x_predicted
-        pred = self.phm.predict(
-            PrognosticInput(
-                dt=w.dt,
-                r=w.r,
-                delta_u=w.delta_u,
-                x_m=x_m,
-                steady_offset=w.steady_offset,
-                damage=self.damage,
-            )
-        )
+        pred = self._predict(w, x_m)
         self.last_prediction = pred
         t_rul, mission = pred.t_lb_h, self.t_mission_h
         rho_before = self.rho
@@ -319,47 +326,17 @@ class LowLevelSupervisor:
         the ratio of the RUL of the measured state to that of the state the model predicts
         for the same adjusted duty (Theorem 5.4, ``x_predicted``); 1 when they agree. A
         hotter plant than its model does not get the duty back on the model's word."""
-        nominal = self.phm.predict(
-            PrognosticInput(
-                dt=w.dt,
-                r=w.r,
-                delta_u=np.zeros_like(w.delta_u),
-                x_m=w.x_nominal,
-                steady_offset=w.steady_offset,
-                damage=self.damage,
-            )
-        )
+        nominal = self._predict(w, w.x_nominal, np.zeros_like(w.delta_u))
         bias = 1.0
         if w.x_predicted is not None:
-            model = self.phm.predict(
-                PrognosticInput(
-                    dt=w.dt,
-                    r=w.r,
-                    delta_u=w.delta_u,
-                    x_m=w.x_predicted,
-                    steady_offset=w.steady_offset,
-                    damage=self.damage,
-                )
-            ).t_lb_h
-            measured = t_rul if self.phm_input == "measured" else self._measured_lb(w)
+            model = self._predict(w, w.x_predicted).t_lb_h
+            measured = t_rul if self.phm_input == "measured" else self._predict(w, w.x).t_lb_h
             if math.isfinite(model) and model > 0 and math.isfinite(measured):
                 bias = measured / model
         self._nominal_lb = nominal.t_lb_h * bias
         met = self._nominal_lb >= (1.0 + self.margin) * self.t_mission_h
         self._release_votes = self._release_votes + 1 if met else 0
         return self._release_votes >= self.patience
-
-    def _measured_lb(self, w: SupervisorWindow) -> float:
-        return self.phm.predict(
-            PrognosticInput(
-                dt=w.dt,
-                r=w.r,
-                delta_u=w.delta_u,
-                x_m=w.x,
-                steady_offset=w.steady_offset,
-                damage=self.damage,
-            )
-        ).t_lb_h
 
     def _release(self, t: float) -> None:
         self.active, self.stopped, self.exhausted, self.rho = False, False, False, 0.0
