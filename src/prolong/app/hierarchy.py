@@ -90,7 +90,13 @@ class Hierarchy:
     phases: tuple[PhaseSpec, ...]
 
 
-def _number(label: str, key: str, value: Any, *, low: float, high: float, open_low: bool) -> float:
+def _number(
+    label: str, key: str, value: Any, *, low: float, high: float, open_low: bool,
+    default: float | None = None,
+) -> Any:  # fmt: skip
+    """``value`` checked to lie in ``(low, high]`` (``[low, high]``); ``default`` if absent."""
+    if value is None:
+        return default
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
     ok = ok and (value > low if open_low else value >= low) and value <= high
     if not ok:
@@ -133,24 +139,12 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
     known = "known: " + ", ".join(_CHANNEL_KEYS)
     for label, c in _named(raw, "channels", _CHANNEL_KEYS.__contains__, known):
         name = c["name"]
-        dmg = _number(
-            label, "initial_damage", c.get("initial_damage", 0.0), low=0.0, high=1e3, open_low=False
-        )
-        amb = c.get("ambient_K")
-        amb = (
-            None
-            if amb is None
-            else _number(label, "ambient_K", amb, low=0.0, high=1e4, open_low=True)
-        )
-        eff = _number(
-            label, "effectiveness", c.get("effectiveness", 1.0), low=0.0, high=1e6, open_low=True
-        )
-        share = c.get("share")
-        share = (
-            None
-            if share is None
-            else _number(label, "share", share, low=0.0, high=1.0, open_low=True)
-        )
+        dmg = _number(label, "initial_damage", c.get("initial_damage"), low=0.0, high=1e3,
+                      open_low=False, default=0.0)  # fmt: skip
+        amb = _number(label, "ambient_K", c.get("ambient_K"), low=0.0, high=1e4, open_low=True)
+        eff = _number(label, "effectiveness", c.get("effectiveness"), low=0.0, high=1e6,
+                      open_low=True, default=1.0)  # fmt: skip
+        share = _number(label, "share", c.get("share"), low=0.0, high=1.0, open_low=True)
         out.append((name, dmg, amb, eff, share))
     given = [o[4] for o in out]
     if any(g is not None for g in given) and any(g is None for g in given):
