@@ -134,3 +134,20 @@ def test_bad_input_is_one_line_naming_the_key(change, key):
         parse_scenario(d)
     msg = str(exc.value)
     assert key in msg and "\n" not in msg, msg
+
+
+def test_channels_of_different_plants_and_limits_keep_their_own():
+    """The right rudder is heavier (Table D.1's J_l +20 %) and limited to 50°: its share
+    stays inside its own limit in every phase, and its own limits hold at every point."""
+    d = _with(0.0)
+    d["channels"][0]["initial_damage"] = 0.4  # the left one is now the weak one
+    d["channels"][1].update(plant={"parameters": {"J_l": 0.024}}, constraints={"u_max_deg": 50.0})
+    o = run_hierarchy(parse_scenario(d))
+    right = o.channels[1]
+    peak = max(a * amp for a, amp in zip(o.scales, (40.0, 45.0), strict=True))
+    assert right.share / right.effectiveness * peak <= 50.0 + 1e-9
+    assert right.share > o.channels[0].share  # the healthy one carries more
+    for run in o.runs[1]:
+        assert run.scenario["constraints"]["setpoint_max"] == pytest.approx(math.radians(50.0))
+        assert run.scenario.system.plant is not o.runs[0][0].scenario.system.plant
+        assert run.constraints.violation == 0.0

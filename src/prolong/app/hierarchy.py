@@ -52,7 +52,9 @@ __all__ = [
 ]
 
 LEVELS = ("none", "reconfiguration", "redistribution", "mission_adaptation", "infeasible")
-_CHANNEL_KEYS = ("name", "initial_damage", "ambient_K", "effectiveness", "share")
+_CHANNEL_KEYS = (
+    "name", "initial_damage", "ambient_K", "effectiveness", "share", "plant", "constraints"
+)  # fmt: skip
 _PHASE_KEYS = ("name", "fraction", "priority", "min_scale")
 _CONFIRM = 3  # redistributions tried on the simulated windows before the next tier
 # grid points of a window the forecasts take (every k-th of the fine grid): the current is
@@ -72,6 +74,8 @@ class ChannelSpec:
     ambient_K: float | None
     effectiveness: float
     share: float
+    plant: Mapping[str, Any] = field(default_factory=dict)  # merged into [plant]
+    constraints: Mapping[str, Any] = field(default_factory=dict)  # merged into [constraints]
 
 
 @dataclass(frozen=True)
@@ -145,7 +149,13 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
         eff = _number(label, "effectiveness", c.get("effectiveness"), low=0.0, high=1e6,
                       open_low=True, default=1.0)  # fmt: skip
         share = _number(label, "share", c.get("share"), low=0.0, high=1.0, open_low=True)
-        out.append((name, dmg, amb, eff, share))
+        tables = []
+        for key in ("plant", "constraints"):
+            t = c.get(key, {})
+            if not isinstance(t, Mapping):
+                raise ConfigError(f"scenario key {label} {key} = {shown(t)}: expected a table")
+            tables.append(dict(t))
+        out.append((name, dmg, amb, eff, share, *tables))
     given = [o[4] for o in out]
     if any(g is not None for g in given) and any(g is None for g in given):
         raise ConfigError("scenario key [[channels]] share: give it for every channel or none")
@@ -158,8 +168,8 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
                 f"{total:.6g}"
             )
     return tuple(
-        ChannelSpec(name, dmg, amb, eff / total_e, (eff / total_e) if sh is None else sh)
-        for name, dmg, amb, eff, sh in out
+        ChannelSpec(name, dmg, amb, eff / total_e, (eff / total_e) if sh is None else sh, pl, co)
+        for name, dmg, amb, eff, sh, pl, co in out
     )
 
 
@@ -226,6 +236,12 @@ def _variant_data(
     d["mission"] = mission
     d["reference"] = {**d.get("reference", {}), **reference, "scale": float(scale)}
     if channel is not None:
+        plant = dict(d.get("plant", {}))
+        for key, value in channel.plant.items():  # parameters = {...} merge key by key
+            both = isinstance(value, Mapping) and isinstance(plant.get(key), Mapping)
+            plant[key] = {**plant[key], **value} if both else value
+        d["plant"] = plant
+        d["constraints"] = {**d.get("constraints", {}), **channel.constraints}
         prog = dict(d.get("prognostics", {}))
         prog["initial_damage"] = channel.initial_damage
         if channel.ambient_K is not None:
@@ -346,7 +362,11 @@ class _Runner:
         self.e = np.array([c.effectiveness for c in self.h.channels])
         self.nominal = np.array([c.share for c in self.h.channels])
         self.duration = float(s["simulation"]["duration_s"])
-        self.u_max = float(s["constraints"]["setpoint_max"])
+        # each channel's own Table 7.1 set-point limit (its plant may differ)
+        self.u_max = np.array(
+            [self._scenario(c, self.h.phases[0], 1.0)["constraints"]["setpoint_max"]
+             for c in self.h.channels]
+        )  # fmt: skip
         # each channel's PHM (its fault modes, its ambient) and each phase's peak reference
         self.phm = [build_phm(self._scenario(c, self.h.phases[0], 1.0)) for c in self.h.channels]
         self.peak = []
@@ -667,8 +687,8 @@ def _effect_error(
         free = np.ones(t.shape, dtype=bool)
         for i, c in enumerate(chans):
             r_i = runs[i][k].reconfigured.r
-            total += c.effectiveness * np.clip(r_i, -run.u_max, run.u_max)
-            free &= np.abs(r_i) < run.u_max
+            total += c.effectiveness * np.clip(r_i, -run.u_max[i], run.u_max[i])
+            free &= np.abs(r_i) < run.u_max[i]
         if free.any():
             worst = max(worst, float(np.max(np.abs(total - ref(t))[free])))
     return worst

@@ -333,9 +333,11 @@ def _python(p: Mapping[str, Any], base: Path) -> System:
 
 # -------------------------------------------------------------------------------- X-38 EMA
 def _ema(p: Mapping[str, Any], base: Path) -> System:
-    from prolong.plants.ema import ema_system
+    """The X-38 EMA of Table D.1; ``[plant] parameters = {...}`` overrides its entries (a
+    heavier rudder, another motor; the fault and its error bound stay Appendix E's)."""
+    from prolong.plants.ema import EMAParameters, ema_system
 
-    return ema_system()
+    return ema_system(_parameters(EMAParameters, p) if p.get("parameters") else None)
 
 
 EMA_ALIASES: tuple[Alias, ...] = (
@@ -457,9 +459,12 @@ def _ema_error(values: Mapping[str, Mapping[str, Any]]) -> float | None:
     return e
 
 
+_PARAMETER_KEYS = {"parameters": "table"}
+
 _X38 = SystemSpec(
     name="x38_ema",
     build=_ema,
+    plant_keys=_PARAMETER_KEYS,
     aliases=EMA_ALIASES,
     defaults={
         ("reference", "amplitude"): 60.0 * DEG,
@@ -526,7 +531,6 @@ def _ball_screw_faults(
     return (ball_screw_fault(_parameters(BallScrewParameters, values["plant"])),)
 
 
-_PARAMETER_KEYS = {"parameters": "table"}
 
 SYSTEMS: dict[str, SystemSpec] = {
     "x38_ema": _X38,
