@@ -149,3 +149,19 @@ def test_faults_injected_into_the_compiled_closed_loop_leave_the_run_unchanged()
     assert g.mpc._kernel.faults_pending == 0  # all 40 were met by the compiled path
     np.testing.assert_allclose(faulty.delta_u, clean.delta_u, rtol=0, atol=1e-9)
     assert faulty.status_counts() == clean.status_counts()
+
+
+def test_a_solve_at_an_ill_conditioned_rho_does_not_poison_the_next_ones():
+    """daqp kept a working set from a solve at ρ = 1e12 and answered later problems
+    'optimal' with a plan breaking a row (a hostile reviewer's finding): every plan is
+    checked against its rows, and a solver that errs starts afresh."""
+    a, b = mpc("foh", 5, current_limit=True), mpc("foh", 5, current_limit=True)
+    x = np.zeros(PLANT.n_x)
+    r = lambda k: np.radians(60.0) * np.sin(2 * np.pi * 2 * TS * (k + np.arange(6)))  # noqa: E731
+    a.inject_compiled_fault("not_positive_definite", 1)  # to daqp, at a huge ρ
+    a.step(x, r(0), du_prev=0.0, rho=1e12)
+    a.inject_compiled_fault("infeasible", 1)  # daqp again, ordinary ρ
+    got, want = a.step(x, r(3), rho=1e4), b.step(x, r(3), rho=1e4)
+    assert got.status is want.status is StepStatus.OK
+    np.testing.assert_allclose(got.delta_u, want.delta_u, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(got.plan, want.plan, rtol=0, atol=1e-8)

@@ -531,7 +531,6 @@ def _ball_screw_faults(
     return (ball_screw_fault(_parameters(BallScrewParameters, values["plant"])),)
 
 
-
 SYSTEMS: dict[str, SystemSpec] = {
     "x38_ema": _X38,
     "dc_motor": SystemSpec(

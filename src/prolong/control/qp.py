@@ -100,6 +100,43 @@ class DaqpSolver:
             if np.isnan(bl).any() or np.isnan(bu).any():
                 return QPSolution(np.zeros(n), QPStatus.FAILED, 0, -100)
             return QPSolution(np.zeros(n), QPStatus.INFEASIBLE, 0, -1)
+        sol = self._solve_once(fc, bl, bu)
+        if sol.status is QPStatus.OPTIMAL and not self._holds(sol.z, bl, bu):
+            # daqp's kept working set can go bad after an ill-conditioned problem (a huge ρ)
+            # and then answer "optimal" with a plan that breaks a row: start it afresh
+            self._reset()
+            sol = self._solve_once(fc, bl, bu)
+            if sol.status is QPStatus.OPTIMAL and not self._holds(sol.z, bl, bu):
+                self._reset()
+                return QPSolution(np.zeros(n), QPStatus.FAILED, sol.iterations, -101)
+        if sol.status in (QPStatus.FAILED, QPStatus.INFEASIBLE):
+            self._reset()  # whatever it kept, the next solve starts cold
+        return sol
+
+    def _reset(self) -> None:
+        self._model = daqp.Model()
+        self._ready = False
+
+    def _holds(self, z: FloatArray, bl: FloatArray, bu: FloatArray) -> bool:
+        """Whether ``z`` keeps its bounds and the hard rows within the solver's tolerance."""
+        n = self._n
+        tol = 1e-6 * (
+            1.0
+            + np.abs(np.concatenate([bl, bu])[np.isfinite(np.concatenate([bl, bu]))]).max(
+                initial=0.0
+            )
+        )
+        if not (np.all(z >= bl[:n] - tol) and np.all(z <= bu[:n] + tol)):
+            return False
+        if self._m:
+            hard = self._sense[n:] != 8
+            rows = self._A @ z
+            ok = (rows >= bl[n:] - tol) & (rows <= bu[n:] + tol)
+            return bool(np.all(ok[hard]))
+        return True
+
+    def _solve_once(self, fc: FloatArray, bl: FloatArray, bu: FloatArray) -> QPSolution:
+        n = self._n
         if not self._ready:
             flag, _ = self._model.setup(self._H, fc, self._A, bu, bl, self._sense)
             if flag < 0:
