@@ -20,7 +20,7 @@ def test_every_module_that_compiles_is_in_the_digest():
         for p in ROOT.rglob("*.py")
         if re.search(r"^from prolong\._jit import", p.read_text(encoding="utf-8"), re.M)
     }
-    assert users == set(_jit.SOURCES)
+    assert users | {"_validation.py"} == set(_jit.SOURCES)  # + the constants they read
 
 
 def test_a_cached_kernel_is_stamped_with_the_digest_of_all_compiled_sources():

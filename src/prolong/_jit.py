@@ -24,8 +24,12 @@ import numba
 
 __all__ = ["SOURCES", "njit", "vectorize"]
 
-# the modules whose functions are compiled (each calls into the others)
-SOURCES = ("control/_gi.py", "control/_rules.py", "control/_kernel.py", "simulation/_fast.py")
+# the modules whose functions are compiled (each calls into the others), and the module
+# whose constants they take in as compile-time values (HUGE)
+SOURCES = (
+    "control/_gi.py", "control/_rules.py", "control/_kernel.py", "simulation/_fast.py",
+    "_validation.py",
+)  # fmt: skip
 
 
 def _digest() -> str:

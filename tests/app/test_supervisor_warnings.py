@@ -163,3 +163,30 @@ def test_over_five_minutes_the_default_settles_and_stays(law):
     met_from = next(i for i, h in enumerate(hist) if h.t_rul_lb_h >= 4700.0)
     assert _turns(hist[met_from:], 0.3 if law == "inflection" else 0.0) <= 3
     assert out.prognostics.mission_met and out.warnings == ()
+
+
+def test_the_hostile_cases_are_said(tmp_path):
+    """A supervisor that never evaluates, a sample-grid disagreement on a table at the
+    sample rate, rho0 outside its bounds, rul_tracking without a band: said or refused."""
+    import numpy as np
+
+    from prolong.app.runner import run_scenario
+    from prolong.errors import ConfigError
+
+    short = run_scenario(_default(supervisor={"law": "rul_tracking", "horizon_s": 10.0},
+                                  simulation={"duration_s": 2.0, "steady_from_s": 1.5}))  # fmt: skip
+    assert any("never evaluated" in w for w in short.warnings)
+    t = np.arange(0.0, 20.0001, 0.02)
+    table = tmp_path / "sine54.csv"
+    table.write_text("t,value\n" + "".join(f"{a:.2f},{54 * np.sin(4 * np.pi * a):.9f}\n"
+                                           for a in t))  # fmt: skip
+    out = run_scenario(_default(reference={"kind": "csv", "path": str(table)},
+                                mission={"t_mission_h": 5200.0},
+                                supervisor={"law": "rul_tracking"},
+                                simulation={"duration_s": 20.0, "steady_from_s": 18.0}))  # fmt: skip
+    assert any("from the samples" in w and "fine grid" in w for w in out.warnings)
+    assert not any("aliasing" in w for w in out.warnings)
+    for bad, key in (({"rho0": 1e6}, "rho0"), ({"law": "rul_tracking", "margin": 0.0}, "margin"),
+                     ({"du_growth": 1.0000001}, "du_growth")):  # fmt: skip
+        with pytest.raises(ConfigError, match=key):
+            _default(supervisor=bad)

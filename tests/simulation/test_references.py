@@ -44,3 +44,17 @@ def test_tabulated_from_csv(tmp_path):
     desc.write_text("0,0\n2,1\n1,3\n")
     with pytest.raises(ConfigError, match="strictly increasing"):
         Tabulated.from_csv(desc)
+
+
+def test_a_table_at_the_sample_rate_has_the_frequency_of_its_content():
+    """A smooth 2 Hz profile tabulated every 0.02 s is a 2 Hz signal, not a 25 Hz one (the
+    aliasing warning said 25 Hz, a hostile finding); a 20 Hz table is still 20 Hz."""
+    import numpy as np
+
+    from prolong.simulation.references import Tabulated
+
+    t = np.arange(0.0, 20.0, 0.02)
+    assert Tabulated(t, np.sin(2 * np.pi * 2.0 * t)).max_frequency_hz == pytest.approx(2.0, abs=0.1)
+    fast = Tabulated(t, np.sin(2 * np.pi * 20.0 * t))
+    assert fast.max_frequency_hz == pytest.approx(20.0, abs=0.2)
+    assert Tabulated(t, np.full(t.shape, 3.0)).max_frequency_hz == 0.0

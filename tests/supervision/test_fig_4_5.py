@@ -158,7 +158,7 @@ def test_the_printed_law_7_10_departs_from_4_18():
 def test_bad_supervisor_settings_are_refused():
     with pytest.raises(ConfigError, match="start must lie in"):
         AdjustmentAuthority(limits=LIMITS, start=0.0)
-    with pytest.raises(ConfigError, match="growth must be > 1"):
+    with pytest.raises(ConfigError, match="growth must lie in"):
         AdjustmentAuthority(limits=LIMITS, growth=1.0)
     with pytest.raises(ConfigError, match="horizon"):
         _sup(RULTracking(), lambda du, n: 1.0, horizon=10)
@@ -166,3 +166,43 @@ def test_bad_supervisor_settings_are_refused():
         _sup(RULTracking(), lambda du, n: 1.0, patience=0)
     with pytest.raises(ConfigError, match="min_step"):
         RULTracking(factor=1.0005)
+    # the API, not only the scenario: a hostile reviewer's cases
+    for bad in ({"t_mission_h": "4700"}, {"margin": "0.1"}, {"patience": float("nan")},
+                {"period": None}, {"horizon": float("inf")}, {"cost_state": 1.5},
+                {"rng": None}, {"on_exhausted": 5}, {"authority": "x"}, {"rho0": 1e6}):  # fmt: skip
+        kw = dict(law=RULTracking(), phm=ScriptedPHM(lambda du, n: 1.0), t_mission_h=MISSION,
+                  period=25, rng=np.random.default_rng(0))  # fmt: skip
+        with pytest.raises(ConfigError):
+            LowLevelSupervisor(**{**kw, **bad})
+    with pytest.raises(ConfigError, match="needs a predict"):
+        LowLevelSupervisor(law=RULTracking(), phm=None, t_mission_h=1.0, period=1,
+                           rng=np.random.default_rng(0))  # fmt: skip
+    with pytest.raises(ConfigError, match="factor"):
+        RULTracking(factor=float("inf"))
+    with pytest.raises(ConfigError, match="finite"):
+        RULTracking().update(float("nan"), t_rul_h=1.0, t_mission_h=2.0, eta=0.0,
+                             eta_prev=0.0, rng=np.random.default_rng(0))  # fmt: skip
+    with pytest.raises(ConfigError, match="start"):
+        AdjustmentAuthority(limits=LIMITS, start=True)
+
+
+def test_patience_one_does_not_declare_a_climbing_rho_stalled():
+    """A hostile finding: with patience = 1 the stall test compared ρ with itself."""
+    sup = _sup(InflectionSearch(variance=0.0, threshold=0.0), lambda du, n: 900.0 + du,
+               patience=1)  # fmt: skip
+    for k in range(1, 12):  # η rises with every step (the window's Δu column is ρ)
+        x = np.full((4, 1), 1.0 / (1.0 + k))
+        w = SupervisorWindow(t_end=0.5 * k, dt=0.02, r=np.zeros(4),
+                             delta_u=np.full(4, sup.rho), x=x, x_nominal=np.ones((4, 1)),
+                             steady_offset=np.zeros(1))  # fmt: skip
+        sup.evaluate(w)
+    assert all(d.action != "exhausted" for d in sup.decisions)
+
+
+def test_after_exhaustion_a_lighter_duty_brings_rho_down_again():
+    """Exhausted at rho_max, then the duty lightens: (4.18) wants ρ down, not frozen."""
+    rul = lambda du, n: 500.0 if n < 40 else 5000.0  # noqa: E731
+    sup = _sup(RULTracking(rho_max=50.0), rul)
+    rhos = _drive(sup, 60)
+    assert "exhausted" in [d.action for d in sup.decisions]
+    assert rhos[-1] < 50.0

@@ -411,7 +411,10 @@ def _supervisor_warnings(
     adaptation."""
     out: list[str] = []
     if not history:
-        return out
+        return [
+            "the supervisor never evaluated: its window or horizon is longer than the run "
+            "(see [supervisor] window_s, period, horizon_s and [simulation] duration_s)"
+        ]
     rhos = np.array([h.rho for h in history])
     last = history[-1]
     dither = 3.0 * math.sqrt(cfg["variance"]) if cfg["law"] == "inflection" else 0.0
@@ -460,6 +463,12 @@ def _supervisor_warnings(
             f"{cfg['threshold']:g} per step of rho (eta = {last.eta:.3g} at the end); try "
             "law = 'rul_tracking', or a larger weight on the driver"
         )
+    releases = sum(d.action == "release" for d in decisions)
+    if releases > 3:
+        out.append(
+            f"the supervisor engaged and released {releases} times: the RUL of its horizon "
+            "swings about the mission; give it a longer [supervisor] horizon_s"
+        )
     exhausted = [d for d in decisions if d.action == "exhausted"]
     if exhausted and not met:
         out.append(f"at t = {exhausted[-1].t:g} s {exhausted[-1].reason}")
@@ -469,6 +478,23 @@ def _supervisor_warnings(
             f"{t_h:,.0f} h at rho = {rhos[-1]:.4g}"
         )
     return out
+
+
+def _sample_grid_warning(history: Sequence[SupervisorRecord], t_lb_fine_h: float) -> list[str]:
+    """The supervisor judges the RUL from the samples, the report from the fine grid; when
+    they part by more than 2 % at the end (a reference with kinks between samples, such as
+    a table at the sample rate, drives current the samples do not see), say so."""
+    if not history or not (math.isfinite(t_lb_fine_h) and t_lb_fine_h > 0):
+        return []
+    seen = history[-1].t_rul_lb_h
+    if not math.isfinite(seen) or abs(seen / t_lb_fine_h - 1.0) <= 0.02:
+        return []
+    return [
+        f"the supervisor's last t_RUL(lb), from the samples, is {seen:,.0f} h; the fine grid "
+        f"gives {t_lb_fine_h:,.0f} h ({seen / t_lb_fine_h - 1:+.1%}): its decisions rest on "
+        "a duty the samples do not show whole (a reference with kinks between samples, e.g. "
+        "a table at the sample rate)"
+    ]
 
 
 def _whole_periods(per: float, Ts: float) -> str:
@@ -531,6 +557,22 @@ def _supervisor_horizon(s: Scenario, reference: Reference, period: int) -> int:
     if isinstance(reference, Aperiodic):
         return max(period, period * math.ceil(1.0 / (reference.low_hz * Ts * period)))
     return period
+
+
+def _horizon_warnings(s: Scenario, reference: Reference, horizon: int) -> list[str]:
+    """A horizon that is not whole periods of a sine: the PHM takes it as the duty that
+    repeats, so its RUL swings with the phase it starts at."""
+    if s["supervisor"]["horizon_s"] is None or not isinstance(reference, Sine):
+        return []
+    per = 1.0 / (reference.frequency_hz * s["mpc"]["Ts"])
+    cycles = horizon / per
+    if abs(cycles - round(cycles)) <= 1e-6 * max(1.0, cycles) and round(cycles) >= 1:
+        return []
+    return [
+        f"[supervisor] horizon_s = {s['supervisor']['horizon_s']:g} is {cycles:.3g} periods of "
+        "the reference: the PHM takes it as the repeating duty; "
+        + _whole_periods(per, s["mpc"]["Ts"])
+    ]
 
 
 def _reach_warnings(s: Scenario) -> list[str]:
@@ -686,7 +728,7 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
             phm=phm,
             t_mission_h=t_mission,
             period=(period := _supervisor_period(s, reference, warnings)),
-            horizon=_supervisor_horizon(s, reference, period),
+            horizon=(horizon := _supervisor_horizon(s, reference, period)),
             rho0=sup_cfg["rho0"],
             cost_state=j,
             rng=np.random.default_rng(sup_cfg["seed"]),
@@ -701,6 +743,8 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
                 limits=limits, start=sup_cfg["du_start"], growth=sup_cfg["du_growth"]
             ),
         )
+    if supervisor is not None:
+        warnings += _horizon_warnings(s, reference, horizon)
     loads = _loads(s)
     common: dict[str, Any] = dict(
         duration=sim_cfg["duration_s"],
@@ -799,9 +843,11 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
     )
     history = tuple(supervisor.history) if supervisor is not None else ()
     decisions = tuple(supervisor.decisions) if supervisor is not None else ()
-    warnings += _supervisor_warnings(
-        history, decisions, sup_cfg, prog.mission_met, after.t_lb_h, t_mission
-    )
+    if supervisor is not None:
+        warnings += _supervisor_warnings(
+            history, decisions, sup_cfg, prog.mission_met, after.t_lb_h, t_mission
+        )
+        warnings += _sample_grid_warning(history, after.t_lb_h)
     if reconf.unrecorded is not None:
         warnings.append(
             "the run was streamed in blocks (it is long): its fine grid, hence the "

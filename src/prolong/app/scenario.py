@@ -452,11 +452,23 @@ def _cross_checks(values: dict[str, dict[str, Any]], model: str) -> None:
         raise ConfigError(
             f"{where('supervisor', 'factor', sup['factor'])}: must be > 1 (the geometric step)"
         )
-    if not sup["du_growth"] > 1.0:
+    if not 1.05 <= sup["du_growth"] < 1e6:
         raise ConfigError(
-            f"{where('supervisor', 'du_growth', sup['du_growth'])}: must be > 1 (the bounds "
-            "widen by it)"
+            f"{where('supervisor', 'du_growth', sup['du_growth'])}: must lie in [1.05, 1e6) "
+            "(the bounds widen by it)"
         )
+    if not sup["rho_min"] <= sup["rho0"] <= sup["rho_max"]:
+        raise ConfigError(
+            f"{where('supervisor', 'rho0', sup['rho0'])}: must lie in [rho_min, rho_max] = "
+            f"[{sup['rho_min']:g}, {sup['rho_max']:g}]"
+        )
+    if sup["law"] == "rul_tracking" and sup["margin"] < 1e-3:
+        raise ConfigError(
+            f"{where('supervisor', 'margin', sup['margin'])}: rul_tracking needs a band above "
+            "the mission of at least 1e-3 (with none it cannot hold still)"
+        )
+    if sup["law"] == "rul_tracking" and sup["factor"] > 1e3:
+        raise ConfigError(f"{where('supervisor', 'factor', sup['factor'])}: at most 1e3")
 
 
 def load_scenario(path: str | Path) -> Scenario:

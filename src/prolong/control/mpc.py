@@ -289,10 +289,11 @@ class SetpointMPC:
         the compiled path (a ``solver_factory`` of the caller's) has nothing to inject."""
         if self._kernel is None:
             raise ConfigError("this controller has no compiled path (a solver_factory was given)")
-        try:
-            self._kernel.inject(fault, steps)
-        except ValueError as e:
-            raise ConfigError(str(e)) from None
+        if not isinstance(fault, str) or fault not in _kernel.FAULTS:
+            raise ConfigError(f"fault must be one of {sorted(_kernel.FAULTS)}; got {fault!r:.40}")
+        if not isinstance(steps, int) or isinstance(steps, bool) or not 0 <= steps <= 10**9:
+            raise ConfigError(f"steps must be a whole number in [0, 1e9]; got {steps!r:.40}")
+        self._kernel.inject(fault, steps)
 
     # ---------------------------------------------------------------- setup
     @property

@@ -153,6 +153,7 @@ class Tabulated:
 
     t: FloatArray
     values: FloatArray
+    _content_hz: float | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float)
@@ -168,8 +169,15 @@ class Tabulated:
 
     @property
     def max_frequency_hz(self) -> float:
-        """Half the table's sampling rate (its own Nyquist frequency)."""
-        return 0.5 / float(np.min(np.diff(self.t)))
+        """The frequency below which 99 % of the table's varying content lies (an FFT of the
+        table resampled at its finest spacing, mean and trend removed), at most the table's
+        own Nyquist frequency: a smooth profile written at the sample rate is not, by
+        being written so, a signal at the Nyquist frequency."""
+        hz = self._content_hz
+        if hz is None:
+            hz = _content_bandwidth(self.t, self.values)
+            object.__setattr__(self, "_content_hz", hz)
+        return float(hz)
 
     @property
     def end_s(self) -> float:
@@ -228,6 +236,27 @@ class Tabulated:
             return cls(t=arr[:, 0], values=arr[:, 1])
         except ConfigError as exc:
             raise ConfigError(f"{label}: {exc}") from None
+
+
+_CONTENT_POINTS = 1 << 20  # the resampled table is capped at this many points
+
+
+def _content_bandwidth(t: FloatArray, v: FloatArray, energy: float = 0.99) -> float:
+    """See :attr:`Tabulated.max_frequency_hz`."""
+    dt = float(np.min(np.diff(t)))
+    nyquist = 0.5 / dt
+    n = int(min(_CONTENT_POINTS, max(8, round((t[-1] - t[0]) / dt) + 1)))
+    grid = np.linspace(t[0], t[-1], n)
+    x = np.interp(grid, t, v)
+    x = x - np.polyval(np.polyfit(grid - grid[0], x, 1), grid - grid[0])
+    power = np.abs(np.fft.rfft(x)) ** 2
+    power[0] = 0.0
+    total = float(power.sum())
+    if total <= 1e-20 * n * n * float(np.max(np.abs(v))) ** 2:  # constant, up to rounding
+        return 0.0
+    k = int(np.searchsorted(np.cumsum(power), energy * total))
+    freq = np.fft.rfftfreq(n, d=(grid[-1] - grid[0]) / (n - 1))
+    return float(min(freq[min(k, freq.size - 1)], nyquist))
 
 
 def scaled(reference: Reference, scale: float) -> Reference:

@@ -136,8 +136,9 @@ class RULTracking:
 
     def __post_init__(self) -> None:
         _check_range(self.rho_min, self.rho_max)
-        if not self.factor > 1.0:
-            raise ConfigError(f"factor must be > 1; got {self.factor!r}")
+        f = self.factor
+        if not (isinstance(f, int | float) and not isinstance(f, bool) and 1.0 < f <= 1e3):
+            raise ConfigError(f"factor must lie in (1, 1e3]; got {f!r:.40}")
         check_positive("margin", self.margin, allow_zero=True)
         check_positive("min_step", self.min_step)
         if not self.min_step < self.factor - 1.0:
@@ -163,6 +164,8 @@ class RULTracking:
         rng: np.random.Generator,
     ) -> float:
         """The next ρ (see the class)."""
+        if not (math.isfinite(rho) and all(math.isfinite(m) and abs(m) < 700 for m in moves)):
+            raise ConfigError(f"RULTracking.update needs a finite rho and moves; got {rho!r}")
         d = self.direction(t_rul_h, t_mission_h)
         if d == 0:
             return float(min(max(rho, self.rho_min), self.rho_max))

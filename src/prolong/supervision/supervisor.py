@@ -37,12 +37,14 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from prolong._validation import FloatArray, check_positive
 from prolong.control.constraints import SetpointLimits
 from prolong.control.cost import efficiency
+from prolong.control.mpc import real_number
 from prolong.errors import ConfigError
 from prolong.prognostics.phm import PHMModule, PrognosticInput, RULPrediction
 from prolong.supervision.adaptation import AdaptationLaw
@@ -120,14 +122,17 @@ class AdjustmentAuthority:
     def __post_init__(self) -> None:
         if not isinstance(self.limits, SetpointLimits):
             raise ConfigError("AdjustmentAuthority.limits must be SetpointLimits")
-        if not (isinstance(self.start, int | float) and 0.0 < self.start <= 1.0):
-            raise ConfigError(f"start must lie in (0, 1]; got {self.start!r}")
-        if not (isinstance(self.growth, int | float) and self.growth > 1.0):
-            raise ConfigError(f"growth must be > 1; got {self.growth!r}")
+        number = (int, float)
+        start, growth = self.start, self.growth
+        if not (isinstance(start, number) and not isinstance(start, bool) and 1e-6 <= start <= 1):
+            raise ConfigError(f"start must lie in [1e-6, 1]; got {start!r}")
+        if not (isinstance(growth, number) and not isinstance(growth, bool)
+                and 1.05 <= growth < 1e6):  # fmt: skip
+            raise ConfigError(f"growth must lie in [1.05, 1e6); got {growth!r}")
 
     def at(self, fraction: float) -> SetpointLimits:
         """The limits with the Δu bounds at ``fraction`` of the hard ones."""
-        f = min(max(float(fraction), 0.0), 1.0)
+        f = min(max(real_number("fraction", fraction), 0.0), 1.0)
         lim = self.limits
         return dataclasses.replace(lim, du_min=f * lim.du_min, du_max=f * lim.du_max)
 
@@ -207,23 +212,37 @@ class LowLevelSupervisor:
     _settling: int = 0  # evaluations left before the law may move ρ again
     _lag: int = 0  # evaluations the PHM's horizon needs to hold only the new ρ's duty
     _stall: list[float] = field(default_factory=list)
+    _cooldown: int = 0  # evaluations a widening is given before the next escalation
 
     def __post_init__(self) -> None:
-        check_positive("t_mission_h", self.t_mission_h)
-        if int(self.period) != self.period or self.period < 1:
-            raise ConfigError(f"supervisor period must be a positive integer; got {self.period}")
-        check_positive("rho0", self.rho0)
-        if self.horizon is None:
-            self.horizon = int(self.period)
-        if int(self.horizon) != self.horizon or self.horizon < self.period:
+        for name in ("t_mission_h", "rho0", "margin"):
+            check_positive(
+                name, real_number(name, getattr(self, name)), allow_zero=name == "margin"
+            )
+        self.period = _count("period", self.period)
+        self.horizon = self.period if self.horizon is None else _count("horizon", self.horizon)
+        if self.horizon < self.period:
             raise ConfigError(
                 f"supervisor horizon must be a whole number of samples >= the period "
                 f"({self.period}); got {self.horizon}"
             )
         self._lag = math.ceil(self.horizon / self.period) - 1
-        check_positive("margin", self.margin, allow_zero=True)
-        if int(self.patience) != self.patience or self.patience < 1:
-            raise ConfigError(f"patience must be a positive integer; got {self.patience}")
+        self.patience = _count("patience", self.patience)
+        self.cost_state = _count("cost_state", self.cost_state, low=0)
+        for name, needs in (("law", "update"), ("phm", "predict")):
+            if not callable(getattr(getattr(self, name), needs, None)):
+                raise ConfigError(f"LowLevelSupervisor.{name} needs a {needs}() method")
+        if not isinstance(self.rng, np.random.Generator):
+            raise ConfigError("LowLevelSupervisor.rng must be a numpy.random.Generator")
+        if self.on_exhausted is not None and not callable(self.on_exhausted):
+            raise ConfigError("LowLevelSupervisor.on_exhausted must be callable or None")
+        if self.authority is not None and not isinstance(self.authority, AdjustmentAuthority):
+            raise ConfigError("LowLevelSupervisor.authority must be an AdjustmentAuthority")
+        if not self.law.rho_min <= self.rho0 <= self.law.rho_max:
+            raise ConfigError(
+                f"rho0 = {self.rho0:g} must lie in the law's [rho_min, rho_max] = "
+                f"[{self.law.rho_min:g}, {self.law.rho_max:g}]"
+            )
         if self.authority is not None:
             self.fraction = self.authority.start
         if self.phm_input not in ("measured", "theorem_5_4"):
@@ -270,6 +289,8 @@ class LowLevelSupervisor:
         rho_before = self.rho
         if t_rul >= mission:
             self.exhausted = False
+        if t_rul > (1.0 + self.margin) * mission:
+            self.stopped = False  # the duty lightened: (4.18) wants ρ down again
         if not self.active:
             if t_rul < mission:
                 self._engage(w.t_end, t_rul)
@@ -356,15 +377,20 @@ class LowLevelSupervisor:
         window was run at ``rho_run``, so "at ρ_max" is judged on it (the step that reaches
         ρ_max has not been seen yet)."""
         missed = t_rul < self.t_mission_h
-        self._stall = [*self._stall, self.rho][-self.patience :] if missed else []
+        span = max(2, self.patience)  # "not rising" needs two evaluations at least
+        self._stall = [*self._stall, self.rho][-span:] if missed else []
+        if self._cooldown > 0:  # a widening is given `patience` evaluations to act
+            self._cooldown -= 1
+            return
         at_max = rho_run >= self.law.rho_max
-        stalled = len(self._stall) == self.patience and max(self._stall) <= 1.01 * self._stall[0]
+        stalled = len(self._stall) == span and max(self._stall) <= 1.01 * self._stall[0]
         if not (missed and (at_max or stalled)):
             return
         why = (
             "rho reached rho_max"
             if at_max
-            else (f"rho rose by less than 1 % over {self.patience} evaluations")
+            else f"rho rose by less than 1 % over {span} evaluations under the law (with "
+            "(7.10): eta no longer responds; a law that reads the RUL may still gain)"
         )
         self._stall = []
         if self.authority is not None and self.fraction < 1.0:
@@ -375,6 +401,7 @@ class LowLevelSupervisor:
                 f"mission missed (t_RUL(lb) = {t_rul:,.0f} h) and {why}: new e_min+/e_max+, "
                 f"Δu bounds at {self.fraction:.3g} of the hard limits",
             )
+            self._cooldown = self.patience
             return
         if not self.exhausted:
             self.exhausted = True
@@ -382,9 +409,17 @@ class LowLevelSupervisor:
                 t,
                 "exhausted",
                 f"mission missed (t_RUL(lb) = {t_rul:,.0f} h < {self.t_mission_h:,.0f} h), "
-                f"{why} and the Δu bounds are at the hard limits: low-level "
-                "reconfiguration cannot give more life; the next tier is needed",
+                f"{why}, and the Δu bounds are at the hard limits: low-level "
+                "reconfiguration gives no more life here; the next tier is needed",
             )
             if self.on_exhausted is not None:
                 self.on_exhausted(t, pred)
         self.stopped = at_max
+
+
+def _count(name: str, value: Any, low: int = 1) -> int:
+    """``value`` as a whole number >= ``low``, or a ConfigError naming it."""
+    ok = isinstance(value, int | float | np.integer) and not isinstance(value, bool)
+    if not ok or not math.isfinite(float(value)) or int(value) != value or value < low:
+        raise ConfigError(f"supervisor {name} must be a whole number >= {low}; got {value!r:.40}")
+    return int(value)
