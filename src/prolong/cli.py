@@ -707,7 +707,7 @@ def sweep(
             f"{run.computed} computed, {run.reused} already done, {run.missing} missing"
         )
         for where, err in run.errors.items():
-            con.print(f"[red]failed[/red] ({where}): {err}", markup=False)
+            con.print(f"failed ({where}): {err}", markup=False, style="red")
         for f in files:
             con.print(f"wrote {f}")
     if stopped is not None:

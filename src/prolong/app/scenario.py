@@ -448,6 +448,21 @@ def _cross_checks(values: dict[str, dict[str, Any]], model: str) -> None:
                 f"{where('supervisor', 'horizon_s', sup['horizon_s'])}: must be a whole number "
                 f"of samples Ts = {values['mpc']['Ts']!r} ({n:.4g} here), at most 1e7"
             )
+        Ts, ref = values["mpc"]["Ts"], values["reference"]
+        window = (
+            sup["window_s"]
+            if sup["window_s"] is not None
+            else sup["period"] * Ts
+            if sup["period"] is not None
+            else round(1.0 / (ref["frequency_hz"] * Ts)) * Ts
+            if ref["kind"] == "sine"
+            else 0.5
+        )
+        if sup["horizon_s"] < window - 1e-9 * window:
+            raise ConfigError(
+                f"{where('supervisor', 'horizon_s', sup['horizon_s'])}: must be at least the "
+                f"evaluation window ({window:g} s)"
+            )
     if sup["law"] == "rul_tracking" and not sup["factor"] > 1.0:
         raise ConfigError(
             f"{where('supervisor', 'factor', sup['factor'])}: must be > 1 (the geometric step)"

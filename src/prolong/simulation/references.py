@@ -244,11 +244,14 @@ _CONTENT_POINTS = 1 << 20  # the resampled table is capped at this many points
 def _content_bandwidth(t: FloatArray, v: FloatArray, energy: float = 0.99) -> float:
     """See :attr:`Tabulated.max_frequency_hz`."""
     dt = float(np.min(np.diff(t)))
+    span = float(t[-1] - t[0])
     nyquist = 0.5 / dt
-    n = int(min(_CONTENT_POINTS, max(8, round((t[-1] - t[0]) / dt) + 1)))
+    if not (math.isfinite(nyquist) and math.isfinite(span / dt)):
+        return nyquist  # degenerate spacing: nothing better to say than the table's own
+    n = int(min(_CONTENT_POINTS, max(8, round(span / dt) + 1)))
     grid = np.linspace(t[0], t[-1], n)
     x = np.interp(grid, t, v)
-    x = x - np.polyval(np.polyfit(grid - grid[0], x, 1), grid - grid[0])
+    x = x - (x[0] + (x[-1] - x[0]) * (grid - grid[0]) / span)  # the trend, end to end
     power = np.abs(np.fft.rfft(x)) ** 2
     power[0] = 0.0
     total = float(power.sum())
