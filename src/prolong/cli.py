@@ -441,13 +441,23 @@ def _run_hierarchy(sc: Any, folder: Any, *, as_json: bool, plots: bool) -> None:
     for col in ("channel", "damage", "share", "t_RUL(lb) [h]", "t_RUL(ub) [h]", "mission"):
         tab.add_column(col, justify="right")
     for c in outcome.channels:
-        tab.add_row(c.name, f"{c.initial_damage:g}", f"{c.share:.3f}", f"{c.t_rul_lb_h:,.0f}",
-                    f"{c.t_rul_ub_h:,.0f}", "met" if c.mission_met else "missed")  # fmt: skip
+        tab.add_row(
+            c.name,
+            f"{c.initial_damage:g}",
+            f"{c.share:.3f}",
+            f"{c.t_rul_lb_h:,.0f}",
+            f"{c.t_rul_ub_h:,.0f}",
+            "met" if c.mission_met else "missed",
+        )
     con.print(tab)
     if len(outcome.phases) > 1 or outcome.scales[0] != 1.0:
-        con.print("phases: " + ", ".join(
-            f"{p.phase.name} (priority {p.phase.priority}) x{a:.3f}"
-            for p, a in zip(outcome.phases, outcome.scales, strict=True)))  # fmt: skip
+        con.print(
+            "phases: "
+            + ", ".join(
+                f"{p.phase.name} (priority {p.phase.priority}) x{a:.3f}"
+                for p, a in zip(outcome.phases, outcome.scales, strict=True)
+            )
+        )
     if not outcome.mission_met:
         con.print(f"mission infeasible by {outcome.infeasible_by_h:,.0f} h")
     for d in outcome.decisions:
@@ -529,6 +539,44 @@ def _write_plots(outcome: Any, outdir: Any) -> list[str]:
         )
         files.append(str(save_figure(fig, outdir / "adaptation.png")))
     return files
+
+
+@app.command()
+def mission(
+    scenario: ScenarioArg = None,
+    as_json: JsonFlag = False,
+    missions: Annotated[int, typer.Option("--missions", help="Paired missions to draw.")] = 10,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the draws.")] = 0,
+) -> None:
+    """Whole missions, counted: drawn actuators run to failure by two time scales, without
+    and with reconfiguration (docs/missions.md; the particle filter is not in yet)."""
+    from prolong.app.missions import run_missions
+
+    sc = _scenario(scenario)
+    if seed < 0:
+        raise ConfigError(f"--seed must be >= 0; got {seed}")
+    rep = run_missions(sc, missions, np.random.default_rng(seed)).to_json()
+    if as_json:
+        typer.echo(json.dumps(rep, indent=2))
+        return
+    con = _console()
+    con.print(
+        f"[bold]{rep['missions']} missions[/bold] of {rep['t_mission_h']:,.0f} h ({sc.source})"
+    )
+    for name in ("nominal", "reconfigured"):
+        lo, hi = rep[f"survival_ci_{name}"]
+        q = rep[f"failure_time_quantiles_{name}_h"]
+        qs = ", ".join("-" if v is None else f"{v:,.0f}" for v in q)
+        con.print(
+            f"  {name:13s} survival {rep[f'survival_{name}']:.3f} (95 % CI {lo:.3f}-{hi:.3f}); "
+            f"failure time 5/50/95 %: {qs} h"
+        )
+    cov = rep["rul_coverage"]
+    con.print(
+        f"  RUL interval covers the true remaining life in {cov:.1%} of the windows"
+        if cov is not None
+        else "  no failure observed: coverage undefined"
+    )
 
 
 @app.command()
