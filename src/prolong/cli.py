@@ -435,6 +435,7 @@ def _run_hierarchy(sc: Any, folder: Any, *, as_json: bool, plots: bool) -> None:
         f"[bold]Scenario[/bold] {sc.source}: {len(outcome.channels)} channel(s), "
         f"{len(outcome.phases)} phase(s), mission {outcome.t_mission_h:,.0f} h"
     )
+    from rich.markup import escape
     from rich.table import Table
 
     tab = Table(title=f"level: {outcome.level}")
@@ -442,7 +443,7 @@ def _run_hierarchy(sc: Any, folder: Any, *, as_json: bool, plots: bool) -> None:
         tab.add_column(col, justify="right")
     for c in outcome.channels:
         tab.add_row(
-            c.name,
+            escape(c.name),
             f"{c.initial_damage:g}",
             f"{c.share:.3f}",
             f"{c.t_rul_lb_h:,.0f}",
@@ -454,7 +455,7 @@ def _run_hierarchy(sc: Any, folder: Any, *, as_json: bool, plots: bool) -> None:
         con.print(
             "phases: "
             + ", ".join(
-                f"{p.phase.name} (priority {p.phase.priority}) x{a:.3f}"
+                f"{escape(p.phase.name)} (priority {p.phase.priority}) x{a:.3f}"
                 for p, a in zip(outcome.phases, outcome.scales, strict=True)
             )
         )
@@ -462,9 +463,9 @@ def _run_hierarchy(sc: Any, folder: Any, *, as_json: bool, plots: bool) -> None:
         con.print(f"mission infeasible by {outcome.infeasible_by_h:,.0f} h")
     for d in outcome.decisions:
         if d.tier != "reconfiguration" or d.action == "exhausted":
-            con.print(f"  t = {d.t:g} s \\[{d.tier}] {d.action}: {d.reason}")
+            con.print(f"  t = {d.t:g} s \\[{d.tier}] {d.action}: {escape(d.reason)}")
     for f in files:
-        con.print(f"  {f}")
+        con.print(f"  {escape(f)}")
 
 
 def _write_timeseries(outcome: Any, outdir: Any, *, fine: bool) -> list[str]:

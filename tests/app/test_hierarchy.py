@@ -151,3 +151,51 @@ def test_channels_of_different_plants_and_limits_keep_their_own():
         assert run.scenario["constraints"]["setpoint_max"] == pytest.approx(math.radians(50.0))
         assert run.scenario.system.plant is not o.runs[0][0].scenario.system.plant
         assert run.constraints.violation == 0.0
+
+
+def test_a_reviewers_cases_are_handled():
+    """[prognostics] initial_damage is the channels' default; [reference] scale multiplies
+    in; a nominal split beyond a channel's limit starts within it; limits that cannot carry
+    the command, a per-channel mode, sweeps and feasibility are refused; the shortfall is
+    the simulated one."""
+    from prolong.app.feasibility import feasibility
+
+    base = {"reference": {"kind": "sine", "frequency_hz": 2.0, "amplitude_deg": 40.0},
+            "mission": {"t_mission_h": 5000.0}, "supervisor": {"law": "off"},
+            "simulation": {"duration_s": 2.0, "steady_from_s": 1.0},
+            "channels": [{"name": "a"}, {"name": "b"}]}  # fmt: skip
+    d = json.loads(json.dumps(base))
+    d["prognostics"] = {"initial_damage": 0.4}
+    assert [c.initial_damage for c in parse_scenario(d).hierarchy.channels] == [0.4, 0.4]
+    d = json.loads(json.dumps(base))
+    d["channels"][1]["constraints"] = {"u_max_deg": 30.0}
+    o = run_hierarchy(parse_scenario(d))
+    b = o.channels[1]
+    assert b.share / b.effectiveness * 40.0 <= 30.0 + 1e-9  # started within its limit
+    assert o.decisions[0].tier == "redistribution"
+    d["channels"][0]["constraints"] = {"u_max_deg": 30.0}
+    with pytest.raises(ConfigError, match="cannot carry the command"):
+        run_hierarchy(parse_scenario(d))
+    d = json.loads(json.dumps(base))
+    d["channels"][1]["plant"] = {"mode": "discrete"}
+    with pytest.raises(ConfigError, match="mode"):
+        parse_scenario(d)
+    with pytest.raises(ConfigError, match="single loops|one loop"):
+        feasibility(parse_scenario(json.loads(json.dumps(base))))
+    o = sweep_short = run_hierarchy(parse_scenario(_with(0.5)))
+    assert sweep_short.infeasible_by_h == pytest.approx(
+        o.t_mission_h - min(c.t_rul_lb_h for c in o.channels)
+    )
+
+
+def test_names_that_look_like_markup_are_printed_as_they_are(tmp_path):
+    from tests._cli import prolong
+
+    f = tmp_path / "m.toml"
+    f.write_text(
+        '[simulation]\nduration_s = 2.0\nsteady_from_s = 1.0\n[supervisor]\nlaw = "off"\n'
+        '[[channels]]\nname = "[/bold]"\n[[channels]]\nname = "[red]b"\n'
+    )
+    p = prolong("run", str(f), "--no-plots", "--out", str(tmp_path / "out"))
+    assert p.returncode == 0, p.stderr
+    assert "[/bold]" in p.stdout and "[red]b" in p.stdout

@@ -214,6 +214,11 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
 
     ``tolerance`` is the relative precision of ``du_max_needed``.
     """
+    if s.hierarchy is not None:
+        raise ConfigError(
+            "feasibility answers for one loop; this scenario has [[channels]] or "
+            "[[mission.phases]] (prolong run escalates through the tiers, docs/hierarchy.md)"
+        )
     reach = _reach(s)
     controllable = all(r.controllable for r in reach)
     observable = all(r.measured for r in reach)

@@ -53,8 +53,14 @@ __all__ = [
 
 LEVELS = ("none", "reconfiguration", "redistribution", "mission_adaptation", "infeasible")
 _CHANNEL_KEYS = (
-    "name", "initial_damage", "ambient_K", "effectiveness", "share", "plant", "constraints"
-)  # fmt: skip
+    "name",
+    "initial_damage",
+    "ambient_K",
+    "effectiveness",
+    "share",
+    "plant",
+    "constraints",
+)
 _PHASE_KEYS = ("name", "fraction", "priority", "min_scale")
 _CONFIRM = 3  # redistributions tried on the simulated windows before the next tier
 # grid points of a window the forecasts take (every k-th of the fine grid): the current is
@@ -95,9 +101,15 @@ class Hierarchy:
 
 
 def _number(
-    label: str, key: str, value: Any, *, low: float, high: float, open_low: bool,
+    label: str,
+    key: str,
+    value: Any,
+    *,
+    low: float,
+    high: float,
+    open_low: bool,
     default: float | None = None,
-) -> Any:  # fmt: skip
+) -> Any:
     """``value`` checked to lie in ``(low, high]`` (``[low, high]``); ``default`` if absent."""
     if value is None:
         return default
@@ -143,11 +155,25 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
     known = "known: " + ", ".join(_CHANNEL_KEYS)
     for label, c in _named(raw, "channels", _CHANNEL_KEYS.__contains__, known):
         name = c["name"]
-        dmg = _number(label, "initial_damage", c.get("initial_damage"), low=0.0, high=1e3,
-                      open_low=False, default=0.0)  # fmt: skip
-        amb = _number(label, "ambient_K", c.get("ambient_K"), low=0.0, high=1e4, open_low=True)
-        eff = _number(label, "effectiveness", c.get("effectiveness"), low=0.0, high=1e6,
-                      open_low=True, default=1.0)  # fmt: skip
+        dmg = _number(
+            label,
+            "initial_damage",
+            c.get("initial_damage"),
+            low=0.0,
+            high=1e3,
+            open_low=False,
+            default=s["prognostics"]["initial_damage"],
+        )
+        amb = _number(label, "ambient_K", c.get("ambient_K"), low=100.0, high=1000.0, open_low=True)
+        eff = _number(
+            label,
+            "effectiveness",
+            c.get("effectiveness"),
+            low=0.0,
+            high=1e6,
+            open_low=True,
+            default=1.0,
+        )
         share = _number(label, "share", c.get("share"), low=0.0, high=1.0, open_low=True)
         tables = []
         for key in ("plant", "constraints"):
@@ -155,6 +181,12 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
             if not isinstance(t, Mapping):
                 raise ConfigError(f"scenario key {label} {key} = {shown(t)}: expected a table")
             tables.append(dict(t))
+        shared = sorted(set(tables[0]) & {"model", "mode", "substeps"})
+        if shared:
+            raise ConfigError(
+                f"scenario key {label} plant {shared[0]}: the channels share the scenario's "
+                "plant model, mode and grid (a channel may change its parameters)"
+            )
         out.append((name, dmg, amb, eff, share, *tables))
     given = [o[4] for o in out]
     if any(g is not None for g in given) and any(g is None for g in given):
@@ -234,7 +266,9 @@ def _variant_data(
     mission = dict(d.get("mission", {}))
     mission.pop("phases", None)
     d["mission"] = mission
-    d["reference"] = {**d.get("reference", {}), **reference, "scale": float(scale)}
+    ref = {**d.get("reference", {}), **reference}
+    ref["scale"] = float(scale) * float(ref.get("scale", 1.0))  # the file's own scale stays
+    d["reference"] = ref
     if channel is not None:
         plant = dict(d.get("plant", {}))
         for key, value in channel.plant.items():  # parameters = {...} merge key by key
@@ -307,6 +341,7 @@ class HierarchyOutcome:
     runs: tuple[tuple[Any, ...], ...]
     constraint_violation: float
     effect_error_max: float
+    effect_setpoint_error_max: float
     warnings: tuple[str, ...] = field(default_factory=tuple)
 
     def to_json(self) -> dict[str, Any]:
@@ -343,6 +378,7 @@ class HierarchyOutcome:
                 ],
                 "constraint_violation": self.constraint_violation,
                 "effect_error_max": self.effect_error_max,
+                "effect_setpoint_error_max": self.effect_setpoint_error_max,
                 "warnings": list(self.warnings),
                 "scenario": self.scenario.as_dict(),
             }
@@ -364,9 +400,11 @@ class _Runner:
         self.duration = float(s["simulation"]["duration_s"])
         # each channel's own Table 7.1 set-point limit (its plant may differ)
         self.u_max = np.array(
-            [self._scenario(c, self.h.phases[0], 1.0)["constraints"]["setpoint_max"]
-             for c in self.h.channels]
-        )  # fmt: skip
+            [
+                self._scenario(c, self.h.phases[0], 1.0)["constraints"]["setpoint_max"]
+                for c in self.h.channels
+            ]
+        )
         # each channel's PHM (its fault modes, its ambient) and each phase's peak reference
         self.phm = [build_phm(self._scenario(c, self.h.phases[0], 1.0)) for c in self.h.channels]
         self.peak = []
@@ -376,6 +414,25 @@ class _Runner:
             ref = build_reference(self._scenario(None, p, 1.0))
             t = np.linspace(0.0, self.duration, 20_001)
             self.peak.append(float(np.max(np.abs(ref(t)))))
+        lim = self.limit_shares(np.ones(len(self.h.phases)))
+        if lim.sum() < 1.0 - 1e-12:
+            worst = self.h.phases[int(np.argmax(self.peak))].phase.name
+            raise ConfigError(
+                "scenario key [[channels]] constraints: the channels' set-point limits cannot "
+                f"carry the command of phase {worst!r} together (their largest shares sum to "
+                f"{lim.sum():.3g} < 1)"
+            )
+        self.start_note = ""
+        if np.any(self.nominal > lim * (1.0 + 1e-12)):  # the nominal split, within the limits
+            from prolong.supervision.redistribution import _project
+
+            self.nominal = _project(self.nominal, np.minimum(lim, 1.0))
+            self.start_note = (
+                "the nominal split puts a channel beyond its set-point limit; it starts from "
+                + ", ".join(
+                    f"{c.name} {x:.3f}" for c, x in zip(self.h.channels, self.nominal, strict=True)
+                )
+            )
 
     def _scenario(self, c: ChannelSpec | None, p: PhaseSpec, scale: float) -> Scenario:
         return parse_scenario(
@@ -461,12 +518,13 @@ def run_hierarchy(s: Scenario) -> HierarchyOutcome:
     shares, scales = run.nominal.copy(), np.ones(n_ph)
     runs = run.simulate(shares, scales)
     stages = [Stage(0.0, "reconfiguration", tuple(shares), tuple(scales))]
+    if run.start_note:
+        decisions.append(Decision(0.0, "redistribution", "shares", run.start_note))
     _log_low_level(runs, chans, s.hierarchy.phases, decisions, 0.0)
     nominal = run.lives(runs, "nominal")
     lives = run.lives(runs, "reconfigured")
     level = "none" if all(lb >= T for lb, _ in nominal) else "reconfiguration"
     short = [c.name for c, (lb, _) in zip(chans, lives, strict=True) if lb < T]
-    infeasible_by = 0.0
     if short:
         decisions.append(
             Decision(
@@ -478,7 +536,7 @@ def run_hierarchy(s: Scenario) -> HierarchyOutcome:
         )
         level, shares, runs, lives, t = _redistribute(run, runs, shares, scales, decisions, stages)
         if level != "redistribution":
-            level, shares, scales, runs, lives, infeasible_by = _adapt(
+            level, shares, scales, runs, lives, _forecast_short = _adapt(
                 run, runs, shares, scales, decisions, stages, t
             )
     met = all(lb >= T for lb, _ in lives)
@@ -501,15 +559,16 @@ def run_hierarchy(s: Scenario) -> HierarchyOutcome:
         level=level if met or level == "infeasible" else "infeasible",
         mission_met=met,
         t_mission_h=T,
-        infeasible_by_h=0.0 if met else max(infeasible_by, T - min(lb for lb, _ in lives)),
+        infeasible_by_h=0.0 if met else T - min(lb for lb, _ in lives),  # simulated
         channels=results,
         phases=s.hierarchy.phases,
         scales=tuple(float(a) for a in scales),
-        decisions=tuple(decisions),
+        decisions=tuple(sorted(decisions, key=lambda d: d.t)),
         stages=tuple(stages),
         runs=tuple(tuple(row) for row in runs),
         constraint_violation=max(r.constraints.violation for row in runs for r in row),
-        effect_error_max=_effect_error(runs, chans, scales, run),
+        effect_error_max=(errors := _effect_error(runs, chans, scales, run))[0],
+        effect_setpoint_error_max=errors[1],
         warnings=tuple(warnings),
     )
 
@@ -675,23 +734,27 @@ def _adapt(
 
 def _effect_error(
     runs: Any, chans: Sequence[ChannelSpec], scales: np.ndarray, run: _Runner
-) -> float:
-    """Largest |Σ e_i r_i - σ_p r_p| over the final stage's steady grids where no channel's
-    reference saturates (the allocation preserves the commanded effect)."""
-    worst = 0.0
+) -> tuple[float, float]:
+    """Over the final stage's grids: the largest |Σ e_i r_i - σ_p r_p| where no channel's
+    reference saturates (the allocation preserves the commanded effect: ~0), and the
+    largest |Σ e_i u_i - σ_p r_p| of the set-points applied (the low-level adjustments and
+    any saturation included: what the channels actually command together)."""
+    alloc = applied = 0.0
     for k, p in enumerate(run.h.phases):
         ref = _reference_of(run, p, float(scales[k]))
-        first = runs[0][k].reconfigured
-        t = first.t
-        total = np.zeros_like(t)
+        t = runs[0][k].reconfigured.t
+        total, commanded = np.zeros_like(t), np.zeros_like(t)
         free = np.ones(t.shape, dtype=bool)
         for i, c in enumerate(chans):
-            r_i = runs[i][k].reconfigured.r
-            total += c.effectiveness * np.clip(r_i, -run.u_max[i], run.u_max[i])
-            free &= np.abs(r_i) < run.u_max[i]
+            res = runs[i][k].reconfigured
+            total += c.effectiveness * np.clip(res.r, -run.u_max[i], run.u_max[i])
+            commanded += c.effectiveness * res.u
+            free &= np.abs(res.r) < run.u_max[i]
+        want = ref(t)
         if free.any():
-            worst = max(worst, float(np.max(np.abs(total - ref(t))[free])))
-    return worst
+            alloc = max(alloc, float(np.max(np.abs(total - want)[free])))
+        applied = max(applied, float(np.max(np.abs(commanded - want))))
+    return alloc, applied
 
 
 def _reference_of(run: _Runner, p: PhaseSpec, scale: float) -> Any:

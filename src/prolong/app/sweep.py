@@ -285,9 +285,14 @@ def parse_sweep(spec: Mapping[str, Any], *, source: str = "<dict>", base_dir: Pa
                 _set_key(data, key, value, "[grid]" if key in coords else "[monte_carlo]")
             where = ", ".join(f"{k} = {v!r}" for k, v in over.items())
             try:
-                parse_scenario(data, source=f"sweep point ({where})", base_dir=scen_dir)
+                sc = parse_scenario(data, source=f"sweep point ({where})", base_dir=scen_dir)
             except ConfigError as exc:
                 raise ConfigError(f"sweep point ({where}): {exc}") from None
+            if sc.hierarchy is not None:
+                raise ConfigError(
+                    "a sweep runs single loops; its scenario has [[channels]] or "
+                    "[[mission.phases]] (run it with prolong run, docs/hierarchy.md)"
+                )
             index = (*idx, draw) if draw is not None else idx
             points.append(SweepPoint(index, over, data, base_str, _hash(data, base_str)))
     return Sweep(source, dims, coords, draws, tuple(points))

@@ -38,7 +38,11 @@ def plot_channels(outcome: Any) -> Figure:
         kn = nom.t >= first.steady_from_s
         ax.plot(nom.t[kn], nom.x[kn, j] * scale, lw=0.7, color="0.6", label="nominal")
         ax.set_ylabel(f"{driver} [{unit}]" if unit else driver)
-        ax.set_title(f"{ch.name}: share {ch.share:.3f}, damage {ch.initial_damage:g}", fontsize=9)
+        phase = outcome.phases[0].phase.name
+        where = f" ({phase})" if len(outcome.phases) > 1 else ""
+        ax.set_title(
+            f"{ch.name}{where}: share {ch.share:.3f}, damage {ch.initial_damage:g}", fontsize=9
+        )
         ax.legend(fontsize=7, loc="upper right")
         ax = axes[i][1]
         hours = np.linspace(0.0, 1.25 * max(T, min(ch.t_rul_lb_h, 4 * T)), 200)
