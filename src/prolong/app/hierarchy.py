@@ -613,6 +613,22 @@ def _log_low_level(
                 out.append(Decision(t0 + d.t, d.tier, d.action, f"{where}: {d.reason}"))
 
 
+def _stage(
+    run: _Runner,
+    tier: str,
+    shares: np.ndarray,
+    scales: np.ndarray,
+    decisions: list[Decision],
+    stages: list[Stage],
+    t: float,
+) -> tuple[Any, list[tuple[float, float]], float]:
+    """Simulate one stage from ``t``: its runs, each channel's simulated lives, its end."""
+    stages.append(Stage(t, tier, tuple(shares), tuple(scales)))
+    runs = run.simulate(shares, scales)
+    _log_low_level(runs, run.h.channels, run.h.phases, decisions, t)
+    return runs, run.lives(runs, "reconfigured"), t + run.duration
+
+
 def _redistribute(
     run: _Runner,
     runs: Any,
@@ -653,11 +669,7 @@ def _redistribute(
                 + " h)",
             )
         )
-        stages.append(Stage(t, "redistribution", tuple(shares), tuple(scales)))
-        runs = run.simulate(shares, scales)
-        _log_low_level(runs, run.h.channels, run.h.phases, decisions, t)
-        lives = run.lives(runs, "reconfigured")
-        t += run.duration
+        runs, lives, t = _stage(run, "redistribution", shares, scales, decisions, stages, t)
         if all(lb >= T for lb, _ in lives):
             return "redistribution", shares, runs, lives, t
         decisions.append(
@@ -711,11 +723,7 @@ def _adapt(
                     ),
                 )
             )
-        stages.append(Stage(t, "mission_adaptation", tuple(shares), tuple(scales)))
-        runs = run.simulate(shares, scales)
-        _log_low_level(runs, run.h.channels, run.h.phases, decisions, t)
-        lives = run.lives(runs, "reconfigured")
-        t += run.duration
+        runs, lives, t = _stage(run, "mission_adaptation", shares, scales, decisions, stages, t)
         if not plan.feasible:
             return "infeasible", shares, scales, runs, lives, plan.shortfall_h
         if all(lb >= T for lb, _ in lives):
