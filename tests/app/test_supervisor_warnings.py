@@ -190,3 +190,11 @@ def test_the_hostile_cases_are_said(tmp_path):
                      ({"du_growth": 1.0000001}, "du_growth")):  # fmt: skip
         with pytest.raises(ConfigError, match=key):
             _default(supervisor=bad)
+
+
+def test_supervisor_keys_under_law_off_are_said_to_be_unused():
+    from prolong.app.runner import run_scenario
+
+    out = run_scenario(_default(supervisor={"law": "off", "du_start": 0.1},
+                                simulation={"duration_s": 1.0, "steady_from_s": 0.5}))  # fmt: skip
+    assert any("law = 'off'" in w and "du_start" in w and "period" in w for w in out.warnings)

@@ -325,6 +325,13 @@ def predict_rul(
 
 def _warnings(s: Scenario, reference: Reference) -> list[str]:
     out: list[str] = []
+    given = s.given.get("supervisor", {})
+    idle = sorted(k for k in (given if isinstance(given, Mapping) else {}) if k != "law")
+    if s["supervisor"]["law"] == "off" and idle:
+        out.append(
+            f"[supervisor] law = 'off': {', '.join(idle)} {'is' if len(idle) == 1 else 'are'} "
+            "not used (rho stays at [mpc] rho)"
+        )
     f_ub = nyquist_bound_hz(s["mpc"]["Ts"])
     if reference.max_frequency_hz > f_ub:
         out.append(
