@@ -59,6 +59,8 @@ def test_the_degraded_rudder_carries_less_and_the_effect_is_the_command(sweep):
             assert right.share < left.share
         assert o.constraint_violation == 0.0  # Table 7.1 at every grid point, every run
         assert o.effect_error_max < 1e-9  # Σ e_i r_i = σ_p r_p wherever nothing saturates
+        # what they apply: each |Δu_i| <= Table 7.1's 5° and Σ e_i = 1, nothing saturates
+        assert o.effect_setpoint_error_max <= math.radians(5.0) * (1 + 1e-9)
         for row in o.runs:
             for run in row:
                 assert run.constraints.violation == 0.0
@@ -79,23 +81,27 @@ def test_mission_adaptation_scales_only_the_lowest_priority_and_only_when_needed
     assert run_hierarchy(parse_scenario(held)).level == "infeasible"
 
 
-def test_a_channels_mission_life_is_the_weighted_damage_rate_of_its_phases(sweep):
-    """Recomputed from single-loop runs of each phase with the channel's damage (the
-    runner's own prediction, no forecast): each phase's damage rate is (H_lb - L0) / t_p,
-    so over the mission t_RUL(lb) = 1 / Σ_p (f_p / t_p)."""
-    o = sweep[0.35]
-    right = o.channels[1]
+def _single_phase_life(o, i, damage):
+    """Channel ``i``'s t_RUL(lb) over the mission recomputed from single-loop runs of each
+    phase with its damage (the runner's own prediction, no forecast): each phase's damage
+    rate is (H_lb - L0) / t_p, so over the mission t_RUL(lb) = 1 / Σ_p (f_p / t_p)."""
+    ch = o.channels[i]
     rates = []
     for k, p in enumerate(o.phases):
         one = _with(0.0)
         del one["channels"]
         one["mission"] = {"t_mission_h": o.t_mission_h}
-        one["prognostics"] = {"initial_damage": 0.35}
-        share = right.share / right.effectiveness * o.scales[k]
+        one["prognostics"] = {"initial_damage": damage}
+        share = ch.share / ch.effectiveness * o.scales[k]
         one["reference"] = {**one["reference"], **p.reference, "scale": share}
         res = run_scenario(parse_scenario(one))
         rates.append(p.phase.fraction / res.prognostics.t_rul_lb_reconfigured_h)
-    assert right.t_rul_lb_h == pytest.approx(1.0 / sum(rates), rel=1e-6)
+    return 1.0 / sum(rates)
+
+
+def test_a_channels_mission_life_is_the_weighted_damage_rate_of_its_phases(sweep):
+    o = sweep[0.35]
+    assert o.channels[1].t_rul_lb_h == pytest.approx(_single_phase_life(o, 1, 0.35), rel=1e-6)
 
 
 def test_the_json_validates_and_names_every_field(sweep):
@@ -182,10 +188,9 @@ def test_a_reviewers_cases_are_handled():
         parse_scenario(d)
     with pytest.raises(ConfigError, match="single loops|one loop"):
         feasibility(parse_scenario(json.loads(json.dumps(base))))
-    o = sweep_short = run_hierarchy(parse_scenario(_with(0.5)))
-    assert sweep_short.infeasible_by_h == pytest.approx(
-        o.t_mission_h - min(c.t_rul_lb_h for c in o.channels)
-    )
+    o = run_hierarchy(parse_scenario(_with(0.5)))  # infeasible: the right rudder is short
+    weakest = _single_phase_life(o, 1, 0.5)
+    assert o.infeasible_by_h == pytest.approx(o.t_mission_h - weakest, rel=1e-6)
 
 
 def test_names_that_look_like_markup_are_printed_as_they_are(tmp_path):

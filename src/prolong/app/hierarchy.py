@@ -39,8 +39,14 @@ import numpy as np
 from prolong.app.scenario import Scenario, parse_scenario
 from prolong.app.schema import shown
 from prolong.errors import ConfigError
+from prolong.simulation.references import scaled
 from prolong.supervision.mission import ChannelForecast, Phase, check_phases, mission_life
-from prolong.supervision.redistribution import Allocation, adapt_mission, allocate
+from prolong.supervision.redistribution import (
+    Allocation,
+    adapt_mission,
+    allocate,
+    project_shares,
+)
 
 __all__ = [
     "ChannelSpec",
@@ -389,7 +395,7 @@ class _Runner:
     """The stages of :func:`run_hierarchy`: simulate an allocation, forecast from it."""
 
     def __init__(self, s: Scenario) -> None:
-        from prolong.app.runner import build_phm
+        from prolong.app.runner import build_phm, build_reference
 
         self.s, self.h = s, s.hierarchy
         self.data = dict(s.given)
@@ -398,22 +404,14 @@ class _Runner:
         self.e = np.array([c.effectiveness for c in self.h.channels])
         self.nominal = np.array([c.share for c in self.h.channels])
         self.duration = float(s["simulation"]["duration_s"])
-        # each channel's own Table 7.1 set-point limit (its plant may differ)
-        self.u_max = np.array(
-            [
-                self._scenario(c, self.h.phases[0], 1.0)["constraints"]["setpoint_max"]
-                for c in self.h.channels
-            ]
-        )
-        # each channel's PHM (its fault modes, its ambient) and each phase's peak reference
-        self.phm = [build_phm(self._scenario(c, self.h.phases[0], 1.0)) for c in self.h.channels]
-        self.peak = []
-        for p in self.h.phases:
-            from prolong.app.runner import build_reference
-
-            ref = build_reference(self._scenario(None, p, 1.0))
-            t = np.linspace(0.0, self.duration, 20_001)
-            self.peak.append(float(np.max(np.abs(ref(t)))))
+        # each channel's own Table 7.1 set-point limit and PHM (its plant, fault, ambient)
+        own = [self._scenario(c, self.h.phases[0], 1.0) for c in self.h.channels]
+        self.u_max = np.array([sc["constraints"]["setpoint_max"] for sc in own])
+        self.phm = [build_phm(sc) for sc in own]
+        # each phase's command at scale 1, and its peak over a stage
+        self.refs = [build_reference(self._scenario(None, p, 1.0)) for p in self.h.phases]
+        t = np.linspace(0.0, self.duration, 20_001)
+        self.peak = [float(np.max(np.abs(ref(t)))) for ref in self.refs]
         lim = self.limit_shares(np.ones(len(self.h.phases)))
         if lim.sum() < 1.0 - 1e-12:
             worst = self.h.phases[int(np.argmax(self.peak))].phase.name
@@ -424,9 +422,7 @@ class _Runner:
             )
         self.start_note = ""
         if np.any(self.nominal > lim * (1.0 + 1e-12)):  # the nominal split, within the limits
-            from prolong.supervision.redistribution import _project
-
-            self.nominal = _project(self.nominal, np.minimum(lim, 1.0))
+            self.nominal = project_shares(self.nominal, np.minimum(lim, 1.0))
             self.start_note = (
                 "the nominal split puts a channel beyond its set-point limit; it starts from "
                 + ", ".join(
@@ -748,8 +744,8 @@ def _effect_error(
     largest |Σ e_i u_i - σ_p r_p| of the set-points applied (the low-level adjustments and
     any saturation included: what the channels actually command together)."""
     alloc = applied = 0.0
-    for k, p in enumerate(run.h.phases):
-        ref = _reference_of(run, p, float(scales[k]))
+    for k, ref1 in enumerate(run.refs):
+        ref = scaled(ref1, float(scales[k]))
         t = runs[0][k].reconfigured.t
         total, commanded = np.zeros_like(t), np.zeros_like(t)
         free = np.ones(t.shape, dtype=bool)
@@ -763,9 +759,3 @@ def _effect_error(
             alloc = max(alloc, float(np.max(np.abs(total - want)[free])))
         applied = max(applied, float(np.max(np.abs(commanded - want))))
     return alloc, applied
-
-
-def _reference_of(run: _Runner, p: PhaseSpec, scale: float) -> Any:
-    from prolong.app.runner import build_reference
-
-    return build_reference(run._scenario(None, p, scale))

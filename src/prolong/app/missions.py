@@ -34,6 +34,7 @@ from prolong.app.scenario import Scenario
 from prolong.errors import ConfigError
 from prolong.prognostics.faults import ArrheniusThermal
 from prolong.simulation.two_scale import MissionTrace, Spacing, Window, simulate_mission
+from prolong.supervision.adaptation import RULTracking
 
 __all__ = ["COPPER_PER_K", "KT_LOSS", "MissionReport", "run_missions"]
 
@@ -42,7 +43,6 @@ COPPER_PER_K = (
 )
 KT_LOSS = 0.15  # fraction of k_t and k_e lost at L = 1 (this model's degradation term)
 _FAULT_BANDS = {"gain_K_per_unit2": 0.10, "activation_K": 0.02, "tau_s": 0.10}  # 95 %
-_RHO_MIN, _RHO_MAX, _FACTOR, _MARGIN = 1.0, 1.0e5, 1.5, 0.02
 
 
 @dataclass(frozen=True)
@@ -92,6 +92,8 @@ class _Mission:
         self.phm = build_phm(s)
         self.j = s.system.index(s.driver)
         self.rho, self.L_hat, self.t_last, self.rate_hat = 0.0, 0.0, 0.0, 0.0
+        self.law, self.moves = RULTracking(), [0.0]  # (4.18) with its band and step rule
+        self.rng = np.random.default_rng(0)  # the law protocol's; RULTracking draws nothing
         self.dT = 0.0  # the last window's mean temperature rise [K]
         self.T = float(s["mission"]["t_mission_h"])
 
@@ -148,13 +150,22 @@ class _Mission:
         return Window(rate, pred.t_lb_h, pred.t_ub_h)
 
     def _adapt(self, t_lb: float, left: float) -> None:
-        """(4.18) on the prediction against the mission time left, geometric steps."""
+        """The supervisor's rule on the prediction against the mission time left: engage at
+        ρ_min when it misses, then :class:`~prolong.supervision.adaptation.RULTracking`."""
         if self.rho == 0.0:
-            self.rho = _RHO_MIN if t_lb < left else 0.0
-        elif t_lb < left:
-            self.rho = min(self.rho * _FACTOR, _RHO_MAX)
-        elif t_lb > (1.0 + _MARGIN) * left:
-            self.rho = max(self.rho / _FACTOR, _RHO_MIN)
+            self.rho = self.law.rho_min if t_lb < left else 0.0
+            return
+        before = self.rho
+        self.rho = self.law.update(
+            before,
+            moves=tuple(self.moves[-8:]),
+            t_rul_h=t_lb,
+            t_mission_h=left,
+            eta=0.0,
+            eta_prev=0.0,
+            rng=self.rng,
+        )
+        self.moves.append(math.log(self.rho / before))
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from prolong.analysis.efficiency import (
     efficiency,
     eta_undefined,
 )
-from prolong.app.scenario import Scenario
+from prolong.app.scenario import Scenario, window_samples
 from prolong.app.schema import where
 from prolong.app.systems import plant_spec
 from prolong.control.builder import setpoint_mpc
@@ -514,37 +514,31 @@ def _whole_periods(per: float, Ts: float) -> str:
     return f"use a multiple of {per:.4g} samples (no whole number within 100 periods)"
 
 
-DEFAULT_WINDOW_S = 0.5  # the supervisor's window for a reference without a period [s]
-
-
 def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -> int:
-    """Samples between the supervisor's evaluations: ``[supervisor] window_s`` (seconds) or
-    ``period`` (samples); by default one period of a sine reference (the window the PHM takes
-    as the repeating duty; 25 samples for the X-38 case), else :data:`DEFAULT_WINDOW_S`; a
-    window that is not whole periods of a sine is warned."""
-    sup, Ts = s["supervisor"], s["mpc"]["Ts"]
-    given = sup["period"] if sup["window_s"] is None else round(sup["window_s"] / Ts)
+    """Samples between the supervisor's evaluations (:func:`~prolong.app.scenario.
+    window_samples`); a window that is not whole periods of a sine is warned."""
+    n = window_samples(s.values)
     if not isinstance(reference, Sine):
-        return int(given or max(1, round(DEFAULT_WINDOW_S / Ts)))
+        return n
+    sup, Ts = s["supervisor"], s["mpc"]["Ts"]
     per = 1.0 / (reference.frequency_hz * Ts)  # samples per reference period
-    if given is None:
-        n = max(1, round(per))
+    if sup["window_s"] is None and sup["period"] is None:
         if abs(n - per) > 1e-6 * per:
             warnings.append(
                 f"one reference period is {per:.4g} samples, not a whole number: the "
                 f"supervisor's window of {n} samples is not exactly one period"
             )
         return n
-    cycles = given / per
+    cycles = n / per
     if abs(cycles - round(cycles)) > 1e-6 * max(1.0, cycles) or round(cycles) < 1:
         key = "period" if sup["window_s"] is None else "window_s"
         warnings.append(
-            f"[supervisor] {key} = {sup[key]:g} ({given} samples) is {cycles:.3g} periods of "
+            f"[supervisor] {key} = {sup[key]:g} ({n} samples) is {cycles:.3g} periods of "
             "the reference: "
             "the PHM takes each window as the repeating duty, so its RUL estimates will "
             f"alternate; {_whole_periods(per, Ts)}"
         )
-    return int(given)
+    return n
 
 
 def _supervisor_horizon(s: Scenario, reference: Reference, period: int) -> int:
@@ -553,14 +547,8 @@ def _supervisor_horizon(s: Scenario, reference: Reference, period: int) -> int:
     of a shorter stretch of it swings with the stretch, and the supervisor would engage
     and release on the swings)."""
     sup, Ts = s["supervisor"], s["mpc"]["Ts"]
-    if sup["horizon_s"] is not None:
-        n = round(sup["horizon_s"] / Ts)
-        if n < period:
-            raise ConfigError(
-                f"{where('supervisor', 'horizon_s', sup['horizon_s'])}: must be at least the "
-                f"evaluation window ({period} samples, {period * Ts:g} s)"
-            )
-        return int(n)
+    if sup["horizon_s"] is not None:  # at least the window: refused on reading otherwise
+        return round(sup["horizon_s"] / Ts)
     if isinstance(reference, Aperiodic):
         return max(period, period * math.ceil(1.0 / (reference.low_hz * Ts * period)))
     return period

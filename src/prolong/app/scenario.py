@@ -448,20 +448,11 @@ def _cross_checks(values: dict[str, dict[str, Any]], model: str) -> None:
                 f"{where('supervisor', 'horizon_s', sup['horizon_s'])}: must be a whole number "
                 f"of samples Ts = {values['mpc']['Ts']!r} ({n:.4g} here), at most 1e7"
             )
-        Ts, ref = values["mpc"]["Ts"], values["reference"]
-        window = (
-            sup["window_s"]
-            if sup["window_s"] is not None
-            else sup["period"] * Ts
-            if sup["period"] is not None
-            else round(1.0 / (ref["frequency_hz"] * Ts)) * Ts
-            if ref["kind"] == "sine"
-            else 0.5
-        )
-        if sup["horizon_s"] < window - 1e-9 * window:
+        window = window_samples(values)
+        if round(n) < window:
             raise ConfigError(
                 f"{where('supervisor', 'horizon_s', sup['horizon_s'])}: must be at least the "
-                f"evaluation window ({window:g} s)"
+                f"evaluation window ({window} samples, {window * values['mpc']['Ts']:g} s)"
             )
     if sup["law"] == "rul_tracking" and not sup["factor"] > 1.0:
         raise ConfigError(
@@ -484,6 +475,23 @@ def _cross_checks(values: dict[str, dict[str, Any]], model: str) -> None:
         )
     if sup["law"] == "rul_tracking" and sup["factor"] > 1e3:
         raise ConfigError(f"{where('supervisor', 'factor', sup['factor'])}: at most 1e3")
+
+
+DEFAULT_WINDOW_S = 0.5  # the supervisor's window for a reference without a period [s]
+
+
+def window_samples(values: Mapping[str, Mapping[str, Any]]) -> int:
+    """The supervisor's evaluation window in samples: ``[supervisor] window_s`` or
+    ``period``; by default one period of a sine reference (the duty the PHM takes as
+    repeating; 25 samples for the X-38 case), else :data:`DEFAULT_WINDOW_S`."""
+    sup, Ts, ref = values["supervisor"], values["mpc"]["Ts"], values["reference"]
+    if sup["window_s"] is not None:
+        return round(sup["window_s"] / Ts)
+    if sup["period"] is not None:
+        return int(sup["period"])
+    if ref["kind"] == "sine":
+        return max(1, round(1.0 / (ref["frequency_hz"] * Ts)))
+    return max(1, round(DEFAULT_WINDOW_S / Ts))
 
 
 def load_scenario(path: str | Path) -> Scenario:

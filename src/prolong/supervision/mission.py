@@ -103,22 +103,46 @@ class DutyWindow:
         )
 
 
+def _rate(level: float, t: float) -> float:
+    """The constant rate that reaches ``level`` in ``t`` hours (inf at once, 0 never)."""
+    if t <= 0.0:
+        return math.inf
+    return level / t if math.isfinite(t) else 0.0
+
+
+def _phase_rates(phm: PHMModule, window: DutyWindow, scale: float) -> tuple[FloatArray, FloatArray]:
+    """Per mode, the rates toward ``H_lb``/``H_ub`` (modes, 2) and the zones (modes, 2)."""
+    pred = phm.predict(window.scaled(scale, 0.0))
+    zones = np.array([(m.zone.lower, m.zone.upper) for m in pred.modes])
+    rates = np.array(
+        [
+            (_rate(m.zone.lower, m.estimate.t_lb), _rate(m.zone.upper, m.estimate.t_ub))
+            for m in pred.modes
+        ]
+    )
+    return rates, zones
+
+
 def window_rates(phm: PHMModule, window: DutyWindow, scale: float) -> list[tuple[float, float]]:
     """Per fault mode, the damage rates [1/h] toward ``H_lb`` and ``H_ub`` (the worst and
     best case) of ``window`` repeated at ``scale``, from no damage; 0 where a case never
     gets there."""
-    pred = phm.predict(window.scaled(scale, 0.0))
-    out = []
-    for m in pred.modes:
-        lo, hi = m.zone.lower, m.zone.upper
-        t_lb, t_ub = m.estimate.t_lb, m.estimate.t_ub
-        out.append(
-            (
-                lo / t_lb if t_lb > 0 and math.isfinite(t_lb) else (math.inf if t_lb <= 0 else 0.0),
-                hi / t_ub if t_ub > 0 and math.isfinite(t_ub) else (math.inf if t_ub <= 0 else 0.0),
-            )
-        )
-    return out
+    return [(float(a), float(b)) for a, b in _phase_rates(phm, window, scale)[0]]
+
+
+def _lives(rates: FloatArray, remaining: FloatArray) -> tuple[float, float]:
+    """``(t_RUL(lb), t_RUL(ub))``: per mode, the damage ``remaining`` to each edge (modes, 2)
+    at the ``rates`` (modes, 2); the first mode to get there sets each bound."""
+    t = [
+        [_time(float(g), float(r)) for g, r in zip(gr, rr, strict=True)]
+        for gr, rr in zip(remaining, rates, strict=True)
+    ]
+    return min(x[0] for x in t), min(x[1] for x in t)
+
+
+def _remaining(zones: FloatArray, damage: float | Sequence[float]) -> FloatArray:
+    L0 = np.broadcast_to(np.asarray(damage, dtype=float).reshape(-1, 1), (len(zones), 1))
+    return np.asarray(zones - L0)
 
 
 def mission_life(
@@ -127,7 +151,6 @@ def mission_life(
     fractions: Sequence[float],
     scales: Sequence[float],
     damage: float | Sequence[float] = 0.0,
-    zones: Sequence[tuple[float, float]] | None = None,
 ) -> tuple[float, float]:
     """``(t_RUL(lb), t_RUL(ub))`` [h] of a channel over the mission: phase ``p`` runs
     ``windows[p]`` at demand ``scales[p]`` for the fraction ``fractions[p]`` of the time;
@@ -135,20 +158,9 @@ def mission_life(
     mode to fail sets each bound (as :class:`~prolong.prognostics.phm.FaultPHM` does)."""
     if not (len(windows) == len(fractions) == len(scales)) or not windows:
         raise ConfigError("mission_life needs one window, fraction and scale per phase")
-    per_phase = [window_rates(phm, w, a) for w, a in zip(windows, scales, strict=True)]
-    n_modes = len(per_phase[0])
-    if zones is None:
-        pred = phm.predict(windows[0].scaled(scales[0], 0.0))
-        zones = [(m.zone.lower, m.zone.upper) for m in pred.modes]
-    L0 = [float(damage)] * n_modes if isinstance(damage, int | float) else list(damage)
-    t_lb = t_ub = math.inf
-    for j in range(n_modes):
-        r_lb = math.fsum(f * rates[j][0] for f, rates in zip(fractions, per_phase, strict=True))
-        r_ub = math.fsum(f * rates[j][1] for f, rates in zip(fractions, per_phase, strict=True))
-        lo, hi = zones[j]
-        t_lb = min(t_lb, _time(lo - L0[j], r_lb))
-        t_ub = min(t_ub, _time(hi - L0[j], r_ub))
-    return t_lb, t_ub
+    per_phase = [_phase_rates(phm, w, a) for w, a in zip(windows, scales, strict=True)]
+    rates = sum(f * r for f, (r, _) in zip(fractions, per_phase, strict=True))
+    return _lives(np.asarray(rates), _remaining(per_phase[0][1], damage))
 
 
 def _time(remaining: float, rate: float) -> float:
@@ -185,8 +197,7 @@ class ChannelForecast:
         self.grid = np.linspace(0.0, float(a_max), int(points))
         pred = phm.predict(windows[0].scaled(1.0, 0.0))
         self.zones = [(m.zone.lower, m.zone.upper) for m in pred.modes]
-        n_modes = len(self.zones)
-        self.damage = [float(damage)] * n_modes if isinstance(damage, int | float) else list(damage)
+        self._left = _remaining(np.array(self.zones), damage)
         # log rates per phase on a fine grid (from the PCHIP through the PHM's points), so
         # that a forecast is a linear interpolation: (phases, fine grid, modes, 2)
         self.fine = np.linspace(0.0, float(a_max), 4001)
@@ -197,8 +208,6 @@ class ChannelForecast:
             tabs.append(PchipInterpolator(self.grid, logs, axis=0)(self.fine))
         self._tab = np.exp(np.array(tabs))  # rates, (P, F, modes, 2)
         self._f3 = self.fractions[:, None, None]
-        self._lo = np.array([z[0] for z in self.zones]) - np.asarray(self.damage)
-        self._hi = np.array([z[1] for z in self.zones]) - np.asarray(self.damage)
 
     def rates(self, scales: Sequence[float]) -> FloatArray:
         """Mission damage rates [1/h] toward ``H_lb`` and ``H_ub``, per mode: (modes, 2)."""
@@ -212,7 +221,4 @@ class ChannelForecast:
 
     def life(self, scales: Sequence[float]) -> tuple[float, float]:
         """``(t_RUL(lb), t_RUL(ub))`` [h] with phase ``p``'s demand at ``scales[p]``."""
-        r = self.rates(scales)
-        t_lb = min(_time(float(lo), float(x)) for lo, x in zip(self._lo, r[:, 0], strict=True))
-        t_ub = min(_time(float(hi), float(x)) for hi, x in zip(self._hi, r[:, 1], strict=True))
-        return t_lb, t_ub
+        return _lives(self.rates(scales), self._left)

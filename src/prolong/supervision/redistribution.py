@@ -36,7 +36,7 @@ from prolong._validation import FloatArray
 from prolong.errors import ConfigError
 from prolong.supervision.mission import Phase
 
-__all__ = ["Allocation", "MissionPlan", "adapt_mission", "allocate"]
+__all__ = ["Allocation", "MissionPlan", "adapt_mission", "allocate", "project_shares"]
 
 Life = Callable[[int, float], float]  # life(channel, share) -> t_RUL(lb) [h]
 _BISECT = 48  # halvings: shares to ~1e-14 of their range
@@ -89,7 +89,7 @@ class _Tabulated:
         return lo
 
 
-def _project(nominal: FloatArray, caps: FloatArray) -> FloatArray:
+def project_shares(nominal: FloatArray, caps: FloatArray) -> FloatArray:
     """The point of ``{Σ s = 1, 0 <= s <= caps}`` closest to ``nominal`` (which sums to 1):
     ``s_i = min(caps_i, nominal_i + τ)`` with ``τ >= 0`` found by bisection."""
     if caps.sum() < 1.0:
@@ -138,7 +138,7 @@ def allocate(
     tables = [_Tabulated(life, i, float(min(lim[i], 1.0))) for i in range(n)]
     caps = np.array([tb.largest(t_mission_h) for tb in tables])
     if np.all(caps >= 0) and caps.sum() >= 1.0:
-        shares = _project(e, np.maximum(caps, 0.0))
+        shares = project_shares(e, np.maximum(caps, 0.0))
         feasible = True
     else:
         shares = _max_min_margin(tables, t_mission_h)
