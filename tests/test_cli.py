@@ -131,17 +131,23 @@ def test_progress_is_silent_on_a_pipe_and_ctrl_c_leaves_a_partial_result():
     """`prolong faults` on a pipe prints no bar; SIGINT mid-campaign prints the runs that
     finished, labelled incomplete, one line on stderr and exit 130 (issue 14)."""
     import json as _json
+    import resource
     import signal
     import subprocess
     import sys
-    import time
 
-    t0 = time.perf_counter()
+    from tests._cli import wait_for_cpu
+
+    def children_cpu() -> float:
+        r = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return r.ru_utime + r.ru_stime
+
+    c0 = children_cpu()
     quick = subprocess.run(
         [sys.executable, "-m", "prolong", "faults", "--runs", "2", "--steps", "50", "--json"],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True, text=True, timeout=900,
     )  # fmt: skip
-    startup = time.perf_counter() - t0  # imports and compiled kernels: slower on a busy machine
+    startup = children_cpu() - c0  # CPU time of imports, kernels and 2 short runs
     assert quick.returncode == 0 and quick.stderr == ""
     assert _json.loads(quick.stdout)["complete"] is True
     proc = subprocess.Popen(
@@ -149,9 +155,10 @@ def test_progress_is_silent_on_a_pipe_and_ctrl_c_leaves_a_partial_result():
          "--json"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    time.sleep(max(8.0, 4.0 * startup))  # runs have finished by then, also when busy
+    wait_for_cpu(proc, startup + max(2.0, startup))  # past its start-up, runs have finished
+    assert proc.poll() is None, "5000 runs finished before the interrupt"
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    out, err = proc.communicate(timeout=900)
     assert proc.returncode == 130, err
     rep = _json.loads(out)
     assert rep["complete"] is False and 0 < rep["runs"] < 5000

@@ -29,10 +29,11 @@ def main() -> None:
     import signal  # (the guard of import time is already set, above)
 
     from prolong.cli import main as cli
+    from prolong.cli import on_interrupt
 
     code: int | str | None = 0
     try:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGINT, on_interrupt)
         cli()
     except KeyboardInterrupt:  # in the instant before the command's own handling starts
         sys.stderr.write("prolong: interrupted\n")

@@ -1157,6 +1157,22 @@ def _unraisable(args: Any) -> None:
     sys.__unraisablehook__(args)
 
 
+def _unraisable_interrupted(args: Any) -> None:
+    """The hook once Ctrl-C was pressed: a KeyboardInterrupt is raised again (as above);
+    anything else is a finalizer of an object the interrupt left half-built (llvmlite's
+    ``ObjectRef.__del__`` on a ``PipelineTuningOptions`` whose ``__init__`` it cut, say)
+    and is not shown: the user asked to stop, and one line says that it did."""
+    if args.exc_type is not None and issubclass(args.exc_type, KeyboardInterrupt):
+        _unraisable(args)
+
+
+def on_interrupt(signum: int, frame: Any) -> None:
+    """The command's SIGINT handler: Python's own (raise KeyboardInterrupt), after muting
+    what finalizers report from then on (see ``_unraisable_interrupted``)."""
+    sys.unraisablehook = _unraisable_interrupted
+    raise KeyboardInterrupt
+
+
 def _interrupt_inside(exc: BaseException) -> bool:
     """Whether a KeyboardInterrupt is in ``exc``'s chain of causes and contexts."""
     seen: set[int] = set()

@@ -32,11 +32,36 @@ def test_the_corpus_covers_every_key_with_over_a_thousand_cases():
         assert word in names, word
 
 
+def _short_form(corpus: list) -> list:
+    """The campaign's short form: every case that is not one more value of a key already
+    tried (arguments, environment, files, special paths), and of each key's values the first
+    and every fifth: every key, about a quarter of the cases."""
+    seen: dict[str, int] = {}
+    out = []
+    for case in corpus:
+        key, sep, _ = case.name.partition(" = ")
+        n = seen[key] = seen.get(key, -1) + 1
+        if not sep or n % 5 == 0:
+            out.append(case)
+    return out
+
+
+def test_the_short_form_of_the_corpus_keeps_every_key():
+    corpus = cases()
+    short = _short_form(corpus)
+    assert {c.name.partition(" = ")[0] for c in short} == {
+        c.name.partition(" = ")[0] for c in corpus
+    }
+    assert len(corpus) / 6 < len(short) < len(corpus) / 2, (len(short), len(corpus))
+
+
+@pytest.mark.campaign
 def test_every_bad_input_is_one_line_naming_its_key_before_anything_is_simulated(
-    tmp_path, monkeypatch
+    tmp_path, monkeypatch, full_campaigns
 ):
     """0 tracebacks; every refusal one line that names its key or file and echoes no long
-    value; no refusal after the simulation has started; the process stays in the budget."""
+    value; no refusal after the simulation has started; the process stays in the budget.
+    The whole corpus with ``--full-campaigns``; its short form (every key) otherwise."""
     monkeypatch.setenv("PROLONG_MEMORY_BUDGET_GB", str(BUDGET_GB))
     started = {"now": False}
     over = closed_loop._Schedule.over.__func__
@@ -48,7 +73,8 @@ def test_every_bad_input_is_one_line_naming_its_key_before_anything_is_simulated
     monkeypatch.setattr(closed_loop._Schedule, "over", classmethod(probe))
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     problems, codes = {}, {0: 0, 2: 0}
-    for i, case in enumerate(cases()):
+    corpus = cases() if full_campaigns else _short_form(cases())
+    for i, case in enumerate(corpus):
         started["now"] = False
         code, problem = check(case, tmp_path / f"c{i}", _invoke)
         shutil.rmtree(tmp_path / f"c{i}", ignore_errors=True)
@@ -58,7 +84,8 @@ def test_every_bad_input_is_one_line_naming_its_key_before_anything_is_simulated
         if problem:
             problems[case.name] = problem
     assert problems == {}
-    assert codes[2] > 1000 and codes[0] > 100, codes  # most refused; extremes that fit, run
+    n = len(corpus)  # most refused; extremes that fit, run
+    assert codes[2] > n / 2 and codes[0] > n / 20, codes
     grown = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - rss0
     assert grown < BUDGET_GB * 2**30, grown
 

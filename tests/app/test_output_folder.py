@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -17,6 +18,7 @@ import pytest
 
 from prolong._io import OutputFolder, folder_lock, manifest, write_json
 from prolong.errors import ConfigError
+from tests._cli import cpu_seconds
 
 
 def _complete(out: Path) -> dict:
@@ -115,6 +117,11 @@ SCENARIOS = {
 }
 
 
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def _start(tmp: Path, k: int, out: Path) -> subprocess.Popen:
     name = ("supervised", "fixed")[k % 2]
     path = tmp / f"{name}.toml"
@@ -129,29 +136,41 @@ def _start(tmp: Path, k: int, out: Path) -> subprocess.Popen:
     )
 
 
-def test_kill_at_random_moments_leaves_a_complete_run(tmp_path):
-    """50 `prolong run`s into two folders, each SIGKILLed or SIGINTed at a random moment
-    (most of them late, in the writing): after each, the folder is one complete run."""
+@pytest.mark.campaign
+def test_kill_at_random_moments_leaves_a_complete_run(tmp_path, full_campaigns):
+    """50 `prolong run`s (10 in the short form) into two folders, each SIGKILLed or SIGINTed
+    at a random moment (most of them late, in the writing): after each, the folder is one
+    complete run. A moment is a fraction of the CPU time a full run took here: how far the
+    run has got, whatever the load of the machine (a wall-clock moment is not)."""
     rng = np.random.default_rng(15)
     outs = [tmp_path / "a", tmp_path / "b"]
-    t0 = time.perf_counter()  # one full run of each kind first: the previous complete runs
+    full = []  # one full run of each kind first: the previous complete runs
     for k, out in enumerate(outs):
+        c0 = _children_cpu()
         p = _start(tmp_path, k, out)
-        assert p.wait(120) == 0, p.stderr.read() if p.stderr else ""
+        assert p.wait(900) == 0, p.stderr.read() if p.stderr else ""
+        full.append(_children_cpu() - c0)
         _complete(out)
-    full = (time.perf_counter() - t0) / 2
-    trials, codes = 50, []
+    trials, codes = (50 if full_campaigns else 10), []
     for k in range(0, trials, 2):  # two at a time, one per folder
         procs = [_start(tmp_path, k + j, out) for j, out in enumerate(outs)]
-        t_start = time.perf_counter()
-        kills = [rng.uniform(0.2, 1.1) * full for _ in procs]
+        kills = [rng.uniform(0.2, 1.1) * full[j] for j in range(len(procs))]
         sigs = [(signal.SIGKILL, signal.SIGINT)[int(rng.integers(2))] for _ in procs]
-        for p, at, sig in sorted(zip(procs, kills, sigs, strict=True), key=lambda z: z[1]):
-            time.sleep(max(0.0, at - (time.perf_counter() - t_start)))
-            if p.poll() is None:
-                os.killpg(p.pid, sig)
+        pending = list(zip(procs, kills, sigs, strict=True))
+        while pending:
+            for item in list(pending):
+                p, at, sig = item
+                try:
+                    due = p.poll() is not None or cpu_seconds(p.pid) >= at
+                except (OSError, IndexError):  # it ended between poll() and the read
+                    due = True
+                if due:
+                    if p.poll() is None:
+                        os.killpg(p.pid, sig)
+                    pending.remove(item)
+            time.sleep(0.01)
         for p in procs:
-            codes.append(p.wait(120))
+            codes.append(p.wait(900))
             err = p.stderr.read() if p.stderr else ""
             assert "Traceback" not in err, err
             assert codes[-1] in (0, 130, -signal.SIGKILL), (codes[-1], err)
@@ -163,7 +182,7 @@ def test_kill_at_random_moments_leaves_a_complete_run(tmp_path):
     assert {0, -signal.SIGKILL} <= set(codes) or {130, -signal.SIGKILL} <= set(codes), codes
     assert set(codes) <= {0, 130, -signal.SIGKILL}, codes
     for k, out in enumerate(outs):  # a clean run afterwards leaves nothing beside the folder
-        assert _start(tmp_path, k, out).wait(120) == 0
+        assert _start(tmp_path, k, out).wait(900) == 0
     left = sorted(p.name for p in tmp_path.iterdir() if ".prolong-" in p.name)
     assert left == [], left
 

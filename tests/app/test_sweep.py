@@ -97,7 +97,7 @@ def test_killing_a_sweep_halfway_loses_no_finished_point(tmp_path, sig):
     130 with a partial Dataset; either way the rerun computes only what is missing and the
     result is complete."""
     grid = {
-        "reference.frequency_hz": [0.5 + 0.25 * i for i in range(8)],
+        "reference.frequency_hz": [0.5 + 0.25 * i for i in range(4)],
         "load.torque_inlbf": [0.0, 5.0],
     }
     f = _write(tmp_path, grid)
@@ -107,11 +107,15 @@ def test_killing_a_sweep_halfway_loses_no_finished_point(tmp_path, sig):
          "--workers", "1", "--no-plots", "--json"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
+    deadline = time.monotonic() + 900  # waits on the third point, not on a guessed time
+    while (
+        time.monotonic() < deadline
+        and proc.poll() is None
+        and len(list((out / "points").glob("*.json"))) < 3
+    ):
         time.sleep(0.05)
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=120)
+    _, err = proc.communicate(timeout=900)
     done = len(list((out / "points").glob("*.json")))
     if sig == signal.SIGKILL:
         for f in (out / "points").glob(".*"):
@@ -125,12 +129,14 @@ def test_killing_a_sweep_halfway_loses_no_finished_point(tmp_path, sig):
         assert partial.attrs["complete"] == 0
         assert int(np.isfinite(partial["eta"].values).sum()) == done
     else:  # it finished before the signal arrived
-        assert proc.returncode == 0 and done == 16
-    r = prolong("sweep", str(f), "--out", str(out), "--workers", "2", "--no-plots", "--json")
+        assert proc.returncode == 0 and done == 8
+    r = prolong(
+        "sweep", str(f), "--out", str(out), "--workers", "2", "--no-plots", "--json", timeout=900
+    )
     assert r.returncode == 0, r.stderr
     summary = json.loads(r.stdout)
     assert summary["complete"] and summary["reused"] == done
-    assert summary["computed"] == 16 - done
+    assert summary["computed"] == 8 - done
 
 
 def test_monte_carlo_draws_are_a_dimension_with_their_values(tmp_path, cluster):

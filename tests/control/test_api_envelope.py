@@ -139,12 +139,14 @@ def _array(rng: np.random.Generator, shape: tuple[int, ...], scale: float) -> np
     return a
 
 
-def test_a_long_fuzz_of_every_step_keeps_table_7_1():
+@pytest.mark.campaign
+def test_a_long_fuzz_of_every_step_keeps_table_7_1(full_campaigns):
     """Random and absurd measurements, references, loads, ρ and Δu_prev through the bare MPC,
     a guarded controller (fresh ones, with random starting Δu, every 500 steps) and a batch
     of 16: every commanded Δu in its box, every guarded one within the rate limit of the
-    previous, every set-point within [u_min, u_max]."""
-    steps = int(os.environ.get("PROLONG_FUZZ_STEPS", "60000"))
+    previous, every set-point within [u_min, u_max]. 60,000 steps (18,000 in the short form;
+    ``PROLONG_FUZZ_STEPS`` sets another number)."""
+    steps = int(os.environ.get("PROLONG_FUZZ_STEPS", "60000" if full_campaigns else "18000"))
     rng = np.random.default_rng(15)
     batch = GuardedBatch(GUARD, 16)
     counts = {"mpc": 0, "guard": 0, "batch": 0}

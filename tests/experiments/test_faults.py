@@ -1,15 +1,19 @@
 """Fault injection: 10^5 randomized closed-loop steps, no limit of Table 7.1 exceeded."""
 
 import numpy as np
+import pytest
 
 from prolong.experiments import faults
 
 
-def test_campaign_of_1e5_steps_never_leaves_the_envelope():
+@pytest.mark.campaign
+def test_campaign_of_1e5_steps_never_leaves_the_envelope(full_campaigns):
+    """1e5 guarded steps (4e4 in the short form) with every kind of sensor and solver fault."""
+    runs = 40 if full_campaigns else 16
     result = faults.run(
-        faults.FaultCampaignConfig(runs=40, steps_per_run=2500), np.random.default_rng(2026)
+        faults.FaultCampaignConfig(runs=runs, steps_per_run=2500), np.random.default_rng(2026)
     )
-    assert result.steps == 100_000
+    assert result.steps == runs * 2500
     assert result.worst_violation == 0.0 and result.runs_with_violation == 0
     c = result.counts
     # every kind of fault was exercised and answered by its own fallback

@@ -157,10 +157,11 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
     if raw is None:
         d = s["prognostics"]["initial_damage"]
         return (ChannelSpec("channel", d, None, 1.0, 1.0),)
+    out: list[tuple[str, float, float | None, float, float | None, dict[str, Any], dict[str, Any]]]
     out = []
     known = "known: " + ", ".join(_CHANNEL_KEYS)
     for label, c in _named(raw, "channels", _CHANNEL_KEYS.__contains__, known):
-        name = c["name"]
+        name: str = c["name"]
         dmg = _number(
             label,
             "initial_damage",
@@ -181,7 +182,7 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
             default=1.0,
         )
         share = _number(label, "share", c.get("share"), low=0.0, high=1.0, open_low=True)
-        tables = []
+        tables: list[dict[str, Any]] = []
         for key in ("plant", "constraints"):
             t = c.get(key, {})
             if not isinstance(t, Mapping):
@@ -193,7 +194,7 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
                 f"scenario key {label} plant {shared[0]}: the channels share the scenario's "
                 "plant model, mode and grid (a channel may change its parameters)"
             )
-        out.append((name, dmg, amb, eff, share, *tables))
+        out.append((name, dmg, amb, eff, share, tables[0], tables[1]))
     given = [o[4] for o in out]
     if any(g is not None for g in given) and any(g is None for g in given):
         raise ConfigError("scenario key [[channels]] share: give it for every channel or none")
