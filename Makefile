@@ -18,7 +18,7 @@ export UV_PYTHON_DOWNLOADS := never
 export UV_PYTHON_PREFERENCE := only-system
 export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: run test test-long test-latest lock versions check lint typecheck clean
+.PHONY: run test test-long test-latest lock versions bench-deps check lint typecheck clean
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -47,6 +47,10 @@ test: $(STAMP) check
 # the same suite with the campaigns in full (the 2,000-case input corpus, 50 kills, ...)
 test-long: $(STAMP) check
 	$(BIN)/python -m pytest $(PYTEST) --full-campaigns
+
+# the benchmarks' optional peers (cvxpy), at the lock's versions too
+bench-deps: $(STAMP)
+	$(UV) sync --locked --extra test --extra bench --python $(PYTHON) --quiet
 
 # the versions the lock names, one a line (CI prints them first)
 versions: $(STAMP)

@@ -72,6 +72,30 @@ def test_run_default_json_and_files(tmp_path):
     for name in ("reconfiguration.png", "life_consumed.png", "adaptation.png"):
         assert (tmp_path / "o" / name).stat().st_size > 10_000
     assert json.loads((tmp_path / "o" / "results.json").read_text())["eta"] == rep["eta"]
+    _readme_quotes(rep)
+
+
+def _readme_quotes(rep: dict) -> None:
+    """The README's "Expect:" figures are those of this run, to the digits it prints."""
+    import re
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).parents[1] / "README.md").read_text().split())
+    m = re.search(
+        r"Expect: nominal t_RUL\(lb\) ([\d,]+) h \(mission missed\), ρ climbing to ≈ ([\d.]+), "
+        r"reconfigured t_RUL\(lb\) ([\d,]+) h \(mission met\), η = ([\d.]+), RLI ≈ ([\d.]+), "
+        r"PUI ≈ −([\d.]+),",
+        text,
+    )
+    assert m, "the README's Expect: sentence has changed its form"
+    lb_nom, rho, lb_rec, eta, rli, pui = m.groups()
+    assert round(rep["t_rul_lb_nominal_h"]) == int(lb_nom.replace(",", ""))
+    assert f"{rep['rho_final']:.{len(rho.partition('.')[2])}f}" == rho
+    assert round(rep["t_rul_lb_reconfigured_h"]) == int(lb_rec.replace(",", ""))
+    assert f"{rep['eta']:.{len(eta) - 2}f}" == eta
+    assert f"{rep['rli']:.{len(rli) - 2}f}" == rli
+    assert f"{-rep['pui']:.{len(pui) - 2}f}" == pui
+    assert rep["mission_met"] and not rep["mission_met_nominal"]
 
 
 def test_run_readable_table_names_the_plot(tmp_path):
