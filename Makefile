@@ -52,8 +52,11 @@ test-long: $(STAMP) check
 bench-deps: $(STAMP)
 	$(UV) sync --locked --extra test --extra bench --python $(PYTHON) --quiet
 
-# the versions the lock names, one a line (CI prints them first)
+# the versions installed, one a line, after checking that .venv is exactly the lock (CI prints
+# them first)
 versions: $(STAMP)
+	@$(UV) sync --locked --extra test --python $(PYTHON) --check --quiet \
+		|| { echo ".venv differs from uv.lock"; exit 1; }
 	@echo "python $$($(BIN)/python -c 'import platform; print(platform.python_version())')"
 	@$(UV) --version
 	@$(UV) pip list --python $(BIN)/python --format freeze
