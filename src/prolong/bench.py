@@ -169,7 +169,7 @@ def bench_controller(horizons: tuple[int, ...], steps: int, peer_steps: int) -> 
 
 def bench_rul(samples: int = 1000, repeats: int = 5) -> dict[str, Any]:
     """Monte Carlo RUL to failure: wall time and error against brute-force integration."""
-    from prolong.analysis.rul_mc import rul_monte_carlo
+    from prolong.plants.ema_studies import rul_monte_carlo
     from prolong.prognostics.batch import life_batch_h
     from prolong.prognostics.winding import HOUR, WindingInsulationModel, WindingParameters, preset
 
@@ -214,7 +214,7 @@ def bench_progpy(samples: int) -> dict[str, Any]:
         from progpy.uncertain_data import UnweightedSamples
     except ImportError:
         return {}
-    from prolong.analysis.rul_mc import rul_monte_carlo
+    from prolong.plants.ema_studies import rul_monte_carlo
     from prolong.prognostics.winding import HOUR, preset
 
     t0 = time.perf_counter()

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from prolong.analysis.uncertainty import current_frequency_response, current_uncertainty
+from prolong.analysis.uncertainty import current_frequency_response
 from prolong.plants import EMAParameters, ema_matrices, ema_plant, sample_parameters
+from prolong.plants.ema_studies import current_uncertainty
 
 
 def test_frequency_response_equals_time_simulation():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from prolong.analysis.rul_mc import rul_monte_carlo
 from prolong.plants import ema_matrices, sample_parameters
+from prolong.plants.ema_studies import rul_monte_carlo
 from prolong.prognostics import WindingInsulationModel, life_under_periodic_duty_h, preset
 from prolong.prognostics.batch import life_batch_h, sample_winding_parameters
 

@@ -445,7 +445,7 @@ def _ema_error(values: Mapping[str, Mapping[str, Any]]) -> float | None:
     if prog["uncertainty"] == "dissertation":
         sigma = DISSERTATION_CURRENT_SIGMA
     else:
-        from prolong.analysis.uncertainty import current_uncertainty
+        from prolong.plants.ema_studies import current_uncertainty
 
         study = current_uncertainty(np.random.default_rng(prog["seed"]), samples=2000)
         sigma = float(study.sigma.max())

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from prolong.analysis.uncertainty import current_uncertainty
 from prolong.experiments.base import Comparison, ExperimentResult
+from prolong.plants.ema_studies import current_uncertainty
 
 ID, TITLE, SECTION = "Figure 7.9", "Motor-current change under model uncertainty", "7.5"
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from prolong._validation import FloatArray, check_positive
 from prolong.errors import ConfigError
-from prolong.systems.linear import LinearPlant
+from prolong.systems.linear import LinearPlant, PlantStack
 from prolong.systems.roles import DisplayUnit, PlantRoles, System
 
 __all__ = [
@@ -133,6 +133,24 @@ class EMAParameterBatch:
         """Parameter set ``index`` as an :class:`EMAParameters`."""
         row = self.values[index]
         return EMAParameters(**{n: float(v) for n, v in zip(self.names, row, strict=True)})
+
+    def stack(self) -> PlantStack:
+        """The batch's matrices (D.1) stacked for the batched closed loop.
+
+        Raises
+        ------
+        ConfigError
+            A parameter that is not finite, or not positive (``k_l`` may be 0).
+        """
+        vals = np.asarray(self.values, dtype=float)
+        k_l = [i for i, n in enumerate(self.names) if n == "k_l"]
+        others = np.delete(vals, k_l, axis=1)
+        if not (np.all(np.isfinite(vals)) and np.all(others > 0) and np.all(vals[:, k_l] >= 0)):
+            raise ConfigError(
+                "every EMA parameter of the batch must be finite and positive (k_l >= 0)"
+            )
+        A, B_r, B_v = ema_matrices(self)
+        return PlantStack(A, B_r, B_v, EMA_STATE_NAMES)
 
 
 def ema_matrices(

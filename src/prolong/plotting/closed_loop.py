@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -15,9 +16,11 @@ from matplotlib.figure import Figure
 
 from prolong._io import atomic_write
 from prolong.errors import ConfigError
-from prolong.simulation.closed_loop import ClosedLoopResult
 from prolong.simulation.labels import SignalLabels
 from prolong.systems.roles import System
+
+if TYPE_CHECKING:  # the result imports this module inside its methods
+    from prolong.simulation.closed_loop import ClosedLoopResult
 
 __all__ = ["plot_reconfiguration", "save_figure"]
 

@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from prolong.app.feasibility import FeasibilityMap
+from prolong.analysis.feasibility import FeasibilityMap
 
 __all__ = ["plot_feasibility_map"]
 

@@ -1,7 +1,9 @@
 """Many uncertain plants at once: the closed loop vectorized over a leading sample axis.
 
 S perturbed plants (any :class:`~prolong.systems.linear.LinearPlant` with the same signals,
-e.g. EMAs drawn by :func:`prolong.plants.ema.sample_parameters`) are driven by the
+or a :class:`~prolong.systems.linear.PlantStack` of their matrices, or anything with a
+``stack()`` that gives one, such as the EMAs drawn by
+:func:`prolong.plants.ema.sample_parameters`) are driven by the
 same reference and load, each with its own guarded MPC built on the *nominal* model
 (the unmatched case of §5.3). The plants are independent: one compiled call
 (:func:`prolong.simulation._fast.run_batch_guarded`) runs each plant's whole loop, the
@@ -30,7 +32,6 @@ from prolong.control.guard import GuardedController
 from prolong.control.guard_batch import GuardedBatch
 from prolong.control.mpc import StepStatus
 from prolong.errors import ConfigError
-from prolong.plants.ema import EMA_STATE_NAMES, EMAParameterBatch, ema_matrices
 from prolong.simulation._fast import run_batch_guarded
 from prolong.simulation.closed_loop import (
     _intervals,
@@ -39,7 +40,7 @@ from prolong.simulation.closed_loop import (
 )
 from prolong.simulation.references import Reference
 from prolong.systems.discretize import Hold, hold_matrices, lift
-from prolong.systems.linear import LinearPlant
+from prolong.systems.linear import LinearPlant, PlantStack, Stackable
 
 __all__ = ["BatchResult", "run_batch"]
 
@@ -57,53 +58,6 @@ class BatchResult:
     mean_square: FloatArray
     state: int
     counts: dict[str, int]
-
-
-@dataclass(frozen=True, eq=False)
-class _Stack:
-    """S plants with the same signals as stacked matrices (S, n, n), (S, n, 1), (S, n, n_v)."""
-
-    A: FloatArray
-    B_r: FloatArray
-    B_v: FloatArray
-    names: tuple[str, ...]
-
-    @classmethod
-    def of(cls, batch: EMAParameterBatch | Sequence[LinearPlant]) -> _Stack:
-        if isinstance(batch, EMAParameterBatch):
-            vals = np.asarray(batch.values, dtype=float)
-            k_l = [i for i, n in enumerate(batch.names) if n == "k_l"]
-            others = np.delete(vals, k_l, axis=1)
-            if not (np.all(np.isfinite(vals)) and np.all(others > 0) and np.all(vals[:, k_l] >= 0)):
-                raise ConfigError(
-                    "every EMA parameter of the batch must be finite and positive (k_l >= 0)"
-                )
-            A, B_r, B_v = ema_matrices(batch)
-            return cls(A, B_r, B_v, EMA_STATE_NAMES)
-        plants = list(batch)
-        if not plants:
-            raise ConfigError("run_batch needs at least one plant")
-        names = plants[0].state_names
-        if any(p.state_names != names or p.n_v != plants[0].n_v for p in plants):
-            raise ConfigError("every plant of a batch must have the same states and disturbances")
-        if any(p.n_r != 1 for p in plants):
-            raise ConfigError("a batch's plants take one set-point each")
-        return cls(
-            np.stack([p.A for p in plants]),
-            np.stack([p.B_r for p in plants]),
-            np.stack([p.B_v for p in plants]),
-            names,
-        )
-
-    def steady_states(self, r: float, v: FloatArray) -> FloatArray:
-        """The equilibrium (7.18) of every plant for constant ``r`` and ``v``: (S, n)."""
-        rhs = self.B_r[..., 0] * r + self.B_v @ v
-        try:
-            return np.asarray(-np.linalg.solve(self.A, rhs[..., None])[..., 0])
-        except np.linalg.LinAlgError:
-            raise ConfigError(
-                "a plant of the batch has no unique steady state (A singular)"
-            ) from None
 
 
 def _run_chunk(args: tuple) -> BatchResult:
@@ -195,7 +149,7 @@ def _counted(k: int, Ts: float, t_from: float) -> bool:
 
 
 def run_batch(
-    batch: EMAParameterBatch | Sequence[LinearPlant],
+    batch: PlantStack | Stackable | Sequence[LinearPlant],
     reference: Reference,
     *,
     duration: float,
@@ -210,7 +164,9 @@ def run_batch(
 ) -> BatchResult:
     """Simulate every plant of ``batch`` in closed loop with its own guarded MPC.
 
-    ``batch`` is a sequence of plants with the same signals, or EMA parameter sets.
+    ``batch`` is a sequence of plants with the same signals, their stacked matrices
+    (:class:`~prolong.systems.linear.PlantStack`) or an object whose ``stack()`` gives them
+    (EMA parameter sets).
     ``controller_factory`` makes one controller (built on the nominal model); every plant
     gets its own :meth:`~GuardedController.fresh` copy of it. ``workers``: threads of the
     compiled kernel (the plants are independent; each thread takes its share of them).
@@ -218,7 +174,7 @@ def run_batch(
     fault's driver).
     """
     ld = load or _zero_load
-    st = _Stack.of(batch)
+    st = PlantStack.of(batch)
     names = st.names
     j = names.index(state) if isinstance(state, str) and state in names else state
     if not isinstance(j, int) or not 0 <= j < len(names):

@@ -9,9 +9,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from prolong.simulation.closed_loop import ClosedLoopResult
 from prolong.systems.roles import DisplayUnit, System
+
+if TYPE_CHECKING:  # the result imports this module inside its methods
+    from prolong.simulation.closed_loop import ClosedLoopResult
 
 __all__ = ["SignalLabels"]
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 from prolong._validation import FloatArray, as_matrix, check_names
 from prolong.errors import ConfigError, NumericalError, ShapeError
 
-__all__ = ["LinearPlant"]
+__all__ = ["LinearPlant", "PlantStack", "Stackable"]
 
 
 def _columns(name: str, value: ArrayLike, n_rows: int) -> FloatArray:
@@ -297,3 +297,70 @@ def _full_rank(M: np.ndarray, n: int) -> bool:
         return False
     tol = max(M.shape) * np.finfo(float).eps * s[0]
     return int(np.sum(s > tol)) >= n
+
+
+@dataclass(frozen=True, eq=False)
+class PlantStack:
+    """S plants with the same signals as stacked matrices, for the batched closed loop.
+
+    Attributes
+    ----------
+    A : ndarray, shape (S, n, n)
+    B_r : ndarray, shape (S, n, 1)
+    B_v : ndarray, shape (S, n, n_v)
+    names : tuple of str
+        The states' names, shared by every plant.
+    """
+
+    A: FloatArray
+    B_r: FloatArray
+    B_v: FloatArray
+    names: tuple[str, ...]
+
+    @classmethod
+    def of(cls, batch: PlantStack | Stackable | Sequence[LinearPlant]) -> PlantStack:
+        """The stack of ``batch``: itself, ``batch.stack()``, or the plants stacked.
+
+        Raises
+        ------
+        ConfigError
+            No plant, plants whose states or disturbances differ, or more than one
+            set-point.
+        """
+        if isinstance(batch, PlantStack):
+            return batch
+        if isinstance(batch, Stackable):
+            return batch.stack()
+        plants = list(batch)
+        if not plants:
+            raise ConfigError("run_batch needs at least one plant")
+        names = plants[0].state_names
+        if any(p.state_names != names or p.n_v != plants[0].n_v for p in plants):
+            raise ConfigError("every plant of a batch must have the same states and disturbances")
+        if any(p.n_r != 1 for p in plants):
+            raise ConfigError("a batch's plants take one set-point each")
+        return cls(
+            np.stack([p.A for p in plants]),
+            np.stack([p.B_r for p in plants]),
+            np.stack([p.B_v for p in plants]),
+            names,
+        )
+
+    def steady_states(self, r: float, v: FloatArray) -> FloatArray:
+        """The equilibrium (7.18) of every plant for constant ``r`` and ``v``: (S, n)."""
+        rhs = self.B_r[..., 0] * r + self.B_v @ v
+        try:
+            return np.asarray(-np.linalg.solve(self.A, rhs[..., None])[..., 0])
+        except np.linalg.LinAlgError:
+            raise ConfigError(
+                "a plant of the batch has no unique steady state (A singular)"
+            ) from None
+
+
+@runtime_checkable
+class Stackable(Protocol):
+    """A batch of plants that gives its own stacked matrices (parameter sets of a plant)."""
+
+    def stack(self) -> PlantStack:
+        """The batch as a :class:`PlantStack`."""
+        ...
