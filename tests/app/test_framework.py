@@ -476,7 +476,8 @@ def test_factory_systems_must_be_stable_and_unreachable_drivers_are_warned(tmp_p
     huge["plant"] = {**huge["plant"], "A": [[-1.0]], "B_r": [[1e99]]}  # in range, together not
     huge["reference"] = {**huge.get("reference", {}), "amplitude": 1e99}
     with pytest.raises(
-        ConfigError, match=r"the run's .*overflow \(not finite\): check the scale of \[plant\]"
+        ConfigError,
+        match=r"the run's .*overflow \(not finite\): check the scale of the plant \(\[plant\]",
     ):
         run_scenario(parse_scenario(huge))
 

@@ -9,16 +9,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from prolong.analysis.efficiency import (
-    ConstraintReport,
-    check_constraints,
-    efficiency,
-    eta_undefined,
+from prolong.analysis.efficiency import ConstraintReport
+from prolong.analysis.reconfiguration import (
+    ModeMetrics,
+    PrognosticMetrics,
+    Reconfiguration,
+    ReconfigurationMetrics,
+    compare_reconfiguration,
+    json_safe,
+    predict_rul,
 )
 from prolong.app.scenario import Scenario, window_samples
 from prolong.app.schema import where
@@ -27,9 +31,8 @@ from prolong.control.builder import setpoint_mpc
 from prolong.control.constraints import SetpointLimits
 from prolong.control.guard import GuardConfig, GuardedController
 from prolong.errors import ConfigError
-from prolong.prognostics.hazard import delta_t_rul, pui, rli
-from prolong.prognostics.phm import FaultPHM, PrognosticInput, RULPrediction, error_bound
-from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
+from prolong.prognostics.phm import FaultPHM, RULPrediction, error_bound
+from prolong.simulation.closed_loop import ClosedLoopResult
 from prolong.simulation.references import (
     Aperiodic,
     Ramp,
@@ -47,7 +50,6 @@ from prolong.supervision.supervisor import (
     SupervisorDecision,
     SupervisorRecord,
 )
-from prolong.systems.linear import LinearPlant
 
 __all__ = [
     "ModeMetrics",
@@ -152,78 +154,69 @@ def build_law(cfg: Any) -> AdaptationLaw:
     )
 
 
-@dataclass(frozen=True)
-class ScenarioMetrics:
-    """Control figures of merit of a run, in the plant's units (the driver is the first
-    fault mode's, the tracking error the tracked state's)."""
-
-    eta: float | None  # None when undefined (ScenarioOutcome.undefined says why)
-    rms_driver_nominal: float
-    rms_driver_reconfigured: float
-    max_abs_driver_nominal: float
-    max_abs_driver_reconfigured: float
-    max_abs_delta_u: float
-    max_abs_delta_u_step: float
-    max_abs_u: float
-    tracking_error_max: float
-    tracking_error_max_nominal: float
-    constraint_violation: float
-    nyquist_bound_hz: float
-    rho_final: float
-    saturated: bool  # the reconfigured loop clipped its set-point or exceeded a limit
-
-
-@dataclass(frozen=True)
-class ModeMetrics:
-    """One fault mode: its driver's RMS and its RUL bounds before and after [h]."""
-
-    name: str
-    driver: str
-    rms_driver_nominal: float
-    rms_driver_reconfigured: float
-    t_rul_lb_nominal_h: float
-    t_rul_ub_nominal_h: float
-    t_rul_lb_reconfigured_h: float
-    t_rul_ub_reconfigured_h: float
-
-
-@dataclass(frozen=True)
-class PrognosticMetrics:
-    """RUL before and after reconfiguration (hours), with the metrics of §5.5.2."""
-
-    t_mission_h: float
-    t_rul_lb_nominal_h: float
-    t_rul_ub_nominal_h: float
-    t_rul_lb_reconfigured_h: float
-    t_rul_ub_reconfigured_h: float
-    delta_t_rul_h: float
-    eps_rul_nominal_h: float
-    eps_rul_reconfigured_h: float
-    rli: float | None  # None when t_RUL(lb) is 0 or infinite (undefined)
-    pui: float | None  # None when eps_RUL is 0 or infinite (no uncertainty: undefined)
-    driver_error_bound: float
-    mission_met: bool
-    mission_met_nominal: bool
+ScenarioMetrics = ReconfigurationMetrics  # the name of earlier versions
 
 
 @dataclass(frozen=True, eq=False)
 class ScenarioOutcome:
-    """Both runs of a scenario, their metrics and predictions, and warnings for the user."""
+    """A scenario's comparison (:class:`~prolong.analysis.reconfiguration.Reconfiguration`)
+    with what the scenario adds: the scenario itself and warnings about how it was set."""
 
     scenario: Scenario
-    nominal: ClosedLoopResult
-    reconfigured: ClosedLoopResult
-    metrics: ScenarioMetrics
-    prognostics: PrognosticMetrics
-    modes: tuple[ModeMetrics, ...]
-    rul_nominal: RULPrediction
-    rul_reconfigured: RULPrediction
-    supervisor_history: tuple[SupervisorRecord, ...]
-    constraints: ConstraintReport
+    comparison: Reconfiguration
     warnings: tuple[str, ...]
-    undefined: Mapping[str, str] = field(default_factory=dict)  # metric -> why it is null
-    supervisor_decisions: tuple[SupervisorDecision, ...] = ()  # engage/release/widen/exhausted
-    steady_from_s: float = 0.0  # start of the steady window the figures are taken over [s]
+
+    @property
+    def nominal(self) -> ClosedLoopResult:
+        return self.comparison.nominal
+
+    @property
+    def reconfigured(self) -> ClosedLoopResult:
+        return self.comparison.reconfigured
+
+    @property
+    def metrics(self) -> ReconfigurationMetrics:
+        return self.comparison.metrics
+
+    @property
+    def prognostics(self) -> PrognosticMetrics:
+        return self.comparison.prognostics
+
+    @property
+    def modes(self) -> tuple[ModeMetrics, ...]:
+        return self.comparison.modes
+
+    @property
+    def rul_nominal(self) -> RULPrediction:
+        return self.comparison.rul_nominal
+
+    @property
+    def rul_reconfigured(self) -> RULPrediction:
+        return self.comparison.rul_reconfigured
+
+    @property
+    def supervisor_history(self) -> tuple[SupervisorRecord, ...]:
+        return self.comparison.supervisor_history
+
+    @property
+    def supervisor_decisions(self) -> tuple[SupervisorDecision, ...]:
+        return self.comparison.supervisor_decisions
+
+    @property
+    def constraints(self) -> ConstraintReport:
+        return self.comparison.constraints
+
+    @property
+    def undefined(self) -> Mapping[str, str]:
+        return self.comparison.undefined
+
+    @property
+    def saturation(self) -> str:
+        return self.comparison.saturation
+
+    @property
+    def steady_from_s(self) -> float:
+        return self.comparison.steady_from_s
 
     def duty_window(self, loop: str = "reconfigured", points: int | None = None) -> DutyWindow:
         """The steady window of one loop as the PHM takes it (the prognostic input (4.16)),
@@ -243,22 +236,23 @@ class ScenarioOutcome:
             steady_offset=gain_v @ np.atleast_1d(np.asarray(_loads(s), dtype=float)),
         )
 
-    saturation: str = ""  # how the reconfigured loop saturated ("" when it did not)
-
     def to_json(self) -> dict[str, Any]:
-        """One JSON-ready object: the metrics, each fault mode, status counts, warnings,
-        the scenario (the X-38 EMA also keeps its keys in degrees and amperes)."""
-        flat: dict[str, Any] = {**asdict(self.metrics), **asdict(self.prognostics)}
-        out: dict[str, Any] = {
-            k: (v if isinstance(v, bool) or v is None else float(v)) for k, v in flat.items()
-        }
+        """The comparison's JSON (:meth:`Reconfiguration.to_json`) with the plant's names and
+        units, every warning and the scenario (the X-38 EMA also keeps its keys in degrees
+        and amperes)."""
+        core = self.comparison.to_json()
+        n_flat = len(self.comparison.metrics.__dataclass_fields__) + len(
+            self.comparison.prognostics.__dataclass_fields__
+        )
+        keys = list(core)
+        out: dict[str, Any] = {k: core[k] for k in keys[:n_flat]}
         if self.scenario.model == "x38_ema":
             for legacy, key, divisor in _EMA_JSON:
-                out[legacy] = out[key] / divisor if divisor != 1.0 else out[key]
+                v = out[key]
+                out[legacy] = v / divisor if divisor != 1.0 and v is not None else v
         system = self.scenario.system
-        return _json_safe(
+        out.update(
             {
-                **out,
                 "plant": system.name,
                 "tracked": system.roles.tracked,
                 "driver": self.scenario.driver,
@@ -266,62 +260,17 @@ class ScenarioOutcome:
                     "setpoint": system.setpoint_unit,
                     "driver": system.unit(self.scenario.driver),
                 },
-                "fault_modes": [asdict(m) for m in self.modes],
-                "status_counts": self.reconfigured.status_counts(),
-                "hold": self.reconfigured.hold.value,
-                "plant_mode": self.reconfigured.mode.value,
-                "supervisor": [asdict(h) for h in self.supervisor_history],
-                "supervisor_decisions": [asdict(d) for d in self.supervisor_decisions],
-                "level": (
-                    "none"
-                    if self.prognostics.mission_met_nominal
-                    else "reconfiguration"
-                    if self.prognostics.mission_met
-                    else "infeasible"
-                ),
-                "warnings": list(self.warnings),
-                "undefined": dict(self.undefined),
-                "saturation": self.saturation,
-                "scenario": self.scenario.as_dict(),
             }
         )
+        out.update({k: core[k] for k in keys[n_flat:]})
+        out["warnings"] = list(self.warnings)
+        out["undefined"] = core["undefined"]
+        out["saturation"] = core["saturation"]
+        out["scenario"] = json_safe(self.scenario.as_dict())
+        return out
 
 
-def _json_safe(obj: Any) -> Any:
-    """JSON has no infinity or NaN: such numbers (an infinite life) become null."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    return obj
-
-
-def predict_rul(
-    phm: FaultPHM,
-    plant: LinearPlant,
-    result: ClosedLoopResult,
-    t_from: float,
-    load: float | np.ndarray,
-    damage: float = 0.0,
-) -> RULPrediction:
-    """RUL if the steady part of ``result`` repeats until failure; ``load`` holds the
-    constant disturbances (one per disturbance of the plant), ``damage`` the life fraction
-    already consumed."""
-    keep = result.t >= t_from - 1e-12
-    dt = float(result.t[1] - result.t[0])
-    offset = plant.steady_state_gains()[1] @ np.atleast_1d(np.asarray(load, dtype=float))
-    return phm.predict(
-        PrognosticInput(
-            dt=dt,
-            r=result.r[keep],
-            delta_u=result.delta_u[keep],
-            x_m=result.x[keep],
-            steady_offset=offset,
-            damage=damage,
-        )
-    )
+_json_safe = json_safe  # (the hierarchy's name for it)
 
 
 def _warnings(s: Scenario, reference: Reference) -> list[str]:
@@ -393,20 +342,6 @@ def _degenerate_reference(s: Scenario, reference: Reference, values: np.ndarray)
             "gained measure only the load's steady state"
         )
     return out
-
-
-def _fallback_warning(result: ClosedLoopResult) -> list[str]:
-    """Most steps fell back: the MPC hardly acted, and the figures say little about it."""
-    counts = result.status_counts()
-    fallen = sum(v for k, v in counts.items() if k.startswith("fallback"))
-    steps = len(result.status)
-    if steps and fallen > 0.5 * steps:
-        top = max((k for k in counts if k.startswith("fallback")), key=lambda k: counts[k])
-        return [
-            f"{fallen} of {steps} MPC steps fell back to the production loop alone (most: "
-            f"{top}): see [safety], [plant] plausible_range and [mpc] rho"
-        ]
-    return []
 
 
 def _supervisor_warnings(
@@ -653,58 +588,10 @@ def _loads(s: Scenario) -> tuple[float, ...]:
     return tuple(float(s["load"][n]) for n in s.system.plant.disturbance_names)
 
 
-def _defined(
-    metric: Any,
-    before: RULPrediction,
-    after: RULPrediction,
-    undefined: dict[str, str],
-    name: str,
-    what: str,
-) -> float | None:
-    """A relative metric of §5.5.2, or None (its reason in ``undefined``) when its base is
-    0 or infinite."""
-    try:
-        return float(metric(before.estimate, after.estimate))
-    except ConfigError:
-        undefined[name.lower()] = f"{what} is 0 or infinite, nothing to divide by"
-        return None
-
-
-_SHOWN = {"eta": "eta", "rli": "RLI", "pui": "PUI"}
-
-
-def _undefined_warnings(
-    undefined: Mapping[str, str], saturation: str, eta: float | None
-) -> list[str]:
-    out = [f"{_SHOWN[k]} is undefined: {v}" for k, v in undefined.items()]
-    if saturation and eta is not None:
-        out.append(
-            f"the reconfigured loop saturates ({saturation}): eta = {eta:.3g} and the life "
-            "gained count what the limits cut off, not only the MPC's adjustment"
-        )
-    return out
-
-
-def _saturation(reconf: ClosedLoopResult, report: ConstraintReport, t0: float) -> str:
-    """How the reconfigured loop saturated over the steady part, or "" (issue 15): its
-    figures then count what the limits cut off, not only the MPC's adjustment."""
-    steady = reconf.t_k >= t0 - 1e-12
-    parts = []
-    clipped = int(np.count_nonzero(reconf.clipped[steady]))
-    if clipped:
-        parts.append(
-            f"the set-point was clipped to its limits in {clipped} of "
-            f"{int(steady.sum())} steady samples"
-        )
-    if report.violation > 0:
-        parts.append(f"the limit {report.worst_limit} was exceeded by {report.violation:.3g}")
-    return "; ".join(parts)
-
-
 def run_scenario(s: Scenario) -> ScenarioOutcome:
-    """Run the nominal loop (Δu ≡ 0) and the reconfigured loop of scenario ``s``."""
+    """Run the nominal loop (Δu ≡ 0) and the reconfigured loop of scenario ``s``: build its
+    objects, then :func:`~prolong.analysis.reconfiguration.compare_reconfiguration`."""
     system = s.system
-    plant = system.plant
     reference = build_reference(s)
     sim_cfg, sup_cfg = s["simulation"], s["supervisor"]
     warnings = _warnings(s, reference)
@@ -741,130 +628,38 @@ def run_scenario(s: Scenario) -> ScenarioOutcome:
         )
     if supervisor is not None:
         warnings += _horizon_warnings(s, reference, horizon)
-    loads = _loads(s)
-    common: dict[str, Any] = dict(
-        duration=sim_cfg["duration_s"],
-        Ts=s["mpc"]["Ts"],
-        mode=s["plant"]["mode"],
-        load=loads,  # constant, one per disturbance
-        substeps=s["plant"]["substeps"],
-        # a long run keeps the fine grid of its steady part only (the figures use it)
-        record_from=sim_cfg["steady_from_s"],
-    )
     warnings += _reach_warnings(s)
-    nominal = run_closed_loop(system, reference, hold=s.hold, **common)
-    if not np.all(np.isfinite(nominal.x)):
-        raise ConfigError(
-            "the nominal loop's states overflow (not finite) during the run: check the scale "
-            "of [plant] A, B_r, B_v against [reference] and [load]"
-        )
-    reconf = run_closed_loop(
-        system, reference, controller=mpc, rho=s["mpc"]["rho"], supervisor=supervisor, **common
-    )
-    warnings += _fallback_warning(reconf)
     t0 = _steady_start(s, reference, warnings)
-    state_max = {system.index(n): v for n, v in s["constraints"]["state_max"].items()}
-    report = check_constraints(reconf, limits, state=j, state_limits=state_max)
-    if report.violation > 0:
-        unit = s.system.unit(report.worst_limit.strip("|")) or s.system.setpoint_unit
-        warnings.append(
-            f"the limit {report.worst_limit} of [constraints] was exceeded by "
-            f"{report.violation:.3g} {unit}".rstrip()
-        )
-    k = system.tracked_index
-    undefined: dict[str, str] = {}
-    why = eta_undefined(
-        nominal,
-        reconf,
-        state=j,
-        t_from=t0,
-        scale=s["constraints"]["state_max"].get(s.driver),
-        unit=system.unit(s.driver),
-    )
-    if why:
-        undefined["eta"] = why
-    saturation = _saturation(reconf, report, t0)
-    metrics = ScenarioMetrics(
-        eta=None if why else efficiency(nominal, reconf, state=j, t_from=t0),
-        rms_driver_nominal=math.sqrt(nominal.mean_square(j, t0)),
-        rms_driver_reconfigured=math.sqrt(reconf.mean_square(j, t0)),
-        max_abs_driver_nominal=nominal.max_abs(j),
-        max_abs_driver_reconfigured=reconf.max_abs(j),
-        max_abs_delta_u=report.max_abs_delta_u,
-        max_abs_delta_u_step=report.max_abs_delta_u_step,
-        max_abs_u=report.max_abs_u,
-        tracking_error_max=reconf.max_abs_error(k),
-        tracking_error_max_nominal=nominal.max_abs_error(k),
-        constraint_violation=report.violation,
-        nyquist_bound_hz=nyquist_bound_hz(s["mpc"]["Ts"]),
-        rho_final=float(reconf.rho_k[-1]),
-        saturated=bool(saturation),
-    )
-    bad = [k for k, v in asdict(metrics).items() if isinstance(v, float) and not math.isfinite(v)]
-    if bad:
-        raise ConfigError(
-            f"the run's {', '.join(bad)} overflow (not finite): check the scale of [plant] A, "
-            "B_r, B_v against [reference] and [load]"
-        )
-    damage = s["prognostics"]["initial_damage"]
-    before = predict_rul(phm, plant, nominal, t0, np.array(loads), damage)
-    after = predict_rul(phm, plant, reconf, t0, np.array(loads), damage)
-    prog = PrognosticMetrics(
+    comparison = compare_reconfiguration(
+        system,
+        reference,
+        mpc,
+        phm,
         t_mission_h=t_mission,
-        t_rul_lb_nominal_h=before.t_lb_h,
-        t_rul_ub_nominal_h=before.t_ub_h,
-        t_rul_lb_reconfigured_h=after.t_lb_h,
-        t_rul_ub_reconfigured_h=after.t_ub_h,
-        delta_t_rul_h=delta_t_rul(before.estimate, after.estimate),
-        eps_rul_nominal_h=before.estimate.width,
-        eps_rul_reconfigured_h=after.estimate.width,
-        rli=_defined(rli, before, after, undefined, "RLI", "the nominal t_RUL(lb)"),
-        pui=_defined(pui, before, after, undefined, "PUI", "the nominal width eps_RUL"),
-        driver_error_bound=phm.error,
-        mission_met=after.t_lb_h >= t_mission,
-        mission_met_nominal=before.t_lb_h >= t_mission,
-    )
-    modes = tuple(
-        ModeMetrics(
-            name=b.name,
-            driver=b.driver,
-            rms_driver_nominal=math.sqrt(nominal.mean_square(b.driver, t0)),
-            rms_driver_reconfigured=math.sqrt(reconf.mean_square(b.driver, t0)),
-            t_rul_lb_nominal_h=b.estimate.t_lb,
-            t_rul_ub_nominal_h=b.estimate.t_ub,
-            t_rul_lb_reconfigured_h=a.estimate.t_lb,
-            t_rul_ub_reconfigured_h=a.estimate.t_ub,
-        )
-        for b, a in zip(before.modes, after.modes, strict=True)
-    )
-    history = tuple(supervisor.history) if supervisor is not None else ()
-    decisions = tuple(supervisor.decisions) if supervisor is not None else ()
-    if supervisor is not None:
-        warnings += _supervisor_warnings(
-            history, decisions, sup_cfg, prog.mission_met, after.t_lb_h, t_mission
-        )
-        warnings += _sample_grid_warning(history, after.t_lb_h)
-    if reconf.unrecorded is not None:
-        warnings.append(
-            "the run was streamed in blocks (it is long): its fine grid, hence the "
-            f"time series and the plots of states and delta_u, starts at t = "
-            f"{reconf.unrecorded.t_end:g} s; every sample's delta_u, rho and status, and "
-            "every limit's check, cover the whole run"
-        )
-    return ScenarioOutcome(
-        scenario=s,
-        nominal=nominal,
-        reconfigured=reconf,
-        metrics=metrics,
-        prognostics=prog,
-        modes=modes,
-        rul_nominal=before,
-        rul_reconfigured=after,
-        supervisor_history=history,
-        supervisor_decisions=decisions,
+        duration_s=sim_cfg["duration_s"],
         steady_from_s=t0,
-        constraints=report,
-        warnings=tuple(warnings + _undefined_warnings(undefined, saturation, metrics.eta)),
-        undefined=undefined,
-        saturation=saturation,
+        rho=s["mpc"]["rho"],
+        supervisor=supervisor,
+        load=_loads(s),  # constant, one per disturbance
+        mode=s["plant"]["mode"],
+        substeps=s["plant"]["substeps"],
+        hold=s.hold,
+        # a long run keeps the fine grid of its steady part only (the figures use it)
+        record_from_s=sim_cfg["steady_from_s"],
+        state_limits=dict(s["constraints"]["state_max"]),
+        initial_damage=s["prognostics"]["initial_damage"],
+    )
+    if supervisor is not None:
+        after = comparison.rul_reconfigured
+        warnings += _supervisor_warnings(
+            comparison.supervisor_history,
+            comparison.supervisor_decisions,
+            sup_cfg,
+            comparison.prognostics.mission_met,
+            after.t_lb_h,
+            t_mission,
+        )
+        warnings += _sample_grid_warning(comparison.supervisor_history, after.t_lb_h)
+    return ScenarioOutcome(
+        scenario=s, comparison=comparison, warnings=tuple(warnings + list(comparison.warnings))
     )

@@ -1,0 +1,119 @@
+"""The comparison as a core function (#25, item 3): objects in, a typed result out."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from prolong.analysis.efficiency import efficiency
+from prolong.analysis.reconfiguration import compare_reconfiguration, predict_rul
+from prolong.control import SetpointLimits
+from prolong.control.builder import setpoint_mpc
+from prolong.control.guard import GuardedController
+from prolong.plants import ema_plant
+from prolong.prognostics import ArrheniusThermal, FaultPHM, PowerLawWear, insulation_class
+from prolong.simulation import Sine, run_closed_loop
+from prolong.systems import LinearPlant, PlantRoles, System
+
+
+def _motor() -> System:
+    J, b, K, R, L, Kp, Kd = 0.01, 0.1, 0.01, 1.0, 0.5, 5.0, 0.5
+    plant = LinearPlant(
+        A=[[0, 1, 0], [0, -b / J, K / J], [-Kp / L, -(K + Kd) / L, -R / L]],
+        B_r=[[0], [0], [Kp / L]],
+        B_v=[[0], [-1 / J], [0]],
+        C=np.eye(3),
+        D_v=np.zeros((3, 1)),
+        state_names=("theta", "omega", "i"),
+        reference_names=("r",),
+        disturbance_names=("T_load",),
+    )
+    return System(name="motor", plant=plant, roles=PlantRoles(tracked="theta"))
+
+
+def _winding() -> ArrheniusThermal:
+    act, c0 = insulation_class("B")
+    return ArrheniusThermal(
+        driver="i", tau_s=60.0, gain_K_per_unit2=60.0, activation_K=act, c0_s=c0, ambient_K=385.0
+    )
+
+
+def _setup(rho_weight: float = 1.0):
+    system = _motor()
+    limits = SetpointLimits.symmetric(1.0, 0.05, 0.0125)
+    mpc = setpoint_mpc(
+        system, Ts=0.01, horizon=20, hold="foh", limits=limits, weights={"i": rho_weight},
+        state_max={"i": 2.0},
+    )  # fmt: skip
+    phm = FaultPHM(modes=(_winding(),), state_names=system.plant.state_names, error=0.1)
+    return system, mpc, phm, Sine(amplitude=0.3, frequency_hz=0.5)
+
+
+def test_it_equals_the_pieces_run_by_hand():
+    """The comparison is the two runs, η of (7.4) and predict_rul on each: done by hand with
+    the lower-level API, the figures agree to rounding."""
+    system, mpc, phm, ref = _setup()
+    out = compare_reconfiguration(
+        system, ref, mpc, phm, t_mission_h=15_000.0, duration_s=6.0, steady_from_s=2.0, rho=1e3
+    )
+    nominal = run_closed_loop(system, ref, duration=6.0, Ts=0.01, hold="foh")
+    reconf = run_closed_loop(system, ref, duration=6.0, Ts=0.01, controller=mpc, rho=1e3)
+    j = system.index("i")
+    eta = efficiency(nominal, reconf, state=j, t_from=2.0)
+    before = predict_rul(phm, system.plant, nominal, 2.0, [0.0])
+    after = predict_rul(phm, system.plant, reconf, 2.0, [0.0])
+    np.testing.assert_allclose(out.metrics.eta, eta, rtol=1e-12)
+    np.testing.assert_allclose(out.prognostics.t_rul_lb_nominal_h, before.t_lb_h, rtol=1e-12)
+    np.testing.assert_allclose(out.prognostics.t_rul_lb_reconfigured_h, after.t_lb_h, rtol=1e-12)
+    rms = math.sqrt(reconf.mean_square(j, 2.0))
+    np.testing.assert_allclose(out.metrics.rms_driver_reconfigured, rms, rtol=1e-12)
+    assert out.level == "reconfiguration" and out.constraints.violation == 0.0
+
+
+def test_a_guarded_or_a_bare_controller_and_no_authority_change_nothing():
+    """With no authority (|du| <= 1e-9) the reconfigured loop is the nominal one: η and
+    Δt_RUL vanish; the guarded controller gives the bare one's figures on clean data."""
+    system, _, phm, ref = _setup()
+    tiny = SetpointLimits.symmetric(1.0, 1e-9, 1e-9)
+    mpc = setpoint_mpc(
+        system, Ts=0.01, horizon=10, hold="foh", limits=tiny, weights={"i": 1.0},
+        state_max={"i": 2.0},
+    )  # fmt: skip
+    kw = dict(t_mission_h=1.0, duration_s=4.0, steady_from_s=2.0, rho=1e3)
+    bare = compare_reconfiguration(system, ref, mpc, phm, **kw)
+    guarded = compare_reconfiguration(system, ref, GuardedController(mpc), phm, **kw)
+    assert abs(bare.metrics.eta) < 1e-6
+    assert abs(bare.prognostics.delta_t_rul_h) < 1e-6 * bare.prognostics.t_rul_lb_nominal_h
+    np.testing.assert_allclose(guarded.metrics.eta, bare.metrics.eta, atol=1e-9)
+    assert bare.level == "none"
+
+
+def test_the_json_has_the_same_keys_for_every_plant():
+    system, mpc, phm, ref = _setup()
+    a = compare_reconfiguration(
+        system, ref, mpc, phm, t_mission_h=15_000.0, duration_s=3.0, steady_from_s=1.0
+    ).to_json()
+    ema = System(name="x38", plant=ema_plant(), roles=PlantRoles(tracked="theta_l"))
+    wear = PowerLawWear(driver="i_m", k_per_s=1e-9, exponent=2.0)
+    lim = SetpointLimits.symmetric(60 * np.pi / 180, 5 * np.pi / 180, 2.5 * np.pi / 180)
+    mpc2 = setpoint_mpc(
+        ema, Ts=0.02, horizon=10, hold="foh", limits=lim, weights={"i_m": 1.0},
+        state_max={"i_m": 20.0},
+    )  # fmt: skip
+    phm2 = FaultPHM(modes=(wear,), state_names=ema.plant.state_names)
+    b = compare_reconfiguration(
+        ema, Sine(amplitude=1.0, frequency_hz=2.0), mpc2, phm2, t_mission_h=10.0,
+        duration_s=2.0, steady_from_s=1.0, load=[0.0],
+    ).to_json()  # fmt: skip
+    assert list(a) == list(b)
+    assert a["fault_modes"][0]["driver"] == "i" and b["fault_modes"][0]["driver"] == "i_m"
+
+
+def test_a_load_of_the_wrong_length_is_refused():
+    system, mpc, phm, ref = _setup()
+    with pytest.raises(ValueError, match="load"):
+        compare_reconfiguration(
+            system, ref, mpc, phm, t_mission_h=1.0, duration_s=1.0, load=[0.0, 1.0]
+        )
