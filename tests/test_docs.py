@@ -5,10 +5,12 @@ from pathlib import Path
 
 import pytest
 
-DOCS = Path(__file__).parents[1] / "docs"
+ROOT = Path(__file__).parents[1]
+DOCS = ROOT / "docs"
+PAGES = [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
 BLOCKS = [
     (path, i, code)
-    for path in sorted(DOCS.rglob("*.md"))
+    for path in PAGES
     for i, code in enumerate(re.findall(r"```python\n(.*?)```", path.read_text(), re.S))
 ]
 
@@ -36,3 +38,40 @@ def test_the_framework_page_scenario_loads_and_runs():
     text = blocks[0] + sections + "\n[[fault]]" + blocks[2].split("[[fault]]")[1]
     out = run_scenario(parse_scenario(tomllib.loads(text)))
     assert out.constraints.ok and out.scenario.faults[0].name == "coil_insulation"
+
+
+def test_the_readme_is_a_front_page():
+    """At most 200 lines (#25, item 6): what prolong is, the two commands, three CLI
+    examples, the Python example, a map of the docs."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(text.splitlines()) <= 200
+    assert text.index("make run") < text.index("make test") < 600
+    assert any(p.name == "README.md" for p, _, _ in BLOCKS)
+
+
+@pytest.mark.parametrize(
+    "page",
+    [ROOT / "README.md", ROOT / "benchmarks" / "README.md", *sorted(DOCS.glob("*.md"))],
+    ids=lambda p: str(p.relative_to(ROOT)),
+)
+def test_every_link_to_a_file_of_the_repository_resolves(page):
+    text = page.read_text(encoding="utf-8")
+    missing = []
+    for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text):
+        if "://" in target:
+            continue
+        if not (page.parent / target).exists():
+            missing.append(target)
+    assert missing == []
+
+
+def test_the_scenario_reference_is_current():
+    """docs/scenario.md's key reference is what the schema generates today."""
+    from prolong.app.scenario_doc import BEGIN, END, reference
+
+    text = (DOCS / "scenario.md").read_text(encoding="utf-8")
+    start = text.index(BEGIN)
+    end = text.index(END, start) + len(END) + 1
+    assert text[start:end] == reference(), (
+        "docs/scenario.md is stale: python -m prolong.app.scenario_doc --write docs/scenario.md"
+    )

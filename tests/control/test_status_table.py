@@ -1,4 +1,4 @@
-"""The README's table of step statuses matches the code: every status is in the table, and
+"""The table of step statuses in docs/safety.md matches the code: every status is in the table, and
 each cause the table names, constructed here, gives that status (issue 15)."""
 
 import re
@@ -12,7 +12,7 @@ from prolong.control.guard import GuardConfig, GuardedController
 from prolong.control.qp import QPSolution, QPStatus
 from prolong.experiments._common import PLANT, mpc
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+README = Path(__file__).resolve().parents[2] / "docs" / "safety.md"
 X0 = PLANT.steady_state([0.0])
 R0 = np.zeros(6)
 V0 = np.zeros((6, 1))
