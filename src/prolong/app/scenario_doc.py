@@ -82,8 +82,8 @@ def reference() -> str:
                 lines.append(f"| `[{a.section}] {a.key}` | `{target}` | {a.scale:.6g} |")
             lines.append("")
     lines += ["### `[fault]` / `[[fault]]`", ""]
-    for model, keys in FAULT_KEYS.items():
-        lines += [f"`model = {model!r}`:", "", *_table("fault", keys), ""]
+    for model, fault_keys in FAULT_KEYS.items():
+        lines += [f"`model = {model!r}`:", "", *_table("fault", fault_keys), ""]
     lines.append(END)
     return "\n".join(lines) + "\n"
 
