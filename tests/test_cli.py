@@ -143,16 +143,16 @@ def test_run_writes_a_manifest(tmp_path):
 
 
 def test_faults_command():
-    out = _run("faults", "--runs", "2", "--steps", "200", "--json")
+    out = _run("inject", "--runs", "2", "--steps", "200", "--json")
     assert out.returncode == 0, out.stderr
     rep = json.loads(out.stdout)
     assert rep["steps"] == 400 and rep["runs_with_violation"] == 0
-    bad = _run("faults", "--mode", "analog")
+    bad = _run("inject", "--mode", "analog")
     assert bad.returncode == 2 and "--mode must be" in bad.stderr
 
 
 def test_progress_is_silent_on_a_pipe_and_ctrl_c_leaves_a_partial_result():
-    """`prolong faults` on a pipe prints no bar; SIGINT mid-campaign prints the runs that
+    """`prolong inject` on a pipe prints no bar; SIGINT mid-campaign prints the runs that
     finished, labelled incomplete, one line on stderr and exit 130 (issue 14)."""
     import json as _json
     import resource
@@ -168,14 +168,14 @@ def test_progress_is_silent_on_a_pipe_and_ctrl_c_leaves_a_partial_result():
 
     c0 = children_cpu()
     quick = subprocess.run(
-        [sys.executable, "-m", "prolong", "faults", "--runs", "2", "--steps", "50", "--json"],
+        [sys.executable, "-m", "prolong", "inject", "--runs", "2", "--steps", "50", "--json"],
         capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     startup = children_cpu() - c0  # CPU time of imports, kernels and 2 short runs
     assert quick.returncode == 0 and quick.stderr == ""
     assert _json.loads(quick.stdout)["complete"] is True
     proc = subprocess.Popen(
-        [sys.executable, "-m", "prolong", "faults", "--runs", "5000", "--steps", "500",
+        [sys.executable, "-m", "prolong", "inject", "--runs", "5000", "--steps", "500",
          "--json"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
@@ -194,7 +194,8 @@ def test_usage_errors_are_one_line_with_exit_2():
     for args, words in (
         (("run", "--bogus"), "No such option: --bogus"),
         (("sweep",), "Missing argument"),
-        (("faults", "--runs", "0"), "--runs"),
+        (("inject", "--runs", "0"), "--runs"),
+        (("faults", "--runs", "2"), "now `prolong inject`"),
         (("nope",), "No such command"),
     ):
         r = prolong(*args)

@@ -865,7 +865,7 @@ def _invoke(args: Any, env: Any) -> tuple[int, str, str]:
 
 
 def _input_corpus(quiet: bool, as_json: bool) -> None:
-    """``prolong faults --inputs``: the bad-input corpus of :mod:`prolong.app.corpus`."""
+    """``prolong inject --inputs``: the bad-input corpus of :mod:`prolong.app.corpus`."""
     import shutil
     import tempfile
     from pathlib import Path
@@ -908,8 +908,22 @@ def _input_corpus(quiet: bool, as_json: bool) -> None:
         raise typer.Exit(1)
 
 
+@app.command(
+    "faults",
+    hidden=True,
+    context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
+)
+def faults_renamed(ctx: typer.Context) -> None:
+    """The old name of ``prolong inject``: refused with the new one."""
+    again = " ".join(["prolong inject", *ctx.args])
+    raise ProlongError(
+        "`prolong faults` is now `prolong inject` (the fault-injection campaign; in prolong a "
+        f"fault is a degradation, such as the winding's): run `{again}`"
+    )
+
+
 @app.command()
-def faults(
+def inject(
     runs: Annotated[int, typer.Option(min=1, max=10_000, help="Closed-loop runs.")] = 40,
     steps: Annotated[int, typer.Option(min=10, max=1_000_000, help="Samples per run.")] = 2500,
     seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 2026,

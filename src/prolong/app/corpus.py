@@ -6,7 +6,7 @@ through a caller's ``invoke(argv) -> (exit code, stdout, stderr)`` and says what
 the outcome: a traceback, an exit code other than 0 / 2, an error line that names neither the
 scenario key nor the file, an error longer than :data:`MAX_MESSAGE` characters (a value echoed
 back), or, with ``check_only``, an error that ``prolong run`` raises only after simulating.
-``prolong faults --inputs`` runs it; so does the test suite.
+``prolong inject --inputs`` runs it; so does the test suite.
 """
 
 from __future__ import annotations

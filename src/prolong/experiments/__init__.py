@@ -4,5 +4,5 @@ Each module has ``ID`` (the dissertation's name), ``TITLE``, ``SECTION``, ``FULL
 ``QUICK`` settings, ``run(config, rng) -> ExperimentResult`` and ``render(result, outdir)``;
 :mod:`prolong.experiments.registry` lists them and :mod:`prolong.experiments.report`
 writes the side-by-side report (``prolong reproduce``). :mod:`loads` and :mod:`faults`
-are studies used by the report, the tests and ``prolong faults``.
+are studies used by the report, the tests and ``prolong inject``.
 """
