@@ -400,6 +400,7 @@ class _Runner:
 
         self.s, self.h = s, s.hierarchy
         self.data = dict(s.given)
+        self._variants: dict[tuple[int, int], Scenario] = {}
         self.T = float(s["mission"]["t_mission_h"])
         self.fractions = [p.phase.fraction for p in self.h.phases]
         self.e = np.array([c.effectiveness for c in self.h.channels])
@@ -438,16 +439,27 @@ class _Runner:
             base_dir=self.s.base_dir,
         )
 
-    def simulate(self, shares: np.ndarray, scales: np.ndarray) -> list[list[Any]]:
-        from prolong.app.runner import run_scenario
+    def _variant(self, i: int, k: int) -> Scenario:
+        """Channel i's scenario in phase k, parsed once: a share or a scale changes only the
+        demand of its reference (:func:`~prolong.app.runner.build_reference`), not the
+        scenario."""
+        key = (i, k)
+        if key not in self._variants:
+            self._variants[key] = self._scenario(self.h.channels[i], self.h.phases[k], 1.0)
+        return self._variants[key]
 
-        return [
-            [
-                run_scenario(self._scenario(c, p, float(shares[i] / c.effectiveness * scales[k])))
-                for k, p in enumerate(self.h.phases)
-            ]
-            for i, c in enumerate(self.h.channels)
-        ]
+    def simulate(self, shares: np.ndarray, scales: np.ndarray) -> list[list[Any]]:
+        from prolong.app.runner import build_reference, run_scenario
+
+        runs = []
+        for i, c in enumerate(self.h.channels):
+            row = []
+            for k in range(len(self.h.phases)):
+                s = self._variant(i, k)
+                demand = float(shares[i] / c.effectiveness * scales[k])
+                row.append(run_scenario(s, reference=build_reference(s, demand)))
+            runs.append(row)
+        return runs
 
     def lives(self, runs: list[list[Any]], loop: str) -> list[tuple[float, float]]:
         return [

@@ -81,9 +81,10 @@ _EMA_JSON = (
 )
 
 
-def build_reference(s: Scenario) -> Reference:
-    """The reference of ``[reference]`` in the plant's units, times ``[reference] scale``."""
-    return scaled(_reference(s), s["reference"]["scale"])
+def build_reference(s: Scenario, demand: float = 1.0) -> Reference:
+    """The reference of ``[reference]`` in the plant's units, times ``[reference] scale``
+    and ``demand`` (a channel's share of a phase's command, say)."""
+    return scaled(_reference(s), float(demand) * float(s["reference"]["scale"]))
 
 
 def _reference(s: Scenario) -> Reference:
@@ -588,11 +589,13 @@ def _loads(s: Scenario) -> tuple[float, ...]:
     return tuple(float(s["load"][n]) for n in s.system.plant.disturbance_names)
 
 
-def run_scenario(s: Scenario) -> ScenarioOutcome:
+def run_scenario(s: Scenario, *, reference: Reference | None = None) -> ScenarioOutcome:
     """Run the nominal loop (Δu ≡ 0) and the reconfigured loop of scenario ``s``: build its
-    objects, then :func:`~prolong.analysis.reconfiguration.compare_reconfiguration`."""
+    objects, then :func:`~prolong.analysis.reconfiguration.compare_reconfiguration`.
+    ``reference`` replaces the scenario's own (the tiers pass a phase's command scaled by a
+    channel's share, without making a scenario of each)."""
     system = s.system
-    reference = build_reference(s)
+    reference = build_reference(s) if reference is None else reference
     sim_cfg, sup_cfg = s["simulation"], s["supervisor"]
     warnings = _warnings(s, reference)
     mpc, limits, unscaled = build_controller(s)
