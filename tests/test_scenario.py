@@ -159,3 +159,20 @@ def test_loader_accepts_or_names_the_problem(data):
         for section, keys in SCHEMA.items():
             assert set(keys) <= set(s[section])  # every generic key, in the plant's units
         assert set(s["load"]) == {"T_load"}
+
+
+def test_old_names_are_refused_with_the_new_ones():
+    """#25 item 5: the drawn population of `prolong mission` is [population]; the
+    mission-phase code is prolong.supervision.phases."""
+    import importlib
+
+    import pytest
+
+    from prolong.app.scenario import parse_scenario
+    from prolong.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"\[missions\] is now \[population\]"):
+        parse_scenario({"missions": {"gain_band": 0.1}})
+    assert parse_scenario({"population": {"gain_band": 0.2}})["population"]["gain_band"] == 0.2
+    with pytest.raises(ImportError, match="now prolong.supervision.phases"):
+        importlib.import_module("prolong.supervision.mission")

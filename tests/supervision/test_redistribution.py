@@ -9,7 +9,7 @@ from scipy.optimize import minimize
 
 from prolong.errors import ConfigError
 from prolong.prognostics import WindingInsulationModel, WindingPHM, prognostic_preset
-from prolong.supervision.mission import (
+from prolong.supervision.phases import (
     ChannelForecast,
     DutyWindow,
     Phase,

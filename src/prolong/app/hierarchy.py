@@ -13,7 +13,7 @@ follows ``(s_i / e_i) σ_p r_p`` in phase ``p``: its share ``s_i`` of the comman
    ``reconfiguration``;
 2. **redistribution** — otherwise the shares move (:func:`~prolong.supervision.
    redistribution.allocate`) on a forecast of each channel's mission life as its share
-   changes, from its steady windows (:class:`~prolong.supervision.mission.
+   changes, from its steady windows (:class:`~prolong.supervision.phases.
    ChannelForecast`); the new shares are simulated (the low-level tier keeps running on
    each channel on top) and the simulated lives decide;
 3. **mission adaptation** — otherwise the lowest-priority phases' demand is scaled
@@ -40,7 +40,7 @@ from prolong.app.scenario import Scenario, parse_scenario
 from prolong.app.schema import shown
 from prolong.errors import ConfigError
 from prolong.simulation.references import scaled
-from prolong.supervision.mission import ChannelForecast, Phase, check_phases, mission_life
+from prolong.supervision.phases import ChannelForecast, Phase, check_phases, mission_life
 from prolong.supervision.redistribution import (
     Allocation,
     adapt_mission,

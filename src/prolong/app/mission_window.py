@@ -2,9 +2,9 @@
 
 A mission (:mod:`prolong.app.missions`) draws a *true* actuator — the plant's uncertain
 parameters from their 95 % bands (Table D.1 for the X-38, or nominal), the winding fault's
-thermal gain, activation temperature, time constant and the ambient from ``[missions]``'s
+thermal gain, activation temperature, time constant and the ambient from ``[population]``'s
 bands, the failure threshold uniformly from the hazard zone — and asks :class:`_Mission`
-for a window of ``[missions] window_periods`` reference periods of the fast closed loop at
+for a window of ``[population] window_periods`` reference periods of the fast closed loop at
 mission time ``t`` and damage ``L`` (:mod:`prolong.simulation.two_scale`).
 
 The plant drifts while the mission runs: the winding resistance follows its temperature
@@ -80,7 +80,7 @@ def _draw(rng: np.random.Generator, s: Scenario) -> _Truth:
         v = rng.standard_normal() / 1.96
         return float(min(max(v, -1.0), 1.0))
 
-    c = s["missions"]
+    c = s["population"]
     plant = {
         f: getattr(nominal, f) * (1.0 + EMAParameters.uncertainty(f) * z())
         for f in EMAParameters.uncertain_fields()
@@ -218,7 +218,7 @@ class _Mission:
         self.reference = build_reference(s)
         f = getattr(self.reference, "frequency_hz", None)
         self.period = 1.0 / f if f else 1.0
-        self.duration = int(s["missions"]["window_periods"]) * self.period
+        self.duration = int(s["population"]["window_periods"]) * self.period
         self.guard = build_controller(s)[0]
         self.model = discretize(self.guard.mpc.model.plant, s["mpc"]["Ts"], s.hold)
         fine = float(s["mpc"]["Ts"]) / _SUBSTEPS
@@ -404,10 +404,10 @@ class _Mission:
 
 def _filter_config(s: Scenario) -> Any:
     """The particle filter's settings of ``s`` (``[prognostics] particles``, the
-    ``[missions]`` bands as its priors), refused with the key's section named."""
+    ``[population]`` bands as its priors), refused with the key's section named."""
     from prolong.prognostics.particle import ParticleFilterConfig
 
-    c = s["missions"]
+    c = s["population"]
     try:
         return ParticleFilterConfig(
             particles=int(s["prognostics"]["particles"]), gain_band=c["gain_band"],

@@ -161,10 +161,10 @@ def _num(v: float) -> float | None:
 
 
 def spacing_of(s: Scenario) -> Spacing:
-    """The scheme's jumps for ``s``: ``[missions] jump_fraction`` of the life the current
+    """The scheme's jumps for ``s``: ``[population] jump_fraction`` of the life the current
     rate leaves, within [0.2 %, 5 %] of the mission."""
     T = float(s["mission"]["t_mission_h"])
-    return Spacing(fraction=s["missions"]["jump_fraction"], min_step_h=0.002 * T,
+    return Spacing(fraction=s["population"]["jump_fraction"], min_step_h=0.002 * T,
                    max_step_h=0.05 * T)  # fmt: skip
 
 
@@ -173,10 +173,10 @@ def one_mission(
     spacing: Spacing | None = None, t_end_h: float | None = None,
 ) -> MissionTrace:  # fmt: skip
     """One drawn actuator ``truth`` (:func:`~prolong.app.mission_window._draw`) through the
-    mission of ``s``, until it fails or ``t_end_h`` (default ``[missions] horizon_factor``
+    mission of ``s``, until it fails or ``t_end_h`` (default ``[population] horizon_factor``
     × the mission)."""
     T = float(s["mission"]["t_mission_h"])
-    end = float(s["missions"]["horizon_factor"]) * T if t_end_h is None else t_end_h
+    end = float(s["population"]["horizon_factor"]) * T if t_end_h is None else t_end_h
     return simulate_mission(
         _Mission(s, truth, reconfigure, rng), threshold=truth.threshold, t_end_h=end,
         spacing=spacing or spacing_of(s), damage0=float(s["prognostics"]["initial_damage"]),
@@ -209,7 +209,7 @@ def run_missions(
     progress: Callable[[int, int], None] | None = None,
 ) -> MissionReport:
     """``missions`` paired missions of ``s``: each drawn actuator once without and once
-    with reconfiguration, simulated until failure or ``[missions] horizon_factor`` × the
+    with reconfiguration, simulated until failure or ``[population] horizon_factor`` × the
     mission (windows of ``window_periods``, jumps of ``jump_fraction``: the scenario's), on
     ``workers`` processes (each mission draws from its own child of ``rng``, so the result
     does not depend on ``workers``). ``progress(done, total)`` is called as missions end."""

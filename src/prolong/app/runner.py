@@ -43,7 +43,7 @@ from prolong.simulation.references import (
     scaled,
 )
 from prolong.supervision.adaptation import AdaptationLaw, InflectionSearch, RULTracking
-from prolong.supervision.mission import DutyWindow
+from prolong.supervision.phases import DutyWindow
 from prolong.supervision.supervisor import (
     AdjustmentAuthority,
     LowLevelSupervisor,
@@ -221,7 +221,7 @@ class ScenarioOutcome:
 
     def duty_window(self, loop: str = "reconfigured", points: int | None = None) -> DutyWindow:
         """The steady window of one loop as the PHM takes it (the prognostic input (4.16)),
-        for forecasts over other demands (:mod:`prolong.supervision.mission`); with
+        for forecasts over other demands (:mod:`prolong.supervision.phases`); with
         ``points``, every k-th grid point so that at most that many remain."""
         res = self.reconfigured if loop == "reconfigured" else self.nominal
         s = self.scenario

@@ -117,7 +117,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         ),
         "particles": Key(int, 1000, between(20, 1_000_000), "particle filter: particles"),
     },
-    "missions": {
+    "population": {
         "gain_band": Key(
             float,
             0.10,
@@ -316,9 +316,17 @@ class Scenario:
         return out
 
 
+_RENAMED = {"missions": "population"}  # old section name -> new
+
+
 def _check_sections(data: Mapping[str, Any]) -> None:
     known = [*SCHEMA, "plant", "fault", "channels"]
     for section in data:
+        if section in _RENAMED:
+            raise ConfigError(
+                f"scenario section [{section}] is now [{_RENAMED[section]}] (the drawn "
+                "population of prolong mission; a mission is one actuator's duty): rename it"
+            )
         if section not in known:
             raise ConfigError(
                 f"scenario has an unknown section [{shown(section, 60)[1:-1]}]; known: "

@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray
 from prolong.errors import ConfigError
-from prolong.supervision.mission import Phase
+from prolong.supervision.phases import Phase
 
 __all__ = ["Allocation", "MissionPlan", "adapt_mission", "allocate", "project_shares"]
 
