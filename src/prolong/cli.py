@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 import sys
-from typing import Annotated, Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
 
 import numpy as np
 import typer
@@ -13,6 +14,11 @@ from rich.table import Table
 
 from prolong._version import __version__
 from prolong.errors import ConfigError, ProlongError
+
+if TYPE_CHECKING:  # the command imports its libraries where a command uses them
+    from prolong._io import OutputFolder
+    from prolong.app.runner import ScenarioOutcome
+    from prolong.app.scenario import Scenario
 
 app = typer.Typer(
     name="prolong",
@@ -46,13 +52,13 @@ ScenarioArg = Annotated[
 ]
 
 
-def _scenario(path: str | None) -> Any:
+def _scenario(path: str | None) -> Scenario:
     from prolong.app.scenario import default_scenario, load_scenario
 
     return load_scenario(path) if path else default_scenario()
 
 
-def _model_report(sc: Any) -> dict[str, Any]:
+def _model_report(sc: Scenario) -> dict[str, Any]:
     system = sc.system
     plant = system.plant
     per_r, per_v = plant.steady_state_gains()
@@ -208,7 +214,7 @@ def _fixed(value: float, scale: float) -> str:
     return f"{value:.2f}" if abs(scale) >= 1.0 else f"{value:.3g}"
 
 
-def _print_run(outcome: Any, files: list[str]) -> None:
+def _print_run(outcome: ScenarioOutcome, files: list[str]) -> None:
     from prolong.simulation.labels import SignalLabels
 
     m = outcome.metrics
@@ -308,13 +314,12 @@ def _print_run(outcome: Any, files: list[str]) -> None:
         con.print(f"wrote {f}")
 
 
-def _print_rul(con: Console, outcome: Any) -> None:
+def _print_rul(con: Console, outcome: ScenarioOutcome) -> None:
     s, g, m = outcome.scenario, outcome.prognostics, outcome.metrics
     faults = ", ".join(f"{f.name} ({f.driver})" for f in s.faults)
     extra = f", {s['prognostics']['preset']}" if "preset" in s["prognostics"] else ""
-    ambient = sorted(
-        {f.ambient_K for f in s.faults if isinstance(getattr(f, "ambient_K", None), float)}
-    )
+    temperatures = (getattr(f, "ambient_K", None) for f in s.faults)
+    ambient = sorted({a for a in temperatures if isinstance(a, float)})
     if ambient:
         extra += ", T_a = " + ", ".join(f"{a:g}" for a in ambient) + " K"
     rul = Table(
@@ -408,7 +413,7 @@ def run(
     _print_run(outcome, files)
 
 
-def _run_hierarchy(sc: Any, folder: Any, *, as_json: bool, plots: bool) -> None:
+def _run_hierarchy(sc: Scenario, folder: OutputFolder, *, as_json: bool, plots: bool) -> None:
     """``prolong run`` on a scenario with [[channels]] or [[mission.phases]]: the three
     tiers of §4.2 (results.json as docs/hierarchy.md describes, two figures)."""
     from prolong._io import write_json
@@ -468,7 +473,7 @@ def _run_hierarchy(sc: Any, folder: Any, *, as_json: bool, plots: bool) -> None:
         con.print(f"  {escape(f)}")
 
 
-def _write_timeseries(outcome: Any, outdir: Any, *, fine: bool) -> list[str]:
+def _write_timeseries(outcome: ScenarioOutcome, outdir: Path, *, fine: bool) -> list[str]:
     """Both loops side by side: ``timeseries.nc`` (a ``loop`` dimension) and ``timeseries.csv``
     (``nominal.<signal>``, ``reconfigured.<signal>`` columns, units in the header), on the
     simulation grid (``fine``) or at the MPC samples."""
@@ -499,7 +504,7 @@ def _write_timeseries(outcome: Any, outdir: Any, *, fine: bool) -> list[str]:
     return [str(nc), str(csv)]
 
 
-def _write_plots(outcome: Any, outdir: Any) -> list[str]:
+def _write_plots(outcome: ScenarioOutcome, outdir: Path) -> list[str]:
     from pathlib import Path
 
     from prolong.plotting import (
@@ -723,7 +728,6 @@ def _write_feasibility(
     sc: Any, data: dict[str, Any], out: str, sp: float, sp_unit: str
 ) -> list[str]:
     """The feasibility map (CSV, PNG), ``feasibility.json`` and a manifest, as one folder."""
-    from pathlib import Path
 
     from prolong._io import OutputFolder, atomic_write, write_json
     from prolong.app.feasibility import feasibility_map, map_centre
