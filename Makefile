@@ -1,75 +1,73 @@
 # prolong: the two commands of the README, plus the checks `make test` runs.
 #
 # Everything `make run` and `make test` install is locked in uv.lock (see docs/development.md):
-# uv itself, at the version below, goes into .tools/ with the machine's Python; `uv sync
-# --locked` then makes .venv exactly the lock (and fails if the lock is stale against
-# pyproject.toml). No Python is downloaded: the machine's `python3` is used.
+# uv itself, at UV_VERSION, goes into .tools/ with the machine's Python; every command then
+# runs `uv sync --locked`, which makes .venv exactly the lock (in well under a second when it
+# already is) and fails if the lock is stale against pyproject.toml. No Python is downloaded:
+# the machine's `python3` is used.
 PYTHON     ?= python3
 UV_VERSION := 0.13.15
 TOOLS      := .tools
 UV         := $(TOOLS)/bin/uv
+UV_STAMP   := $(TOOLS)/.uv-$(UV_VERSION)
 VENV       := .venv
 BIN        := $(VENV)/bin
-STAMP      := $(VENV)/.installed
+EXTRAS     := --extra test --extra bench
+SYNC       := $(UV) sync --locked $(EXTRAS) --python $(PYTHON) --quiet
 LATEST     := .venv-latest
-PYTEST     := -q --durations=15
+PYTEST     := -q -n auto --durations=15
 
 export UV_PYTHON_DOWNLOADS := never
 export UV_PYTHON_PREFERENCE := only-system
 export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: run test test-long test-latest lock versions bench-deps check lint typecheck clean
+.PHONY: run test test-long test-latest lock versions sync check lint typecheck clean
 
-$(UV):
-	$(PYTHON) -m venv $(TOOLS)
-	$(TOOLS)/bin/python -m pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
+$(UV_STAMP):
+	@rm -rf $(TOOLS)
+	@$(PYTHON) -m venv $(TOOLS)
+	@$(TOOLS)/bin/python -m pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
+	@touch $(UV_STAMP)
 
-$(STAMP): $(UV) pyproject.toml uv.lock
-	$(UV) sync --locked --extra test --python $(PYTHON) --quiet
-	touch $(STAMP)
+# .venv made exactly the lock, every time (a package removed or added by hand is undone)
+sync: $(UV_STAMP)
+	@$(SYNC)
 
-run: $(STAMP)
+run: sync
 	$(BIN)/prolong run
 
-lint: $(STAMP)
+lint: sync
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-typecheck: $(STAMP)
+typecheck: sync
 	$(BIN)/mypy
 
 check: lint typecheck
 
 # the suite, with the long randomized campaigns in their short form (see tests/conftest.py)
-test: $(STAMP) check
+test: check
 	$(BIN)/python -m pytest $(PYTEST)
 
 # the same suite with the campaigns in full (the 2,000-case input corpus, 50 kills, ...)
-test-long: $(STAMP) check
+test-long: check
 	$(BIN)/python -m pytest $(PYTEST) --full-campaigns
 
-# the benchmarks' optional peers (cvxpy), at the lock's versions too
-bench-deps: $(STAMP)
-	$(UV) sync --locked --extra test --extra bench --python $(PYTHON) --quiet
-
-# the versions installed, one a line, after checking that .venv is exactly the lock (CI prints
-# them first)
-versions: $(STAMP)
-	@$(UV) sync --locked --extra test --python $(PYTHON) --check --quiet \
-		|| { echo ".venv differs from uv.lock"; exit 1; }
+# the versions installed, one a line (CI prints them first)
+versions: sync
 	@echo "python $$($(BIN)/python -c 'import platform; print(platform.python_version())')"
 	@$(UV) --version
 	@$(UV) pip list --python $(BIN)/python --format freeze
 
 # refresh the lock: the newest versions pyproject.toml's ranges allow (then `make test`)
-lock: $(UV)
+lock: $(UV_STAMP)
 	$(UV) lock --upgrade --python $(PYTHON)
 
 # do the ranges still work? the newest versions they allow, in .venv-latest (not the lock)
-test-latest: $(UV)
+test-latest: $(UV_STAMP)
 	rm -rf $(LATEST)
 	$(UV) venv --quiet --python $(PYTHON) $(LATEST)
-	$(UV) pip install --quiet --python $(LATEST)/bin/python --upgrade -e '.[test]'
+	$(UV) pip install --quiet --python $(LATEST)/bin/python --upgrade -e '.[test,bench]'
 	$(UV) pip list --python $(LATEST)/bin/python --format freeze
 	$(LATEST)/bin/ruff check .
 	$(LATEST)/bin/ruff format --check .

@@ -82,3 +82,40 @@ def test_ctrl_c_during_the_first_compilation_prints_one_line(tmp_path, after_ker
     assert err == "prolong: interrupted\n", err
     assert p.returncode == 130
     assert not (tmp_path / "out").exists()
+
+
+_SWALLOWED_AT_THE_END = """
+import sys, time
+import prolong.cli as cli
+import prolong.__main__ as entry
+
+
+class Lock:  # filelock's BaseFileLock: a Ctrl-C landing in its __del__ cannot be raised there
+    def __del__(self):
+        raise KeyboardInterrupt
+
+
+def command(argv=None):
+    sys.unraisablehook = cli._unraisable  # as the real command sets it
+    Lock()  # the interrupt is swallowed; the hook raises it again from a 10 ms alarm
+
+
+cli.main = command
+try:
+    entry.main()  # the command returns at once, with exit code 0
+except SystemExit as exc:
+    code = exc.code
+time.sleep(0.2)  # the alarm would have gone off by now
+print("alive", code)
+"""
+
+
+def test_an_interrupt_a_finalizer_swallowed_at_the_end_does_not_kill_the_finished_command():
+    """Found by a review: Ctrl-C landing in filelock's __del__ just after the last file was
+    written set the 10 ms alarm that raises it again; the command had ended with 0, and the
+    alarm killed the process (exit -14) during shutdown. The finished command keeps its code."""
+    r = subprocess.run(
+        [sys.executable, "-c", _SWALLOWED_AT_THE_END], capture_output=True, text=True, timeout=120
+    )
+    assert r.returncode == 0, (r.returncode, r.stderr)
+    assert r.stdout.strip() == "alive 0" and r.stderr == "", r.stderr

@@ -5,7 +5,8 @@ it with one line and exit code 130, like Ctrl-C anywhere later (``prolong.cli.ma
 the default handler would print a traceback from whichever import it interrupted. Once the
 command has finished, Ctrl-C is ignored: the exit code is the command's. (Importing this
 module sets that guard: it is the command's entry point, not part of the library's API.
-Only the interpreter's own start, before it reads this file, is unguarded.)
+Only the interpreter's own start, before it reads this file, is unguarded: a Ctrl-C in the
+first ~20 ms, while Python imports its ``site`` module, ends the process as Python does.)
 """
 
 from __future__ import annotations
@@ -40,8 +41,13 @@ def main() -> None:
         code = 130
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int | str | None) else 1
-    finally:  # the command has finished: a late Ctrl-C does not undo its exit code
+    finally:  # the command has finished: a late Ctrl-C does not undo its exit code, nor
+        # does the alarm that would raise again one a library's finalizer swallowed
+        # (prolong.cli._unraisable): under its default action it would kill the process
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        if hasattr(signal, "setitimer"):
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+            signal.signal(signal.SIGALRM, signal.SIG_IGN)
     if code == 130:
         # CPython exits by SIGINT (-2, not 130) once a Ctrl-C has escaped any code it ran
         # through PyRun_String (an extension's import, say), even if caught later

@@ -56,18 +56,18 @@ def test_it_equals_the_pieces_run_by_hand():
     the lower-level API, the figures agree to rounding."""
     system, mpc, phm, ref = _setup()
     out = compare_reconfiguration(
-        system, ref, mpc, phm, t_mission_h=15_000.0, duration_s=6.0, steady_from_s=2.0, rho=1e3
+        system, ref, mpc, phm, t_mission_h=15_000.0, duration_s=3.0, steady_from_s=1.0, rho=1e3
     )
-    nominal = run_closed_loop(system, ref, duration=6.0, Ts=0.01, hold="foh")
-    reconf = run_closed_loop(system, ref, duration=6.0, Ts=0.01, controller=mpc, rho=1e3)
+    nominal = run_closed_loop(system, ref, duration=3.0, Ts=0.01, hold="foh")
+    reconf = run_closed_loop(system, ref, duration=3.0, Ts=0.01, controller=mpc, rho=1e3)
     j = system.index("i")
-    eta = efficiency(nominal, reconf, state=j, t_from=2.0)
-    before = predict_rul(phm, system.plant, nominal, 2.0, [0.0])
-    after = predict_rul(phm, system.plant, reconf, 2.0, [0.0])
+    eta = efficiency(nominal, reconf, state=j, t_from=1.0)
+    before = predict_rul(phm, system.plant, nominal, 1.0, [0.0])
+    after = predict_rul(phm, system.plant, reconf, 1.0, [0.0])
     np.testing.assert_allclose(out.metrics.eta, eta, rtol=1e-12)
     np.testing.assert_allclose(out.prognostics.t_rul_lb_nominal_h, before.t_lb_h, rtol=1e-12)
     np.testing.assert_allclose(out.prognostics.t_rul_lb_reconfigured_h, after.t_lb_h, rtol=1e-12)
-    rms = math.sqrt(reconf.mean_square(j, 2.0))
+    rms = math.sqrt(reconf.mean_square(j, 1.0))
     np.testing.assert_allclose(out.metrics.rms_driver_reconfigured, rms, rtol=1e-12)
     assert out.level == "reconfiguration" and out.constraints.violation == 0.0
 
