@@ -196,6 +196,7 @@ def test_usage_errors_are_one_line_with_exit_2():
         (("sweep",), "Missing argument"),
         (("inject", "--runs", "0"), "--runs"),
         (("faults", "--runs", "2"), "now `prolong inject`"),
+        (("faults", "--help"), "run `prolong inject --help`"),
         (("nope",), "No such command"),
     ):
         r = prolong(*args)

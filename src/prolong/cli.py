@@ -915,11 +915,14 @@ def _input_corpus(quiet: bool, as_json: bool) -> None:
 @app.command(
     "faults",
     hidden=True,
+    add_help_option=False,
     context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
 )
 def faults_renamed(ctx: typer.Context) -> None:
-    """The old name of ``prolong inject``: refused with the new one."""
-    again = " ".join(["prolong inject", *ctx.args])
+    """The old name of ``prolong inject``: refused with the new one (``--help`` too)."""
+    import shlex
+
+    again = shlex.join(["prolong", "inject", *ctx.args])
     raise ProlongError(
         "`prolong faults` is now `prolong inject` (the fault-injection campaign; in prolong a "
         f"fault is a degradation, such as the winding's): run `{again}`"

@@ -12,6 +12,7 @@ from prolong.analysis.reconfiguration import compare_reconfiguration, predict_ru
 from prolong.control import SetpointLimits
 from prolong.control.builder import setpoint_mpc
 from prolong.control.guard import GuardedController
+from prolong.errors import ConfigError
 from prolong.plants import ema_plant
 from prolong.prognostics import ArrheniusThermal, FaultPHM, PowerLawWear, insulation_class
 from prolong.simulation import Sine, run_closed_loop
@@ -117,3 +118,66 @@ def test_a_load_of_the_wrong_length_is_refused():
         compare_reconfiguration(
             system, ref, mpc, phm, t_mission_h=1.0, duration_s=1.0, load=[0.0, 1.0]
         )
+
+
+def _bad(**changes):
+    system, mpc, phm, ref = _setup()
+    kw = dict(t_mission_h=15_000.0, duration_s=1.0, steady_from_s=0.5, rho=1e3)
+    kw.update(changes.pop("kw", {}))
+    args = {**dict(system=system, reference=ref, controller=mpc, phm=phm), **changes}
+    return lambda: compare_reconfiguration(
+        args["system"], args["reference"], args["controller"], args["phm"], **kw
+    )
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"kw": {"rho": -1.0}}, "rho must be a finite number >= 0"),
+        ({"kw": {"rho": float("nan")}}, "rho must be a finite number >= 0"),
+        ({"kw": {"initial_damage": float("nan")}}, "initial_damage"),
+        ({"kw": {"initial_damage": -1.0}}, "initial_damage"),
+        ({"kw": {"initial_damage": True}}, "initial_damage must be a number"),
+        ({"kw": {"record_from_s": 0.9}}, "record_from_s must lie in"),
+        ({"kw": {"record_from_s": float("nan")}}, "record_from_s must lie in"),
+        ({"kw": {"state_limits": {"i": -1.0}}}, r"state_limits\['i'\]"),
+        ({"kw": {"state_limits": {"i": "x"}}}, r"state_limits\['i'\] must be a number"),
+        ({"kw": {"hold": "bogus"}}, "hold must be 'zoh' or 'foh'"),
+        ({"kw": {"substeps": float("nan")}}, "substeps must be a whole number"),
+        ({"kw": {"load": "x"}}, "load"),
+        ({"kw": {"duration_s": "1"}}, "duration_s must be a number"),
+        ({"controller": "x"}, "controller must be a SetpointMPC"),
+    ],
+)
+def test_bad_input_is_refused_by_name(change, message):
+    """Found by a hostile review: each was accepted (a silently wrong number) or raised
+    numpy's or enum's error."""
+    with pytest.raises(ConfigError, match=message):
+        _bad(**change)()
+
+
+def test_objects_that_do_not_belong_together_are_refused():
+    """A PHM with the plant's states in another order read the wrong column (a 77,145 h life
+    instead of 27,112 h); a supervisor used twice carried its rho and records over; one with
+    another mission never engaged."""
+    from prolong.supervision.adaptation import RULTracking
+    from prolong.supervision.supervisor import LowLevelSupervisor
+
+    system, mpc, phm, ref = _setup()
+    shuffled = FaultPHM(modes=(_winding(),), state_names=("i", "omega", "theta"), error=0.1)
+    kw = dict(t_mission_h=15_000.0, duration_s=1.0, steady_from_s=0.5)
+    with pytest.raises(ConfigError, match="not the plant's, in its order"):
+        compare_reconfiguration(system, ref, mpc, shuffled, **kw)
+
+    def supervisor(t_mission_h: float) -> LowLevelSupervisor:
+        return LowLevelSupervisor(
+            law=RULTracking(), phm=phm, t_mission_h=t_mission_h, period=25,
+            rng=np.random.default_rng(0),
+        )  # fmt: skip
+
+    with pytest.raises(ConfigError, match="mission"):
+        compare_reconfiguration(system, ref, mpc, phm, supervisor=supervisor(100.0), **kw)
+    s = supervisor(15_000.0)
+    compare_reconfiguration(system, ref, mpc, phm, supervisor=s, **kw)
+    with pytest.raises(ConfigError, match="has run before"):
+        compare_reconfiguration(system, ref, mpc, phm, supervisor=s, **kw)

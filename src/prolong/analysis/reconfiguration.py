@@ -282,7 +282,8 @@ def compare_reconfiguration(
     steady_from_s : float, optional
         Start of the steady window the figures are taken over [s].
     rho : float, optional
-        The MPC's weight (the supervisor's start when one is given).
+        The MPC's weight, fixed; with a supervisor it is not used (the supervisor starts at
+        its own ``rho0``).
     supervisor : LowLevelSupervisor, optional
         Adapts ρ until the predicted RUL covers the mission (Fig. 4.5); fixed ρ without.
     load : sequence of float, optional
@@ -308,20 +309,64 @@ def compare_reconfiguration(
     Raises
     ------
     ConfigError
-        A load of the wrong length, a duration, steady window or mission that is not a
-        number in range, a run whose states or figures overflow.
+        Objects that do not belong together (a PHM or a controller whose states are not the
+        plant's, in its order; a supervisor that has run before or has another
+        mission), a load of the wrong length, a number that is not one or out of range
+        (duration, steady window, record start, mission, ρ, initial damage, state limits),
+        a hold that is not one, a run whose states or figures overflow.
 
     Examples
     --------
     See ``docs/api.md``: a DC motor from a python-control ``StateSpace``, compared in a
     few lines.
     """
+    _check_objects(system, controller, phm, supervisor, t_mission_h)
     plant = system.plant
     mpc = controller.mpc if isinstance(controller, GuardedController) else controller
     limits = mpc.limits
     driver = phm.modes[0].driver
     j = system.index(driver)
-    loads = tuple(float(v) for v in load) or (0.0,) * plant.n_v
+    duration_s, steady_from_s, t_mission_h, rho, initial_damage = (
+        _number(name, v)
+        for name, v in (
+            ("duration_s", duration_s),
+            ("steady_from_s", steady_from_s),
+            ("t_mission_h", t_mission_h),
+            ("rho", rho),
+            ("initial_damage", initial_damage),
+        )
+    )
+    if not (rho >= 0 and math.isfinite(rho)):
+        raise ConfigError(f"rho must be a finite number >= 0; got {rho!r}")
+    if not (0.0 <= initial_damage < 1.0):
+        raise ConfigError(
+            f"initial_damage (the life fraction already consumed) must lie in [0, 1); got "
+            f"{initial_damage!r}"
+        )
+    if record_from_s is not None:
+        record_from_s = _number("record_from_s", record_from_s)
+        if not (0.0 <= record_from_s <= steady_from_s):
+            raise ConfigError(
+                f"record_from_s must lie in [0, steady_from_s = {steady_from_s:g}] (the figures "
+                f"are taken from steady_from_s on); got {record_from_s!r}"
+            )
+    for name, value in (state_limits or {}).items():
+        limit = _number(f"state_limits[{name!r}]", value)
+        if not (limit > 0 and math.isfinite(limit)):
+            raise ConfigError(f"state_limits[{name!r}] must be a finite number > 0; got {value!r}")
+    if hold is not None:
+        try:
+            hold = Hold(hold)
+        except ValueError:
+            raise ConfigError(f"hold must be 'zoh' or 'foh'; got {hold!r}") from None
+    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer):
+        raise ConfigError(f"substeps must be a whole number >= 1; got {substeps!r}")
+    try:
+        loads = tuple(float(v) for v in load) or (0.0,) * plant.n_v
+    except (TypeError, ValueError):
+        raise ConfigError(
+            f"load must be a sequence of numbers, one per disturbance; got {load!r}"
+        ) from None
     if len(loads) != plant.n_v:
         names = ", ".join(plant.disturbance_names) or "none"
         raise ConfigError(
@@ -456,6 +501,62 @@ def compare_reconfiguration(
         saturation=saturation,
         warnings=tuple(warnings),
     )
+
+
+def _number(name: str, value: object) -> float:
+    """``value`` as a float, or a ConfigError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ConfigError(f"{name} must be a number; got {value!r}")
+    return float(value)
+
+
+def _check_objects(
+    system: System,
+    controller: object,
+    phm: FaultPHM,
+    supervisor: LowLevelSupervisor | None,
+    t_mission_h: float,
+) -> None:
+    """The objects of a comparison belong together: the PHM's and the controller's states are
+    the plant's, in its order (the controller's matrices may be a model's, not the plant's);
+    a supervisor is fresh and has the comparison's mission."""
+    if not isinstance(system, System):
+        raise ConfigError(f"system must be a prolong.systems.System; got {type(system).__name__}")
+    if not isinstance(controller, GuardedController | SetpointMPC):
+        raise ConfigError(
+            "controller must be a SetpointMPC or a GuardedController; got "
+            f"{type(controller).__name__}"
+        )
+    if not isinstance(phm, FaultPHM):
+        raise ConfigError(f"phm must be a FaultPHM; got {type(phm).__name__}")
+    states = system.plant.state_names
+    if tuple(phm.state_names) != tuple(states):
+        raise ConfigError(
+            f"the PHM's states ({', '.join(phm.state_names)}) are not the plant's, in its order "
+            f"({', '.join(states)}): it would read the wrong columns"
+        )
+    mpc = controller.mpc if isinstance(controller, GuardedController) else controller
+    model = mpc.model.plant  # its matrices may differ: a model of the plant (§5.3's unmatched case)
+    if tuple(model.state_names) != tuple(states):
+        raise ConfigError(
+            f"the controller's model has the states ({', '.join(model.state_names)}), the plant "
+            f"({', '.join(states)}): build it with setpoint_mpc(system, ...)"
+        )
+    if supervisor is not None:
+        if not isinstance(supervisor, LowLevelSupervisor):
+            raise ConfigError(
+                f"supervisor must be a LowLevelSupervisor; got {type(supervisor).__name__}"
+            )
+        if supervisor.history:
+            raise ConfigError(
+                "the supervisor has run before (it keeps its rho and records): give each "
+                "comparison a fresh one"
+            )
+        if supervisor.t_mission_h != t_mission_h:
+            raise ConfigError(
+                f"the supervisor's mission ({supervisor.t_mission_h:g} h) is not the "
+                f"comparison's (t_mission_h = {t_mission_h!r} h)"
+            )
 
 
 def _fallback_warning(result: ClosedLoopResult) -> list[str]:

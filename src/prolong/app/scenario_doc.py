@@ -91,7 +91,12 @@ def reference() -> str:
 def write(path: Path) -> bool:
     """Replace the generated part of ``path`` (between :data:`BEGIN` and :data:`END`);
     True when the page changed."""
-    text = path.read_text(encoding="utf-8")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SystemExit(f"{path}: cannot read it as UTF-8 text ({exc})") from None
+    if not text.endswith("\n"):
+        text += "\n"
     head, sep, rest = text.partition(BEGIN)
     _, sep2, tail = rest.partition(END + "\n")
     if not (sep and sep2):
@@ -105,5 +110,7 @@ def write(path: Path) -> bool:
 if __name__ == "__main__":  # pragma: no cover - a maintainer's command
     if sys.argv[1:2] == ["--write"] and len(sys.argv) == 3:
         print("updated" if write(Path(sys.argv[2])) else "current")
-    else:
+    elif len(sys.argv) == 1:
         sys.stdout.write(reference())
+    else:
+        raise SystemExit("usage: python -m prolong.app.scenario_doc [--write PAGE.md]")
