@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -9,7 +11,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from prolong.analysis.feasibility import FeasibilityMap
+if TYPE_CHECKING:  # the result imports this module inside its plot()
+    from prolong.analysis.feasibility import FeasibilityMap
 
 __all__ = ["plot_feasibility_map"]
 
