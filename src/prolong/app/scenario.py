@@ -16,6 +16,7 @@ message names the key and its value, raised before anything is simulated.
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -420,7 +421,7 @@ def parse_scenario(
     if data.get("channels") is not None or values["mission"]["phases"] is not None:
         from prolong.app.hierarchy import parse_hierarchy
 
-        object.__setattr__(out, "hierarchy", parse_hierarchy(data, out))
+        out = dataclasses.replace(out, hierarchy=parse_hierarchy(data, out))  # a new object
     return out
 
 
