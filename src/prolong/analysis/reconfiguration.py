@@ -168,23 +168,27 @@ class Reconfiguration:
         >>> sorted(k for k in Reconfiguration.__dataclass_fields__)[:3]
         ['constraints', 'metrics', 'modes']
         """
+        return json_safe({**self.figures(), **self.records()})
+
+    def figures(self) -> dict[str, Any]:
+        """The metrics and the RUL metrics as one flat mapping of plain numbers (JSON order)."""
         flat: dict[str, Any] = {**asdict(self.metrics), **asdict(self.prognostics)}
-        out = {k: (v if isinstance(v, bool) or v is None else float(v)) for k, v in flat.items()}
-        return json_safe(
-            {
-                **out,
-                "fault_modes": [asdict(m) for m in self.modes],
-                "status_counts": self.reconfigured.status_counts(),
-                "hold": self.reconfigured.hold.value,
-                "plant_mode": self.reconfigured.mode.value,
-                "supervisor": [asdict(h) for h in self.supervisor_history],
-                "supervisor_decisions": [asdict(d) for d in self.supervisor_decisions],
-                "level": self.level,
-                "warnings": list(self.warnings),
-                "undefined": dict(self.undefined),
-                "saturation": self.saturation,
-            }
-        )
+        return {k: (v if isinstance(v, bool) or v is None else float(v)) for k, v in flat.items()}
+
+    def records(self) -> dict[str, Any]:
+        """Everything else of :meth:`to_json`: fault modes, statuses, supervisor, level, ..."""
+        return {
+            "fault_modes": [asdict(m) for m in self.modes],
+            "status_counts": self.reconfigured.status_counts(),
+            "hold": self.reconfigured.hold.value,
+            "plant_mode": self.reconfigured.mode.value,
+            "supervisor": [asdict(h) for h in self.supervisor_history],
+            "supervisor_decisions": [asdict(d) for d in self.supervisor_decisions],
+            "level": self.level,
+            "warnings": list(self.warnings),
+            "undefined": dict(self.undefined),
+            "saturation": self.saturation,
+        }
 
 
 def json_safe(obj: Any) -> Any:

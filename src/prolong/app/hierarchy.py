@@ -355,9 +355,9 @@ class HierarchyOutcome:
         """The JSON object of ``prolong run --json`` for a scenario with channels/phases."""
         from dataclasses import asdict
 
-        from prolong.app.runner import _json_safe
+        from prolong.analysis.reconfiguration import json_safe
 
-        return _json_safe(
+        return json_safe(
             {
                 "level": self.level,
                 "mission_met": self.mission_met,

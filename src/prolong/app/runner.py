@@ -54,7 +54,6 @@ from prolong.supervision.supervisor import (
 __all__ = [
     "ModeMetrics",
     "PrognosticMetrics",
-    "ScenarioMetrics",
     "ScenarioOutcome",
     "build_controller",
     "build_phm",
@@ -155,9 +154,6 @@ def build_law(cfg: Any) -> AdaptationLaw:
     )
 
 
-ScenarioMetrics = ReconfigurationMetrics  # the name of earlier versions
-
-
 @dataclass(frozen=True, eq=False)
 class ScenarioOutcome:
     """A scenario's comparison (:class:`~prolong.analysis.reconfiguration.Reconfiguration`)
@@ -241,37 +237,25 @@ class ScenarioOutcome:
         """The comparison's JSON (:meth:`Reconfiguration.to_json`) with the plant's names and
         units, every warning and the scenario (the X-38 EMA also keeps its keys in degrees
         and amperes)."""
-        core = self.comparison.to_json()
-        n_flat = len(self.comparison.metrics.__dataclass_fields__) + len(
-            self.comparison.prognostics.__dataclass_fields__
-        )
-        keys = list(core)
-        out: dict[str, Any] = {k: core[k] for k in keys[:n_flat]}
+        out = self.comparison.figures()
         if self.scenario.model == "x38_ema":
             for legacy, key, divisor in _EMA_JSON:
                 v = out[key]
                 out[legacy] = v / divisor if divisor != 1.0 and v is not None else v
         system = self.scenario.system
-        out.update(
-            {
-                "plant": system.name,
-                "tracked": system.roles.tracked,
-                "driver": self.scenario.driver,
-                "units": {
-                    "setpoint": system.setpoint_unit,
-                    "driver": system.unit(self.scenario.driver),
-                },
-            }
-        )
-        out.update({k: core[k] for k in keys[n_flat:]})
-        out["warnings"] = list(self.warnings)
-        out["undefined"] = core["undefined"]
-        out["saturation"] = core["saturation"]
-        out["scenario"] = json_safe(self.scenario.as_dict())
-        return out
-
-
-_json_safe = json_safe  # (the hierarchy's name for it)
+        out |= {
+            "plant": system.name,
+            "tracked": system.roles.tracked,
+            "driver": self.scenario.driver,
+            "units": {
+                "setpoint": system.setpoint_unit,
+                "driver": system.unit(self.scenario.driver),
+            },
+            **self.comparison.records(),
+            "warnings": list(self.warnings),  # the scenario's and the comparison's
+            "scenario": self.scenario.as_dict(),
+        }
+        return json_safe(out)
 
 
 def _warnings(s: Scenario, reference: Reference) -> list[str]:
