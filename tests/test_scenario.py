@@ -12,15 +12,15 @@ from prolong.simulation import Sine
 def test_default_scenario_is_section_7_2_3_2():
     s = default_scenario()
     assert s.model == "x38_ema" and s.system.roles.tracked == "theta_l" and s.driver == "i_m"
-    assert s["reference"]["kind"] == "sine" and s["reference"]["frequency_hz"] == 2.0
-    assert s["reference"]["amplitude"] == pytest.approx(np.deg2rad(60.0), rel=1e-15)
-    assert s["mpc"]["horizon"] == 5 and s["mpc"]["Ts"] == 0.02
-    assert s["plant"]["mode"] == "continuous" and s.hold == "foh"
-    c = s["constraints"]
+    assert s.config.reference.kind == "sine" and s.config.reference.frequency_hz == 2.0
+    assert s.config.reference.amplitude == pytest.approx(np.deg2rad(60.0), rel=1e-15)
+    assert s.config.mpc.horizon == 5 and s.config.mpc.Ts == 0.02
+    assert s.config.plant.mode == "continuous" and s.hold == "foh"
+    c = s.config.constraints
     np.testing.assert_allclose(
-        np.rad2deg([c["setpoint_max"], c["du_max"], c["rate_max"]]), [60, 5, 2.5], rtol=1e-14
+        np.rad2deg([c.setpoint_max, c.du_max, c.rate_max]), [60, 5, 2.5], rtol=1e-14
     )
-    assert c["state_max"] == {"i_m": 20.0}
+    assert c.state_max == {"i_m": 20.0}
     assert s.as_dict()["constraints"]["u_max_deg"] == 60.0  # the file's own vocabulary
     ref = build_reference(s)
     assert isinstance(ref, Sine)
@@ -157,8 +157,9 @@ def test_loader_accepts_or_names_the_problem(data):
         assert str(exc)
     else:
         for section, keys in SCHEMA.items():
-            assert set(keys) <= set(s[section])  # every generic key, in the plant's units
-        assert set(s["load"]) == {"T_load"}
+            if section != "load":  # every generic key, in the plant's units
+                assert set(keys) <= set(type(getattr(s.config, section)).model_fields)
+        assert set(s.config.load) == {"T_load"}
 
 
 def test_old_names_are_refused_with_the_new_ones():
@@ -173,6 +174,6 @@ def test_old_names_are_refused_with_the_new_ones():
 
     with pytest.raises(ConfigError, match=r"\[missions\] is now \[population\]"):
         parse_scenario({"missions": {"gain_band": 0.1}})
-    assert parse_scenario({"population": {"gain_band": 0.2}})["population"]["gain_band"] == 0.2
+    assert parse_scenario({"population": {"gain_band": 0.2}}).config.population.gain_band == 0.2
     with pytest.raises(ImportError, match="now prolong.supervision.phases"):
         importlib.import_module("prolong.supervision.mission")

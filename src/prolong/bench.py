@@ -481,8 +481,8 @@ def bench_missions(pairs: int = 100, workers: int = 2) -> dict[str, Any]:
     truth = _draw(np.random.default_rng(3), s)
     fast = dataclasses.replace(truth.fault, c0_s=truth.fault.c0_s / 2e5)
     truth = dataclasses.replace(truth, fault=fast)
-    f_hz = float(s["reference"]["frequency_hz"])
-    window_h = s["population"]["window_periods"] / f_hz / 3600.0  # one window, back to back
+    f_hz = float(s.config.reference.frequency_hz)
+    window_h = s.config.population.window_periods / f_hz / 3600.0  # one window, back to back
 
     def life(spacing: Spacing) -> tuple[float, int]:
         tr = one_mission(s, truth, False, np.random.default_rng(0), spacing=spacing,
@@ -490,7 +490,7 @@ def bench_missions(pairs: int = 100, workers: int = 2) -> dict[str, Any]:
         return tr.t_failure_h, tr.windows
 
     full, n_full = life(Spacing(fraction=1e-9, min_step_h=window_h, max_step_h=window_h))
-    fraction = s["population"]["jump_fraction"]
+    fraction = s.config.population.jump_fraction
     scheme, n_scheme = life(Spacing(fraction=fraction, min_step_h=window_h, max_step_h=1.0))
     return {
         "mission_one_s": one,

@@ -225,34 +225,36 @@ def _print_run(outcome: ScenarioOutcome, files: list[str]) -> None:
     sp, sp_unit = lab.setpoint()
     driver = s.driver
     dv, d_unit = lab.scale(system.unit(driver))
-    ref = s["reference"]
+    ref = s.config.reference
     sp_text = f" {sp_unit}" if sp_unit else ""
-    law = s["supervisor"]["law"]
-    rho_text = f"{s['mpc']['rho']:g}" if law == "off" else f"adapted ({law})"
+    law = s.config.supervisor.law
+    rho_text = f"{s.config.mpc.rho:g}" if law == "off" else f"adapted ({law})"
     what = (
-        f"{ref['kind']} {ref['frequency_hz']:g} Hz, {ref['amplitude'] * sp:g}{sp_text}"
-        if ref["kind"] == "sine"
-        else ref["kind"]
+        f"{ref.kind} {ref.frequency_hz:g} Hz, {(ref.amplitude or 0.0) * sp:g}{sp_text}"
+        if ref.kind == "sine"
+        else ref.kind
     )
     loads = ", ".join(
         f"{n} {v * lab.scale(system.unit(n))[0]:g} {lab.scale(system.unit(n))[1]}".rstrip()
-        for n, v in s["load"].items()
+        for n, v in s.config.load.items()
     )
     con.print(
         f"[bold]Scenario[/bold] {s.source} ({system.name}): {what}, load {loads or 'none'}, "
-        f"p = {s['mpc']['horizon']}, Ts = {s['mpc']['Ts']:g} s, "
+        f"p = {s.config.mpc.horizon}, Ts = {s.config.mpc.Ts:g} s, "
         f"rho = {rho_text}, "
         f"{outcome.reconfigured.mode.value} plant, "
-        f"hold {outcome.reconfigured.hold.value}, cost {s['mpc']['cost']}"
+        f"hold {outcome.reconfigured.hold.value}, cost {s.config.mpc.cost}"
     )
     table = Table(title_justify="left")
     table.add_column("quantity", overflow="fold")
     table.add_column("nominal (Δu = 0)", justify="right")
     table.add_column("reconfigured", justify="right")
     table.add_column("limit", justify="right")
-    lim = s["constraints"]
+    from prolong.app.runner import build_limits
+
+    lim = build_limits(s)  # the set-point's limits (Table 7.1)
     u = f" \\[{sp_unit}]" if sp_unit else ""
-    dlim = lim["state_max"].get(driver)
+    dlim = s.config.constraints.state_max.get(driver)
     d_scale = (dlim if dlim else m.max_abs_driver_nominal) * dv  # sets the digits shown
     head = lab.head(driver)
     du_ = f" \\[{d_unit}]" if d_unit else ""
@@ -270,27 +272,27 @@ def _print_run(outcome: ScenarioOutcome, files: list[str]) -> None:
     )
     table.add_row(
         f"max |tracking error| ({system.roles.tracked}){u}",
-        _fixed(m.tracking_error_max_nominal * sp, lim["setpoint_max"] * sp),
-        _fixed(m.tracking_error_max * sp, lim["setpoint_max"] * sp),
+        _fixed(m.tracking_error_max_nominal * sp, lim.u_max * sp),
+        _fixed(m.tracking_error_max * sp, lim.u_max * sp),
         "",
     )
     table.add_row(
         f"max |u|{u}",
         "",
-        _fixed(m.max_abs_u * sp, lim["setpoint_max"] * sp),
-        f"{lim['setpoint_max'] * sp:g}",
+        _fixed(m.max_abs_u * sp, lim.u_max * sp),
+        f"{lim.u_max * sp:g}",
     )
     table.add_row(
         f"max |Δu|{u}",
         "0",
-        _fixed(m.max_abs_delta_u * sp, lim["du_max"] * sp),
-        f"{lim['du_max'] * sp:g}",
+        _fixed(m.max_abs_delta_u * sp, lim.du_max * sp),
+        f"{lim.du_max * sp:g}",
     )
     table.add_row(
         f"max |Δu change per sample|{u}",
         "0",
-        _fixed(m.max_abs_delta_u_step * sp, lim["rate_max"] * sp),
-        f"{lim['rate_max'] * sp:g}",
+        _fixed(m.max_abs_delta_u_step * sp, lim.delta_max * sp),
+        f"{lim.delta_max * sp:g}",
     )
     con.print(table)
     sc = outcome.reconfigured.status_counts()
@@ -317,7 +319,8 @@ def _print_run(outcome: ScenarioOutcome, files: list[str]) -> None:
 def _print_rul(con: Console, outcome: ScenarioOutcome) -> None:
     s, g, m = outcome.scenario, outcome.prognostics, outcome.metrics
     faults = ", ".join(f"{f.name} ({f.driver})" for f in s.faults)
-    extra = f", {s['prognostics']['preset']}" if "preset" in s["prognostics"] else ""
+    preset = getattr(s.config.prognostics, "preset", None)  # a plant's built-in fault
+    extra = f", {preset}" if preset is not None else ""
     temperatures = (getattr(f, "ambient_K", None) for f in s.faults)
     ambient = sorted({a for a in temperatures if isinstance(a, float)})
     if ambient:
@@ -352,7 +355,7 @@ def _print_rul(con: Console, outcome: ScenarioOutcome) -> None:
         "yes" if g.mission_met else "no",
     )
     con.print(rul)
-    law = s["supervisor"]["law"]
+    law = s.config.supervisor.law
     how = "fixed" if law == "off" else f"supervisor ({law})"
     rli_ = "undefined" if g.rli is None else f"{g.rli:.3f}"
     pui_ = "undefined" if g.pui is None else f"{g.pui:.3f}"
@@ -400,11 +403,12 @@ def run(
         if timeseries != "none":
             written += _write_timeseries(outcome, outdir, fine=timeseries == "fine")
         seeds = {
-            "reference": sc["reference"]["seed"],
-            "supervisor": sc["supervisor"]["seed"],
+            "reference": sc.config.reference.seed,
+            "supervisor": sc.config.supervisor.seed,
         }
-        if "seed" in sc["prognostics"]:
-            seeds["prognostics"] = sc["prognostics"]["seed"]
+        seed = getattr(sc.config.prognostics, "seed", None)  # a plant's own Monte Carlo
+        if seed is not None:
+            seeds["prognostics"] = seed
         folder.seal(written, scenario=sc.as_dict(), seeds=seeds)
     files = folder.final(written)
     if as_json:
@@ -430,7 +434,7 @@ def _run_hierarchy(sc: Scenario, folder: OutputFolder, *, as_json: bool, plots: 
 
             written.append(str(save_figure(plot_channels(outcome), outdir / "channels.png")))
             written.append(str(save_figure(plot_allocation(outcome), outdir / "allocation.png")))
-        folder.seal(written, scenario=sc.as_dict(), seeds={"supervisor": sc["supervisor"]["seed"]})
+        folder.seal(written, scenario=sc.as_dict(), seeds={"supervisor": sc.config.supervisor.seed})
     files = folder.final(written)
     if as_json:
         typer.echo(json.dumps({**outcome.to_json(), "files": files}, indent=2))
@@ -515,7 +519,9 @@ def _write_plots(outcome: ScenarioOutcome, outdir: Path) -> list[str]:
     )
 
     sc = outcome.scenario
-    lim = sc["constraints"]
+    from prolong.app.runner import build_limits
+
+    lim = build_limits(sc)
     files = []
     fig = plot_reconfiguration(
         outcome.nominal,
@@ -524,9 +530,9 @@ def _write_plots(outcome: ScenarioOutcome, outdir: Path) -> list[str]:
         system=sc.system,
         title=f"{Path(sc.source).name if sc.source.endswith('.toml') else sc.source}: "
         + ("eta undefined" if outcome.metrics.eta is None else f"eta = {outcome.metrics.eta:.3f}"),
-        setpoint_limit=lim["setpoint_max"],
-        du_limit=lim["du_max"],
-        driver_limit=lim["state_max"].get(sc.driver),
+        setpoint_limit=lim.u_max,
+        du_limit=lim.du_max,
+        driver_limit=sc.config.constraints.state_max.get(sc.driver),
     )
     files.append(str(save_figure(fig, outdir / "reconfiguration.png")))
     fig = plot_life_consumed(
@@ -541,7 +547,7 @@ def _write_plots(outcome: ScenarioOutcome, outdir: Path) -> list[str]:
             outcome.reconfigured,
             outcome.supervisor_history,
             system=sc.system,
-            title=f"supervisor: {sc['supervisor']['law']}",
+            title=f"supervisor: {sc.config.supervisor.law}",
         )
         files.append(str(save_figure(fig, outdir / "adaptation.png")))
     return files

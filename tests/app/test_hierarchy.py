@@ -154,7 +154,7 @@ def test_channels_of_different_plants_and_limits_keep_their_own():
     assert right.share / right.effectiveness * peak <= 50.0 + 1e-9
     assert right.share > o.channels[0].share  # the healthy one carries more
     for run in o.runs[1]:
-        assert run.scenario["constraints"]["setpoint_max"] == pytest.approx(math.radians(50.0))
+        assert run.scenario.config.constraints.setpoint_max == pytest.approx(math.radians(50.0))
         assert run.scenario.system.plant is not o.runs[0][0].scenario.system.plant
         assert run.constraints.violation == 0.0
 

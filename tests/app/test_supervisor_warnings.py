@@ -3,6 +3,7 @@
 
 import pytest
 
+from prolong.app.config import SupervisorSettings
 from prolong.app.runner import _supervisor_warnings
 from prolong.supervision.supervisor import SupervisorRecord
 
@@ -15,9 +16,9 @@ def _history(rhos, active=True):
     )  # fmt: skip
 
 
-CFG = {"law": "rul_tracking", "rho_max": 1e5, "variance": 1e-2, "gain": 1.0,
-       "threshold": 1e-3}  # fmt: skip
-INFLECTION = {**CFG, "law": "inflection"}
+CFG = SupervisorSettings(law="rul_tracking", rho_max=1e5, variance=1e-2, gain=1.0,
+                         threshold=1e-3)  # fmt: skip
+INFLECTION = CFG.model_copy(update={"law": "inflection"})
 
 
 def test_a_settled_run_that_meets_the_mission_is_not_warned():

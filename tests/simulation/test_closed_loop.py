@@ -186,16 +186,16 @@ def test_supervised_stretches_equal_the_plain_steps():
     from prolong.supervision.supervisor import LowLevelSupervisor
 
     s = default_scenario()
-    cfg = s["supervisor"]
+    cfg = s.config.supervisor
     runs = []
     for sensor in (None, _passthrough):
         guard, _, _ = runner.build_controller(s)
         sup = LowLevelSupervisor(
             law=runner.build_law(cfg),
             phm=runner.build_phm(s),
-            t_mission_h=s["mission"]["t_mission_h"],
+            t_mission_h=s.config.mission.t_mission_h,
             period=25,
-            rho0=cfg["rho0"],
+            rho0=cfg.rho0,
             cost_state=0,
             rng=np.random.default_rng(0),
         )

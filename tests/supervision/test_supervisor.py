@@ -144,7 +144,7 @@ def test_one_eta_the_report_and_the_supervisor_agree_on_the_same_window():
     n, r = out.nominal, out.reconfigured
     ns = round(r.Ts / (r.t[1] - r.t[0]))
     tk = n.t[::ns]
-    N = out.scenario["supervisor"]["period"]
+    N = out.scenario.config.supervisor.period
     window = (tk >= last.t - N * r.Ts - 1e-9) & (tk < last.t - 1e-9)
     assert window.sum() == N
     j = out.scenario.system.index(out.scenario.driver)

@@ -36,6 +36,7 @@ from prolong.prognostics.hazard import HazardZone
 from prolong.systems.roles import System
 
 if TYPE_CHECKING:
+    from prolong.app.config import ScenarioConfig
     from prolong.app.systems import SystemSpec
 
 __all__ = ["FAULT_KEYS", "build_faults"]
@@ -242,7 +243,7 @@ def _is_progpy(obj: Any) -> bool:
 
 def build_faults(
     raw: Any,
-    values: Mapping[str, Mapping[str, Any]],
+    config: ScenarioConfig,
     system: System,
     spec: SystemSpec,
     base: Path,
@@ -260,7 +261,7 @@ def build_faults(
                 "state drives which fault: model = 'arrhenius_thermal', 'power_law_wear' or "
                 "'python')"
             )
-        return spec.builtin_faults(values, system)
+        return spec.builtin_faults(config, system)
     if spec.builtin_faults is not None:
         for key in spec.extra_keys.get("prognostics", {}):
             if key in ("preset", "ambient_K") and key in given_prognostics:

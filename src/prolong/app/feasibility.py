@@ -22,7 +22,6 @@ supervised loop.
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -37,7 +36,7 @@ from prolong.analysis.feasibility import (
     FeasibilityMap,
 )
 from prolong.analysis.uncertainty import current_frequency_response
-from prolong.app.runner import build_reference, run_scenario
+from prolong.app.runner import build_limits, build_reference, run_scenario
 from prolong.app.scenario import Scenario
 from prolong.errors import ConfigError
 from prolong.simulation.references import Sine
@@ -60,17 +59,17 @@ def _band_hz(s: Scenario) -> np.ndarray:
     ref = build_reference(s)
     if isinstance(ref, Sine):
         return np.array([float(ref.frequency_hz)])
-    f_ub = 0.5 / s["mpc"]["Ts"]
+    f_ub = 0.5 / s.config.mpc.Ts
     top = float(ref.max_frequency_hz)
     top = top if 0.0 < top < math.inf else f_ub
-    low = min(1.0 / s["simulation"]["duration_s"], 0.5 * top)
+    low = min(1.0 / s.config.simulation.duration_s, 0.5 * top)
     return np.geomspace(low, min(top, f_ub), 24)
 
 
 def _reach(s: Scenario) -> tuple[DriverReach, ...]:
     plant = s.system.plant
     band = _band_hz(s)
-    du = s["constraints"]["du_max"]
+    du = build_limits(s).du_max
     out = []
     for fault in s.faults:
         j = s.system.index(fault.driver)
@@ -85,11 +84,14 @@ def _short(s: Scenario, *, rho: float, du_max: float | None = None, periods: int
     """The scenario with ρ fixed. A sine: a few of its periods after the plant settles (at
     most MAX_SHORT_S, with one period when three do not fit), on a coarser fine grid; any
     other reference: the scenario's own run, whose window is what the user chose."""
-    values = copy.deepcopy({k: dict(v) for k, v in s.values.items()})
-    values["supervisor"]["law"] = "off"
-    values["mpc"]["rho"] = rho
+    c = s.config
+    changes: dict[str, dict[str, Any]] = {
+        "supervisor": {"law": "off"},
+        "mpc": {"rho": rho},
+        "plant": {"substeps": min(c.plant.substeps, 20)},
+    }
     if du_max is not None:
-        values["constraints"]["du_max"] = du_max
+        changes["constraints"] = {"du_max": du_max}
     if isinstance(build_reference(s), Sine):
         period = 1.0 / float(_band_hz(s)[0])
         settle = min(max(period, 5.0 * _slowest_time_constant(s)), MAX_SHORT_S / 2)
@@ -100,10 +102,8 @@ def _short(s: Scenario, *, rho: float, du_max: float | None = None, periods: int
                 f"one period of the {1 / period:g} Hz reference ({period:g} s) is too long for "
                 f"a short run (at most {MAX_SHORT_S:g} s)"
             )
-        values["simulation"]["duration_s"] = settle + steady
-        values["simulation"]["steady_from_s"] = settle
-    values["plant"]["substeps"] = min(values["plant"]["substeps"], 20)
-    return run_scenario(replace(s, values=values))
+        changes["simulation"] = {"duration_s": settle + steady, "steady_from_s": settle}
+    return run_scenario(replace(s, config=c.replace(**changes)))
 
 
 def _slowest_time_constant(s: Scenario) -> float:
@@ -115,19 +115,19 @@ def _authority(s: Scenario) -> tuple[float | None, float | None]:
     """``du_max`` over the reference's amplitude and ``rate_max`` over its largest change
     per sample (None where the reference does not move)."""
     ref = build_reference(s)
-    Ts = s["mpc"]["Ts"]
-    c = s["constraints"]
+    Ts = s.config.mpc.Ts
+    c = s.config.constraints
     if isinstance(ref, Sine):
         amplitude = float(ref.amplitude)
         step = amplitude * 2.0 * math.pi * float(ref.frequency_hz) * Ts
     else:
-        dur = s["simulation"]["duration_s"]
+        dur = s.config.simulation.duration_s
         t = np.linspace(0.0, dur, max(2001, int(min(dur / Ts, 1e6)) + 1))
         r = ref(t)
         amplitude = 0.5 * float(np.ptp(r))
         step = float(np.max(np.abs(np.diff(r)) / np.diff(t))) * Ts
-    du = c["du_max"] / amplitude if amplitude > 0 else None
-    rate = c["rate_max"] / step if step > 0 else None
+    du = float(c.du_max or 0.0) / amplitude if amplitude > 0 else None
+    rate = float(c.rate_max or 0.0) / step if step > 0 else None
     return du, rate
 
 
@@ -145,13 +145,13 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
     controllable = all(r.controllable for r in reach)
     observable = all(r.measured for r in reach)
     du_auth, rate_auth = _authority(s)
-    mission = s["mission"]["t_mission_h"]
+    mission = s.config.mission.t_mission_h
     high = _short(s, rho=RHO_HIGH)
     g = high.prognostics
     required = max(0.0, mission - g.t_rul_lb_nominal_h)
     feasible = g.t_rul_lb_reconfigured_h >= mission
     notes = [w for w in high.warnings if "is undefined" not in w]
-    du = s["constraints"]["du_max"]
+    du = build_limits(s).du_max
     needed: float | None = None
     if g.mission_met_nominal:
         reason = "the production loop alone meets the mission: no reconfiguration is needed"
@@ -170,8 +170,8 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
         if needed is None:
             reason = (
                 f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h needed, and no "
-                f"du_max up to setpoint_max = {s['constraints']['setpoint_max']:.4g} suffices "
-                f"(with rate_max = {s['constraints']['rate_max']:.4g} per sample)"
+                f"du_max up to setpoint_max = {build_limits(s).u_max:.4g} suffices "
+                f"(with rate_max = {build_limits(s).delta_max:.4g} per sample)"
             )
         else:
             reason = (
@@ -202,7 +202,7 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
 
 def _du_needed(s: Scenario, du: float, mission: float, tolerance: float) -> float | None:
     """Smallest ``du_max`` in (du, setpoint_max] whose ρ-high run meets the mission."""
-    top = s["constraints"]["setpoint_max"]
+    top = build_limits(s).u_max
 
     def meets(d: float) -> bool:
         return bool(
@@ -225,7 +225,7 @@ def map_centre(s: Scenario) -> tuple[float, float]:
     if isinstance(ref, Sine):
         return float(ref.frequency_hz), float(ref.amplitude) or 1.0
     band = _band_hz(s)
-    t = np.linspace(0.0, s["simulation"]["duration_s"], 4001)
+    t = np.linspace(0.0, s.config.simulation.duration_s, 4001)
     return float(np.sqrt(band[0] * band[-1])), 0.5 * float(np.ptp(ref(t))) or 1.0
 
 
@@ -242,10 +242,9 @@ def feasibility_map(
     eta, rli, met = np.full((F, A), np.nan), np.full((F, A), np.nan), np.zeros((F, A), bool)
     for i, f in enumerate(frequencies_hz):
         for k, a in enumerate(amplitudes):
-            values = copy.deepcopy({key: dict(v) for key, v in s.values.items()})
-            values["reference"].update(kind="sine", frequency_hz=float(f), amplitude=float(a))
+            sine = {"kind": "sine", "frequency_hz": float(f), "amplitude": float(a)}
             try:
-                out = _short(replace(s, values=values), rho=RHO_HIGH)
+                out = _short(replace(s, config=s.config.replace(reference=sine)), rho=RHO_HIGH)
             except ConfigError:  # a period too long for a short run: the cell stays empty
                 continue
             eta[i, k] = np.nan if out.metrics.eta is None else out.metrics.eta

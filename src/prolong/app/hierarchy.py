@@ -155,7 +155,7 @@ def _named(raw: Any, section: str, known: Any, hint: str) -> list[tuple[str, Map
 
 def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
     if raw is None:
-        d = s["prognostics"]["initial_damage"]
+        d = s.config.prognostics.initial_damage
         return (ChannelSpec("channel", d, None, 1.0, 1.0),)
     out: list[tuple[str, float, float | None, float, float | None, dict[str, Any], dict[str, Any]]]
     out = []
@@ -169,7 +169,7 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
             low=0.0,
             high=1e3,
             open_low=False,
-            default=s["prognostics"]["initial_damage"],
+            default=s.config.prognostics.initial_damage,
         )
         amb = _number(label, "ambient_K", c.get("ambient_K"), low=100.0, high=1000.0, open_low=True)
         eff = _number(
@@ -215,7 +215,7 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
 def _phases(raw: Any, data: Mapping[str, Any], s: Scenario) -> tuple[PhaseSpec, ...]:
     if raw is None:
         return (PhaseSpec(Phase(name="mission", fraction=1.0), {}),)
-    ref_keys = set(s["reference"]) | set(data.get("reference", {}))
+    ref_keys = set(type(s.config.reference).model_fields) | set(data.get("reference", {}))
     from prolong.app.systems import plant_spec
 
     spec = plant_spec(s.model)
@@ -253,7 +253,7 @@ def _phases(raw: Any, data: Mapping[str, Any], s: Scenario) -> tuple[PhaseSpec, 
 def parse_hierarchy(data: Mapping[str, Any], s: Scenario) -> Hierarchy:
     """The channels and phases of the scenario ``data`` (already parsed as ``s``)."""
     channels = _channels(data.get("channels"), s)
-    phases = _phases(s["mission"]["phases"], data, s)
+    phases = _phases(s.config.mission.phases, data, s)
     for c in channels:  # each channel's overrides must make a valid scenario
         try:
             parse_scenario(_variant_data(data, {}, c, 1.0), base_dir=s.base_dir)
@@ -401,14 +401,14 @@ class _Runner:
         self.s, self.h = s, s.hierarchy
         self.data = dict(s.given)
         self._variants: dict[tuple[int, int], Scenario] = {}
-        self.T = float(s["mission"]["t_mission_h"])
+        self.T = float(s.config.mission.t_mission_h)
         self.fractions = [p.phase.fraction for p in self.h.phases]
         self.e = np.array([c.effectiveness for c in self.h.channels])
         self.nominal = np.array([c.share for c in self.h.channels])
-        self.duration = float(s["simulation"]["duration_s"])
+        self.duration = float(s.config.simulation.duration_s)
         # each channel's own Table 7.1 set-point limit and PHM (its plant, fault, ambient)
         own = [self._scenario(c, self.h.phases[0], 1.0) for c in self.h.channels]
-        self.u_max = np.array([sc["constraints"]["setpoint_max"] for sc in own])
+        self.u_max = np.array([sc.config.constraints.setpoint_max for sc in own])
         self.phm = [build_phm(sc) for sc in own]
         # each phase's command at scale 1, and its peak over a stage
         self.refs = [build_reference(self._scenario(None, p, 1.0)) for p in self.h.phases]

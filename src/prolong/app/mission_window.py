@@ -68,7 +68,7 @@ def _draw(rng: np.random.Generator, s: Scenario) -> _Truth:
             "prolong mission runs one actuator over one duty; [[channels]] and "
             "[[mission.phases]] are for prolong run (docs/hierarchy.md)"
         )
-    L0 = float(s["prognostics"]["initial_damage"])
+    L0 = float(s.config.prognostics.initial_damage)
     if L0 >= fault.zone.lower:
         raise ConfigError(
             f"[prognostics] initial_damage = {L0:g} is in the hazard zone [{fault.zone.lower:g}, "
@@ -80,17 +80,17 @@ def _draw(rng: np.random.Generator, s: Scenario) -> _Truth:
         v = rng.standard_normal() / 1.96
         return float(min(max(v, -1.0), 1.0))
 
-    c = s["population"]
+    c = s.config.population
     plant = {
         f: getattr(nominal, f) * (1.0 + EMAParameters.uncertainty(f) * z())
         for f in EMAParameters.uncertain_fields()
     }
-    if c["plant_bands"] == "none":
+    if c.plant_bands == "none":
         plant = {f: getattr(nominal, f) for f in plant}
-    bands = {"gain_K_per_unit2": c["gain_band"], "activation_K": c["activation_band"],
-             "tau_s": c["tau_band"]}  # fmt: skip
+    bands = {"gain_K_per_unit2": c.gain_band, "activation_K": c.activation_band,
+             "tau_s": c.tau_band}  # fmt: skip
     changes = {k: getattr(fault, k) * (1.0 + band * z()) for k, band in bands.items()}
-    changes["ambient_K"] = fault.ambient_K + c["ambient_band_K"] * z()
+    changes["ambient_K"] = fault.ambient_K + c.ambient_band_K * z()
     zone = fault.zone
     threshold = (
         float(rng.uniform(zone.lower, zone.upper)) if zone.upper > zone.lower else zone.lower
@@ -115,12 +115,12 @@ class Sensors:
 
     @classmethod
     def of(cls, s: Scenario) -> Sensors:
-        c = s["sensors"]
+        c = s.config.sensors
         names = s.system.plant.state_names
         noise = np.zeros(len(names))
-        for name, v in (c["state_noise"] or {}).items():
+        for name, v in (c.state_noise or {}).items():
             noise[s.system.index(name)] = float(v)
-        given = c["measured"]
+        given = c.measured
         if given is None:
             measured = tuple(range(len(names)))
         else:
@@ -136,9 +136,9 @@ class Sensors:
                 )
             measured = tuple(sorted(names.index(m) for m in given))
         return cls(
-            float(c["current_noise"]), bool(c["temperature"]), float(c["temperature_noise_K"]),
-            noise, float(c["dropout_probability"]), float(c["nan_probability"]), measured,
-            float(c["observer_speedup"]),
+            float(c.current_noise), bool(c.temperature), float(c.temperature_noise_K),
+            noise, float(c.dropout_probability), float(c.nan_probability), measured,
+            float(c.observer_speedup),
         )  # fmt: skip
 
     @property
@@ -218,26 +218,26 @@ class _Mission:
         self.reference = build_reference(s)
         f = getattr(self.reference, "frequency_hz", None)
         self.period = 1.0 / f if f else 1.0
-        self.duration = int(s["population"]["window_periods"]) * self.period
+        self.duration = int(s.config.population.window_periods) * self.period
         self.guard = build_controller(s)[0]
-        self.model = discretize(self.guard.mpc.model.plant, s["mpc"]["Ts"], s.hold)
-        fine = float(s["mpc"]["Ts"]) / _SUBSTEPS
+        self.model = discretize(self.guard.mpc.model.plant, s.config.mpc.Ts, s.hold)
+        fine = float(s.config.mpc.Ts) / _SUBSTEPS
         self.model_fine = discretize(self.guard.mpc.model.plant, fine, "foh")
-        self.phm = build_phm(s) if s["prognostics"]["estimator"] == "model" else None
+        self.phm = build_phm(s) if s.config.prognostics.estimator == "model" else None
         self.sensors = Sensors.of(s)
         self.observer = self.sensors.observer(self.model) if self.sensors.partial else None
         self.j = s.system.index(s.driver)
-        self.beta = float(s["prognostics"]["beta"])
+        self.beta = float(s.config.prognostics.beta)
         self.rho, self.t_last, self.rate_hat = 0.0, 0.0, 0.0
-        self.L_hat = float(s["prognostics"]["initial_damage"])  # the model's dead reckoning
+        self.L_hat = float(s.config.prognostics.initial_damage)  # the model's dead reckoning
         from prolong.app.runner import build_law
 
         # (4.18) with its band and step rule, [supervisor]'s rho_min, rho_max, factor, margin
-        self.law = build_law({**s["supervisor"], "law": "rul_tracking"})
+        self.law = build_law(s.config.supervisor, law="rul_tracking")
         self.moves = [0.0]
         self.dT = 0.0  # the last window's mean temperature rise [K]
-        self.T = float(s["mission"]["t_mission_h"])
-        self.pf = _filter(s, rng) if s["prognostics"]["estimator"] == "particle_filter" else None
+        self.T = float(s.config.mission.t_mission_h)
+        self.pf = _filter(s, rng) if s.config.prognostics.estimator == "particle_filter" else None
 
     def _plant(self, L: float) -> Any:
         from prolong.plants.ema import EMAParameters, ema_system
@@ -254,7 +254,7 @@ class _Mission:
         sensor = _LoopSensor(self.sensors, self.rng, self.j) if self.sensors.loop_faults else None
         plant = self._plant(L)
         res = run_closed_loop(
-            plant, self.reference, duration=self.duration, Ts=self.s["mpc"]["Ts"],
+            plant, self.reference, duration=self.duration, Ts=self.s.config.mpc.Ts,
             controller=self.guard.fresh(), rho=self.rho, substeps=_SUBSTEPS, sensor=sensor,
             observer=self.observer,
         )  # fmt: skip
@@ -320,7 +320,7 @@ class _Mission:
         # own discretization (8e-12 apart when matched): what is left is the drift's
         sim = horizon_errors(self.model_fine, res.x, res.u, res.v, p * _SUBSTEPS, _SUBSTEPS)
         b = prediction_error_bound(plant.plant, self.guard.mpc.model.plant, res.x, res.u,
-                                   res.v, p * float(self.s["mpc"]["Ts"]))  # fmt: skip
+                                   res.v, p * float(self.s.config.mpc.Ts))  # fmt: skip
         return float(sim.max()), b.printed, b.corrected
 
     def _truth_rate(self, drv: FloatArray, dt: float) -> float:
@@ -343,7 +343,7 @@ class _Mission:
         self.t_last = t
         at = np.arange(0, res.t.size, _SUBSTEPS)  # the samples
         xm = self._model_run(res)[at]  # the model driven by the same set-points
-        per = round(self.period / self.s["mpc"]["Ts"])
+        per = round(self.period / self.s.config.mpc.Ts)
         last = slice(at.size - 1 - per, at.size - 1)
         sn = self.sensors
         d = res.x[at[last], self.j] + sn.current_noise * self.rng.standard_normal(per)
@@ -355,7 +355,7 @@ class _Mission:
             noise = sn.temperature_noise_K * float(np.mean(self.rng.standard_normal(per)))
             T_w = self.truth.fault.ambient_K + self.dT + noise
         self.pf.update(WindowFeatures(
-            dt=float(self.s["mpc"]["Ts"]), driver=d, driver_model=xm[last, self.j],
+            dt=float(self.s.config.mpc.Ts), driver=d, driver_model=xm[last, self.j],
             driver_noise=sn.current_noise, temperature_K=T_w, temperature_samples=per,
             temperature_noise_K=sn.temperature_noise_K,
         ))  # fmt: skip
@@ -407,11 +407,11 @@ def _filter_config(s: Scenario) -> Any:
     ``[population]`` bands as its priors), refused with the key's section named."""
     from prolong.prognostics.particle import ParticleFilterConfig
 
-    c = s["population"]
+    c = s.config.population
     try:
         return ParticleFilterConfig(
-            particles=int(s["prognostics"]["particles"]), gain_band=c["gain_band"],
-            activation_band=c["activation_band"], ambient_band_K=c["ambient_band_K"],
+            particles=int(s.config.prognostics.particles), gain_band=c.gain_band,
+            activation_band=c.activation_band, ambient_band_K=c.ambient_band_K,
         )  # fmt: skip
     except ConfigError as e:
         raise ConfigError(f"[prognostics] {e}") from None
@@ -424,7 +424,7 @@ def _filter(s: Scenario, rng: np.random.Generator) -> Any:
     assert isinstance(fault, ArrheniusThermal)
     return WindingParticleFilter(
         fault, _filter_config(s), kt_loss=KT_LOSS, copper_per_K=COPPER_PER_K,
-        damage0=float(s["prognostics"]["initial_damage"]), rng=rng,
+        damage0=float(s.config.prognostics.initial_damage), rng=rng,
     )  # fmt: skip
 
 
@@ -437,9 +437,9 @@ def check_missions(s: Scenario) -> None:
     from prolong.systems.discretize import discretize
 
     _draw(np.random.default_rng(0), s)
-    if s["prognostics"]["estimator"] == "particle_filter":
+    if s.config.prognostics.estimator == "particle_filter":
         _filter_config(s)
     sensors = Sensors.of(s)
     if sensors.partial:
         model = build_controller(s)[0].mpc.model.plant
-        sensors.observer(discretize(model, s["mpc"]["Ts"], s.hold))
+        sensors.observer(discretize(model, s.config.mpc.Ts, s.hold))

@@ -163,8 +163,8 @@ def _num(v: float) -> float | None:
 def spacing_of(s: Scenario) -> Spacing:
     """The scheme's jumps for ``s``: ``[population] jump_fraction`` of the life the current
     rate leaves, within [0.2 %, 5 %] of the mission."""
-    T = float(s["mission"]["t_mission_h"])
-    return Spacing(fraction=s["population"]["jump_fraction"], min_step_h=0.002 * T,
+    T = float(s.config.mission.t_mission_h)
+    return Spacing(fraction=s.config.population.jump_fraction, min_step_h=0.002 * T,
                    max_step_h=0.05 * T)  # fmt: skip
 
 
@@ -175,11 +175,11 @@ def one_mission(
     """One drawn actuator ``truth`` (:func:`~prolong.app.mission_window._draw`) through the
     mission of ``s``, until it fails or ``t_end_h`` (default ``[population] horizon_factor``
     × the mission)."""
-    T = float(s["mission"]["t_mission_h"])
-    end = float(s["population"]["horizon_factor"]) * T if t_end_h is None else t_end_h
+    T = float(s.config.mission.t_mission_h)
+    end = float(s.config.population.horizon_factor) * T if t_end_h is None else t_end_h
     return simulate_mission(
         _Mission(s, truth, reconfigure, rng), threshold=truth.threshold, t_end_h=end,
-        spacing=spacing or spacing_of(s), damage0=float(s["prognostics"]["initial_damage"]),
+        spacing=spacing or spacing_of(s), damage0=float(s.config.prognostics.initial_damage),
     )  # fmt: skip
 
 
@@ -191,7 +191,7 @@ def _pair(args: tuple[Scenario, np.random.Generator, bool]) -> tuple[Any, ...]:
     out = [one_mission(s, truth, flag, rng) for flag in (False, True)]
     err = math.nan
     if check:  # the scheme's error: the nominal actuator to failure, jumps as set and halved
-        T, sp = float(s["mission"]["t_mission_h"]), spacing_of(s)
+        T, sp = float(s.config.mission.t_mission_h), spacing_of(s)
         half = dataclasses.replace(sp, fraction=sp.fraction / 2, min_step_h=sp.min_step_h / 2)
         ends = [one_mission(s, truth, False, np.random.default_rng(0), spacing=x,
                             t_end_h=50.0 * T) for x in (sp, half)]  # fmt: skip
@@ -221,11 +221,11 @@ def run_missions(
             f"--workers must be a whole number in [1, {cpus}] (the CPUs here); got {workers!r}"
         )
     check_missions(s)
-    T = float(s["mission"]["t_mission_h"])
+    T = float(s.config.mission.t_mission_h)
     jobs = [(s, child, i == 0) for i, child in enumerate(rng.spawn(missions))]
     results = _map(_pair, jobs, workers, progress)
     return MissionReport(
-        missions, T, float(s["prognostics"]["beta"]), str(s["prognostics"]["estimator"]),
+        missions, T, float(s.config.prognostics.beta), str(s.config.prognostics.estimator),
         tuple(r[0] for r in results), tuple(r[1] for r in results), results[0][2],
     )  # fmt: skip
 

@@ -24,6 +24,7 @@ from prolong.analysis.reconfiguration import (
     json_safe,
     predict_rul,
 )
+from prolong.app.config import SupervisorSettings
 from prolong.app.scenario import Scenario, window_samples
 from prolong.app.schema import where
 from prolong.app.systems import plant_spec
@@ -83,45 +84,52 @@ _EMA_JSON = (
 def build_reference(s: Scenario, demand: float = 1.0) -> Reference:
     """The reference of ``[reference]`` in the plant's units, times ``[reference] scale``
     and ``demand`` (a channel's share of a phase's command, say)."""
-    return scaled(_reference(s), float(demand) * float(s["reference"]["scale"]))
+    return scaled(_reference(s), float(demand) * float(s.config.reference.scale))
 
 
 def _reference(s: Scenario) -> Reference:
-    ref = s["reference"]
-    kind = ref["kind"]
-    if kind == "sine":
+    ref = s.config.reference
+    if ref.kind == "sine":
         return Sine(
-            amplitude=ref["amplitude"],
-            frequency_hz=ref["frequency_hz"],
-            phase=ref["phase_deg"] * DEG,
-            offset=ref["offset"],
+            amplitude=_given(ref.amplitude),
+            frequency_hz=ref.frequency_hz,
+            phase=ref.phase_deg * DEG,
+            offset=ref.offset,
         )
-    if kind == "ramp":
-        return Ramp(slope=ref["slope"], offset=ref["offset"])
-    if kind == "aperiodic":
+    if ref.kind == "ramp":
+        return Ramp(slope=_given(ref.slope), offset=ref.offset)
+    if ref.kind == "aperiodic":
         return Aperiodic(
-            amplitude=ref["amplitude"],
-            bandwidth_hz=ref["bandwidth_hz"],
-            seed=ref["seed"],
-            rolloff=ref["rolloff"],
+            amplitude=_given(ref.amplitude),
+            bandwidth_hz=ref.bandwidth_hz,
+            seed=ref.seed,
+            rolloff=ref.rolloff,
         )
+    path = str(ref.path)
     try:
-        return Tabulated.from_csv(s.base_dir / ref["path"], scale=plant_spec(s.model).csv_scale)
+        return Tabulated.from_csv(s.base_dir / path, scale=plant_spec(s.model).csv_scale)
     except ConfigError as exc:
-        raise ConfigError(f"{where('reference', 'path', ref['path'])}: {exc}") from None
+        raise ConfigError(f"{where('reference', 'path', path)}: {exc}") from None
+
+
+def _given(value: float | None) -> float:
+    """A key the reader requires in this context (it refused the scenario otherwise)."""
+    if value is None:
+        raise ConfigError("a required scenario key is missing")  # pragma: no cover
+    return value
 
 
 def phm_error(s: Scenario) -> float:
     """Relative driver error bound ``e`` (7.12): ``driver_error_bound``, else
     ``z_(1-β) driver_sigma``, else the system's own rule (the EMA: σ of §7.5 or Table D.1),
     else 0 (the model taken as exact)."""
-    prog = s["prognostics"]
-    if prog["driver_error_bound"] is not None:
-        return float(prog["driver_error_bound"])
-    if prog["driver_sigma"] is not None:
-        return error_bound(prog["driver_sigma"], prog["beta"])
+    prog = s.config.prognostics
+    if prog.driver_error_bound is not None:
+        return float(prog.driver_error_bound)
+    if prog.driver_sigma is not None:
+        return error_bound(prog.driver_sigma, prog.beta)
     rule = plant_spec(s.model).error_bound
-    e = rule(s.values) if rule is not None else None
+    e = rule(s.config) if rule is not None else None
     return 0.0 if e is None else float(e)
 
 
@@ -131,26 +139,26 @@ def build_phm(s: Scenario) -> FaultPHM:
         modes=s.faults,
         state_names=s.system.plant.state_names,
         error=phm_error(s),
-        rule=s["prognostics"]["bound_rule"],
+        rule=s.config.prognostics.bound_rule,
     )
 
 
-def build_law(cfg: Any) -> AdaptationLaw:
-    """The adaptation law of ``[supervisor]`` (``cfg``: its values)."""
-    if cfg["law"] == "inflection":
+def build_law(cfg: SupervisorSettings, law: str | None = None) -> AdaptationLaw:
+    """The adaptation law of ``[supervisor]`` (``law``, when given, instead of its own)."""
+    if (law or cfg.law) == "inflection":
         return InflectionSearch(
-            rho_min=cfg["rho_min"],
-            rho_max=cfg["rho_max"],
-            gain=cfg["gain"],
-            variance=cfg["variance"],
-            threshold=cfg["threshold"],
+            rho_min=cfg.rho_min,
+            rho_max=cfg.rho_max,
+            gain=cfg.gain,
+            variance=cfg.variance,
+            threshold=cfg.threshold,
         )
     return RULTracking(
-        rho_min=cfg["rho_min"],
-        rho_max=cfg["rho_max"],
-        factor=cfg["factor"],
-        margin=cfg["margin"],
-        min_step=min(1e-3, 0.5 * (cfg["factor"] - 1.0)),
+        rho_min=cfg.rho_min,
+        rho_max=cfg.rho_max,
+        factor=cfg.factor,
+        margin=cfg.margin,
+        min_step=min(1e-3, 0.5 * (cfg.factor - 1.0)),
     )
 
 
@@ -262,28 +270,28 @@ def _warnings(s: Scenario, reference: Reference) -> list[str]:
     out: list[str] = []
     given = s.given.get("supervisor", {})
     idle = sorted(k for k in (given if isinstance(given, Mapping) else {}) if k != "law")
-    if s["supervisor"]["law"] == "off" and idle:
+    if s.config.supervisor.law == "off" and idle:
         out.append(
             f"[supervisor] law = 'off': {', '.join(idle)} {'is' if len(idle) == 1 else 'are'} "
             "not used (rho stays at [mpc] rho)"
         )
-    f_ub = nyquist_bound_hz(s["mpc"]["Ts"])
+    f_ub = nyquist_bound_hz(s.config.mpc.Ts)
     if reference.max_frequency_hz > f_ub:
         out.append(
             f"reference frequency {reference.max_frequency_hz:g} Hz exceeds the aliasing bound "
             f"f_ub = 1/(2 Ts) = {f_ub:g} Hz (6.8): the adjustment cannot follow it"
         )
-    if isinstance(reference, Tabulated) and reference.end_s < s["simulation"]["duration_s"]:
+    if isinstance(reference, Tabulated) and reference.end_s < s.config.simulation.duration_s:
         out.append(f"reference table ends at {reference.end_s:g} s; its last value is held")
     if isinstance(reference, Tabulated) and reference.t[0] > 0.0:
         out.append(
             f"reference table starts at {reference.t[0]:g} s; its first value is held before"
         )
-    t = np.linspace(0.0, s["simulation"]["duration_s"], 2001)
+    t = np.linspace(0.0, s.config.simulation.duration_s, 2001)
     values = reference(t)
     out += _degenerate_reference(s, reference, values)
     peak = float(np.max(np.abs(values)))
-    u_max = s["constraints"]["setpoint_max"]
+    u_max = build_limits(s).u_max
     if peak > u_max:
         out.append(
             f"the reference reaches {_setpoint_text(s, peak, '.4g')}, beyond the set-point "
@@ -315,13 +323,13 @@ def _degenerate_reference(s: Scenario, reference: Reference, values: np.ndarray)
     out = []
     if isinstance(reference, Sine) and abs(reference.phase) > 1e6:
         out.append(
-            f"[reference] phase_deg = {s['reference']['phase_deg']:.4g} is so large that "
+            f"[reference] phase_deg = {s.config.reference.phase_deg:.4g} is so large that "
             "2 pi f t + phase loses its digits: the sine is not the one written (keep the "
             "phase within a few turns)"
         )
     if float(np.ptp(values)) == 0.0:
         out.append(
-            f"the {s['reference']['kind']} reference is constant over the run "
+            f"the {s.config.reference.kind} reference is constant over the run "
             f"(r = {_setpoint_text(s, float(values[0]), '.6g')}): the plant sits at "
             "rest, so eta and the life "
             "gained measure only the load's steady state"
@@ -331,7 +339,7 @@ def _degenerate_reference(s: Scenario, reference: Reference, values: np.ndarray)
 
 def _supervisor_warnings(
     history: tuple[SupervisorRecord, ...], decisions: Sequence[SupervisorDecision],
-    cfg: Mapping[str, Any], met: bool, t_lb_h: float, t_h: float,
+    cfg: SupervisorSettings, met: bool, t_lb_h: float, t_h: float,
 ) -> list[str]:  # fmt: skip
     """What a supervised run's end says about its figures (issue 16): ρ still moving, at its
     bound, switching back and forth, stalled, or the mission missed. Moves within the
@@ -345,7 +353,7 @@ def _supervisor_warnings(
         ]
     rhos = np.array([h.rho for h in history])
     last = history[-1]
-    dither = 3.0 * math.sqrt(cfg["variance"]) if cfg["law"] == "inflection" else 0.0
+    dither = 3.0 * math.sqrt(cfg.variance) if cfg.law == "inflection" else 0.0
     moves = np.diff(rhos)
     moves[np.abs(moves) <= np.maximum(0.01 * np.abs(rhos[1:]), dither)] = 0.0
     if last.active and moves.size and moves[-1] != 0.0:
@@ -354,9 +362,9 @@ def _supervisor_warnings(
             f"{rhos[-1]:.4g} at t = {last.t:g} s): the figures are those of a loop still "
             "adapting; run longer"
         )
-    if last.active and rhos[-1] >= cfg["rho_max"]:
+    if last.active and rhos[-1] >= cfg.rho_max:
         out.append(
-            f"rho reached [supervisor] rho_max = {cfg['rho_max']:g}: "
+            f"rho reached [supervisor] rho_max = {cfg.rho_max:g}: "
             + (
                 "the mission is met only at the largest weight the law allows"
                 if met
@@ -374,21 +382,21 @@ def _supervisor_warnings(
                 "; (7.10) steps on the change of eta between windows, which a duty that "
                 "differs from window to window moves by itself: law = 'rul_tracking' does "
                 "not use eta"
-                if cfg["law"] == "inflection"
+                if cfg.law == "inflection"
                 else ""
             )
         )
     stalled = (
-        cfg["law"] == "inflection"
+        cfg.law == "inflection"
         and last.active
         and not met
-        and float(rhos.max() - rhos[rhos > 0].min()) < 5.0 * cfg["gain"]
+        and float(rhos.max() - rhos[rhos > 0].min()) < 5.0 * cfg.gain
     )
     if stalled:
         out.append(
             f"the inflection law (7.10) never climbed (rho {rhos[rhos > 0].min():.3g} to "
             f"{rhos.max():.3g}): eta gained less than [supervisor] threshold = "
-            f"{cfg['threshold']:g} per step of rho (eta = {last.eta:.3g} at the end); try "
+            f"{cfg.threshold:g} per step of rho (eta = {last.eta:.3g} at the end); try "
             "law = 'rul_tracking', or a larger weight on the driver"
         )
     releases = sum(d.action == "release" for d in decisions)
@@ -438,12 +446,12 @@ def _whole_periods(per: float, Ts: float) -> str:
 def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -> int:
     """Samples between the supervisor's evaluations (:func:`~prolong.app.scenario.
     window_samples`); a window that is not whole periods of a sine is warned."""
-    n = window_samples(s.values)
+    n = window_samples(s.config)
     if not isinstance(reference, Sine):
         return n
-    sup, Ts = s["supervisor"], s["mpc"]["Ts"]
+    sup, Ts = s.config.supervisor, s.config.mpc.Ts
     per = 1.0 / (reference.frequency_hz * Ts)  # samples per reference period
-    if sup["window_s"] is None and sup["period"] is None:
+    if sup.window_s is None and sup.period is None:
         if abs(n - per) > 1e-6 * per:
             warnings.append(
                 f"one reference period is {per:.4g} samples, not a whole number: the "
@@ -452,9 +460,9 @@ def _supervisor_period(s: Scenario, reference: Reference, warnings: list[str]) -
         return n
     cycles = n / per
     if abs(cycles - round(cycles)) > 1e-6 * max(1.0, cycles) or round(cycles) < 1:
-        key = "period" if sup["window_s"] is None else "window_s"
+        key = "period" if sup.window_s is None else "window_s"
         warnings.append(
-            f"[supervisor] {key} = {sup[key]:g} ({n} samples) is {cycles:.3g} periods of "
+            f"[supervisor] {key} = {getattr(sup, key):g} ({n} samples) is {cycles:.3g} periods of "
             "the reference: "
             "the PHM takes each window as the repeating duty, so its RUL estimates will "
             f"alternate; {_whole_periods(per, Ts)}"
@@ -467,9 +475,9 @@ def _supervisor_horizon(s: Scenario, reference: Reference, period: int) -> int:
     window; for an aperiodic profile at least one period of its slowest component (the RUL
     of a shorter stretch of it swings with the stretch, and the supervisor would engage
     and release on the swings)."""
-    sup, Ts = s["supervisor"], s["mpc"]["Ts"]
-    if sup["horizon_s"] is not None:  # at least the window: refused on reading otherwise
-        return round(sup["horizon_s"] / Ts)
+    sup, Ts = s.config.supervisor, s.config.mpc.Ts
+    if sup.horizon_s is not None:  # at least the window: refused on reading otherwise
+        return round(sup.horizon_s / Ts)
     if isinstance(reference, Aperiodic):
         return max(period, period * math.ceil(1.0 / (reference.low_hz * Ts * period)))
     return period
@@ -478,16 +486,16 @@ def _supervisor_horizon(s: Scenario, reference: Reference, period: int) -> int:
 def _horizon_warnings(s: Scenario, reference: Reference, horizon: int) -> list[str]:
     """A horizon that is not whole periods of a sine: the PHM takes it as the duty that
     repeats, so its RUL swings with the phase it starts at."""
-    if s["supervisor"]["horizon_s"] is None or not isinstance(reference, Sine):
+    if s.config.supervisor.horizon_s is None or not isinstance(reference, Sine):
         return []
-    per = 1.0 / (reference.frequency_hz * s["mpc"]["Ts"])
+    per = 1.0 / (reference.frequency_hz * s.config.mpc.Ts)
     cycles = horizon / per
     if abs(cycles - round(cycles)) <= 1e-6 * max(1.0, cycles) and round(cycles) >= 1:
         return []
     return [
-        f"[supervisor] horizon_s = {s['supervisor']['horizon_s']:g} is {cycles:.3g} periods of "
+        f"[supervisor] horizon_s = {s.config.supervisor.horizon_s:g} is {cycles:.3g} periods of "
         "the reference: the PHM takes it as the repeating duty; "
-        + _whole_periods(per, s["mpc"]["Ts"])
+        + _whole_periods(per, s.config.mpc.Ts)
     ]
 
 
@@ -508,7 +516,7 @@ def _steady_start(s: Scenario, reference: Reference, warnings: list[str]) -> flo
     """Start of the steady window: ``steady_from_s``, moved later for a sine so that the
     window holds whole periods (η, RMS values and the RUL take the window as the duty that
     repeats: 1.5 periods would bias them)."""
-    t0, end = s["simulation"]["steady_from_s"], s["simulation"]["duration_s"]
+    t0, end = s.config.simulation.steady_from_s, s.config.simulation.duration_s
     if not isinstance(reference, Sine):
         return float(t0)
     periods = (end - t0) * reference.frequency_hz
@@ -531,38 +539,38 @@ def _steady_start(s: Scenario, reference: Reference, warnings: list[str]) -> flo
 
 def build_limits(s: Scenario) -> SetpointLimits:
     """Table 7.1's set-point limits of ``[constraints]`` (plant units)."""
-    c = s["constraints"]
-    return SetpointLimits.symmetric(c["setpoint_max"], c["du_max"], c["rate_max"])
+    c = s.config.constraints
+    return SetpointLimits.symmetric(_given(c.setpoint_max), _given(c.du_max), _given(c.rate_max))
 
 
 def build_controller(s: Scenario) -> tuple[GuardedController, SetpointLimits, list[str]]:
     """The guarded set-point MPC of the scenario, its limits, and the weighted states that
     have neither a limit nor a normalizing value (their weight depends on their unit)."""
-    mpc_cfg, lim = s["mpc"], s["constraints"]
+    mpc_cfg, lim = s.config.mpc, s.config.constraints
     limits = build_limits(s)
-    weights = mpc_cfg["weights"] or {m.driver: 1.0 for m in s.faults}
+    weights = mpc_cfg.weights or {m.driver: 1.0 for m in s.faults}
     unscaled = [
         n
         for n, w in weights.items()
-        if w > 0 and n not in mpc_cfg["normalize"] and n not in lim["state_max"]
+        if w > 0 and n not in mpc_cfg.normalize and n not in lim.state_max
     ]
     mpc = setpoint_mpc(
         s.system,
-        Ts=mpc_cfg["Ts"],
-        horizon=mpc_cfg["horizon"],
+        Ts=mpc_cfg.Ts,
+        horizon=mpc_cfg.horizon,
         hold=s.hold,
         limits=limits,
         weights=weights,
-        normalize=mpc_cfg["normalize"],
-        state_max=lim["state_max"],
-        enforce_state_limits=lim["enforce_state_limits"],
-        cost=mpc_cfg["cost"],
+        normalize=mpc_cfg.normalize,
+        state_max=lim.state_max,
+        enforce_state_limits=lim.enforce_state_limits,
+        cost=mpc_cfg.cost,
     )
-    safety = s["safety"]
-    deadline = safety["deadline_ms"]
+    safety = s.config.safety
+    deadline = safety.deadline_ms
     config = GuardConfig(
-        max_missing=safety["max_missing"],
-        max_frozen=safety["max_frozen"],
+        max_missing=safety.max_missing,
+        max_frozen=safety.max_frozen,
         deadline_s=None if deadline is None else deadline / 1000.0,
         measurement_limits=s.system.measurement_limits(),
     )
@@ -570,7 +578,7 @@ def build_controller(s: Scenario) -> tuple[GuardedController, SetpointLimits, li
 
 
 def _loads(s: Scenario) -> tuple[float, ...]:
-    return tuple(float(s["load"][n]) for n in s.system.plant.disturbance_names)
+    return tuple(float(s.config.load[n]) for n in s.system.plant.disturbance_names)
 
 
 def run_scenario(s: Scenario, *, reference: Reference | None = None) -> ScenarioOutcome:
@@ -580,7 +588,7 @@ def run_scenario(s: Scenario, *, reference: Reference | None = None) -> Scenario
     channel's share, without making a scenario of each)."""
     system = s.system
     reference = build_reference(s) if reference is None else reference
-    sim_cfg, sup_cfg = s["simulation"], s["supervisor"]
+    sim_cfg, sup_cfg = s.config.simulation, s.config.supervisor
     warnings = _warnings(s, reference)
     mpc, limits, unscaled = build_controller(s)
     if unscaled:
@@ -589,28 +597,28 @@ def run_scenario(s: Scenario, *, reference: Reference | None = None) -> Scenario
             "[mpc.normalize]: Q normalizes by 1 in the state's unit, so the weight depends on it"
         )
     phm = build_phm(s)
-    t_mission = s["mission"]["t_mission_h"]
+    t_mission = s.config.mission.t_mission_h
     j = system.index(s.driver)
     supervisor = None
-    if sup_cfg["law"] != "off":
+    if sup_cfg.law != "off":
         supervisor = LowLevelSupervisor(
             law=build_law(sup_cfg),
             phm=phm,
             t_mission_h=t_mission,
             period=(period := _supervisor_period(s, reference, warnings)),
             horizon=(horizon := _supervisor_horizon(s, reference, period)),
-            rho0=sup_cfg["rho0"],
+            rho0=sup_cfg.rho0,
             cost_state=j,
-            rng=np.random.default_rng(sup_cfg["seed"]),
-            margin=sup_cfg["margin"],
-            patience=sup_cfg["patience"],
-            phm_input=sup_cfg["phm_input"],
-            damage=s["prognostics"]["initial_damage"],
+            rng=np.random.default_rng(sup_cfg.seed),
+            margin=sup_cfg.margin,
+            patience=sup_cfg.patience,
+            phm_input=sup_cfg.phm_input,
+            damage=s.config.prognostics.initial_damage,
             # e+ of (4.14) adopted and widened by the supervisor (none to widen at 1)
             authority=None
-            if sup_cfg["du_start"] == 1.0
+            if sup_cfg.du_start == 1.0
             else AdjustmentAuthority(
-                limits=limits, start=sup_cfg["du_start"], growth=sup_cfg["du_growth"]
+                limits=limits, start=sup_cfg.du_start, growth=sup_cfg.du_growth
             ),
         )
     if supervisor is not None:
@@ -623,18 +631,18 @@ def run_scenario(s: Scenario, *, reference: Reference | None = None) -> Scenario
         mpc,
         phm,
         t_mission_h=t_mission,
-        duration_s=sim_cfg["duration_s"],
+        duration_s=sim_cfg.duration_s,
         steady_from_s=t0,
-        rho=s["mpc"]["rho"],
+        rho=s.config.mpc.rho,
         supervisor=supervisor,
         load=_loads(s),  # constant, one per disturbance
-        mode=s["plant"]["mode"],
-        substeps=s["plant"]["substeps"],
+        mode=s.config.plant.mode,
+        substeps=s.config.plant.substeps,
         hold=s.hold,
         # a long run keeps the fine grid of its steady part only (the figures use it)
-        record_from_s=sim_cfg["steady_from_s"],
-        state_limits=dict(s["constraints"]["state_max"]),
-        initial_damage=s["prognostics"]["initial_damage"],
+        record_from_s=sim_cfg.steady_from_s,
+        state_limits=dict(s.config.constraints.state_max),
+        initial_damage=s.config.prognostics.initial_damage,
     )
     if supervisor is not None:
         after = comparison.rul_reconfigured

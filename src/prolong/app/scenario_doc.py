@@ -1,8 +1,9 @@
 """The scenario reference (``docs/scenario.md``), generated from the schema the reader uses.
 
 Every section's keys with their type, default and meaning come from
-:data:`prolong.app.scenario.SCHEMA`, the ``[plant]`` keys of each registered model from its
-:class:`~prolong.app.systems.SystemSpec`, the ``[fault]`` keys from
+:mod:`prolong.app.config`'s models (through :data:`prolong.app.scenario.SCHEMA`), the
+``[plant]`` keys of each registered model from its :class:`~prolong.app.systems.SystemSpec`'s
+model, the ``[fault]`` keys from
 :data:`prolong.app.faults.FAULT_KEYS`: the page cannot drift from what the reader accepts
 (a test regenerates it and compares). ``python -m prolong.app.scenario_doc --write
 docs/scenario.md`` rewrites the generated part of the page in place.
@@ -40,9 +41,14 @@ def _toml(value: Any) -> str:
 
 def _row(section: str, key: str, spec: Any) -> str:
     if isinstance(spec, Key):
-        kind = {str: "text", float: "number", int: "integer", bool: "true/false"}.get(
-            spec.kind, spec.kind.__name__
-        )
+        kind = {
+            str: "text",
+            float: "number",
+            int: "integer",
+            bool: "true/false",
+            dict: "table",
+            list: "list",
+        }.get(spec.kind, "checked when built")
         default = "—" if spec.default is None else f"`{_toml(spec.default)}`"
         return f"| `{key}` | {kind} | {_cell(default)} | {_cell(spec.doc)} |"
     if isinstance(spec, Table):

@@ -153,6 +153,9 @@ class Names:
     doc: str = ""
 
 
+Spec = Key | Table | Names  # one key of a section, described
+
+
 # the magnitudes a scenario number may have: beyond them squares, reciprocals and products
 # of the run (weights 1/x², mean squares, time grids) overflow or vanish, and no physical
 # quantity in any unit needs them (HUGE is the kernel's "absurd input" too)

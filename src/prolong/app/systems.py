@@ -22,13 +22,26 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
+from prolong.app import config as cfg
+from prolong.app.config import (
+    Count,
+    NonNegative,
+    Number,
+    PlantConfig,
+    Positive,
+    Prognostics,
+    ScenarioConfig,
+    Section,
+    describe,
+    read_value,
+)
 from prolong.app.schema import (
     Key,
-    Names,
+    Spec,
     Table,
     shown,
     typed_matrix,
@@ -52,35 +65,45 @@ class Alias:
     """A key of a system's own vocabulary read into a generic key: ``target = scale * value``.
 
     ``target`` is ``(section, key)`` or ``(section, table, name)`` for an entry of a
-    sub-table (``("constraints", "state_max", "i_m")``).
+    sub-table (``("constraints", "state_max", "i_m")``); ``kind`` is the value's annotated
+    type (:data:`~prolong.app.config.Positive`, ...).
     """
 
     section: str
     key: str
     target: tuple[str, ...]
-    spec: Key
+    kind: Any
+    doc: str = ""
     scale: float = 1.0
 
-    def apply(self, values: dict[str, dict[str, Any]]) -> None:
-        """Move the aliased value (if given) to its target; both given is an error."""
-        sec = values[self.section]
+    @property
+    def spec(self) -> Key:
+        """The key, described (for the reference and the corpus)."""
+        return Key(cfg.toml_kind(self.kind), None, None, self.doc)
+
+    def apply(self, raw: dict[str, dict[str, Any]]) -> None:
+        """Check the aliased value (if given) and move it to its target in ``raw`` (the
+        sections as given); both given is an error."""
+        sec = raw[self.section]
         if self.key not in sec:
             return
-        raw = sec.pop(self.key)
-        tsec = values[self.target[0]]
+        value = read_value(self.section, self.key, self.kind, sec.pop(self.key))
+        tsec = raw[self.target[0]]
         holder = tsec if len(self.target) == 2 else tsec.setdefault(self.target[1], {})
+        if not isinstance(holder, dict):  # the sub-table itself is wrong: it says so
+            return
         name = self.target[-1]
         if name in holder:
             tgt = ".".join(self.target[:-1]) + " " + name
             raise ConfigError(
-                f"{where(self.section, self.key, raw)}: also given as [{tgt}]; give one of them"
+                f"{where(self.section, self.key, value)}: also given as [{tgt}]; give one of them"
             )
-        holder[name] = raw * self.scale if isinstance(raw, float) and self.scale != 1.0 else raw
+        holder[name] = value * self.scale if isinstance(value, float) else value
 
 
-Builder = Callable[[Mapping[str, Any], Path], System]
-FaultBuilder = Callable[[Mapping[str, Mapping[str, Any]], System], tuple[FaultModel, ...]]
-ErrorRule = Callable[[Mapping[str, Mapping[str, Any]]], float | None]
+Builder = Callable[[Any, Path], System]
+FaultBuilder = Callable[[ScenarioConfig, System], tuple[FaultModel, ...]]
+ErrorRule = Callable[[ScenarioConfig], float | None]
 
 
 @dataclass(frozen=True)
@@ -91,15 +114,15 @@ class SystemSpec:
     ----------
     name : str
     build : callable
-        ``build(plant_values, base_dir) -> System``.
-    plant_keys : mapping
-        ``[plant]`` keys it reads beyond ``model``, ``mode`` and ``substeps``.
+        ``build(plant, base_dir) -> System`` (``plant``: an instance of ``plant_model``).
+    plant_model : type
+        The ``[plant]`` section's model (:mod:`prolong.app.config`).
     aliases : tuple of Alias
         Keys of its own vocabulary (units in the key name).
     defaults : mapping
         Defaults of generic keys, in the plant's units: ``{(section, key): value}``.
-    extra_keys : mapping
-        Keys only this system has, per section.
+    sections : mapping
+        Models of sections it extends with keys of its own (``{"prognostics": ...}``).
     builtin_faults : callable, optional
         The fault modes it comes with when the scenario has no ``[fault]``.
     error_bound : callable, optional
@@ -111,37 +134,32 @@ class SystemSpec:
 
     name: str
     build: Builder
-    plant_keys: Mapping[str, Any] = field(default_factory=dict)
+    plant_model: type[PlantConfig]
     aliases: tuple[Alias, ...] = ()
     defaults: Mapping[tuple[str, str], Any] = field(default_factory=dict)
-    extra_keys: Mapping[str, Mapping[str, Key]] = field(default_factory=dict)
+    sections: Mapping[str, type[Section]] = field(default_factory=dict)
     builtin_faults: FaultBuilder | None = None
     error_bound: ErrorRule | None = None
     csv_scale: float = 1.0
     description: str = ""
 
+    @property
+    def plant_keys(self) -> Mapping[str, Spec]:
+        """The ``[plant]`` keys it reads beyond ``model``, ``mode`` and ``substeps``."""
+        return describe(self.plant_model, skip=tuple(PlantConfig.model_fields))
+
+    @property
+    def extra_keys(self) -> Mapping[str, Mapping[str, Spec]]:
+        """The keys only this system has, per section."""
+        return {
+            name: describe(model, skip=tuple(cfg.SECTIONS[name].model_fields))
+            for name, model in self.sections.items()
+        }
+
 
 # ----------------------------------------------------------------------------- statespace
-_ROLE_KEYS: dict[str, Any] = {
-    "tracked": Key(str, None, None, "the state that follows the set-point"),
-    "units": "table",
-    "long_names": "table",
-    "plausible_range": Table("states", pair=True, doc="[lo, hi] per state"),
-}
-_STATESPACE_KEYS: dict[str, Any] = {
-    "states": Names("state names"),
-    "A": "matrix",
-    "B_r": "matrix",
-    "B_v": "matrix",
-    "disturbances": Names("disturbance names"),
-    "setpoint": Key(str, "r", None, "name of the set-point input"),
-    **_ROLE_KEYS,
-}
-_PYTHON_KEYS: dict[str, Any] = {
-    "factory": Key(str, None, None, "package.module:function or file.py:function"),
-    "parameters": "table",
-    **_ROLE_KEYS,
-}
+_ROLE_KEYS = ("tracked", "units", "long_names", "plausible_range")
+_PAIRS = Table("states", pair=True, doc="[lo, hi] per state")
 
 
 def _strings(section: str, key: str, value: Any, allowed: tuple[str, ...]) -> dict[str, str]:
@@ -161,10 +179,13 @@ def _strings(section: str, key: str, value: Any, allowed: tuple[str, ...]) -> di
 
 
 def _roles(
-    p: Mapping[str, Any], plant: LinearPlant, *, tracked_default: str | None = None
+    p: cfg.StateSpacePlant | cfg.PythonPlant,
+    plant: LinearPlant,
+    *,
+    tracked_default: str | None = None,
 ) -> PlantRoles:
     signals = plant.state_names + plant.reference_names + plant.disturbance_names
-    tracked = p.get("tracked") or tracked_default
+    tracked = p.tracked or tracked_default
     if tracked is None:
         raise ConfigError(
             "scenario key [plant] tracked: required (the state that follows the set-point; "
@@ -175,13 +196,12 @@ def _roles(
             f"{where('plant', 'tracked', tracked)}: not a state of the plant; states: "
             f"{', '.join(plant.state_names)}"
         )
-    rng = p.get("plausible_range", {})
     return PlantRoles(
         tracked=tracked,
-        units=_strings("plant", "units", p.get("units", {}), signals),
-        long_names=_strings("plant", "long_names", p.get("long_names", {}), signals),
+        units=_strings("plant", "units", p.units, signals),
+        long_names=_strings("plant", "long_names", p.long_names, signals),
         plausible_range=typed_table(
-            "plant", "plausible_range", _ROLE_KEYS["plausible_range"], rng, plant.state_names
+            "plant", "plausible_range", _PAIRS, p.plausible_range, plant.state_names
         ),
     )
 
@@ -198,18 +218,18 @@ def check_hurwitz(A: np.ndarray, label: str) -> None:
         )
 
 
-def _statespace(p: Mapping[str, Any], base: Path) -> System:
+def _statespace(p: cfg.StateSpacePlant, base: Path) -> System:
     for key in ("states", "A", "B_r"):
-        if key not in p:
+        if key not in p.model_fields_set:
             raise ConfigError(f"scenario key [plant] {key}: required for model = 'statespace'")
-    states = typed_names("plant", "states", p["states"])
+    states = typed_names("plant", "states", p.states)
     n = len(states)
-    A = typed_matrix("plant", "A", p["A"], n, n)
+    A = typed_matrix("plant", "A", p.A, n, n)
     check_hurwitz(A, "scenario key [plant] A:")
-    B_r = typed_matrix("plant", "B_r", p["B_r"], n, 1)
-    dist = typed_names("plant", "disturbances", p.get("disturbances", []), allow_empty=True)
-    if "B_v" in p:
-        B_v = typed_matrix("plant", "B_v", p["B_v"], n, len(dist) or None)
+    B_r = typed_matrix("plant", "B_r", p.B_r, n, 1)
+    dist = typed_names("plant", "disturbances", p.disturbances, allow_empty=True)
+    if "B_v" in p.model_fields_set:
+        B_v = typed_matrix("plant", "B_v", p.B_v, n, len(dist) or None)
         if B_v.shape[1] != len(dist):
             raise ConfigError(
                 f"scenario key [plant] B_v: has {B_v.shape[1]} columns but disturbances names "
@@ -219,7 +239,7 @@ def _statespace(p: Mapping[str, Any], base: Path) -> System:
         raise ConfigError("scenario key [plant] B_v: required when disturbances are named")
     else:
         B_v = np.zeros((n, 0))
-    setpoint = p.get("setpoint", "r")
+    setpoint = p.setpoint
     if not setpoint.strip():
         raise ConfigError(f"{where('plant', 'setpoint', setpoint)}: needs a name")
     if setpoint in states or setpoint in dist:
@@ -234,7 +254,7 @@ def _statespace(p: Mapping[str, Any], base: Path) -> System:
         )
     if not np.any(B_r):
         raise ConfigError(
-            f"{where('plant', 'B_r', p['B_r'])}: all zero, the set-point moves nothing"
+            f"{where('plant', 'B_r', p.B_r)}: all zero, the set-point moves nothing"
         )
     plant = LinearPlant(
         A=A,
@@ -302,16 +322,13 @@ def call_factory(factory: Callable[..., Any], params: Mapping[str, Any], label: 
         ) from None
 
 
-def _python(p: Mapping[str, Any], base: Path) -> System:
-    if not p.get("factory"):
+def _python(p: cfg.PythonPlant, base: Path) -> System:
+    if not p.factory:
         raise ConfigError("scenario key [plant] factory: required for model = 'python'")
-    label = where("plant", "factory", p["factory"])
-    params = p.get("parameters", {})
-    if not isinstance(params, Mapping):
-        raise ConfigError(f"{where('plant', 'parameters', params)}: expected a table")
-    made = call_factory(load_factory(p["factory"], base, "plant"), params, label)
+    label = where("plant", "factory", p.factory)
+    made = call_factory(load_factory(p.factory, base, "plant"), p.parameters, label)
     if isinstance(made, System):
-        if any(k in p for k in _ROLE_KEYS):
+        if p.model_fields_set & set(_ROLE_KEYS):
             raise ConfigError(
                 f"{label}: returned a System with its roles; drop the [plant] role keys"
             )
@@ -327,17 +344,17 @@ def _python(p: Mapping[str, Any], base: Path) -> System:
                 f"{label}: the plant is not Hurwitz (eigenvalue {i}: {re:.4g}{im:+.4g}j)"
             )
     return System(
-        name="python", plant=plant, roles=_roles(p, plant), description=f"from {p['factory']}"
+        name="python", plant=plant, roles=_roles(p, plant), description=f"from {p.factory}"
     )
 
 
 # -------------------------------------------------------------------------------- X-38 EMA
-def _ema(p: Mapping[str, Any], base: Path) -> System:
+def _ema(p: cfg.ParametricPlant, base: Path) -> System:
     """The X-38 EMA of Table D.1; ``[plant] parameters = {...}`` overrides its entries (a
     heavier rudder, another motor; the fault and its error bound stay Appendix E's)."""
     from prolong.plants.ema import EMAParameters, ema_system
 
-    return ema_system(_parameters(EMAParameters, p) if p.get("parameters") else None)
+    return ema_system(_parameters(EMAParameters, p) if p.parameters else None)
 
 
 EMA_ALIASES: tuple[Alias, ...] = (
@@ -345,126 +362,121 @@ EMA_ALIASES: tuple[Alias, ...] = (
         "reference",
         "amplitude_deg",
         ("reference", "amplitude"),
-        Key(float, None, lambda v: None if v >= 0 else "must be >= 0", "[deg]"),
+        NonNegative,
+        "[deg]",
         DEG,
     ),
-    Alias("reference", "offset_deg", ("reference", "offset"), Key(float, None, None, "[deg]"), DEG),
+    Alias("reference", "offset_deg", ("reference", "offset"), Number, "[deg]", DEG),
     Alias(
-        "reference", "slope_deg_s", ("reference", "slope"), Key(float, None, None, "[deg/s]"), DEG
+        "reference", "slope_deg_s", ("reference", "slope"), Number, "[deg/s]", DEG
     ),
     Alias(
-        "load", "torque_inlbf", ("load", "T_load"), Key(float, None, None, "load torque [in*lbf]")
+        "load", "torque_inlbf", ("load", "T_load"), Number, "load torque [in*lbf]"
     ),
     Alias(
         "constraints",
         "u_max_deg",
         ("constraints", "setpoint_max"),
-        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[deg]"),
+        Positive,
+        "[deg]",
         DEG,
     ),
     Alias(
         "constraints",
         "du_max_deg",
         ("constraints", "du_max"),
-        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[deg]"),
+        Positive,
+        "[deg]",
         DEG,
     ),
     Alias(
         "constraints",
         "rate_max_deg",
         ("constraints", "rate_max"),
-        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[deg]"),
+        Positive,
+        "[deg]",
         DEG,
     ),
     Alias(
         "constraints",
         "i_max_A",
         ("constraints", "state_max", "i_m"),
-        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[A]"),
+        Positive,
+        "[A]",
     ),
     Alias(
         "constraints",
         "enforce_current",
         ("constraints", "enforce_state_limits"),
-        Key(bool, None, None, ""),
+        bool,
     ),
     Alias(
         "mpc",
         "q_norm_current_A",
         ("mpc", "normalize", "i_m"),
-        Key(float, None, lambda v: None if v > 0 else "must be > 0", "[A]"),
+        Positive,
+        "[A]",
     ),
     Alias(
         "prognostics",
         "current_sigma",
         ("prognostics", "driver_sigma"),
-        Key(float, None, lambda v: None if v >= 0 else "must be >= 0", ""),
+        NonNegative,
     ),
 )
-_EMA_PROGNOSTICS: dict[str, Key] = {
-    "preset": Key(
-        str,
-        "dissertation_table_7_3",
-        lambda v: (
-            None
-            if v in ("dissertation_table_7_3", "as_printed", "as_printed_seconds")
-            else "must be one of 'dissertation_table_7_3', 'as_printed', 'as_printed_seconds'"
-        ),
-        "winding-insulation preset",
-    ),
-    "ambient_K": Key(
-        float, 300.0, lambda v: None if v > 0 else "must be > 0", "ambient temperature T_a [K]"
-    ),
-    "uncertainty": Key(
-        str,
-        "dissertation",
-        lambda v: (
-            None
-            if v in ("dissertation", "table_d1")
-            else "must be one of 'dissertation', 'table_d1'"
-        ),
-        "sigma = 0.2014 (§7.5) | table_d1",
-    ),
-    "seed": Key(
-        int, 0, lambda v: None if v >= 0 else "must be >= 0", "seed of the Table D.1 Monte Carlo"
-    ),
-}
+class X38Prognostics(Prognostics):
+    """``[prognostics]`` of the X-38 EMA: its built-in winding fault's keys too."""
+
+    preset: Literal["dissertation_table_7_3", "as_printed", "as_printed_seconds"] = (
+        "dissertation_table_7_3"
+    )
+    """winding-insulation preset"""
+    ambient_K: Positive = 300.0
+    """ambient temperature T_a [K]"""
+    uncertainty: Literal["dissertation", "table_d1"] = "dissertation"
+    """sigma = 0.2014 (§7.5) | table_d1"""
+    seed: Count = 0
+    """seed of the Table D.1 Monte Carlo"""
 
 
-def _ema_faults(values: Mapping[str, Mapping[str, Any]], system: System) -> tuple[FaultModel, ...]:
+def _x38_prognostics(c: ScenarioConfig) -> X38Prognostics:
+    if not isinstance(c.prognostics, X38Prognostics):
+        raise TypeError("the X-38 EMA's configuration has its [prognostics] model")
+    return c.prognostics
+
+
+def _ema_faults(c: ScenarioConfig, system: System) -> tuple[FaultModel, ...]:
     from prolong.prognostics.faults import arrhenius_preset
 
-    prog = values["prognostics"]
-    return (arrhenius_preset(prog["preset"], driver="i_m", ambient_K=prog["ambient_K"]),)
+    prog = _x38_prognostics(c)
+    return (arrhenius_preset(prog.preset, driver="i_m", ambient_K=prog.ambient_K),)
 
 
-def _ema_error(values: Mapping[str, Mapping[str, Any]]) -> float | None:
+def _ema_error(c: ScenarioConfig) -> float | None:
     from prolong.prognostics.phm import DISSERTATION_CURRENT_SIGMA, error_bound
 
-    prog = values["prognostics"]
-    if prog["uncertainty"] == "dissertation":
+    prog = _x38_prognostics(c)
+    if prog.uncertainty == "dissertation":
         sigma = DISSERTATION_CURRENT_SIGMA
     else:
         from prolong.plants.ema_studies import current_uncertainty
 
-        study = current_uncertainty(np.random.default_rng(prog["seed"]), samples=2000)
+        study = current_uncertainty(np.random.default_rng(prog.seed), samples=2000)
         sigma = float(study.sigma.max())
-    e = error_bound(sigma, prog["beta"])
+    e = error_bound(sigma, prog.beta)
     if not 0.0 <= e < 1.0:
         raise ConfigError(
-            f"{where('prognostics', 'beta', prog['beta'])}: with the current's relative sigma "
-            f"{sigma:.4g} ([prognostics] uncertainty = {prog['uncertainty']!r}) the error "
+            f"{where('prognostics', 'beta', prog.beta)}: with the current's relative sigma "
+            f"{sigma:.4g} ([prognostics] uncertainty = {prog.uncertainty!r}) the error "
             f"bound z(1 - beta) sigma = {e:.3g} is not below 1: raise beta"
         )
     return e
 
 
-_PARAMETER_KEYS = {"parameters": "table"}
-
 _X38 = SystemSpec(
     name="x38_ema",
     build=_ema,
-    plant_keys=_PARAMETER_KEYS,
+    plant_model=cfg.X38Plant,
     aliases=EMA_ALIASES,
     defaults={
         ("reference", "amplitude"): 60.0 * DEG,
@@ -475,7 +487,7 @@ _X38 = SystemSpec(
         ("constraints", "state_max"): {"i_m": 20.0},
         ("mpc", "weights"): {"i_m": 1.0},
     },
-    extra_keys={"prognostics": _EMA_PROGNOSTICS},
+    sections={"prognostics": X38Prognostics},
     builtin_faults=_ema_faults,
     error_bound=_ema_error,
     csv_scale=DEG,
@@ -483,11 +495,9 @@ _X38 = SystemSpec(
 )
 
 
-def _parameters(cls: type, p: Mapping[str, Any]) -> Any:
+def _parameters(cls: type, p: Any) -> Any:
     """``cls(**[plant] parameters)`` with errors that name the key."""
-    params = p.get("parameters", {})
-    if not isinstance(params, Mapping):
-        raise ConfigError(f"{where('plant', 'parameters', params)}: expected a table")
+    params = p.parameters
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key, value in params.items():
         if key not in fields:
@@ -503,32 +513,28 @@ def _parameters(cls: type, p: Mapping[str, Any]) -> Any:
         raise ConfigError(f"scenario key [plant] parameters: {exc}") from None
 
 
-def _dc_motor(p: Mapping[str, Any], base: Path) -> System:
+def _dc_motor(p: cfg.ParametricPlant, base: Path) -> System:
     from prolong.plants.dc_motor import DCMotorParameters, dc_motor_system
 
     return dc_motor_system(_parameters(DCMotorParameters, p))
 
 
-def _dc_motor_faults(
-    values: Mapping[str, Mapping[str, Any]], system: System
-) -> tuple[FaultModel, ...]:
+def _dc_motor_faults(c: ScenarioConfig, system: System) -> tuple[FaultModel, ...]:
     from prolong.plants.dc_motor import DCMotorParameters, dc_motor_fault
 
-    return (dc_motor_fault(_parameters(DCMotorParameters, values["plant"])),)
+    return (dc_motor_fault(_parameters(DCMotorParameters, c.plant)),)
 
 
-def _ball_screw(p: Mapping[str, Any], base: Path) -> System:
+def _ball_screw(p: cfg.ParametricPlant, base: Path) -> System:
     from prolong.plants.ball_screw import BallScrewParameters, ball_screw_system
 
     return ball_screw_system(_parameters(BallScrewParameters, p))
 
 
-def _ball_screw_faults(
-    values: Mapping[str, Mapping[str, Any]], system: System
-) -> tuple[FaultModel, ...]:
+def _ball_screw_faults(c: ScenarioConfig, system: System) -> tuple[FaultModel, ...]:
     from prolong.plants.ball_screw import BallScrewParameters, ball_screw_fault
 
-    return (ball_screw_fault(_parameters(BallScrewParameters, values["plant"])),)
+    return (ball_screw_fault(_parameters(BallScrewParameters, c.plant)),)
 
 
 SYSTEMS: dict[str, SystemSpec] = {
@@ -536,7 +542,7 @@ SYSTEMS: dict[str, SystemSpec] = {
     "dc_motor": SystemSpec(
         name="dc_motor",
         build=_dc_motor,
-        plant_keys=_PARAMETER_KEYS,
+        plant_model=cfg.DCMotorPlant,
         defaults={
             ("load", "T_load"): 0.35,
             ("reference", "amplitude"): 100.0,
@@ -558,7 +564,7 @@ SYSTEMS: dict[str, SystemSpec] = {
     "ball_screw": SystemSpec(
         name="ball_screw",
         build=_ball_screw,
-        plant_keys=_PARAMETER_KEYS,
+        plant_model=cfg.BallScrewPlant,
         defaults={
             ("load", "F_ext"): 500.0,
             ("reference", "amplitude"): 0.03,
@@ -581,11 +587,14 @@ SYSTEMS: dict[str, SystemSpec] = {
     "statespace": SystemSpec(
         name="statespace",
         build=_statespace,
-        plant_keys=_STATESPACE_KEYS,
+        plant_model=cfg.StateSpacePlant,
         description="matrices in the scenario",
     ),
     "python": SystemSpec(
-        name="python", build=_python, plant_keys=_PYTHON_KEYS, description="a Python factory"
+        name="python",
+        build=_python,
+        plant_model=cfg.PythonPlant,
+        description="a Python factory",
     ),
 }
 

@@ -68,7 +68,7 @@ def plot_allocation(outcome: Any) -> Figure:
     """The shares over the run's stages, and each phase's demand scale."""
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.4))
     stages = outcome.stages
-    D = float(outcome.scenario["simulation"]["duration_s"])
+    D = float(outcome.scenario.config.simulation.duration_s)
     t = [st.t_start for st in stages] + [stages[-1].t_start + D]
     for i, ch in enumerate(outcome.channels):
         shares = [st.shares[i] for st in stages]

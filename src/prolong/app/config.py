@@ -1,0 +1,707 @@
+"""The scenario's typed configuration: one frozen pydantic model per section.
+
+A scenario file is read once, here, into a :class:`ScenarioConfig`: every key a typed,
+documented field (``config.mpc.Ts``, ``config.constraints.state_max["i_m"]``) with its
+default and its check, so that a misspelt key is an error mypy sees, not a ``KeyError`` at
+run time. The models are the one definition of the scenario's keys: the reader
+(:func:`read_section`), the generated reference of ``docs/scenario.md``, the published JSON
+Schema (:func:`scenario_json_schema`) and the bad-input corpus all come from them.
+
+Sub-tables keyed by the plant's signals (``[mpc.weights]``, ``[constraints.state_max]``,
+``[sensors.state_noise]``, ``[load]``) are checked against the built plant's names, given
+as the validation context ``{"states": ..., "disturbances": ...}``.
+
+Every error is one line naming the key and its value (:func:`read_section` translates
+pydantic's errors), a :class:`~prolong.errors.ConfigError`.
+"""
+
+from __future__ import annotations
+
+import functools
+import typing
+from collections.abc import Mapping, Sequence
+from typing import Annotated, Any, Literal
+
+import annotated_types
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    TypeAdapter,
+    ValidationError,
+    ValidationInfo,
+)
+from pydantic_core import ErrorDetails, PydanticCustomError
+
+from prolong._validation import HUGE
+from prolong.app.schema import Key, Table, unknown_key, where
+from prolong.errors import ConfigError
+
+__all__ = [
+    "TINY",
+    "BallScrewPlant",
+    "Constraints",
+    "DCMotorPlant",
+    "Load",
+    "MPCSettings",
+    "Mission",
+    "ParametricPlant",
+    "PlantConfig",
+    "Population",
+    "Prognostics",
+    "PythonPlant",
+    "ReferenceConfig",
+    "Safety",
+    "ScenarioConfig",
+    "Section",
+    "Sensors",
+    "Simulation",
+    "StateSpacePlant",
+    "SupervisorSettings",
+    "X38Plant",
+    "describe",
+    "read_load",
+    "read_section",
+    "read_value",
+    "scenario_json_schema",
+    "toml_kind",
+]
+
+# the magnitudes a scenario number may have: beyond them squares, reciprocals and products
+# of the run (weights 1/x², mean squares, time grids) overflow or vanish, and no physical
+# quantity in any unit needs them (HUGE is the kernel's "absurd input" too)
+TINY = 1.0 / HUGE
+
+
+def _magnitude(v: float) -> float:
+    if v != 0.0 and not TINY <= abs(v) < HUGE:
+        raise PydanticCustomError(
+            "magnitude", f"its magnitude must lie in [{TINY:g}, {HUGE:g}) (or be 0)"
+        )
+    return v
+
+
+_MAG = AfterValidator(_magnitude)
+
+Number = Annotated[float, _MAG]
+NonNegative = Annotated[float, Field(ge=0), _MAG]
+Positive = Annotated[float, Field(gt=0), _MAG]
+UnitInterval = Annotated[float, Field(ge=0, lt=1), _MAG]  # a relative bound or a probability
+Count = Annotated[int, Field(ge=0)]
+
+
+def _signals(kind: str) -> AfterValidator:
+    """Keys of a sub-table must be signals of the plant (``kind``: states, disturbances)."""
+
+    def check(value: dict[str, Any], info: ValidationInfo) -> dict[str, Any]:
+        names = (info.context or {}).get(kind)
+        if names is None:  # validated without a plant (the schema's own tests)
+            return value
+        for name, v in value.items():
+            if name not in names:
+                raise PydanticCustomError(
+                    "signal",
+                    "'{name}' is not one of the plant's {kind}: {names}",
+                    {"name": name, "value": v, "kind": kind, "names": ", ".join(names) or "none"},
+                )
+        return value
+
+    mark = AfterValidator(check)
+    _TABLES.append(mark)
+    return mark
+
+
+_TABLES: list[AfterValidator] = []  # the marks of sub-tables keyed by the plant's signals
+NonNegativeStates = Annotated[dict[str, NonNegative], _signals("states")]
+PositiveStates = Annotated[dict[str, Positive], _signals("states")]
+
+
+class Section(BaseModel):
+    """A scenario section: frozen, strict (``"5"`` is not 5, ``true`` is not 1), no unknown
+    key, every number finite and of a sane magnitude."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        frozen=True,
+        strict=True,
+        allow_inf_nan=False,
+        use_attribute_docstrings=True,
+    )
+
+
+class ReferenceConfig(Section):
+    """``[reference]``: the command of the production loop, in the set-point's unit."""
+
+    kind: Literal["sine", "ramp", "aperiodic", "csv"] = "sine"
+    """sine | ramp | aperiodic | csv"""
+    frequency_hz: Positive = 2.0
+    """sine frequency [Hz]"""
+    amplitude: NonNegative | None = None
+    """sine / aperiodic amplitude [set-point unit]"""
+    phase_deg: Number = 0.0
+    """sine phase [deg]"""
+    offset: Number = 0.0
+    """constant offset added to sine / ramp [set-point unit]"""
+    scale: NonNegative = 1.0
+    """multiplies the whole reference (a channel's share, a phase)"""
+    slope: Number | None = None
+    """ramp slope [set-point unit / s]"""
+    bandwidth_hz: Positive = 3.0
+    """aperiodic: highest frequency [Hz]"""
+    seed: Count = 0
+    """aperiodic: random seed"""
+    rolloff: NonNegative = 0.0
+    """aperiodic: amplitudes fall as f^-rolloff"""
+    path: str | None = None
+    """csv: file of (t [s], value) rows, relative to the scenario"""
+
+
+class MPCSettings(Section):
+    """``[mpc]``: the set-point MPC of Chapter 6."""
+
+    horizon: Annotated[int, Field(gt=0, le=500)] = 5
+    """prediction horizon p"""
+    rho: NonNegative = 1.0e4
+    """adaptation parameter rho (fixed)"""
+    Ts: Annotated[float, Field(gt=0, le=10.0), _MAG] = 0.02
+    """MPC sample time [s]"""
+    hold: Literal["zoh", "foh"] | None = None
+    """how Δu is applied and predicted between samples (default foh on the continuous
+    plant, zoh on the discrete)"""
+    cost: Literal["samples", "integrated"] = "samples"
+    """state cost"""
+    weights: NonNegativeStates = {}
+    """Q' of (7.6): weight per state"""
+    normalize: PositiveStates = {}
+    """normalizing value per state (default state_max)"""
+
+
+class Constraints(Section):
+    """``[constraints]``: Table 7.1's limits, in the set-point's unit."""
+
+    setpoint_max: Positive | None = None
+    """|u| limit [set-point unit]"""
+    du_max: Positive | None = None
+    """|Δu| limit [set-point unit]"""
+    rate_max: Positive | None = None
+    """|Δu change per sample| limit [set-point unit]"""
+    enforce_state_limits: bool = True
+    """enforce state_max in the MPC (soft)"""
+    state_max: PositiveStates = {}
+    """|state| limit per state (soft)"""
+
+
+class Mission(Section):
+    """``[mission]``: what the RUL must cover."""
+
+    t_mission_h: Positive = 4700.0
+    """mission time the RUL must cover [h]"""
+    phases: list[Any] | None = None
+    """[[mission.phases]]: name, fraction, priority, ... (read by the tiers)"""
+
+
+class Prognostics(Section):
+    """``[prognostics]``: the PHM module's bounds (Chapter 5)."""
+
+    beta: Annotated[float, Field(gt=0, lt=0.5), _MAG] = 0.025
+    """type-II error; CL = 1 - 2 beta"""
+    initial_damage: NonNegative = 0.0
+    """life fraction L already consumed (every fault mode)"""
+    driver_error_bound: UnitInterval | None = None
+    """relative driver error bound e (7.12)"""
+    driver_sigma: NonNegative | None = None
+    """relative driver sigma: e = z(1-beta) sigma"""
+    bound_rule: Literal["gain", "envelope"] = "gain"
+    """gain | envelope ((5.33) as printed)"""
+    estimator: Literal["particle_filter", "model"] = "particle_filter"
+    """prolong mission's PHM: a particle filter over the damage and the fault's parameters
+    from the sensors, or the model-based predictor dead-reckoning the damage"""
+    particles: Annotated[int, Field(ge=20, le=1_000_000)] = 1000
+    """particle filter: particles"""
+
+
+class Population(Section):
+    """``[population]``: the actuators ``prolong mission`` draws."""
+
+    gain_band: UnitInterval = 0.10
+    """prolong mission: 95 % band of the winding's thermal gain (relative) of the drawn
+    actuators and the particle filter's prior"""
+    activation_band: UnitInterval = 0.02
+    """likewise, of the activation temperature (relative)"""
+    tau_band: UnitInterval = 0.10
+    """likewise, of the thermal time constant"""
+    ambient_band_K: Annotated[float, Field(ge=0, le=100), _MAG] = 10.0
+    """likewise, of the ambient temperature [K]"""
+    plant_bands: Literal["table_d1", "none"] = "table_d1"
+    """draw the plant's parameters from Table D.1's 95 % bands, or keep them nominal"""
+    window_periods: Annotated[int, Field(gt=0, le=100)] = 2
+    """reference periods in a fast window"""
+    jump_fraction: Annotated[float, Field(gt=0, le=0.5), _MAG] = 0.10
+    """a jump: this fraction of the life the rate leaves"""
+    horizon_factor: Annotated[float, Field(ge=1, le=100), _MAG] = 3.0
+    """missions run to failure or this many times the mission"""
+
+
+class Sensors(Section):
+    """``[sensors]``: what the loop and the PHM measure, and how badly."""
+
+    current_noise: NonNegative = 0.05
+    """σ of the fault driver's sensor (the motor current) [A]"""
+    temperature: bool = False
+    """a winding-temperature sensor is fitted"""
+    temperature_noise_K: NonNegative = 2.0
+    """σ of its samples [K]"""
+    state_noise: NonNegativeStates = {}
+    """σ of the loop's sensor of each state [state unit]"""
+    measured: list[Any] | None = None
+    """the states the loop's sensors measure (default all); the others are estimated by the
+    observer (5.12)"""
+    observer_speedup: Annotated[float, Field(ge=1, le=20), _MAG] = 3.0
+    """the observer's poles: the model's slow ones this much faster"""
+    dropout_probability: UnitInterval = 0.0
+    """chance a sample of the loop's sensors is lost"""
+    nan_probability: UnitInterval = 0.0
+    """chance a sample of the loop's sensors reads NaN"""
+
+
+class SupervisorSettings(Section):
+    """``[supervisor]``: the supervisor of Fig. 4.5 and its adaptation law."""
+
+    law: Literal["inflection", "rul_tracking", "off"] = "off"
+    """inflection (7.10)-(7.11) | rul_tracking (4.18) | off"""
+    period: Annotated[int, Field(gt=0, le=100_000)] | None = None
+    """samples between evaluations (N of 7.10); or give window_s"""
+    window_s: Positive | None = None
+    """evaluation window [s]: a whole number of samples; default one period of a sine,
+    else 0.5 s"""
+    horizon_s: Positive | None = None
+    """duty the PHM sees at each evaluation [s], >= the window; default the window (for an
+    aperiodic reference: one period of its slowest component)"""
+    rho0: Positive = 1.0
+    """rho when reconfiguration starts"""
+    rho_min: Positive = 1.0
+    """Table 7.2"""
+    rho_max: Positive = 1.0e5
+    """Table 7.2"""
+    gain: Positive = 1.0
+    """gamma_rho, Table 7.2"""
+    variance: NonNegative = 1.0e-2
+    """sigma_w^2, Table 7.2"""
+    threshold: NonNegative = 1.0e-3
+    """epsilon_eta, Table 7.2"""
+    factor: Positive = 1.5
+    """rul_tracking: largest geometric step of rho"""
+    margin: NonNegative = 0.02
+    """band above the mission: rul_tracking lowers rho beyond (1 + margin) t_mission; the
+    production loop gets the duty back when the unadjusted duty leaves that much"""
+    patience: Annotated[int, Field(gt=0, le=10_000)] = 4
+    """evaluations with the mission missed and rho not rising (> 1 %) before the Δu bounds
+    widen or the tier is exhausted"""
+    du_start: Annotated[float, Field(gt=0, le=1.0), _MAG] = 1.0
+    """fraction of [constraints] du_max adopted when reconfiguration starts (e+ of 4.14)"""
+    du_growth: Positive = 2.0
+    """factor the Δu bounds widen by (> 1)"""
+    phm_input: Literal["measured", "theorem_5_4"] = "measured"
+    """x_m of (4.16): the measured state, or x_nominal + Δx̂ of Theorem 5.4 (5.27)"""
+    seed: Count = 0
+    """seed of the random step of (7.10)"""
+
+
+class Safety(Section):
+    """``[safety]``: the guard around the MPC."""
+
+    max_missing: Count = 3
+    """missing samples replaced by the model's prediction"""
+    max_frozen: Annotated[int, Field(gt=0)] = 5
+    """identical samples before a sensor counts as frozen"""
+    deadline_ms: Positive | None = None
+    """longest allowed MPC solve [ms] (off by default)"""
+
+
+class Simulation(Section):
+    """``[simulation]``: the run."""
+
+    duration_s: Annotated[float, Field(gt=0, le=3600.0), _MAG] = 5.0
+    """length of the run [s]"""
+    steady_from_s: NonNegative = 1.0
+    """start of the steady part for eta [s]"""
+
+
+# --------------------------------------------------------------------------------- [plant]
+class PlantConfig(Section):
+    """``[plant]``: the keys every model has."""
+
+    model: str = "x38_ema"
+    """x38_ema | dc_motor | ball_screw | statespace | python"""
+    mode: Literal["continuous", "discrete"] = "continuous"
+    """plant simulation"""
+    substeps: Annotated[int, Field(gt=0, le=100_000)] = 100
+    """fine steps per sample (continuous)"""
+
+
+class ParametricPlant(PlantConfig):
+    """A registered plant whose parameters dataclass the file may override."""
+
+    parameters: dict[str, Any] = {}
+    """entries of the plant's parameters dataclass (checked by it)"""
+
+
+class X38Plant(ParametricPlant):
+    """The X-38 rudder EMA of Appendix D."""
+
+    model: Literal["x38_ema"] = "x38_ema"
+    """x38_ema"""
+
+
+class DCMotorPlant(ParametricPlant):
+    """The DC motor speed loop."""
+
+    model: Literal["dc_motor"]
+    """dc_motor"""
+
+
+class BallScrewPlant(ParametricPlant):
+    """The ball-screw feed axis."""
+
+    model: Literal["ball_screw"]
+    """ball_screw"""
+
+
+class _Roles(PlantConfig):
+    tracked: str | None = None
+    """the state that follows the set-point"""
+    units: dict[str, Any] = {}
+    """unit per signal (text)"""
+    long_names: dict[str, Any] = {}
+    """long name per signal (text)"""
+    plausible_range: dict[str, Any] = {}
+    """[lo, hi] per state"""
+
+
+class StateSpacePlant(_Roles):
+    """A plant written in the scenario (its matrices are checked when it is built)."""
+
+    model: Literal["statespace"]
+    """statespace"""
+    states: list[Any] | None = None
+    """state names"""
+    A: list[Any] | None = None
+    """n x n matrix (a list of rows)"""
+    B_r: list[Any] | None = None
+    """n x 1 matrix: the set-point's input"""
+    B_v: list[Any] | None = None
+    """n x m matrix: the disturbances' inputs"""
+    disturbances: list[Any] = []
+    """disturbance names"""
+    setpoint: str = "r"
+    """name of the set-point input"""
+
+
+class PythonPlant(_Roles):
+    """A plant made by a Python factory."""
+
+    model: Literal["python"]
+    """python"""
+    factory: str | None = None
+    """package.module:function or file.py:function"""
+    parameters: dict[str, Any] = {}
+    """keyword arguments of the factory"""
+
+
+Plant = Annotated[
+    X38Plant | DCMotorPlant | BallScrewPlant | StateSpacePlant | PythonPlant,
+    Field(discriminator="model"),
+]
+Load = dict[str, Number]  # [load]: one constant per disturbance of the plant
+
+
+class ScenarioConfig(BaseModel):
+    """Every section of a scenario, typed, the defaults filled in, in the plant's units.
+
+    Attributes
+    ----------
+    plant : PlantConfig
+        One of :class:`X38Plant`, :class:`DCMotorPlant`, :class:`BallScrewPlant`,
+        :class:`StateSpacePlant`, :class:`PythonPlant` (``[plant] model`` says which).
+    load : dict
+        ``[load]``: the constant value of each disturbance, in its unit.
+    reference, mpc, constraints, mission, prognostics, population, sensors, supervisor, \
+safety, simulation : Section
+        The other sections.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    plant: Plant
+    reference: ReferenceConfig
+    load: Load
+    mpc: MPCSettings
+    constraints: Constraints
+    mission: Mission
+    prognostics: Prognostics
+    population: Population
+    sensors: Sensors
+    supervisor: SupervisorSettings
+    safety: Safety
+    simulation: Simulation
+
+    @property
+    def hold(self) -> str:
+        """``[mpc] hold``; by default ``foh`` on the continuous plant, ``zoh`` on the
+        discrete."""
+        if self.mpc.hold is not None:
+            return self.mpc.hold
+        return "foh" if self.plant.mode == "continuous" else "zoh"
+
+    def replace(self, **sections: Mapping[str, Any]) -> ScenarioConfig:
+        """A copy with the given keys of the given sections changed (``replace(mpc={"rho":
+        10.0})``): the new values are checked as a file's would be, without a plant."""
+        update: dict[str, Any] = {}
+        for name, changes in sections.items():
+            current = getattr(self, name)
+            if isinstance(current, Section):
+                data = {**current.model_dump(exclude_unset=False), **changes}
+                update[name] = read_section(name, type(current), data)
+            else:
+                update[name] = {**current, **changes}
+        return self.model_copy(update=update)
+
+
+#: the sections of :class:`ScenarioConfig` with a fixed set of keys, by name
+SECTIONS: dict[str, type[Section]] = {
+    "reference": ReferenceConfig,
+    "mpc": MPCSettings,
+    "constraints": Constraints,
+    "mission": Mission,
+    "prognostics": Prognostics,
+    "population": Population,
+    "sensors": Sensors,
+    "supervisor": SupervisorSettings,
+    "safety": Safety,
+    "simulation": Simulation,
+}
+
+
+# -------------------------------------------------------------------------------- reading
+def read_section(
+    section: str,
+    model: type[Section],
+    data: Mapping[str, Any],
+    *,
+    context: Mapping[str, Sequence[str]] | None = None,
+    known: Sequence[str] = (),
+    unknown_context: str = "",
+) -> Any:
+    """``model`` validated from ``data``, the section ``[section]`` of a scenario.
+
+    Parameters
+    ----------
+    section : str
+        The section's name, for messages.
+    model : type
+        The section's model.
+    data : mapping
+        Its keys as the file gives them.
+    context : mapping, optional
+        The plant's signal names: ``{"states": (...), "disturbances": (...)}``.
+    known : sequence of str
+        Further keys the section knows (a plant's aliases), listed for an unknown key.
+    unknown_context : str
+        Added to an unknown key's message (`` for model 'dc_motor'``).
+
+    Returns
+    -------
+    Section
+        The validated model.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the first bad key and its value.
+    """
+    try:
+        return model.model_validate(dict(data), context=dict(context or {}))
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise ConfigError(_message(section, model, err, data, known, unknown_context)) from None
+
+
+def _message(
+    section: str,
+    model: type[Section],
+    err: ErrorDetails,
+    data: Mapping[str, Any],
+    known: Sequence[str],
+    unknown_context: str,
+) -> str:
+    loc, kind, value = err["loc"], err["type"], err["input"]
+    key = str(loc[0]) if loc else ""
+    if kind == "extra_forbidden":
+        names = [*model.model_fields, *(k for k in known if k not in model.model_fields)]
+        return str(unknown_key(section, key, value, names, unknown_context))
+    ctx = err.get("ctx") or {}
+    if kind == "signal":
+        return f"{where(f'{section}.{key}', str(ctx['name']), ctx['value'])}: {err['msg']}"
+    if len(loc) > 1:  # an entry of a sub-table
+        label, name = f"{section}.{key}", str(loc[1])
+    else:
+        label, name = section, key
+    text = _TEXTS.get(kind)
+    if kind in _BOUNDS:
+        text = _bounds(model, loc, ctx)
+    elif kind == "literal_error":
+        text = "must be one of " + str(ctx.get("expected", "")).replace(" or ", ", ")
+    elif kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
+        text = "must be finite"  # an integer beyond any float
+    elif kind == "dict_type":
+        text = f"expected a table [{section}.{key}]"
+    elif text is None:
+        text = str(err["msg"])
+    return f"{where(label, name, value)}: {text}"
+
+
+_TEXTS = {
+    "float_type": "expected a number",
+    "finite_number": "must be finite",
+    "int_type": "expected an integer",
+    "string_type": "expected a str",
+    "bool_type": "expected a bool",
+    "list_type": "expected a list",
+    "missing": "required",
+}
+_BOUNDS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
+
+
+def _bounds(model: type[Section], loc: tuple[int | str, ...], ctx: Mapping[str, Any]) -> str:
+    field = model.model_fields.get(str(loc[0])) if len(loc) == 1 else None
+    if field is None:
+        return _bound_text((), ctx)
+    return _bound_text([*field.metadata, *_metadata(field.annotation)], ctx)
+
+
+def _metadata(annotation: Any) -> list[Any]:
+    """The constraints inside ``annotation`` (``Annotated[float, ...] | None``, say)."""
+    if typing.get_origin(annotation) is Annotated:
+        return [*annotation.__metadata__, *_metadata(typing.get_args(annotation)[0])]
+    return [m for a in typing.get_args(annotation) for m in _metadata(a)]
+
+
+def _bound_text(metadata: Sequence[Any], ctx: Mapping[str, Any]) -> str:
+    """"must lie in (0, 500]" from a field's two bounds; "must be > 0" from the failed one."""
+    lo = hi = None
+    flat: list[Any] = []
+    for m in metadata:  # Field(gt=..., le=...) arrives as its annotated_types constraints
+        flat.extend(getattr(m, "metadata", None) or [m])
+    for m in flat:
+        if isinstance(m, annotated_types.Gt):
+            lo = f"({m.gt:g}"
+        elif isinstance(m, annotated_types.Ge):
+            lo = f"[{m.ge:g}"
+        elif isinstance(m, annotated_types.Lt):
+            hi = f"{m.lt:g})"
+        elif isinstance(m, annotated_types.Le):
+            hi = f"{m.le:g}]"
+    if lo is not None and hi is not None:
+        return f"must lie in {lo}, {hi}"
+    sign = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
+    for k, s in sign.items():
+        if k in ctx:
+            return f"must be {s} {ctx[k]:g}"
+    return "out of range"
+
+
+# ------------------------------------------------------------------- the keys, described
+def describe(model: type[BaseModel], skip: Sequence[str] = ()) -> dict[str, Key | Table]:
+    """The keys of ``model`` (a section) as :class:`~prolong.app.schema.Key` (a scalar:
+    its type, default and meaning) or :class:`~prolong.app.schema.Table` (a sub-table of
+    the plant's states), for the generated reference and the bad-input corpus; the fields
+    in ``skip`` left out."""
+    out: dict[str, Key | Table] = {}
+    for name, f in model.model_fields.items():
+        if name in skip:
+            continue
+        doc = " ".join((f.description or "").split())
+        kind = toml_kind(f.annotation)
+        if kind is dict and any(m is t for m in f.metadata for t in _TABLES):
+            out[name] = Table("states", doc=doc)
+            continue
+        default = None if f.is_required() else f.default
+        out[name] = Key(kind, default, None, doc)
+    return out
+
+
+def toml_kind(annotation: Any) -> type:
+    """The TOML type of a field: float, int, str, bool, list or dict."""
+    origin = typing.get_origin(annotation)
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if origin is Literal:
+        return str
+    if origin is Annotated or (origin is not None and origin not in (dict, list) and args):
+        return toml_kind(args[0])  # Annotated[X, ...] or X | None
+    if origin in (dict, list):
+        return dict if origin is dict else list
+    return annotation if annotation in (float, int, str, bool) else object
+
+
+def read_value(section: str, key: str, kind: Any, value: Any) -> Any:
+    """One value of the annotated type ``kind`` (``Positive``, ``Number``, ...), checked as
+    a section's field would be; a one-line ConfigError naming ``[section] key`` else."""
+    adapter = _adapter(kind)
+    try:
+        return adapter.validate_python(value)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        text = _TEXTS.get(err["type"], str(err["msg"]))
+        if err["type"] in _BOUNDS:
+            text = _bound_text(typing.get_args(kind)[1:], err.get("ctx") or {})
+        elif err["type"] == "float_type" and isinstance(value, int) and not isinstance(value, bool):
+            text = "must be finite"
+        raise ConfigError(f"{where(section, key, value)}: {text}") from None
+
+
+@functools.cache
+def _adapter(kind: Any) -> TypeAdapter[Any]:
+    return TypeAdapter(kind, config=ConfigDict(strict=True, allow_inf_nan=False))
+
+
+def read_load(
+    data: Mapping[str, Any],
+    disturbances: Sequence[str],
+    defaults: Mapping[str, float],
+    known: Sequence[str] = (),
+) -> dict[str, float]:
+    """``[load]``: a number per disturbance of the plant (``defaults``, else 0, for the
+    others); ``known``: further keys it accepts (a plant's aliases), for the message."""
+    out: dict[str, float] = {}
+    for key, value in data.items():
+        if key not in disturbances:
+            raise unknown_key("load", key, value, [*disturbances, *known])
+        out[key] = read_value("load", key, Number, value)
+    return {n: out.get(n, float(defaults.get(n, 0.0))) for n in disturbances}
+
+
+def scenario_json_schema() -> dict[str, Any]:
+    """The JSON Schema of a scenario file (Draft 2020-12), generated from the models.
+
+    Sub-tables keyed by the plant's signals accept any name here; the reader checks the
+    names against the plant. ``[[fault]]``, ``[[channels]]`` and ``[[mission.phases]]`` are
+    described by their own readers.
+    """
+    schema = ScenarioConfig.model_json_schema(mode="validation")
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "prolong scenario"
+    schema["required"] = []  # every section has defaults
+    props = schema["properties"]
+    for name in props:
+        props[name].pop("title", None)
+    props["fault"] = {
+        "description": "[fault] (one mode) or [[fault]] (several): see docs/scenario.md",
+        "anyOf": [{"type": "object"}, {"type": "array", "items": {"type": "object"}}],
+    }
+    props["channels"] = {
+        "description": "[[channels]]: the redundant actuators of the tiers",
+        "type": "array",
+        "items": {"type": "object"},
+    }
+    return schema
