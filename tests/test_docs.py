@@ -1,5 +1,6 @@
 """Examples in the docs run (STYLE rule 15): every ```python block of docs/*.md."""
 
+import json
 import re
 from pathlib import Path
 
@@ -63,6 +64,36 @@ def test_every_link_to_a_file_of_the_repository_resolves(page):
         if not (page.parent / target).exists():
             missing.append(target)
     assert missing == []
+
+
+def test_the_scenario_json_schema_is_generated_and_accepts_every_shipped_scenario():
+    """docs/scenario.schema.json is what the models generate today (#25 item 1), and every
+    scenario the package and the examples ship validates against it."""
+    import tomllib
+
+    import jsonschema
+
+    from prolong.app.scenario_doc import schema_text
+
+    text = (DOCS / "scenario.schema.json").read_text(encoding="utf-8")
+    assert text == schema_text(), (
+        "docs/scenario.schema.json is stale: python -m prolong.app.scenario_doc --write "
+        "docs/scenario.md"
+    )
+    schema = json.loads(text)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    root = DOCS.parent
+    files = [*root.glob("src/prolong/scenarios/*.toml"), *root.glob("examples/**/*.toml")]
+    assert len(files) >= 5
+    for path in files:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        if "sweep" in data or "grid" in data:  # a sweep file, not a scenario
+            continue
+        jsonschema.validate(data, schema)
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({"mpc": {"horizon": 0}}, schema)
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({"plant": {"model": "dc_motor", "nosuch": 1}}, schema)
 
 
 def test_the_scenario_reference_is_current():

@@ -588,7 +588,7 @@ def _metadata(annotation: Any) -> list[Any]:
 
 
 def _bound_text(metadata: Sequence[Any], ctx: Mapping[str, Any]) -> str:
-    """"must lie in (0, 500]" from a field's two bounds; "must be > 0" from the failed one."""
+    """ "must lie in (0, 500]" from a field's two bounds; "must be > 0" from the failed one."""
     lo = hi = None
     flat: list[Any] = []
     for m in metadata:  # Field(gt=..., le=...) arrives as its annotated_types constraints

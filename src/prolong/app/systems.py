@@ -253,9 +253,7 @@ def _statespace(p: cfg.StateSpacePlant, base: Path) -> System:
             "names a state; every signal needs its own name"
         )
     if not np.any(B_r):
-        raise ConfigError(
-            f"{where('plant', 'B_r', p.B_r)}: all zero, the set-point moves nothing"
-        )
+        raise ConfigError(f"{where('plant', 'B_r', p.B_r)}: all zero, the set-point moves nothing")
     plant = LinearPlant(
         A=A,
         B_r=B_r,
@@ -367,12 +365,8 @@ EMA_ALIASES: tuple[Alias, ...] = (
         DEG,
     ),
     Alias("reference", "offset_deg", ("reference", "offset"), Number, "[deg]", DEG),
-    Alias(
-        "reference", "slope_deg_s", ("reference", "slope"), Number, "[deg/s]", DEG
-    ),
-    Alias(
-        "load", "torque_inlbf", ("load", "T_load"), Number, "load torque [in*lbf]"
-    ),
+    Alias("reference", "slope_deg_s", ("reference", "slope"), Number, "[deg/s]", DEG),
+    Alias("load", "torque_inlbf", ("load", "T_load"), Number, "load torque [in*lbf]"),
     Alias(
         "constraints",
         "u_max_deg",
@@ -424,6 +418,8 @@ EMA_ALIASES: tuple[Alias, ...] = (
         NonNegative,
     ),
 )
+
+
 class X38Prognostics(Prognostics):
     """``[prognostics]`` of the X-38 EMA: its built-in winding fault's keys too."""
 
