@@ -2,21 +2,79 @@
 fault's driver, the authority the limits leave, and what η at ρ high buys against what the
 mission needs (:class:`Feasibility`); η and RLI over a map of sines (:class:`FeasibilityMap`).
 
-They are computed from a scenario by :func:`prolong.app.feasibility.feasibility` and
-:func:`prolong.app.feasibility.feasibility_map`.
+:func:`assess_feasibility` answers the three questions of §7.1 for objects (a system, a
+reference, the set-point MPC, the PHM and the :class:`RunConditions` of the runs); a scenario
+file calls it through :func:`prolong.app.feasibility.feasibility`.
+
+(a) *System model and evaluation* — is the system RUL stabilizable (Definitions 4.1-4.3)?
+    RUL controllable: the set-point reaches each fault's driver, measured as the gain from
+    the set-point to the driver over the reference's band and the driver change the
+    authority ``du_max`` can buy (not only a rank test); RUL observable: each driver is
+    measured (prolong measures every state, §7.5) and the fault's inputs are known.
+(b) *Constraints and operating conditions* — the authority the limits leave: ``du_max``
+    against the reference's amplitude, ``rate_max`` against its slope per sample.
+(c) *RUL feasibility* — η at ρ high (7.4) from a short fixed-ρ run, the largest Δt_RUL and
+    RLI it buys against the extension the mission needs; when it is not enough, the
+    smallest ``du_max`` that would be (bisection over short runs), or the statement that
+    none within the set-point limits is.
+
+The runs are short (a few periods of a sine after the plant settles, coarse fine grid):
+seconds, not the supervised loop.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-__all__ = ["RHO_HIGH", "DriverReach", "Feasibility", "FeasibilityMap", "finite_or_none"]
+from prolong.analysis.reconfiguration import Reconfiguration, compare_reconfiguration
+from prolong.analysis.uncertainty import current_frequency_response
+from prolong.control.guard import GuardedController
+from prolong.control.mpc import SetpointMPC
+from prolong.errors import ConfigError
+from prolong.prognostics.phm import FaultPHM
+from prolong.simulation.references import Reference, Sine
+from prolong.systems.roles import System
+
+__all__ = [
+    "MAX_SHORT_S",
+    "RHO_HIGH",
+    "DriverReach",
+    "Feasibility",
+    "FeasibilityMap",
+    "RunConditions",
+    "assess_feasibility",
+    "finite_or_none",
+    "rho_high_run",
+]
 
 RHO_HIGH = 1.0e5  # "rho high" of §7.1.3: the MPC's whole authority on the fault's driver
+MAX_SHORT_S = 120.0  # longest simulated time of one short run [s]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunConditions:
+    """How the short runs of the feasibility flow are made: the mission and the conditions
+    of :func:`~prolong.analysis.reconfiguration.compare_reconfiguration`.
+
+    ``duration_s`` and ``steady_from_s`` are the run of a reference without a period (a
+    sine's short run is a few of its periods after the plant settles instead).
+    """
+
+    t_mission_h: float  # the mission the RUL lower bound must cover [h]
+    duration_s: float = 5.0  # a run of a reference without a period [s]
+    steady_from_s: float = 1.0  # start of its steady window [s]
+    load: Sequence[float] = ()  # constant disturbances, one per disturbance of the plant
+    mode: str = "continuous"  # the plant between samples: "continuous" or "discrete"
+    substeps: int = 100  # fine-grid points per sample (the short runs use at most 20)
+    hold: str | None = None  # the set-point's hold, "zoh" or "foh" (the controller's)
+    state_limits: Mapping[str, float] | None = None  # |x_name| <= limit, checked
+    initial_damage: float = 0.0  # life fraction consumed before the runs
 
 
 def finite_or_none(v: float) -> float | None:
@@ -116,3 +174,241 @@ class FeasibilityMap:
         from prolong.plotting.feasibility import plot_feasibility_map
 
         return plot_feasibility_map(self)
+
+
+# ---------------------------------------------------------------------------- the flow
+def assess_feasibility(
+    system: System,
+    reference: Reference,
+    controller: GuardedController | SetpointMPC,
+    phm: FaultPHM,
+    conditions: RunConditions,
+    *,
+    tolerance: float = 0.02,
+    notes: Sequence[str] = (),
+) -> Feasibility:
+    """Answer Fig. 7.1's three questions (see the module docstring) for these objects.
+
+    Parameters
+    ----------
+    system : System
+        The plant with its production loop and roles.
+    reference : Reference
+        The duty the mission repeats.
+    controller : GuardedController or SetpointMPC
+        The set-point MPC and its limits (Table 7.1); its sample time is the runs'.
+    phm : FaultPHM
+        The fault modes and the RUL bounds.
+    conditions : RunConditions
+        The mission and how the short runs are made.
+    tolerance : float, optional
+        Relative precision of ``du_max_needed``.
+    notes : sequence of str, optional
+        Notes of the caller's to keep with the answer (a scenario's warnings).
+
+    Returns
+    -------
+    Feasibility
+        The answers; ``du_max_needed`` the smallest ``du_max`` whose ρ-high run meets the
+        mission, when the given one does not and one within the set-point limits does.
+
+    Raises
+    ------
+    ConfigError
+        A sine whose period is too long for a short run (:data:`MAX_SHORT_S`), objects that
+        do not belong together, a tolerance outside (0, 1).
+
+    Examples
+    --------
+    See ``docs/api.md``: a DC motor from a python-control ``StateSpace``.
+    """
+    if not isinstance(tolerance, float | int) or not 0.0 < tolerance < 1.0:
+        raise ConfigError(f"tolerance must lie in (0, 1); got {tolerance!r:.40}")
+    mpc = controller.mpc if isinstance(controller, GuardedController) else controller
+    limits = mpc.limits
+    reach = _reach(system, reference, phm, mpc.model.Ts, conditions, limits.du_max)
+    controllable = all(r.controllable for r in reach)
+    observable = all(r.measured for r in reach)
+    du_auth, rate_auth = _authority(reference, mpc.model.Ts, conditions, limits)
+    mission = float(conditions.t_mission_h)
+    high = rho_high_run(system, reference, controller, phm, conditions)
+    g = high.prognostics
+    required = max(0.0, mission - g.t_rul_lb_nominal_h)
+    feasible = g.t_rul_lb_reconfigured_h >= mission
+    needed: float | None = None
+    if g.mission_met_nominal:
+        reason = "the production loop alone meets the mission: no reconfiguration is needed"
+        if not controllable:
+            reason += " (and none could help: not RUL controllable)"
+    elif not controllable:
+        bad = ", ".join(r.driver for r in reach if not r.controllable)
+        reason = f"not RUL controllable: the set-point cannot move {bad} (Definition 4.1)"
+        feasible = False
+    elif feasible:
+        reason = (
+            f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h the mission needs"
+        )
+    else:
+        needed = _du_needed(system, reference, controller, phm, conditions, tolerance)
+        if needed is None:
+            reason = (
+                f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h needed, and no "
+                f"du_max up to setpoint_max = {limits.u_max:.4g} suffices "
+                f"(with rate_max = {limits.delta_max:.4g} per sample)"
+            )
+        else:
+            reason = (
+                f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h needed; "
+                f"du_max = {needed:.4g} would suffice"
+            )
+    own = [w for w in high.warnings if "is undefined" not in w]
+    return Feasibility(
+        rul_controllable=controllable,
+        rul_observable=observable,
+        rul_stabilizable=controllable and observable,
+        reach=reach,
+        du_authority=du_auth,
+        rate_authority=rate_auth,
+        eta_high=np.nan if high.metrics.eta is None else high.metrics.eta,
+        t_rul_lb_nominal_h=g.t_rul_lb_nominal_h,
+        t_rul_lb_high_h=g.t_rul_lb_reconfigured_h,
+        delta_t_rul_max_h=g.delta_t_rul_h,
+        rli_max=g.rli,
+        required_delta_t_rul_h=required,
+        feasible=bool(feasible),
+        reason=reason,
+        du_max_needed=needed,
+        du_max=limits.du_max,
+        setpoint_unit=system.setpoint_unit,
+        notes=tuple(dict.fromkeys([*notes, *own])),
+    )
+
+
+def rho_high_run(
+    system: System,
+    reference: Reference,
+    controller: GuardedController | SetpointMPC,
+    phm: FaultPHM,
+    conditions: RunConditions,
+    *,
+    rho: float = RHO_HIGH,
+    du_max: float | None = None,
+    periods: int = 3,
+) -> Reconfiguration:
+    """One short fixed-ρ comparison (a fresh copy of ``controller``, ``du_max`` in place of
+    its own when given). A sine: a few of its periods after the plant settles (at most
+    :data:`MAX_SHORT_S`, with one period when three do not fit); any other reference: the
+    run of ``conditions``. The fine grid has at most 20 points per sample."""
+    c = controller.fresh()
+    if du_max is not None:
+        mpc = c.mpc if isinstance(c, GuardedController) else c
+        mpc.set_limits(dataclasses.replace(mpc.limits, du_min=-du_max, du_max=du_max))
+    duration, steady = float(conditions.duration_s), float(conditions.steady_from_s)
+    if isinstance(reference, Sine):
+        period = 1.0 / float(reference.frequency_hz)
+        settle = min(max(period, 5.0 * _slowest_time_constant(system)), MAX_SHORT_S / 2)
+        n = periods if settle + periods * period <= MAX_SHORT_S else 1
+        if settle + n * period > MAX_SHORT_S:
+            raise ConfigError(
+                f"one period of the {1 / period:g} Hz reference ({period:g} s) is too long for "
+                f"a short run (at most {MAX_SHORT_S:g} s)"
+            )
+        duration, steady = settle + n * period, settle
+    return compare_reconfiguration(
+        system,
+        reference,
+        c,
+        phm,
+        t_mission_h=conditions.t_mission_h,
+        duration_s=duration,
+        steady_from_s=steady,
+        rho=rho,
+        load=conditions.load,
+        mode=conditions.mode,
+        substeps=min(int(conditions.substeps), 20),
+        hold=conditions.hold,
+        record_from_s=steady,
+        state_limits=conditions.state_limits,
+        initial_damage=conditions.initial_damage,
+    )
+
+
+def _slowest_time_constant(system: System) -> float:
+    lam = np.linalg.eigvals(system.plant.A)
+    return float(1.0 / np.min(np.abs(lam.real)))
+
+
+def band_hz(reference: Reference, Ts: float, duration_s: float) -> np.ndarray:
+    """The reference's frequencies: a sine's own; else a log grid from one cycle per run
+    to the reference's highest frequency (or the aliasing bound (6.8) when it has none)."""
+    if isinstance(reference, Sine):
+        return np.array([float(reference.frequency_hz)])
+    f_ub = 0.5 / Ts
+    top = float(reference.max_frequency_hz)
+    top = top if 0.0 < top < math.inf else f_ub
+    low = min(1.0 / duration_s, 0.5 * top)
+    return np.geomspace(low, min(top, f_ub), 24)
+
+
+def _reach(
+    system: System,
+    reference: Reference,
+    phm: FaultPHM,
+    Ts: float,
+    conditions: RunConditions,
+    du_max: float,
+) -> tuple[DriverReach, ...]:
+    plant = system.plant
+    band = band_hz(reference, Ts, conditions.duration_s)
+    out = []
+    for fault in phm.modes:
+        j = system.index(fault.driver)
+        moved = plant.reaches(j)
+        gain = float(np.abs(current_frequency_response(plant.A, plant.B_r, band, j)).max())
+        gain = gain if moved else 0.0
+        out.append(DriverReach(fault.name, fault.driver, gain, gain * du_max, moved, True))
+    return tuple(out)
+
+
+def _authority(
+    reference: Reference, Ts: float, conditions: RunConditions, limits: Any
+) -> tuple[float | None, float | None]:
+    """``du_max`` over the reference's amplitude and ``rate_max`` over its largest change
+    per sample (None where the reference does not move)."""
+    if isinstance(reference, Sine):
+        amplitude = float(reference.amplitude)
+        step = amplitude * 2.0 * math.pi * float(reference.frequency_hz) * Ts
+    else:
+        dur = float(conditions.duration_s)
+        t = np.linspace(0.0, dur, max(2001, int(min(dur / Ts, 1e6)) + 1))
+        r = reference(t)
+        amplitude = 0.5 * float(np.ptp(r))
+        step = float(np.max(np.abs(np.diff(r)) / np.diff(t))) * Ts
+    du = limits.du_max / amplitude if amplitude > 0 else None
+    rate = limits.delta_max / step if step > 0 else None
+    return du, rate
+
+
+def _du_needed(
+    system: System,
+    reference: Reference,
+    controller: GuardedController | SetpointMPC,
+    phm: FaultPHM,
+    conditions: RunConditions,
+    tolerance: float,
+) -> float | None:
+    """Smallest ``du_max`` in (du_max, setpoint_max] whose ρ-high run meets the mission."""
+    mpc = controller.mpc if isinstance(controller, GuardedController) else controller
+    top, mission = mpc.limits.u_max, conditions.t_mission_h
+
+    def meets(d: float) -> bool:
+        run = rho_high_run(system, reference, controller, phm, conditions, du_max=d)
+        return bool(run.prognostics.t_rul_lb_reconfigured_h >= mission)
+
+    if not meets(top):
+        return None
+    lo, hi = mpc.limits.du_max, top
+    while hi - lo > tolerance * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if meets(mid) else (mid, hi)
+    return hi

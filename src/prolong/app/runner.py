@@ -59,9 +59,11 @@ __all__ = [
     "build_controller",
     "build_phm",
     "build_reference",
+    "loads",
     "phm_error",
     "predict_rul",
     "run_scenario",
+    "scenario_warnings",
 ]
 
 DEG = math.pi / 180.0
@@ -238,7 +240,7 @@ class ScenarioOutcome:
             r=res.r[keep],
             delta_u=res.delta_u[keep],
             x=res.x[keep],
-            steady_offset=gain_v @ np.atleast_1d(np.asarray(_loads(s), dtype=float)),
+            steady_offset=gain_v @ np.atleast_1d(np.asarray(loads(s), dtype=float)),
         )
 
     def to_json(self) -> dict[str, Any]:
@@ -266,7 +268,10 @@ class ScenarioOutcome:
         return json_safe(out)
 
 
-def _warnings(s: Scenario, reference: Reference) -> list[str]:
+def scenario_warnings(s: Scenario, reference: Reference) -> list[str]:
+    """What is odd about how the scenario is set, before anything runs: keys that are not
+    used, a reference beyond the aliasing bound, the set-point limits or its table, a
+    degenerate reference."""
     out: list[str] = []
     given = s.given.get("supervisor", {})
     idle = sorted(k for k in (given if isinstance(given, Mapping) else {}) if k != "law")
@@ -577,7 +582,8 @@ def build_controller(s: Scenario) -> tuple[GuardedController, SetpointLimits, li
     return GuardedController(mpc, config), limits, unscaled
 
 
-def _loads(s: Scenario) -> tuple[float, ...]:
+def loads(s: Scenario) -> tuple[float, ...]:
+    """``[load]``: one constant per disturbance of the plant, in its order."""
     return tuple(float(s.config.load[n]) for n in s.system.plant.disturbance_names)
 
 
@@ -589,7 +595,7 @@ def run_scenario(s: Scenario, *, reference: Reference | None = None) -> Scenario
     system = s.system
     reference = build_reference(s) if reference is None else reference
     sim_cfg, sup_cfg = s.config.simulation, s.config.supervisor
-    warnings = _warnings(s, reference)
+    warnings = scenario_warnings(s, reference)
     mpc, limits, unscaled = build_controller(s)
     if unscaled:
         warnings.append(
@@ -635,7 +641,7 @@ def run_scenario(s: Scenario, *, reference: Reference | None = None) -> Scenario
         steady_from_s=t0,
         rho=s.config.mpc.rho,
         supervisor=supervisor,
-        load=_loads(s),  # constant, one per disturbance
+        load=loads(s),  # constant, one per disturbance
         mode=s.config.plant.mode,
         substeps=s.config.plant.substeps,
         hold=s.hold,
