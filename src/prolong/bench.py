@@ -419,8 +419,9 @@ def bench_hierarchy(duration_s: float = 30.0) -> dict[str, Any]:
     import json
 
     from prolong.app import parse_scenario, run_scenario
-    from prolong.app.hierarchy import _Runner, run_hierarchy
+    from prolong.app.hierarchy import _Channels, run_hierarchy
     from prolong.supervision.redistribution import adapt_mission
+    from prolong.supervision.tiers import _Runner
 
     data = json.loads(json.dumps(_TWO_RUDDERS))
     data["simulation"] = {"duration_s": duration_s, "steady_from_s": duration_s - 2.0}
@@ -433,7 +434,13 @@ def bench_hierarchy(duration_s: float = 30.0) -> dict[str, Any]:
     t0 = time.perf_counter()
     run_scenario(parse_scenario(one))
     single = time.perf_counter() - t0
-    run = _Runner(s)
+    built = _Channels(s)
+    run = _Runner(
+        built.channels(),
+        built.phases(),
+        s.config.mission.t_mission_h,
+        s.config.simulation.duration_s,
+    )
     shares, scales = run.nominal, np.ones(len(s.hierarchy.phases))
     runs = run.simulate(shares, scales)
     t0 = time.perf_counter()

@@ -34,6 +34,7 @@ from prolong.prognostics.hazard import RULEstimate, delta_t_rul, pui, rli
 from prolong.prognostics.phm import FaultPHM, PrognosticInput, RULPrediction
 from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
 from prolong.simulation.references import Reference, nyquist_bound_hz
+from prolong.supervision.phases import DutyWindow
 from prolong.supervision.supervisor import (
     LowLevelSupervisor,
     SupervisorDecision,
@@ -51,6 +52,7 @@ __all__ = [
     "compare_reconfiguration",
     "json_safe",
     "predict_rul",
+    "stage_runner",
 ]
 
 
@@ -149,6 +151,26 @@ class Reconfiguration:
     undefined: Mapping[str, str] = field(default_factory=dict)
     saturation: str = ""
     warnings: tuple[str, ...] = ()
+    steady_offset: tuple[float, ...] = ()  # the states' steady part the load explains
+
+    def duty_window(self, loop: str = "reconfigured", points: int | None = None) -> DutyWindow:
+        """The steady window of one loop (``"reconfigured"`` or ``"nominal"``) as the PHM
+        takes it (the prognostic input (4.16)), for forecasts over other demands
+        (:mod:`prolong.supervision.phases`); with ``points``, every k-th grid point so that
+        at most that many remain."""
+        res = self.reconfigured if loop == "reconfigured" else self.nominal
+        keep = np.flatnonzero(res.t >= self.steady_from_s - 1e-12)
+        stride = 1 if points is None else max(1, -(-keep.size // int(points)))
+        keep = keep[::stride]
+        n = res.x.shape[1]
+        offset = np.asarray(self.steady_offset, dtype=float) if self.steady_offset else None
+        return DutyWindow(
+            dt=float(res.t[1] - res.t[0]) * stride,
+            r=res.r[keep],
+            delta_u=res.delta_u[keep],
+            x=res.x[keep],
+            steady_offset=np.zeros(n) if offset is None else offset,
+        )
 
     @property
     def level(self) -> str:
@@ -504,7 +526,71 @@ def compare_reconfiguration(
         undefined=undefined,
         saturation=saturation,
         warnings=tuple(warnings),
+        steady_offset=tuple(
+            float(v) for v in plant.steady_state_gains()[1] @ np.asarray(loads, dtype=float)
+        ),
     )
+
+
+def stage_runner(
+    system: System,
+    controller: GuardedController | SetpointMPC,
+    phm: FaultPHM,
+    *,
+    t_mission_h: float,
+    duration_s: float,
+    steady_from_s: float = 0.0,
+    supervisor: Callable[[], LowLevelSupervisor] | None = None,
+    rho: float = 1.0,
+    load: Sequence[float] = (),
+    mode: str = "continuous",
+    substeps: int = 100,
+    hold: str | Hold | None = None,
+    state_limits: Mapping[str, float] | None = None,
+    initial_damage: float = 0.0,
+) -> Callable[[int, float, Reference], Reconfiguration]:
+    """One channel's stages for the tiers (:func:`prolong.supervision.tiers.run_tiers`):
+    ``run(phase, demand, reference)`` compares the loop on ``reference`` with a fresh copy
+    of ``controller`` and a new supervisor from ``supervisor()`` (fixed ``rho`` without).
+
+    Parameters
+    ----------
+    system, controller, phm
+        The channel's plant, set-point MPC and PHM (as for :func:`compare_reconfiguration`).
+    t_mission_h, duration_s, steady_from_s, rho, load, mode, substeps, hold
+        As for :func:`compare_reconfiguration`; ``duration_s`` is one stage.
+    state_limits, initial_damage
+        Likewise.
+    supervisor : callable, optional
+        Makes the channel's low-level supervisor for a stage (each stage starts afresh).
+
+    Returns
+    -------
+    callable
+        ``run(phase: int, demand: float, reference: Reference) -> Reconfiguration``.
+    """
+
+    def run(phase: int, demand: float, reference: Reference) -> Reconfiguration:
+        return compare_reconfiguration(
+            system,
+            reference,
+            controller.fresh(),
+            phm,
+            t_mission_h=t_mission_h,
+            duration_s=duration_s,
+            steady_from_s=steady_from_s,
+            rho=rho,
+            supervisor=None if supervisor is None else supervisor(),
+            load=load,
+            mode=mode,
+            substeps=substeps,
+            hold=hold,
+            record_from_s=steady_from_s,
+            state_limits=state_limits,
+            initial_damage=initial_damage,
+        )
+
+    return run
 
 
 def _number(name: str, value: object) -> float:

@@ -28,27 +28,19 @@ starts at ``k · duration_s``); every decision is logged with its time, tier and
 from __future__ import annotations
 
 import copy
-import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
-
-import numpy as np
 
 from prolong.app.scenario import Scenario, parse_scenario
 from prolong.app.schema import shown
 from prolong.errors import ConfigError
-from prolong.simulation.references import scaled
-from prolong.supervision.phases import ChannelForecast, Phase, check_phases, mission_life
-from prolong.supervision.redistribution import (
-    Allocation,
-    adapt_mission,
-    allocate,
-    project_shares,
-)
+from prolong.supervision.phases import Phase, check_phases
+from prolong.supervision.tiers import LEVELS, Channel, MissionPhase, TiersOutcome, run_tiers
 
 __all__ = [
+    "LEVELS",
     "ChannelSpec",
     "Hierarchy",
     "HierarchyOutcome",
@@ -57,7 +49,6 @@ __all__ = [
     "run_hierarchy",
 ]
 
-LEVELS = ("none", "reconfiguration", "redistribution", "mission_adaptation", "infeasible")
 _CHANNEL_KEYS = (
     "name",
     "initial_damage",
@@ -68,11 +59,6 @@ _CHANNEL_KEYS = (
     "constraints",
 )
 _PHASE_KEYS = ("name", "fraction", "priority", "min_scale")
-_CONFIRM = 3  # redistributions tried on the simulated windows before the next tier
-# grid points of a window the forecasts take (every k-th of the fine grid): the current is
-# smooth on it (2 Hz on 5 kHz), and the decision is confirmed on the whole grid anyway
-FORECAST_POINTS = 1000
-PLAN_MARGIN = 0.002  # the tiers above aim this far above the mission (forecast error ~0.1 %)
 
 
 @dataclass(frozen=True)
@@ -296,141 +282,40 @@ def _variant_data(
     return d
 
 
-@dataclass(frozen=True)
-class Decision:
-    """A decision of one tier: time on the run's clock [s], tier, action, reason."""
-
-    t: float
-    tier: str
-    action: str
-    reason: str
-
-
-@dataclass(frozen=True)
-class ChannelResult:
-    """One channel over the whole mission with the final allocation."""
-
-    name: str
-    share: float
-    effectiveness: float
-    initial_damage: float
-    t_rul_lb_h: float
-    t_rul_ub_h: float
-    mission_met: bool
-    rho_final: tuple[float, ...]  # per phase
-
-
-@dataclass(frozen=True)
-class Stage:
-    """One stage of the run: from ``t_start`` [s] on, these shares and phase scales."""
-
-    t_start: float
-    tier: str
-    shares: tuple[float, ...]
-    scales: tuple[float, ...]
-
-
 @dataclass(frozen=True, eq=False)
 class HierarchyOutcome:
-    """The level reached, each channel's and phase's figures, the decisions and stages,
-    and the final stage's runs (``runs[i][p]``, a ScenarioOutcome each)."""
+    """The tiers' outcome (:class:`~prolong.supervision.tiers.TiersOutcome`) on a scenario:
+    its figures, and the scenario they ran. ``runs[i][p]`` are ScenarioOutcomes."""
 
     scenario: Scenario
-    level: str
-    mission_met: bool
-    t_mission_h: float
-    infeasible_by_h: float
-    channels: tuple[ChannelResult, ...]
-    phases: tuple[PhaseSpec, ...]
-    scales: tuple[float, ...]
-    decisions: tuple[Decision, ...]
-    stages: tuple[Stage, ...]
-    runs: tuple[tuple[Any, ...], ...]
-    constraint_violation: float
-    effect_error_max: float
-    effect_setpoint_error_max: float
-    warnings: tuple[str, ...] = field(default_factory=tuple)
+    tiers: TiersOutcome
+
+    @property
+    def phases(self) -> tuple[PhaseSpec, ...]:
+        """The scenario's phases with the [reference] keys each sets."""
+        return tuple(self.scenario.hierarchy.phases)
+
+    def __getattr__(self, name: str) -> Any:  # level, channels, decisions, runs, ...
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return getattr(self.tiers, name)
 
     def to_json(self) -> dict[str, Any]:
         """The JSON object of ``prolong run --json`` for a scenario with channels/phases."""
-        from dataclasses import asdict
-
         from prolong.analysis.reconfiguration import json_safe
 
-        return json_safe(
-            {
-                "level": self.level,
-                "mission_met": self.mission_met,
-                "t_mission_h": self.t_mission_h,
-                "infeasible_by_h": self.infeasible_by_h,
-                "channels": [
-                    {k: v for k, v in asdict(c).items() if k != "rho_final"}
-                    | {"rho_final": list(c.rho_final)}
-                    for c in self.channels
-                ],
-                "phases": [
-                    {
-                        "name": p.phase.name,
-                        "priority": p.phase.priority,
-                        "fraction": p.phase.fraction,
-                        "min_scale": p.phase.min_scale,
-                        "scale": float(a),
-                    }
-                    for p, a in zip(self.phases, self.scales, strict=True)
-                ],
-                "decisions": [asdict(d) for d in self.decisions],
-                "stages": [
-                    asdict(st) | {"shares": list(st.shares), "scales": list(st.scales)}
-                    for st in self.stages
-                ],
-                "constraint_violation": self.constraint_violation,
-                "effect_error_max": self.effect_error_max,
-                "effect_setpoint_error_max": self.effect_setpoint_error_max,
-                "warnings": list(self.warnings),
-                "scenario": self.scenario.as_dict(),
-            }
-        )
+        return json_safe(self.tiers.to_json() | {"scenario": self.scenario.as_dict()})
 
 
-class _Runner:
-    """The stages of :func:`run_hierarchy`: simulate an allocation, forecast from it."""
+class _Channels:
+    """The scenario's channels as the tiers' :class:`~prolong.supervision.tiers.Channel`
+    objects: channel ``i`` in phase ``k`` is the scenario of its overrides and the phase's
+    reference keys, parsed once (a share or a scale is only a demand on its reference)."""
 
     def __init__(self, s: Scenario) -> None:
-        from prolong.app.runner import build_phm, build_reference
-
         self.s, self.h = s, s.hierarchy
         self.data = dict(s.given)
         self._variants: dict[tuple[int, int], Scenario] = {}
-        self.T = float(s.config.mission.t_mission_h)
-        self.fractions = [p.phase.fraction for p in self.h.phases]
-        self.e = np.array([c.effectiveness for c in self.h.channels])
-        self.nominal = np.array([c.share for c in self.h.channels])
-        self.duration = float(s.config.simulation.duration_s)
-        # each channel's own Table 7.1 set-point limit and PHM (its plant, fault, ambient)
-        own = [self._scenario(c, self.h.phases[0], 1.0) for c in self.h.channels]
-        self.u_max = np.array([sc.config.constraints.setpoint_max for sc in own])
-        self.phm = [build_phm(sc) for sc in own]
-        # each phase's command at scale 1, and its peak over a stage
-        self.refs = [build_reference(self._scenario(None, p, 1.0)) for p in self.h.phases]
-        t = np.linspace(0.0, self.duration, 20_001)
-        self.peak = [float(np.max(np.abs(ref(t)))) for ref in self.refs]
-        lim = self.limit_shares(np.ones(len(self.h.phases)))
-        if lim.sum() < 1.0 - 1e-12:
-            worst = self.h.phases[int(np.argmax(self.peak))].phase.name
-            raise ConfigError(
-                "scenario key [[channels]] constraints: the channels' set-point limits cannot "
-                f"carry the command of phase {worst!r} together (their largest shares sum to "
-                f"{lim.sum():.3g} < 1)"
-            )
-        self.start_note = ""
-        if np.any(self.nominal > lim * (1.0 + 1e-12)):  # the nominal split, within the limits
-            self.nominal = project_shares(self.nominal, np.minimum(lim, 1.0))
-            self.start_note = (
-                "the nominal split puts a channel beyond its set-point limit; it starts from "
-                + ", ".join(
-                    f"{c.name} {x:.3f}" for c, x in zip(self.h.channels, self.nominal, strict=True)
-                )
-            )
 
     def _scenario(self, c: ChannelSpec | None, p: PhaseSpec, scale: float) -> Scenario:
         return parse_scenario(
@@ -439,336 +324,63 @@ class _Runner:
             base_dir=self.s.base_dir,
         )
 
-    def _variant(self, i: int, k: int) -> Scenario:
-        """Channel i's scenario in phase k, parsed once: a share or a scale changes only the
-        demand of its reference (:func:`~prolong.app.runner.build_reference`), not the
-        scenario."""
+    def variant(self, i: int, k: int) -> Scenario:
+        """Channel i's scenario in phase k, parsed once."""
         key = (i, k)
         if key not in self._variants:
             self._variants[key] = self._scenario(self.h.channels[i], self.h.phases[k], 1.0)
         return self._variants[key]
 
-    def simulate(self, shares: np.ndarray, scales: np.ndarray) -> list[list[Any]]:
-        from prolong.app.runner import build_reference, run_scenario
+    def channels(self) -> list[Channel]:
+        from prolong.app.runner import build_limits, build_phm
 
-        runs = []
+        out = []
         for i, c in enumerate(self.h.channels):
-            row = []
-            for k in range(len(self.h.phases)):
-                s = self._variant(i, k)
-                demand = float(shares[i] / c.effectiveness * scales[k])
-                row.append(run_scenario(s, reference=build_reference(s, demand)))
-            runs.append(row)
-        return runs
+            own = self._scenario(c, self.h.phases[0], 1.0)  # its plant, fault and limits
 
-    def lives(self, runs: list[list[Any]], loop: str) -> list[tuple[float, float]]:
+            def run(k: int, demand: float, _ref: Any, i: int = i) -> Any:
+                from prolong.app.runner import build_reference, run_scenario
+
+                s = self.variant(i, k)
+                return run_scenario(s, reference=build_reference(s, demand))
+
+            out.append(
+                Channel(
+                    name=c.name,
+                    run=run,
+                    phm=build_phm(own),
+                    setpoint_max=build_limits(own).u_max,
+                    initial_damage=c.initial_damage,
+                    effectiveness=c.effectiveness,
+                    share=c.share,
+                )
+            )
+        return out
+
+    def phases(self) -> list[MissionPhase]:
+        from prolong.app.runner import build_reference
+
         return [
-            mission_life(
-                self.phm[i],
-                [r.duty_window(loop) for r in runs[i]],
-                self.fractions,
-                [1.0] * len(runs[i]),
-                c.initial_damage,
-            )
-            for i, c in enumerate(self.h.channels)
+            MissionPhase(p.phase, build_reference(self._scenario(None, p, 1.0)))
+            for p in self.h.phases
         ]
-
-    def limit_shares(self, scales: np.ndarray) -> np.ndarray:
-        """The largest share each channel's set-point limit allows in every phase."""
-        peak = max(a * pk for a, pk in zip(scales, self.peak, strict=True))
-        return np.full(self.e.size, np.inf) if peak == 0 else self.e * self.u_max / peak
-
-    def forecasts(self, runs: list[list[Any]], shares: np.ndarray, scales: np.ndarray) -> Any:
-        """``life(σ)(i, s)``: channel i's forecast t_RUL(lb) with share s at phase scales σ,
-        from the windows ``runs`` ran at ``shares`` and ``scales``."""
-        # the largest demand a forecast is asked for: a channel's largest share (at the
-        # smallest phase scales) over the share and scale its windows ran at
-        lowest = np.array([p.phase.min_scale for p in self.h.phases])
-        widest = np.minimum(self.limit_shares(lowest), 1.0)
-        a_max = [
-            min(20.0, max(2.0, 1.1 * widest[i] / shares[i] / float(np.min(scales)) + 0.05))
-            for i in range(self.e.size)
-        ]
-        fc = [
-            ChannelForecast(
-                self.phm[i],
-                [r.duty_window(points=FORECAST_POINTS) for r in runs[i]],
-                self.fractions,
-                c.initial_damage,
-                a_max=a_max[i],
-            )
-            for i, c in enumerate(self.h.channels)
-        ]
-
-        def life(sigma: np.ndarray) -> Any:
-            def at(i: int, s: float) -> float:
-                return fc[i].life(
-                    [s / shares[i] * sg / sc for sg, sc in zip(sigma, scales, strict=True)]
-                )[0]
-
-            return at
-
-        return life
-
-    def allocate(self, life: Any, sigma: np.ndarray) -> Allocation:
-        """The redistribution at phase scales ``sigma``, aiming :data:`PLAN_MARGIN` above
-        the mission (the forecast's error; the simulation then judges against the mission)."""
-        return allocate(
-            life(sigma), self.nominal, self.limit_shares(sigma), self.T * (1.0 + PLAN_MARGIN)
-        )
 
 
 def run_hierarchy(s: Scenario) -> HierarchyOutcome:
-    """The escalating supervisor over the channels and phases of ``s`` (see the module)."""
-    run = _Runner(s)
-    chans, T, D = s.hierarchy.channels, run.T, run.duration
-    n_ph = len(s.hierarchy.phases)
-    decisions: list[Decision] = []
-    shares, scales = run.nominal.copy(), np.ones(n_ph)
-    runs = run.simulate(shares, scales)
-    stages = [Stage(0.0, "reconfiguration", tuple(shares), tuple(scales))]
-    if run.start_note:
-        decisions.append(Decision(0.0, "redistribution", "shares", run.start_note))
-    _log_low_level(runs, chans, s.hierarchy.phases, decisions, 0.0)
-    nominal = run.lives(runs, "nominal")
-    lives = run.lives(runs, "reconfigured")
-    level = "none" if all(lb >= T for lb, _ in nominal) else "reconfiguration"
-    short = [c.name for c, (lb, _) in zip(chans, lives, strict=True) if lb < T]
-    if short:
-        decisions.append(
-            Decision(
-                D,
-                "reconfiguration",
-                "exhausted",
-                _short_text(chans, lives, T, "low-level reconfiguration leaves"),
-            )
+    """The tiers of §4.2 (:func:`~prolong.supervision.tiers.run_tiers`) over the channels
+    and phases of ``s``, each stage ``[simulation] duration_s`` long."""
+    if s.hierarchy is None:
+        raise ConfigError("this scenario has no [[channels]] or [[mission.phases]]")
+    built = _Channels(s)
+    try:
+        out = run_tiers(
+            built.channels(),
+            built.phases(),
+            t_mission_h=s.config.mission.t_mission_h,
+            stage_s=s.config.simulation.duration_s,
         )
-        level, shares, runs, lives, t = _redistribute(run, runs, shares, scales, decisions, stages)
-        if level != "redistribution":
-            level, shares, scales, runs, lives, _forecast_short = _adapt(
-                run, runs, shares, scales, decisions, stages, t
-            )
-    met = all(lb >= T for lb, _ in lives)
-    results = tuple(
-        ChannelResult(
-            c.name,
-            float(shares[i]),
-            c.effectiveness,
-            c.initial_damage,
-            lb,
-            ub,
-            lb >= T,
-            tuple(r.metrics.rho_final for r in runs[i]),
-        )
-        for i, (c, (lb, ub)) in enumerate(zip(chans, lives, strict=True))
-    )
-    warnings = _final_warnings(runs, chans, s.hierarchy.phases)
-    return HierarchyOutcome(
-        scenario=s,
-        level=level if met or level == "infeasible" else "infeasible",
-        mission_met=met,
-        t_mission_h=T,
-        infeasible_by_h=0.0 if met else T - min(lb for lb, _ in lives),  # simulated
-        channels=results,
-        phases=s.hierarchy.phases,
-        scales=tuple(float(a) for a in scales),
-        decisions=tuple(sorted(decisions, key=lambda d: d.t)),
-        stages=tuple(stages),
-        runs=tuple(tuple(row) for row in runs),
-        constraint_violation=max(r.constraints.violation for row in runs for r in row),
-        effect_error_max=(errors := _effect_error(runs, chans, scales, run))[0],
-        effect_setpoint_error_max=errors[1],
-        warnings=tuple(warnings),
-    )
-
-
-# a single run's verdicts on its own phase: the mission is judged over all phases here
-_PHASE_VERDICTS = ("the mission is missed with the supervisor", "at t = ")
-
-
-def _final_warnings(
-    runs: Any, chans: Sequence[ChannelSpec], phases: Sequence[PhaseSpec]
-) -> list[str]:
-    """The final stage's warnings, each said once per channel (and phase), without the
-    single runs' verdicts on a mission that a phase alone does not decide."""
-    out: list[str] = []
-    for i, c in enumerate(chans):
-        for k, p in enumerate(phases):
-            where = c.name if len(phases) == 1 else f"{c.name}, {p.phase.name}"
-            for w in runs[i][k].warnings:
-                if not w.startswith(_PHASE_VERDICTS) and f"[{where}] {w}" not in out:
-                    out.append(f"[{where}] {w}")
-    return out
-
-
-def _short_text(
-    chans: Sequence[ChannelSpec], lives: Sequence[tuple[float, float]], T: float, what: str
-) -> str:
-    parts = [f"{c.name} {lb:,.0f} h" for c, (lb, _) in zip(chans, lives, strict=True) if lb < T]
-    return f"{what} t_RUL(lb) < t_mission = {T:,.0f} h for " + ", ".join(parts)
-
-
-def _log_low_level(
-    runs: list[list[Any]],
-    chans: Sequence[ChannelSpec],
-    phases: Sequence[PhaseSpec],
-    out: list[Decision],
-    t0: float,
-) -> None:
-    for i, c in enumerate(chans):
-        for k, p in enumerate(phases):
-            for d in runs[i][k].supervisor_decisions:
-                where = c.name if len(phases) == 1 else f"{c.name}, phase {p.phase.name}"
-                out.append(Decision(t0 + d.t, d.tier, d.action, f"{where}: {d.reason}"))
-
-
-def _stage(
-    run: _Runner,
-    tier: str,
-    shares: np.ndarray,
-    scales: np.ndarray,
-    decisions: list[Decision],
-    stages: list[Stage],
-    t: float,
-) -> tuple[Any, list[tuple[float, float]], float]:
-    """Simulate one stage from ``t``: its runs, each channel's simulated lives, its end."""
-    stages.append(Stage(t, tier, tuple(shares), tuple(scales)))
-    runs = run.simulate(shares, scales)
-    _log_low_level(runs, run.h.channels, run.h.phases, decisions, t)
-    return runs, run.lives(runs, "reconfigured"), t + run.duration
-
-
-def _redistribute(
-    run: _Runner,
-    runs: Any,
-    shares: np.ndarray,
-    scales: np.ndarray,
-    decisions: list[Decision],
-    stages: list[Stage],
-) -> Any:
-    """Tier 2: move the shares on the forecast, simulate, up to :data:`_CONFIRM` times."""
-    T, t = run.T, run.duration
-    lives = run.lives(runs, "reconfigured")
-    for _ in range(_CONFIRM):
-        alloc = run.allocate(run.forecasts(runs, shares, scales), scales)
-        if not alloc.feasible:
-            decisions.append(
-                Decision(
-                    t,
-                    "redistribution",
-                    "exhausted",
-                    f"no shares give every channel t_RUL(lb) >= {T:,.0f} h within the set-point "
-                    f"limits (best smallest margin {alloc.min_margin:+.1%}); the next tier is "
-                    "needed",
-                )
-            )
-            return "insufficient", shares, runs, lives, t
-        shares = alloc.shares
-        decisions.append(
-            Decision(
-                t,
-                "redistribution",
-                "shares",
-                "new shares "
-                + ", ".join(
-                    f"{c.name} {s_:.3f}" for c, s_ in zip(run.h.channels, shares, strict=True)
-                )
-                + " (forecast t_RUL(lb) "
-                + ", ".join(f"{v:,.0f}" for v in alloc.t_rul_lb_h)
-                + " h)",
-            )
-        )
-        runs, lives, t = _stage(run, "redistribution", shares, scales, decisions, stages, t)
-        if all(lb >= T for lb, _ in lives):
-            return "redistribution", shares, runs, lives, t
-        decisions.append(
-            Decision(
-                t,
-                "redistribution",
-                "confirm",
-                _short_text(run.h.channels, lives, T, "the simulated shares leave"),
-            )
-        )
-    return "insufficient", shares, runs, lives, t
-
-
-def _adapt(
-    run: _Runner,
-    runs: Any,
-    shares: np.ndarray,
-    scales: np.ndarray,
-    decisions: list[Decision],
-    stages: list[Stage],
-    t: float,
-) -> Any:
-    """Tier 3: scale the lowest-priority phases (with the redistribution under each)."""
-    T, phases = run.T, [p.phase for p in run.h.phases]
-    base_shares, base_scales = shares.copy(), scales.copy()
-    for _ in range(_CONFIRM):
-        life = run.forecasts(runs, base_shares, base_scales)
-        plan = adapt_mission(phases, functools.partial(run.allocate, life), T * (1 + PLAN_MARGIN))
-        scales, shares = plan.scales, plan.allocation.shares
-        if not plan.feasible:
-            decisions.append(
-                Decision(
-                    t,
-                    "mission_adaptation",
-                    "infeasible",
-                    f"even at every phase's min_scale the weakest channel's forecast t_RUL(lb) "
-                    f"falls {plan.shortfall_h:,.0f} h short of {T:,.0f} h",
-                )
-            )
-        else:
-            decisions.append(
-                Decision(
-                    t,
-                    "mission_adaptation",
-                    "scales",
-                    "phase scales "
-                    + ", ".join(f"{p.name} {a:.3f}" for p, a in zip(phases, scales, strict=True))
-                    + "; shares "
-                    + ", ".join(
-                        f"{c.name} {x:.3f}" for c, x in zip(run.h.channels, shares, strict=True)
-                    ),
-                )
-            )
-        runs, lives, t = _stage(run, "mission_adaptation", shares, scales, decisions, stages, t)
-        if not plan.feasible:
-            return "infeasible", shares, scales, runs, lives, plan.shortfall_h
-        if all(lb >= T for lb, _ in lives):
-            return "mission_adaptation", shares, scales, runs, lives, 0.0
-        decisions.append(
-            Decision(
-                t,
-                "mission_adaptation",
-                "confirm",
-                _short_text(run.h.channels, lives, T, "the simulated plan leaves"),
-            )
-        )
-        base_shares, base_scales = shares, scales
-    return "infeasible", shares, scales, runs, lives, T - min(lb for lb, _ in lives)
-
-
-def _effect_error(
-    runs: Any, chans: Sequence[ChannelSpec], scales: np.ndarray, run: _Runner
-) -> tuple[float, float]:
-    """Over the final stage's grids: the largest |Σ e_i r_i - σ_p r_p| where no channel's
-    reference saturates (the allocation preserves the commanded effect: ~0), and the
-    largest |Σ e_i u_i - σ_p r_p| of the set-points applied (the low-level adjustments and
-    any saturation included: what the channels actually command together)."""
-    alloc = applied = 0.0
-    for k, ref1 in enumerate(run.refs):
-        ref = scaled(ref1, float(scales[k]))
-        t = runs[0][k].reconfigured.t
-        total, commanded = np.zeros_like(t), np.zeros_like(t)
-        free = np.ones(t.shape, dtype=bool)
-        for i, c in enumerate(chans):
-            res = runs[i][k].reconfigured
-            total += c.effectiveness * np.clip(res.r, -run.u_max[i], run.u_max[i])
-            commanded += c.effectiveness * res.u
-            free &= np.abs(res.r) < run.u_max[i]
-        want = ref(t)
-        if free.any():
-            alloc = max(alloc, float(np.max(np.abs(total - want)[free])))
-        applied = max(applied, float(np.max(np.abs(commanded - want))))
-    return alloc, applied
+    except ConfigError as exc:
+        if "set-point limits cannot carry" in str(exc):
+            raise ConfigError(f"scenario key [[channels]] constraints: {exc}") from None
+        raise
+    return HierarchyOutcome(scenario=s, tiers=out)

@@ -226,22 +226,9 @@ class ScenarioOutcome:
         return self.comparison.steady_from_s
 
     def duty_window(self, loop: str = "reconfigured", points: int | None = None) -> DutyWindow:
-        """The steady window of one loop as the PHM takes it (the prognostic input (4.16)),
-        for forecasts over other demands (:mod:`prolong.supervision.phases`); with
-        ``points``, every k-th grid point so that at most that many remain."""
-        res = self.reconfigured if loop == "reconfigured" else self.nominal
-        s = self.scenario
-        keep = np.flatnonzero(res.t >= self.steady_from_s - 1e-12)
-        stride = 1 if points is None else max(1, -(-keep.size // int(points)))
-        keep = keep[::stride]
-        gain_v = s.system.plant.steady_state_gains()[1]
-        return DutyWindow(
-            dt=float(res.t[1] - res.t[0]) * stride,
-            r=res.r[keep],
-            delta_u=res.delta_u[keep],
-            x=res.x[keep],
-            steady_offset=gain_v @ np.atleast_1d(np.asarray(loads(s), dtype=float)),
-        )
+        """The steady window of one loop as the PHM takes it
+        (:meth:`~prolong.analysis.reconfiguration.Reconfiguration.duty_window`)."""
+        return self.comparison.duty_window(loop, points)
 
     def to_json(self) -> dict[str, Any]:
         """The comparison's JSON (:meth:`Reconfiguration.to_json`) with the plant's names and

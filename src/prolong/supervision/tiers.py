@@ -1,0 +1,678 @@
+"""The three tiers of §4.2 over objects: channels of one effect, the phases of a mission.
+
+Several channels (actuators of the same plant, each with its own production loop,
+guarded set-point MPC, low-level supervisor and PHM, and its own fault state) produce one
+effect: ``E = Σ_i e_i u_i`` with effectiveness ``e_i`` (``Σ e_i = 1``). Channel ``i``
+follows ``(s_i / e_i) σ_p r_p`` in phase ``p``: its share ``s_i`` of the command
+(``Σ s_i = 1``) times the phase's demand scale ``σ_p``, so the commanded effect is
+``σ_p r_p`` whatever the shares. One escalating supervisor (Fig. 4.5 extended):
+
+1. **none / reconfiguration** — every channel runs every phase with the nominal shares;
+   if the production loops alone leave every channel ``t_RUL(lb) >= t_mission`` over the
+   mission the level is ``none``; if the low-level supervisors (ρ, new e+) make it, it is
+   ``reconfiguration``;
+2. **redistribution** — otherwise the shares move (:func:`~prolong.supervision.
+   redistribution.allocate`) on a forecast of each channel's mission life as its share
+   changes, from its steady windows (:class:`~prolong.supervision.phases.
+   ChannelForecast`); the new shares are simulated (the low-level tier keeps running on
+   each channel on top) and the simulated lives decide;
+3. **mission adaptation** — otherwise the lowest-priority phases' demand is scaled
+   (:func:`~prolong.supervision.redistribution.adapt_mission`), simulated likewise; if
+   even the smallest scales miss, the level is ``infeasible`` and the shortfall in hours
+   is reported.
+
+The tiers run as stages of ``stage_s`` each on one clock (stage ``k`` starts at
+``k · stage_s``); every decision is logged with its time, tier and reason.
+
+Each channel simulates itself: ``run(phase, demand, reference)`` returns a
+:class:`StageRun` (:func:`prolong.analysis.reconfiguration.stage_runner` makes one from a
+system, a controller, a PHM and a supervisor; a scenario's channels run through the
+scenario, :func:`prolong.app.hierarchy.run_hierarchy`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from prolong.errors import ConfigError
+from prolong.prognostics.phm import FaultPHM
+from prolong.simulation.references import Reference, scaled
+from prolong.supervision.phases import (
+    ChannelForecast,
+    DutyWindow,
+    Phase,
+    check_phases,
+    mission_life,
+)
+from prolong.supervision.redistribution import (
+    Allocation,
+    adapt_mission,
+    allocate,
+    project_shares,
+)
+
+__all__ = [
+    "FORECAST_POINTS",
+    "LEVELS",
+    "PLAN_MARGIN",
+    "Channel",
+    "ChannelResult",
+    "Decision",
+    "MissionPhase",
+    "Stage",
+    "StageRun",
+    "TiersOutcome",
+    "run_tiers",
+]
+
+LEVELS = ("none", "reconfiguration", "redistribution", "mission_adaptation", "infeasible")
+_CONFIRM = 3  # redistributions tried on the simulated windows before the next tier
+# grid points of a window the forecasts take (every k-th of the fine grid): the current is
+# smooth on it (2 Hz on 5 kHz), and the decision is confirmed on the whole grid anyway
+FORECAST_POINTS = 1000
+PLAN_MARGIN = 0.002  # the tiers above aim this far above the mission (forecast error ~0.1 %)
+
+
+class StageRun(Protocol):
+    """What the tiers read of one channel's run in one phase (a
+    :class:`~prolong.analysis.reconfiguration.Reconfiguration` is one)."""
+
+    @property
+    def reconfigured(self) -> Any: ...  # the loop with the MPC: t, r, u on its grid
+
+    @property
+    def metrics(self) -> Any: ...  # its rho_final
+
+    @property
+    def constraints(self) -> Any: ...  # its violation
+
+    @property
+    def supervisor_decisions(self) -> Sequence[Any]: ...  # t, tier, action, reason
+
+    @property
+    def warnings(self) -> Sequence[str]: ...
+
+    def duty_window(self, loop: str = ..., points: int | None = ...) -> DutyWindow: ...
+
+
+Runner = Callable[[int, float, Reference], Any]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Channel:
+    """One actuator of the effect.
+
+    Parameters
+    ----------
+    name : str
+    run : callable
+        ``run(phase, demand, reference) -> StageRun``: one stage of this channel in phase
+        ``phase`` (an index), following ``reference``: the phase's command times
+        ``demand`` (its share over its effectiveness times the phase's scale).
+    phm : FaultPHM
+        Its fault modes (its own ambient, its own plant).
+    setpoint_max : float
+        Its set-point limit (Table 7.1): the largest share it can carry follows.
+    initial_damage : float
+        The life fraction it has consumed already.
+    effectiveness : float
+        ``e_i`` (the channels' are normalized to sum 1).
+    share : float, optional
+        The nominal share (normalized likewise); its effectiveness by default.
+    """
+
+    name: str
+    run: Runner
+    phm: FaultPHM
+    setpoint_max: float
+    initial_damage: float = 0.0
+    effectiveness: float = 1.0
+    share: float | None = None
+
+
+@dataclass(frozen=True)
+class MissionPhase:
+    """One phase of the mission and the command it repeats (at scale 1)."""
+
+    phase: Phase
+    reference: Reference
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A decision of one tier: time on the run's clock [s], tier, action, reason."""
+
+    t: float
+    tier: str
+    action: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class ChannelResult:
+    """One channel over the whole mission with the final allocation."""
+
+    name: str
+    share: float
+    effectiveness: float
+    initial_damage: float
+    t_rul_lb_h: float
+    t_rul_ub_h: float
+    mission_met: bool
+    rho_final: tuple[float, ...]  # per phase
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of the run: from ``t_start`` [s] on, these shares and phase scales."""
+
+    t_start: float
+    tier: str
+    shares: tuple[float, ...]
+    scales: tuple[float, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class TiersOutcome:
+    """The level reached, each channel's and phase's figures, the decisions and stages,
+    and the final stage's runs (``runs[i][p]``: channel ``i`` in phase ``p``)."""
+
+    level: str
+    mission_met: bool
+    t_mission_h: float
+    infeasible_by_h: float
+    channels: tuple[ChannelResult, ...]
+    phases: tuple[MissionPhase, ...]
+    scales: tuple[float, ...]
+    decisions: tuple[Decision, ...]
+    stages: tuple[Stage, ...]
+    runs: tuple[tuple[Any, ...], ...]
+    constraint_violation: float
+    effect_error_max: float
+    effect_setpoint_error_max: float
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    def to_json(self) -> dict[str, Any]:
+        """The figures as JSON-ready keys (every plant the same)."""
+        from dataclasses import asdict
+
+        return {
+            "level": self.level,
+            "mission_met": self.mission_met,
+            "t_mission_h": self.t_mission_h,
+            "infeasible_by_h": self.infeasible_by_h,
+            "channels": [
+                {k: v for k, v in asdict(c).items() if k != "rho_final"}
+                | {"rho_final": list(c.rho_final)}
+                for c in self.channels
+            ],
+            "phases": [
+                {
+                    "name": p.phase.name,
+                    "priority": p.phase.priority,
+                    "fraction": p.phase.fraction,
+                    "min_scale": p.phase.min_scale,
+                    "scale": float(a),
+                }
+                for p, a in zip(self.phases, self.scales, strict=True)
+            ],
+            "decisions": [asdict(d) for d in self.decisions],
+            "stages": [
+                asdict(st) | {"shares": list(st.shares), "scales": list(st.scales)}
+                for st in self.stages
+            ],
+            "constraint_violation": self.constraint_violation,
+            "effect_error_max": self.effect_error_max,
+            "effect_setpoint_error_max": self.effect_setpoint_error_max,
+            "warnings": list(self.warnings),
+        }
+
+
+def _positive(label: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < math.inf:
+        raise ConfigError(f"{label} must be a finite number > 0; got {value!r:.40}")
+    return float(value)
+
+
+def _normalized(values: np.ndarray) -> np.ndarray:
+    """``values / sum`` unless they already sum to 1 (then untouched, to the last bit)."""
+    total = float(values.sum())
+    return values if abs(total - 1.0) <= 1e-12 else values / total
+
+
+def _checked(
+    channels: Sequence[Channel], phases: Sequence[MissionPhase]
+) -> tuple[tuple[Channel, ...], tuple[MissionPhase, ...]]:
+    """The channels with their effectiveness and shares normalized; the phases checked."""
+    if not channels or not all(isinstance(c, Channel) for c in channels):
+        raise ConfigError("the tiers need one or more Channel objects")
+    if not phases or not all(isinstance(p, MissionPhase) for p in phases):
+        raise ConfigError("the tiers need one or more MissionPhase objects")
+    if len({c.name for c in channels}) != len(channels):
+        raise ConfigError("two channels have the same name")
+    check_phases([p.phase for p in phases])
+    for c in channels:
+        _positive(f"channel {c.name!r}: effectiveness", c.effectiveness)
+        _positive(f"channel {c.name!r}: setpoint_max", c.setpoint_max)
+        d = c.initial_damage
+        if isinstance(d, bool) or not isinstance(d, int | float) or not 0.0 <= d < 1.0:
+            raise ConfigError(f"channel {c.name!r}: initial_damage must lie in [0, 1); got {d!r}")
+        if c.share is not None and not (
+            isinstance(c.share, int | float) and 0.0 <= c.share < math.inf
+        ):
+            raise ConfigError(f"channel {c.name!r}: share must be >= 0; got {c.share!r:.40}")
+    given = [c.share is not None for c in channels]
+    if any(given) and not all(given):
+        raise ConfigError("give every channel a share, or none (its effectiveness then)")
+    e = _normalized(np.array([float(c.effectiveness) for c in channels]))
+    shares = np.array([float(c.share or 0.0) for c in channels]) if all(given) else e
+    if not shares.sum() > 0:
+        raise ConfigError("the shares sum to 0")
+    shares = _normalized(shares)
+    out = tuple(
+        dataclasses.replace(c, effectiveness=float(ei), share=float(si))
+        for c, ei, si in zip(channels, e, shares, strict=True)
+    )
+    return out, tuple(phases)
+
+
+class _Runner:
+    """The stages of :func:`run_tiers`: simulate an allocation, forecast from it."""
+
+    def __init__(
+        self,
+        channels: Sequence[Channel],
+        phases: Sequence[MissionPhase],
+        t_mission_h: float,
+        stage_s: float,
+    ) -> None:
+        self.channels, self.phases = _checked(channels, phases)
+        self.T = _positive("t_mission_h", t_mission_h)
+        self.duration = _positive("stage_s", stage_s)
+        self.fractions = [p.phase.fraction for p in self.phases]
+        self.e = np.array([c.effectiveness for c in self.channels])
+        self.nominal = np.array([float(c.share or 0.0) for c in self.channels])
+        # each channel's own Table 7.1 set-point limit and PHM (its plant, fault, ambient)
+        self.u_max = np.array([float(c.setpoint_max) for c in self.channels])
+        self.phm: list[FaultPHM] = [c.phm for c in self.channels]
+        # each phase's command at scale 1, and its peak over a stage
+        self.refs = [p.reference for p in self.phases]
+        t = np.linspace(0.0, self.duration, 20_001)
+        self.peak = [float(np.max(np.abs(ref(t)))) for ref in self.refs]
+        lim = self.limit_shares(np.ones(len(self.phases)))
+        if lim.sum() < 1.0 - 1e-12:
+            worst = self.phases[int(np.argmax(self.peak))].phase.name
+            raise ConfigError(
+                "the channels' set-point limits cannot carry the command of phase "
+                f"{worst!r} together (their largest shares sum to {lim.sum():.3g} < 1)"
+            )
+        self.start_note = ""
+        if np.any(self.nominal > lim * (1.0 + 1e-12)):  # the nominal split, within the limits
+            self.nominal = project_shares(self.nominal, np.minimum(lim, 1.0))
+            self.start_note = (
+                "the nominal split puts a channel beyond its set-point limit; it starts from "
+                + ", ".join(
+                    f"{c.name} {x:.3f}" for c, x in zip(self.channels, self.nominal, strict=True)
+                )
+            )
+
+    def simulate(self, shares: np.ndarray, scales: np.ndarray) -> list[list[Any]]:
+        runs = []
+        for i, c in enumerate(self.channels):
+            row = []
+            for k, p in enumerate(self.phases):
+                demand = float(shares[i] / c.effectiveness * scales[k])
+                row.append(c.run(k, demand, scaled(p.reference, demand)))
+            runs.append(row)
+        return runs
+
+    def lives(self, runs: list[list[Any]], loop: str) -> list[tuple[float, float]]:
+        return [
+            mission_life(
+                self.phm[i],
+                [r.duty_window(loop) for r in runs[i]],
+                self.fractions,
+                [1.0] * len(runs[i]),
+                c.initial_damage,
+            )
+            for i, c in enumerate(self.channels)
+        ]
+
+    def limit_shares(self, scales: np.ndarray) -> np.ndarray:
+        """The largest share each channel's set-point limit allows in every phase."""
+        peak = max(a * pk for a, pk in zip(scales, self.peak, strict=True))
+        return np.full(self.e.size, np.inf) if peak == 0 else self.e * self.u_max / peak
+
+    def forecasts(self, runs: list[list[Any]], shares: np.ndarray, scales: np.ndarray) -> Any:
+        """``life(σ)(i, s)``: channel i's forecast t_RUL(lb) with share s at phase scales σ,
+        from the windows ``runs`` ran at ``shares`` and ``scales``."""
+        # the largest demand a forecast is asked for: a channel's largest share (at the
+        # smallest phase scales) over the share and scale its windows ran at
+        lowest = np.array([p.phase.min_scale for p in self.phases])
+        widest = np.minimum(self.limit_shares(lowest), 1.0)
+        a_max = [
+            min(20.0, max(2.0, 1.1 * widest[i] / shares[i] / float(np.min(scales)) + 0.05))
+            for i in range(self.e.size)
+        ]
+        fc = [
+            ChannelForecast(
+                self.phm[i],
+                [r.duty_window(points=FORECAST_POINTS) for r in runs[i]],
+                self.fractions,
+                c.initial_damage,
+                a_max=a_max[i],
+            )
+            for i, c in enumerate(self.channels)
+        ]
+
+        def life(sigma: np.ndarray) -> Any:
+            def at(i: int, s: float) -> float:
+                return fc[i].life(
+                    [s / shares[i] * sg / sc for sg, sc in zip(sigma, scales, strict=True)]
+                )[0]
+
+            return at
+
+        return life
+
+    def allocate(self, life: Any, sigma: np.ndarray) -> Allocation:
+        """The redistribution at phase scales ``sigma``, aiming :data:`PLAN_MARGIN` above
+        the mission (the forecast's error; the simulation then judges against the mission)."""
+        return allocate(
+            life(sigma), self.nominal, self.limit_shares(sigma), self.T * (1.0 + PLAN_MARGIN)
+        )
+
+
+def run_tiers(
+    channels: Sequence[Channel],
+    phases: Sequence[MissionPhase],
+    *,
+    t_mission_h: float,
+    stage_s: float,
+) -> TiersOutcome:
+    """The escalating supervisor of §4.2 over ``channels`` and ``phases`` (see the module).
+
+    Parameters
+    ----------
+    channels : sequence of Channel
+        The actuators of one effect, each simulating itself.
+    phases : sequence of MissionPhase
+        The mission's phases (their fractions sum to 1) and their commands.
+    t_mission_h : float
+        The mission every channel's t_RUL(lb) must cover [h].
+    stage_s : float
+        The length of one stage [s] (every channel and phase runs this long per stage).
+
+    Returns
+    -------
+    TiersOutcome
+        The level reached (:data:`LEVELS`), every decision with its time and reason, the
+        stages, the channels' simulated lives and the final stage's runs.
+
+    Raises
+    ------
+    ConfigError
+        Channels or phases that are not ones, names twice, shares or fractions that do not
+        sum to 1, set-point limits that cannot carry a phase's command together.
+
+    Examples
+    --------
+    See ``docs/api.md``: two DC motors sharing one command.
+    """
+    run = _Runner(channels, phases, t_mission_h, stage_s)
+    chans, T, D = run.channels, run.T, run.duration
+    decisions: list[Decision] = []
+    shares, scales = run.nominal.copy(), np.ones(len(run.phases))
+    runs = run.simulate(shares, scales)
+    stages = [Stage(0.0, "reconfiguration", tuple(shares), tuple(scales))]
+    if run.start_note:
+        decisions.append(Decision(0.0, "redistribution", "shares", run.start_note))
+    _log_low_level(runs, chans, run.phases, decisions, 0.0)
+    nominal = run.lives(runs, "nominal")
+    lives = run.lives(runs, "reconfigured")
+    level = "none" if all(lb >= T for lb, _ in nominal) else "reconfiguration"
+    short = [c.name for c, (lb, _) in zip(chans, lives, strict=True) if lb < T]
+    if short:
+        decisions.append(
+            Decision(
+                D,
+                "reconfiguration",
+                "exhausted",
+                _short_text(chans, lives, T, "low-level reconfiguration leaves"),
+            )
+        )
+        level, shares, runs, lives, t = _redistribute(run, runs, shares, scales, decisions, stages)
+        if level != "redistribution":
+            level, shares, scales, runs, lives, _forecast_short = _adapt(
+                run, runs, shares, scales, decisions, stages, t
+            )
+    met = all(lb >= T for lb, _ in lives)
+    results = tuple(
+        ChannelResult(
+            c.name,
+            float(shares[i]),
+            c.effectiveness,
+            c.initial_damage,
+            lb,
+            ub,
+            lb >= T,
+            tuple(r.metrics.rho_final for r in runs[i]),
+        )
+        for i, (c, (lb, ub)) in enumerate(zip(chans, lives, strict=True))
+    )
+    errors = _effect_error(runs, chans, scales, run)
+    return TiersOutcome(
+        level=level if met or level == "infeasible" else "infeasible",
+        mission_met=met,
+        t_mission_h=T,
+        infeasible_by_h=0.0 if met else T - min(lb for lb, _ in lives),  # simulated
+        channels=results,
+        phases=run.phases,
+        scales=tuple(float(a) for a in scales),
+        decisions=tuple(sorted(decisions, key=lambda d: d.t)),
+        stages=tuple(stages),
+        runs=tuple(tuple(row) for row in runs),
+        constraint_violation=max(r.constraints.violation for row in runs for r in row),
+        effect_error_max=errors[0],
+        effect_setpoint_error_max=errors[1],
+        warnings=tuple(_final_warnings(runs, chans, run.phases)),
+    )
+
+
+# a single run's verdicts on its own phase: the mission is judged over all phases here
+_PHASE_VERDICTS = ("the mission is missed with the supervisor", "at t = ")
+
+
+def _final_warnings(
+    runs: Any, chans: Sequence[Channel], phases: Sequence[MissionPhase]
+) -> list[str]:
+    """The final stage's warnings, each said once per channel (and phase), without the
+    single runs' verdicts on a mission that a phase alone does not decide."""
+    out: list[str] = []
+    for i, c in enumerate(chans):
+        for k, p in enumerate(phases):
+            where = c.name if len(phases) == 1 else f"{c.name}, {p.phase.name}"
+            for w in runs[i][k].warnings:
+                if not w.startswith(_PHASE_VERDICTS) and f"[{where}] {w}" not in out:
+                    out.append(f"[{where}] {w}")
+    return out
+
+
+def _short_text(
+    chans: Sequence[Channel], lives: Sequence[tuple[float, float]], T: float, what: str
+) -> str:
+    parts = [f"{c.name} {lb:,.0f} h" for c, (lb, _) in zip(chans, lives, strict=True) if lb < T]
+    return f"{what} t_RUL(lb) < t_mission = {T:,.0f} h for " + ", ".join(parts)
+
+
+def _log_low_level(
+    runs: list[list[Any]],
+    chans: Sequence[Channel],
+    phases: Sequence[MissionPhase],
+    out: list[Decision],
+    t0: float,
+) -> None:
+    for i, c in enumerate(chans):
+        for k, p in enumerate(phases):
+            for d in runs[i][k].supervisor_decisions:
+                where = c.name if len(phases) == 1 else f"{c.name}, phase {p.phase.name}"
+                out.append(Decision(t0 + d.t, d.tier, d.action, f"{where}: {d.reason}"))
+
+
+def _stage(
+    run: _Runner,
+    tier: str,
+    shares: np.ndarray,
+    scales: np.ndarray,
+    decisions: list[Decision],
+    stages: list[Stage],
+    t: float,
+) -> tuple[Any, list[tuple[float, float]], float]:
+    """Simulate one stage from ``t``: its runs, each channel's simulated lives, its end."""
+    stages.append(Stage(t, tier, tuple(shares), tuple(scales)))
+    runs = run.simulate(shares, scales)
+    _log_low_level(runs, run.channels, run.phases, decisions, t)
+    return runs, run.lives(runs, "reconfigured"), t + run.duration
+
+
+def _redistribute(
+    run: _Runner,
+    runs: Any,
+    shares: np.ndarray,
+    scales: np.ndarray,
+    decisions: list[Decision],
+    stages: list[Stage],
+) -> Any:
+    """Tier 2: move the shares on the forecast, simulate, up to :data:`_CONFIRM` times."""
+    T, t = run.T, run.duration
+    lives = run.lives(runs, "reconfigured")
+    for _ in range(_CONFIRM):
+        alloc = run.allocate(run.forecasts(runs, shares, scales), scales)
+        if not alloc.feasible:
+            decisions.append(
+                Decision(
+                    t,
+                    "redistribution",
+                    "exhausted",
+                    f"no shares give every channel t_RUL(lb) >= {T:,.0f} h within the set-point "
+                    f"limits (best smallest margin {alloc.min_margin:+.1%}); the next tier is "
+                    "needed",
+                )
+            )
+            return "insufficient", shares, runs, lives, t
+        shares = alloc.shares
+        decisions.append(
+            Decision(
+                t,
+                "redistribution",
+                "shares",
+                "new shares "
+                + ", ".join(
+                    f"{c.name} {s_:.3f}" for c, s_ in zip(run.channels, shares, strict=True)
+                )
+                + " (forecast t_RUL(lb) "
+                + ", ".join(f"{v:,.0f}" for v in alloc.t_rul_lb_h)
+                + " h)",
+            )
+        )
+        runs, lives, t = _stage(run, "redistribution", shares, scales, decisions, stages, t)
+        if all(lb >= T for lb, _ in lives):
+            return "redistribution", shares, runs, lives, t
+        decisions.append(
+            Decision(
+                t,
+                "redistribution",
+                "confirm",
+                _short_text(run.channels, lives, T, "the simulated shares leave"),
+            )
+        )
+    return "insufficient", shares, runs, lives, t
+
+
+def _adapt(
+    run: _Runner,
+    runs: Any,
+    shares: np.ndarray,
+    scales: np.ndarray,
+    decisions: list[Decision],
+    stages: list[Stage],
+    t: float,
+) -> Any:
+    """Tier 3: scale the lowest-priority phases (with the redistribution under each)."""
+    T, phases = run.T, [p.phase for p in run.phases]
+    base_shares, base_scales = shares.copy(), scales.copy()
+    for _ in range(_CONFIRM):
+        life = run.forecasts(runs, base_shares, base_scales)
+        plan = adapt_mission(phases, functools.partial(run.allocate, life), T * (1 + PLAN_MARGIN))
+        scales, shares = plan.scales, plan.allocation.shares
+        if not plan.feasible:
+            decisions.append(
+                Decision(
+                    t,
+                    "mission_adaptation",
+                    "infeasible",
+                    f"even at every phase's min_scale the weakest channel's forecast t_RUL(lb) "
+                    f"falls {plan.shortfall_h:,.0f} h short of {T:,.0f} h",
+                )
+            )
+        else:
+            decisions.append(
+                Decision(
+                    t,
+                    "mission_adaptation",
+                    "scales",
+                    "phase scales "
+                    + ", ".join(f"{p.name} {a:.3f}" for p, a in zip(phases, scales, strict=True))
+                    + "; shares "
+                    + ", ".join(
+                        f"{c.name} {x:.3f}" for c, x in zip(run.channels, shares, strict=True)
+                    ),
+                )
+            )
+        runs, lives, t = _stage(run, "mission_adaptation", shares, scales, decisions, stages, t)
+        if not plan.feasible:
+            return "infeasible", shares, scales, runs, lives, plan.shortfall_h
+        if all(lb >= T for lb, _ in lives):
+            return "mission_adaptation", shares, scales, runs, lives, 0.0
+        decisions.append(
+            Decision(
+                t,
+                "mission_adaptation",
+                "confirm",
+                _short_text(run.channels, lives, T, "the simulated plan leaves"),
+            )
+        )
+        base_shares, base_scales = shares, scales
+    return "infeasible", shares, scales, runs, lives, T - min(lb for lb, _ in lives)
+
+
+def _effect_error(
+    runs: Any, chans: Sequence[Channel], scales: np.ndarray, run: _Runner
+) -> tuple[float, float]:
+    """Over the final stage's grids: the largest |Σ e_i r_i - σ_p r_p| where no channel's
+    reference saturates (the allocation preserves the commanded effect: ~0), and the
+    largest |Σ e_i u_i - σ_p r_p| of the set-points applied (the low-level adjustments and
+    any saturation included: what the channels actually command together)."""
+    alloc = applied = 0.0
+    for k, ref1 in enumerate(run.refs):
+        ref = scaled(ref1, float(scales[k]))
+        t = runs[0][k].reconfigured.t
+        total, commanded = np.zeros_like(t), np.zeros_like(t)
+        free = np.ones(t.shape, dtype=bool)
+        for i, c in enumerate(chans):
+            res = runs[i][k].reconfigured
+            total += c.effectiveness * np.clip(res.r, -run.u_max[i], run.u_max[i])
+            commanded += c.effectiveness * res.u
+            free &= np.abs(res.r) < run.u_max[i]
+        want = ref(t)
+        if free.any():
+            alloc = max(alloc, float(np.max(np.abs(total - want)[free])))
+        applied = max(applied, float(np.max(np.abs(commanded - want))))
+    return alloc, applied
