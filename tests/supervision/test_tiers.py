@@ -1,0 +1,119 @@
+"""The tiers of §4.2 from objects (#25 item 3): prolong.supervision.tiers.run_tiers with
+channels that simulate themselves (stage_runner), and its refusals."""
+
+import numpy as np
+import pytest
+
+from prolong.analysis.reconfiguration import compare_reconfiguration, stage_runner
+from prolong.control import SetpointLimits
+from prolong.control.builder import setpoint_mpc
+from prolong.errors import ConfigError
+from prolong.prognostics import FaultPHM, PowerLawWear
+from prolong.simulation import Sine
+from prolong.simulation.references import scaled
+from prolong.supervision.phases import Phase
+from prolong.supervision.tiers import Channel, MissionPhase, run_tiers
+from prolong.systems import LinearPlant, PlantRoles, System
+
+
+@pytest.fixture(scope="module")
+def loop():
+    J, b, K, R, L, Kp, Kd = 0.01, 0.1, 0.01, 1.0, 0.5, 5.0, 0.5
+    plant = LinearPlant(
+        A=[[0, 1, 0], [0, -b / J, K / J], [-Kp / L, -(K + Kd) / L, -R / L]],
+        B_r=[[0], [0], [Kp / L]],
+        B_v=np.zeros((3, 0)),
+        C=np.eye(3),
+        D_v=np.zeros((3, 0)),
+        state_names=("theta", "omega", "i"),
+        reference_names=("r",),
+        disturbance_names=(),
+    )
+    system = System(name="motor", plant=plant, roles=PlantRoles(tracked="theta"))
+    wear = PowerLawWear(driver="i", k_per_s=2e-8, exponent=3.0)
+    phm = FaultPHM(modes=(wear,), state_names=plant.state_names, error=0.0)
+    mpc = setpoint_mpc(
+        system,
+        Ts=0.01,
+        horizon=20,
+        hold="foh",
+        limits=SetpointLimits.symmetric(1.0, 0.05, 0.0125),
+        weights={"i": 1.0},
+        state_max={"i": 2.0},
+    )
+    return system, mpc, phm
+
+
+STAGE = {"duration_s": 6.0, "steady_from_s": 2.0, "rho": 1e3}
+REF = Sine(amplitude=0.3, frequency_hz=0.5)
+
+
+def _channel(loop, name, damage, T, **kw):
+    system, mpc, phm = loop
+    run = stage_runner(system, mpc, phm, t_mission_h=T, initial_damage=damage, **STAGE)
+    return Channel(name=name, run=run, phm=phm, setpoint_max=1.0, initial_damage=damage, **kw)
+
+
+def _phases(*fractions):
+    return [
+        MissionPhase(Phase(name=f"p{i}", fraction=f, priority=i + 1, min_scale=0.5), REF)
+        for i, f in enumerate(fractions)
+    ]
+
+
+def _life(loop, share, damage, T):
+    """One channel at ``share`` of the command on its own (effectiveness 1/2)."""
+    system, mpc, phm = loop
+    run = compare_reconfiguration(
+        system, scaled(REF, share / 0.5), mpc, phm, t_mission_h=T, initial_damage=damage, **STAGE
+    )
+    return run.prognostics.t_rul_lb_reconfigured_h
+
+
+def test_the_tiers_escalate_only_as_far_as_needed_and_the_result_holds_on_its_own(loop):
+    healthy = _life(loop, 0.5, 0.0, 1.0)
+    # a mission the healthy pair meets with the low-level tier: level "none" or
+    # "reconfiguration", shares untouched
+    easy = run_tiers(
+        [_channel(loop, "a", 0.0, 0.5 * healthy), _channel(loop, "b", 0.0, 0.5 * healthy)],
+        _phases(1.0),
+        t_mission_h=0.5 * healthy,
+        stage_s=6.0,
+    )
+    assert easy.level in ("none", "reconfiguration") and easy.mission_met
+    assert [c.share for c in easy.channels] == [0.5, 0.5]
+    # one channel aged: the shares move, and each channel at its new share meets the mission
+    T = 0.8 * healthy
+    out = run_tiers(
+        [_channel(loop, "a", 0.0, T), _channel(loop, "b", 0.25, T)],
+        _phases(1.0),
+        t_mission_h=T,
+        stage_s=6.0,
+    )
+    assert out.level == "redistribution" and out.mission_met, out.decisions
+    a, b = out.channels
+    assert b.share < 0.5 < a.share and a.share + b.share == pytest.approx(1.0)
+    assert _life(loop, b.share, 0.25, T) >= T and _life(loop, a.share, 0.0, T) >= T
+    assert out.effect_error_max < 1e-9  # the shares keep the commanded effect
+
+
+def test_what_the_tiers_refuse(loop):
+    T = 1000.0
+    a, b = _channel(loop, "a", 0.0, T), _channel(loop, "b", 0.0, T)
+    cases = [
+        (([a, a], _phases(1.0)), "same name"),
+        (([], _phases(1.0)), "Channel"),
+        (([a, b], []), "MissionPhase"),
+        (([a, b], _phases(0.5, 0.4)), "sum"),
+        (([a, _channel(loop, "c", 0.0, T, share=0.5)], _phases(1.0)), "share"),
+        (([_channel(loop, "c", 1.0, T), b], _phases(1.0)), "initial_damage"),
+        (([_channel(loop, "c", 0.0, T, effectiveness=0.0), b], _phases(1.0)), "effectiveness"),
+    ]
+    for (channels, phases), words in cases:
+        with pytest.raises(ConfigError, match=words):
+            run_tiers(channels, phases, t_mission_h=T, stage_s=6.0)
+    for bad in (0.0, -1.0, float("nan"), float("inf"), "x"):
+        with pytest.raises(ConfigError, match="t_mission_h"):
+            run_tiers([a, b], _phases(1.0), t_mission_h=bad, stage_s=6.0)
+        with pytest.raises(ConfigError, match="stage_s"):
+            run_tiers([a, b], _phases(1.0), t_mission_h=T, stage_s=bad)
