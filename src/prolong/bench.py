@@ -430,7 +430,7 @@ def bench_hierarchy(duration_s: float = 30.0) -> dict[str, Any]:
     out = run_hierarchy(s)
     whole = time.perf_counter() - t0
     one = {k: v for k, v in data.items() if k != "channels"}
-    one["mission"] = {"t_mission_h": data["mission"]["t_mission_h"]}
+    one["mission"] = {"t_mission_h": s.config.mission.t_mission_h}
     t0 = time.perf_counter()
     run_scenario(parse_scenario(one))
     single = time.perf_counter() - t0
