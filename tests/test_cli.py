@@ -227,3 +227,30 @@ def test_a_ctrl_c_that_python_wrapped_is_still_an_interrupt(monkeypatch, capsys)
     monkeypatch.setattr(cli, "app", lambda *a, **k: (_ for _ in ()).throw(RuntimeError("bug")))
     with pytest.raises(RuntimeError, match="bug"):  # a real bug is not hidden
         cli.main(["run"])
+
+
+def test_every_command_has_one_shape():
+    """#25 item 5: --json on every command that reports results, --out on every command
+    that writes files (default folder prolong-<command>), --quiet on every command that
+    shows progress; numeric flags checked one way (typer's ranges: one usage line, exit 2)."""
+    import typer.main
+
+    from prolong.cli import app
+
+    group = typer.main.get_command(app)
+    options = {
+        name: {o for p in cmd.params for o in getattr(p, "opts", [])}
+        for name, cmd in group.commands.items()
+        if not cmd.hidden
+    }
+    writes = {"run", "mission", "sweep", "reproduce", "feasibility"}
+    progress = {"mission", "sweep", "reproduce", "feasibility", "inject", "bench"}
+    for name, opts in options.items():
+        assert "--json" in opts, name
+        assert ("--out" in opts) == (name in writes), name
+        assert ("--quiet" in opts) == (name in progress), name
+    for name in writes - {"feasibility"}:  # feasibility writes its map only when asked
+        (out,) = [p for p in group.commands[name].params if "--out" in getattr(p, "opts", [])]
+        assert out.default == f"prolong-{name}", (name, out.default)
+    out = _run("mission", "--seed", "-1")
+    assert out.returncode == 2 and out.stderr.count("\n") == 1 and "--seed" in out.stderr

@@ -63,7 +63,7 @@ def test_gitignore_covers_what_the_commands_write(tmp_path):
         timeout=900,
     )
     assert r.returncode == 0, r.stderr
-    assert (tmp_path / "prolong-out").is_dir()
+    assert (tmp_path / "prolong-run").is_dir()
     status = _git(tmp_path, "status", "--porcelain", "--untracked-files=all").stdout
     assert [line for line in status.splitlines() if line.startswith("??")] == []
     names = ["benchmarks/results.json", ".venv/x", ".tools/x", ".venv-latest/x"]

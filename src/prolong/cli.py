@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -371,7 +373,7 @@ def run(
     as_json: JsonFlag = False,
     out: Annotated[
         str, typer.Option("--out", help="Folder for plots and results.")
-    ] = "prolong-out",
+    ] = "prolong-run",
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
     timeseries: Annotated[
         str,
@@ -557,13 +559,16 @@ def _write_plots(outcome: ScenarioOutcome, outdir: Path) -> list[str]:
 def mission(
     scenario: ScenarioArg = None,
     as_json: JsonFlag = False,
-    missions: Annotated[int, typer.Option("--missions", help="Paired missions to draw.")] = 10,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the draws.")] = 0,
-    workers: Annotated[int, typer.Option("--workers", help="Processes to run on.")] = 1,
+    missions: Annotated[
+        int, typer.Option("--missions", min=1, max=100_000, help="Paired missions to draw.")
+    ] = 10,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the draws.")] = 0,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="Processes to run on.")] = 1,
     out: Annotated[
         str, typer.Option("--out", help="Folder for mission.json and the plots.")
     ] = "prolong-mission",
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
+    quiet: QuietFlag = False,
 ) -> None:
     """Whole missions, counted: drawn actuators run to failure by two time scales, without
     and with reconfiguration, the PHM estimating from noisy sensors (docs/missions.md)."""
@@ -571,13 +576,11 @@ def mission(
     from prolong.app.missions import run_missions
 
     sc = _scenario(scenario)
-    if seed < 0:
-        raise ConfigError(f"--seed must be >= 0; got {seed}")
     folder = OutputFolder(out)
     with folder as outdir:
         report = run_missions(
             sc, missions, np.random.default_rng(seed), workers=workers,
-            progress=None if as_json else _progress(missions),
+            progress=None if as_json or quiet else _progress(missions),
         )  # fmt: skip
         rep = report.to_json()
         written = [write_json(outdir / "mission.json", rep)]
@@ -674,6 +677,7 @@ def feasibility(
         str | None,
         typer.Option("--out", help="Folder for the feasibility map (PNG, CSV) and results."),
     ] = None,
+    quiet: QuietFlag = False,
 ) -> None:
     """Fig. 7.1 before any supervised run: RUL stabilizable? authority? enough life?"""
     from rich.markup import escape
@@ -687,7 +691,7 @@ def feasibility(
     files: list[str] = []
     sp, sp_unit = SignalLabels.for_system(sc.system).setpoint()
     if out:
-        files = _write_feasibility(sc, data, out, sp, sp_unit)
+        files = _write_feasibility(sc, data, out, sp, sp_unit, quiet=quiet or as_json)
     if as_json:
         typer.echo(json.dumps({**data, "files": files}, indent=2))
         return
@@ -731,7 +735,7 @@ def feasibility(
 
 
 def _write_feasibility(
-    sc: Any, data: dict[str, Any], out: str, sp: float, sp_unit: str
+    sc: Any, data: dict[str, Any], out: str, sp: float, sp_unit: str, *, quiet: bool
 ) -> list[str]:
     """The feasibility map (CSV, PNG), ``feasibility.json`` and a manifest, as one folder."""
 
@@ -741,10 +745,13 @@ def _write_feasibility(
     from prolong.plotting.feasibility import plot_feasibility_map
 
     folder = OutputFolder(out)
-    with folder as outdir:
+    with folder as outdir, _Progress("feasibility map", 16, quiet) as bar:
         f0, a0 = map_centre(sc)
         fmap = feasibility_map(
-            sc, [f0 * k for k in (0.25, 0.5, 1.0, 2.0)], [a0 * k for k in (0.25, 0.5, 0.75, 1.0)]
+            sc,
+            [f0 * k for k in (0.25, 0.5, 1.0, 2.0)],
+            [a0 * k for k in (0.25, 0.5, 0.75, 1.0)],
+            progress=lambda done, total: bar.update(done),
         )
         rows = ["frequency_hz,amplitude,eta_high,rli,mission_met"]
         for i, f in enumerate(fmap.frequency_hz):
@@ -1024,6 +1031,7 @@ def reproduce(
     list_: Annotated[bool, typer.Option("--list", help="List the items and exit.")] = False,
     seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 0,
     quiet: QuietFlag = False,
+    as_json: JsonFlag = False,
 ) -> None:
     """Reproduce the figures and tables of Chapters 6 and 7, with a side-by-side report."""
     import time
@@ -1034,6 +1042,13 @@ def reproduce(
     from prolong.experiments.report import write_reports
 
     if list_:
+        if as_json:
+            rows = [
+                {"id": i, "title": experiment(i).TITLE, "section": experiment(i).SECTION}
+                for i in EXPERIMENTS
+            ]
+            typer.echo(json.dumps(rows, indent=2))
+            return
         for ident, mod in EXPERIMENTS.items():
             m = experiment(ident)
             typer.echo(f"{ident:<16} {m.TITLE}  (§{m.SECTION}; module {mod})")
@@ -1042,7 +1057,7 @@ def reproduce(
     t0 = time.perf_counter()
     stopped = None
     folder = OutputFolder(out)
-    with folder as outdir, _Progress("reproducing", len(chosen), quiet) as bar:
+    with folder as outdir, _Progress("reproducing", len(chosen), quiet or as_json) as bar:
         done = {"n": 0}
 
         def tick(name: str) -> None:
@@ -1063,10 +1078,52 @@ def reproduce(
         folder.seal(listed, scenario={"items": chosen, "quick": quick}, seeds={"seed": seed})
         written.append(listed[-1])  # the manifest
     files = folder.final(written)
+    if as_json:
+        typer.echo(
+            json.dumps(_reproduction_json(outcomes, seconds, stopped is None, files), indent=2)
+        )
     if stopped is not None:
-        typer.echo(f"PARTIAL report of {len(outcomes)} of {len(chosen)} items: {files[0]}")
+        if not as_json:
+            typer.echo(f"PARTIAL report of {len(outcomes)} of {len(chosen)} items: {files[0]}")
         raise _interrupted(f"{len(outcomes)} of {len(chosen)} items finished")
-    typer.echo(f"{len(outcomes)} items in {seconds:.1f} s; report: {files[0]} and {files[1]}")
+    if not as_json:
+        typer.echo(f"{len(outcomes)} items in {seconds:.1f} s; report: {files[0]} and {files[1]}")
+
+
+def _reproduction_json(
+    outcomes: Sequence[Any], seconds: float, complete: bool, files: list[str]
+) -> dict[str, Any]:
+    """``prolong reproduce --json``: every item's comparisons (ours beside the printed
+    number, where the dissertation prints one), the time, whether every item finished."""
+
+    def number(v: float | None) -> float | None:
+        return None if v is None or not math.isfinite(v) else float(v)
+
+    return {
+        "items": [
+            {
+                "id": o.result.id,
+                "title": o.result.title,
+                "section": o.result.section,
+                "seconds": o.seconds,
+                "comparisons": [
+                    {
+                        "quantity": c.quantity,
+                        "printed": number(c.printed),
+                        "ours": number(c.ours),
+                        "unit": c.unit,
+                        "relative_difference": number(c.relative_difference),
+                        "source": c.source,
+                    }
+                    for c in o.result.comparisons
+                ],
+            }
+            for o in outcomes
+        ],
+        "seconds": seconds,
+        "complete": complete,
+        "files": files,
+    }
 
 
 @app.command()

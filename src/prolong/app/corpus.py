@@ -454,7 +454,7 @@ def _argument_cases() -> Iterator[Case]:
         ("--timeseries nope", ("--timeseries", "nope"), ("--timeseries",)),
         ("--out is a file", ("--out", "{dir}/scenario.toml"), ("--out",)),
         ("--out under a file", ("--out", "{dir}/scenario.toml/sub"), ("scenario.toml",)),
-        ("--out /proc", ("--out", "/proc/prolong-out"), ("/proc",)),
+        ("--out /proc", ("--out", "/proc/prolong-run"), ("/proc",)),
         ("--out empty", ("--out", ""), ("--out",)),
         ("unknown option", ("--frobnicate",), ("--frobnicate",)),
     ]
