@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any, TypeVar
 
@@ -41,12 +42,25 @@ def as_matrix(name: str, value: ArrayLike, shape: tuple[int, int] | None = None)
     return arr
 
 
+def finite_real(value: object) -> bool:
+    """``value`` is a real number (not a bool) that is finite as a float: an integer too
+    large for a float is not (``math.isfinite`` would raise on it)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
 def check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
     """Return ``float(value)`` after checking it is finite and positive."""
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a number; got {value!r}") from None
+        raise ConfigError(f"{name} must be a number; got {value!r:.60}") from None
+    except OverflowError:  # an integer beyond any float
+        raise ConfigError(f"{name} must be finite; got an integer beyond any float") from None
     if not math.isfinite(v):
         raise ConfigError(f"{name} must be finite; got {value!r}")
     if v < 0 or (v == 0 and not allow_zero):

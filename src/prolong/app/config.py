@@ -28,6 +28,7 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    PrivateAttr,
     TypeAdapter,
     ValidationError,
     ValidationInfo,
@@ -60,12 +61,14 @@ __all__ = [
     "StateSpacePlant",
     "SupervisorSettings",
     "X38Plant",
+    "cross_checks",
     "describe",
     "read_load",
     "read_section",
     "read_value",
     "scenario_json_schema",
     "toml_kind",
+    "window_samples",
 ]
 
 # the magnitudes a scenario number may have: beyond them squares, reciprocals and products
@@ -91,24 +94,35 @@ UnitInterval = Annotated[float, Field(ge=0, lt=1), _MAG]  # a relative bound or 
 Count = Annotated[int, Field(ge=0)]
 
 
-def _signals(kind: str) -> AfterValidator:
-    """Keys of a sub-table must be signals of the plant (``kind``: states, disturbances)."""
+def _signals(kind: str, *, listed: bool = False) -> AfterValidator:
+    """Keys of a sub-table (``listed``: entries of a list, distinct, at least one) must be
+    signals of the plant (``kind``: states, disturbances)."""
 
-    def check(value: dict[str, Any], info: ValidationInfo) -> dict[str, Any]:
+    def check(value: Any, info: ValidationInfo) -> Any:
         names = (info.context or {}).get(kind)
+        if listed and (not value or len(set(value)) != len(value)):
+            raise PydanticCustomError("names", "needs distinct names, at least one")
         if names is None:  # validated without a plant (the schema's own tests)
             return value
-        for name, v in value.items():
+        items = {n: n for n in value} if listed else value
+        for name, v in items.items():
             if name not in names:
                 raise PydanticCustomError(
                     "signal",
                     "'{name}' is not one of the plant's {kind}: {names}",
-                    {"name": name, "value": v, "kind": kind, "names": ", ".join(names) or "none"},
+                    {
+                        "name": name,
+                        "value": value if listed else v,
+                        "kind": kind,
+                        "names": ", ".join(names) or "none",
+                        "listed": listed,
+                    },
                 )
         return value
 
     mark = AfterValidator(check)
-    _TABLES.append(mark)
+    if not listed:
+        _TABLES.append(mark)
     return mark
 
 
@@ -206,7 +220,7 @@ class Prognostics(Section):
 
     beta: Annotated[float, Field(gt=0, lt=0.5), _MAG] = 0.025
     """type-II error; CL = 1 - 2 beta"""
-    initial_damage: NonNegative = 0.0
+    initial_damage: Annotated[float, Field(ge=0, lt=1), _MAG] = 0.0
     """life fraction L already consumed (every fault mode)"""
     driver_error_bound: UnitInterval | None = None
     """relative driver error bound e (7.12)"""
@@ -254,7 +268,7 @@ class Sensors(Section):
     """σ of its samples [K]"""
     state_noise: NonNegativeStates = {}
     """σ of the loop's sensor of each state [state unit]"""
-    measured: list[Any] | None = None
+    measured: Annotated[list[str], _signals("states", listed=True)] | None = None
     """the states the loop's sensors measure (default all); the others are estimated by the
     observer (5.12)"""
     observer_speedup: Annotated[float, Field(ge=1, le=20), _MAG] = 3.0
@@ -384,15 +398,17 @@ class StateSpacePlant(_Roles):
 
     model: Literal["statespace"]
     """statespace"""
-    states: list[Any] | None = None
-    """state names"""
-    A: list[Any] | None = None
+    # the matrices and names are checked when the plant is built (their shapes depend on
+    # each other): the builder's messages name the expected shape
+    states: Any = None
+    """state names (a list)"""
+    A: Any = None
     """n x n matrix (a list of rows)"""
-    B_r: list[Any] | None = None
+    B_r: Any = None
     """n x 1 matrix: the set-point's input"""
-    B_v: list[Any] | None = None
+    B_v: Any = None
     """n x m matrix: the disturbances' inputs"""
-    disturbances: list[Any] = []
+    disturbances: Any = []
     """disturbance names"""
     setpoint: str = "r"
     """name of the set-point input"""
@@ -432,6 +448,7 @@ safety, simulation : Section
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+    _signals: dict[str, tuple[str, ...]] = PrivateAttr(default_factory=dict)
 
     plant: Plant
     reference: ReferenceConfig
@@ -454,18 +471,176 @@ safety, simulation : Section
             return self.mpc.hold
         return "foh" if self.plant.mode == "continuous" else "zoh"
 
-    def replace(self, **sections: Mapping[str, Any]) -> ScenarioConfig:
+    @classmethod
+    def of(cls, signals: Mapping[str, Sequence[str]], **sections: Any) -> ScenarioConfig:
+        """The configuration of validated ``sections`` on a plant with these ``signals``
+        (``{"states": ..., "disturbances": ...}``), the cross-checks passed
+        (:func:`cross_checks`)."""
+        out = cls(**sections)
+        out._signals = {k: tuple(v) for k, v in signals.items()}
+        cross_checks(out)
+        return out
+
+    @property
+    def signals(self) -> Mapping[str, tuple[str, ...]]:
+        """The plant's signal names the sub-tables are checked against."""
+        return self._signals
+
+    def replace(self, **sections: Any) -> ScenarioConfig:
         """A copy with the given keys of the given sections changed (``replace(mpc={"rho":
-        10.0})``): the new values are checked as a file's would be, without a plant."""
+        10.0})``), checked as a file's would be: each key, the sub-tables' names against
+        the plant's signals, the cross-checks (:func:`cross_checks`).
+
+        Raises
+        ------
+        ConfigError
+            A section that does not exist, changes that are not a mapping of keys, a key
+            or a combination the reader would refuse.
+        """
         update: dict[str, Any] = {}
         for name, changes in sections.items():
+            if name not in type(self).model_fields:
+                raise ConfigError(
+                    f"no section [{name}]; sections: {', '.join(type(self).model_fields)}"
+                )
+            if not isinstance(changes, Mapping):
+                raise ConfigError(
+                    f"replace({name}=...) takes a mapping of keys to values; got {changes!r:.60}"
+                )
             current = getattr(self, name)
             if isinstance(current, Section):
-                data = {**current.model_dump(exclude_unset=False), **changes}
-                update[name] = read_section(name, type(current), data)
-            else:
-                update[name] = {**current, **changes}
-        return self.model_copy(update=update)
+                data = {**current.model_dump(), **changes}
+                update[name] = read_section(name, type(current), data, context=self._signals)
+            else:  # [load]
+                dist = self._signals.get("disturbances", tuple(current))
+                update[name] = read_load({**current, **changes}, dist, {})
+        out = self.model_copy(update=update)
+        cross_checks(out)
+        return out
+
+
+def _require(value: Any, section: str, key: str, model: str, why: str) -> None:
+    if value is None:
+        raise ConfigError(
+            f"{where(section, key, with_value=False)}: required for plant model {model!r} ({why})"
+        )
+
+
+def cross_checks(c: ScenarioConfig) -> None:
+    """What no single key decides: durations, bounds in order, keys given together; a
+    one-line ConfigError naming the key otherwise."""
+    model = c.plant.model
+    sim, sup, ref, prog, Ts = c.simulation, c.supervisor, c.reference, c.prognostics, c.mpc.Ts
+    if sim.steady_from_s >= sim.duration_s:
+        raise ConfigError(
+            f"scenario key [simulation] steady_from_s = {sim.steady_from_s!r}: must be "
+            f"shorter than duration_s = {sim.duration_s!r}"
+        )
+    if sim.duration_s < Ts:
+        raise ConfigError(
+            f"scenario key [simulation] duration_s = {sim.duration_s!r}: shorter than one "
+            f"sample Ts = {Ts!r}"
+        )
+    if sup.law != "off" and not sup.rho_min < sup.rho_max:
+        raise ConfigError(
+            f"scenario key [supervisor] rho_max = {sup.rho_max!r}: must exceed "
+            f"rho_min = {sup.rho_min!r}"
+        )
+    if ref.kind == "csv" and not ref.path:
+        raise ConfigError("scenario key [reference] path: required when kind = 'csv'")
+    if ref.kind in ("sine", "aperiodic"):
+        _require(ref.amplitude, "reference", "amplitude", model, "in the set-point's unit")
+    if ref.kind == "ramp":
+        _require(ref.slope, "reference", "slope", model, "in the set-point's unit per second")
+    for key in ("setpoint_max", "du_max", "rate_max"):
+        why = "Table 7.1's limits, in the set-point's unit"
+        _require(getattr(c.constraints, key), "constraints", key, model, why)
+    if prog.driver_error_bound is not None and prog.driver_sigma is not None:
+        raise ConfigError(
+            "scenario key [prognostics] driver_sigma: give driver_error_bound or driver_sigma, "
+            "not both"
+        )
+    if prog.driver_sigma is not None:
+        from scipy.stats import norm
+
+        e = float(norm.ppf(1.0 - prog.beta)) * prog.driver_sigma
+        if not e < 1.0:
+            raise ConfigError(
+                f"{where('prognostics', 'driver_sigma', prog.driver_sigma)}: with beta = "
+                f"{prog.beta!r} the error bound z(1 - beta) sigma = {e:.3g} is not below 1"
+            )
+    _supervisor_checks(c)
+
+
+def _supervisor_checks(c: ScenarioConfig) -> None:
+    sup, Ts = c.supervisor, c.mpc.Ts
+    if sup.period is not None and sup.window_s is not None:
+        raise ConfigError(
+            "scenario key [supervisor] window_s: give window_s (seconds) or period (samples), "
+            "not both"
+        )
+    if sup.window_s is not None:
+        n = sup.window_s / Ts
+        if round(n) < 1 or abs(n - round(n)) > 1e-6 * max(1.0, n):
+            raise ConfigError(
+                f"{where('supervisor', 'window_s', sup.window_s)}: must be a whole number "
+                f"of samples Ts = {Ts!r} ({n:.4g} here)"
+            )
+        if round(n) > 100_000:
+            raise ConfigError(
+                f"{where('supervisor', 'window_s', sup.window_s)}: at most 100,000 samples"
+            )
+    if sup.horizon_s is not None:
+        n = sup.horizon_s / Ts
+        if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) > 10_000_000:
+            raise ConfigError(
+                f"{where('supervisor', 'horizon_s', sup.horizon_s)}: must be a whole number "
+                f"of samples Ts = {Ts!r} ({n:.4g} here), at most 1e7"
+            )
+        window = window_samples(c)
+        if round(n) < window:
+            raise ConfigError(
+                f"{where('supervisor', 'horizon_s', sup.horizon_s)}: must be at least the "
+                f"evaluation window ({window} samples, {window * Ts:g} s)"
+            )
+    if sup.law == "rul_tracking" and not sup.factor > 1.0:
+        raise ConfigError(
+            f"{where('supervisor', 'factor', sup.factor)}: must be > 1 (the geometric step)"
+        )
+    if not 1.05 <= sup.du_growth < 1e6:
+        raise ConfigError(
+            f"{where('supervisor', 'du_growth', sup.du_growth)}: must lie in [1.05, 1e6) "
+            "(the bounds widen by it)"
+        )
+    if not sup.rho_min <= sup.rho0 <= sup.rho_max:
+        raise ConfigError(
+            f"{where('supervisor', 'rho0', sup.rho0)}: must lie in [rho_min, rho_max] = "
+            f"[{sup.rho_min:g}, {sup.rho_max:g}]"
+        )
+    if sup.law == "rul_tracking" and sup.margin < 1e-3:
+        raise ConfigError(
+            f"{where('supervisor', 'margin', sup.margin)}: rul_tracking needs a band above "
+            "the mission of at least 1e-3 (with none it cannot hold still)"
+        )
+    if sup.law == "rul_tracking" and sup.factor > 1e3:
+        raise ConfigError(f"{where('supervisor', 'factor', sup.factor)}: at most 1e3")
+
+
+DEFAULT_WINDOW_S = 0.5  # the supervisor's window for a reference without a period [s]
+
+
+def window_samples(c: ScenarioConfig) -> int:
+    """The supervisor's evaluation window in samples: ``[supervisor] window_s`` or
+    ``period``; by default one period of a sine reference (the duty the PHM takes as
+    repeating; 25 samples for the X-38 case), else :data:`DEFAULT_WINDOW_S`."""
+    sup, Ts, ref = c.supervisor, c.mpc.Ts, c.reference
+    if sup.window_s is not None:
+        return round(sup.window_s / Ts)
+    if sup.period is not None:
+        return int(sup.period)
+    if ref.kind == "sine":
+        return max(1, round(1.0 / (ref.frequency_hz * Ts)))
+    return max(1, round(DEFAULT_WINDOW_S / Ts))
 
 
 #: the sections of :class:`ScenarioConfig` with a fixed set of keys, by name
@@ -541,8 +716,13 @@ def _message(
         names = [*model.model_fields, *(k for k in known if k not in model.model_fields)]
         return str(unknown_key(section, key, value, names, unknown_context))
     ctx = err.get("ctx") or {}
+    if kind == "signal" and ctx.get("listed"):
+        return f"{where(section, key, ctx['value'])}: {err['msg']}"
     if kind == "signal":
         return f"{where(f'{section}.{key}', str(ctx['name']), ctx['value'])}: {err['msg']}"
+    if len(loc) > 1 and isinstance(loc[1], int):  # an entry of a list
+        entry = _TEXTS.get(kind, str(err["msg"]))
+        return f"{where(section, key, data.get(key))}: entry {loc[1]}: {entry}"
     if len(loc) > 1:  # an entry of a sub-table
         label, name = f"{section}.{key}", str(loc[1])
     else:

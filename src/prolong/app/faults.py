@@ -23,6 +23,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from prolong._validation import finite_real
 from prolong.app.schema import Key, one_of, positive, typed, unknown_key, where
 from prolong.errors import ConfigError, ProlongError
 from prolong.prognostics.faults import (
@@ -96,6 +97,8 @@ def _hazard(label: str, value: Any, default: HazardZone) -> HazardZone:
     )
     if not ok:
         raise ConfigError(f"{where(label, 'hazard', value)}: expected [H_lb, H_ub]")
+    if not all(finite_real(v) for v in value):
+        raise ConfigError(f"{where(label, 'hazard', value)}: must be finite")
     lo, hi = float(value[0]), float(value[1])
     if not (0 < lo <= hi) or hi == float("inf"):
         raise ConfigError(f"{where(label, 'hazard', value)}: needs 0 < H_lb <= H_ub < inf")

@@ -105,10 +105,10 @@ def feasibility_map(
     for i, f in enumerate(frequencies_hz):
         for k, a in enumerate(amplitudes):
             sine = {"kind": "sine", "frequency_hz": float(f), "amplitude": float(a)}
-            ref = build_reference(replace(s, config=s.config.replace(reference=sine)))
-            try:
+            try:  # a period too long for a short run (or for the supervisor's window)
+                ref = build_reference(replace(s, config=s.config.replace(reference=sine)))
                 out = rho_high_run(s.system, ref, guard, phm, run, rho=RHO_HIGH)
-            except ConfigError:  # a period too long for a short run: the cell stays empty
+            except ConfigError:  # the cell stays empty
                 continue
             eta[i, k] = np.nan if out.metrics.eta is None else out.metrics.eta
             rli[i, k] = np.nan if out.prognostics.rli is None else out.prognostics.rli

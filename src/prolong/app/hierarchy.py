@@ -33,6 +33,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from prolong._validation import finite_real
 from prolong.app.scenario import Scenario, parse_scenario
 from prolong.app.schema import shown
 from prolong.errors import ConfigError
@@ -100,17 +101,21 @@ def _number(
     low: float,
     high: float,
     open_low: bool,
+    open_high: bool = False,
     default: float | None = None,
 ) -> Any:
-    """``value`` checked to lie in ``(low, high]`` (``[low, high]``); ``default`` if absent."""
+    """``value`` checked to lie in ``(low, high]`` (``[low, high]``, ``open_high``: ``high``
+    excluded); ``default`` if absent."""
     if value is None:
         return default
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and (value > low if open_low else value >= low) and value <= high
+    ok = finite_real(value)
+    ok = ok and (value > low if open_low else value >= low)
+    ok = ok and (value < high if open_high else value <= high)
     if not ok:
         lo = "(" if open_low else "["
+        hi_ = ")" if open_high else "]"
         raise ConfigError(
-            f"scenario key {label} {key} = {shown(value)}: must lie in {lo}{low:g}, {high:g}]"
+            f"scenario key {label} {key} = {shown(value)}: must lie in {lo}{low:g}, {high:g}{hi_}"
         )
     return float(value)
 
@@ -153,8 +158,9 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
             "initial_damage",
             c.get("initial_damage"),
             low=0.0,
-            high=1e3,
+            high=1.0,
             open_low=False,
+            open_high=True,
             default=s.config.prognostics.initial_damage,
         )
         amb = _number(label, "ambient_K", c.get("ambient_K"), low=100.0, high=1000.0, open_low=True)

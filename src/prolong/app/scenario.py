@@ -25,13 +25,28 @@ from pathlib import Path
 from typing import Any
 
 from prolong.app import config as cfg
-from prolong.app.config import ScenarioConfig, describe, read_load, read_section
+from prolong.app.config import (
+    DEFAULT_WINDOW_S,
+    ScenarioConfig,
+    describe,
+    read_load,
+    read_section,
+    window_samples,
+)
 from prolong.app.schema import Key, Table, read_toml, shown, where
 from prolong.errors import ConfigError
 from prolong.prognostics.faults import FaultModel
 from prolong.systems.roles import System
 
-__all__ = ["SCHEMA", "Scenario", "default_scenario", "load_scenario", "parse_scenario"]
+__all__ = [
+    "DEFAULT_WINDOW_S",
+    "SCHEMA",
+    "Scenario",
+    "default_scenario",
+    "load_scenario",
+    "parse_scenario",
+    "window_samples",
+]
 
 Spec = Key | Table
 
@@ -165,8 +180,7 @@ def parse_scenario(
         load_defaults,
         [a.key for a in spec.aliases if a.section == "load"],
     )
-    config = ScenarioConfig(plant=plant, load=load, **sections)
-    _cross_checks(config, spec.name)
+    config = ScenarioConfig.of(names, plant=plant, load=load, **sections)
     faults = build_faults(
         data.get("fault"), config, system, spec, base, frozenset(data.get("prognostics", {}))
     )
@@ -203,128 +217,6 @@ def _with_defaults(
         elif (sec, key) in _MERGED and isinstance(d, Mapping) and isinstance(out[key], Mapping):
             out[key] = {**d, **out[key]}
     return out
-
-
-def _require(value: Any, section: str, key: str, model: str, why: str) -> None:
-    if value is None:
-        raise ConfigError(
-            f"{where(section, key, with_value=False)}: required for plant model {model!r} ({why})"
-        )
-
-
-def _cross_checks(c: ScenarioConfig, model: str) -> None:
-    """What no single key decides: durations, bounds in order, keys given together."""
-    sim, sup, ref, prog, Ts = c.simulation, c.supervisor, c.reference, c.prognostics, c.mpc.Ts
-    if sim.steady_from_s >= sim.duration_s:
-        raise ConfigError(
-            f"scenario key [simulation] steady_from_s = {sim.steady_from_s!r}: must be "
-            f"shorter than duration_s = {sim.duration_s!r}"
-        )
-    if sim.duration_s < Ts:
-        raise ConfigError(
-            f"scenario key [simulation] duration_s = {sim.duration_s!r}: shorter than one "
-            f"sample Ts = {Ts!r}"
-        )
-    if sup.law != "off" and not sup.rho_min < sup.rho_max:
-        raise ConfigError(
-            f"scenario key [supervisor] rho_max = {sup.rho_max!r}: must exceed "
-            f"rho_min = {sup.rho_min!r}"
-        )
-    if ref.kind == "csv" and not ref.path:
-        raise ConfigError("scenario key [reference] path: required when kind = 'csv'")
-    if ref.kind in ("sine", "aperiodic"):
-        _require(ref.amplitude, "reference", "amplitude", model, "in the set-point's unit")
-    if ref.kind == "ramp":
-        _require(ref.slope, "reference", "slope", model, "in the set-point's unit per second")
-    for key in ("setpoint_max", "du_max", "rate_max"):
-        why = "Table 7.1's limits, in the set-point's unit"
-        _require(getattr(c.constraints, key), "constraints", key, model, why)
-    if prog.driver_error_bound is not None and prog.driver_sigma is not None:
-        raise ConfigError(
-            "scenario key [prognostics] driver_sigma: give driver_error_bound or driver_sigma, "
-            "not both"
-        )
-    if prog.driver_sigma is not None:
-        from scipy.stats import norm
-
-        e = float(norm.ppf(1.0 - prog.beta)) * prog.driver_sigma
-        if not e < 1.0:
-            raise ConfigError(
-                f"{where('prognostics', 'driver_sigma', prog.driver_sigma)}: with beta = "
-                f"{prog.beta!r} the error bound z(1 - beta) sigma = {e:.3g} is not below 1"
-            )
-    _supervisor_checks(c)
-
-
-def _supervisor_checks(c: ScenarioConfig) -> None:
-    sup, Ts = c.supervisor, c.mpc.Ts
-    if sup.period is not None and sup.window_s is not None:
-        raise ConfigError(
-            "scenario key [supervisor] window_s: give window_s (seconds) or period (samples), "
-            "not both"
-        )
-    if sup.window_s is not None:
-        n = sup.window_s / Ts
-        if round(n) < 1 or abs(n - round(n)) > 1e-6 * max(1.0, n):
-            raise ConfigError(
-                f"{where('supervisor', 'window_s', sup.window_s)}: must be a whole number "
-                f"of samples Ts = {Ts!r} ({n:.4g} here)"
-            )
-        if round(n) > 100_000:
-            raise ConfigError(
-                f"{where('supervisor', 'window_s', sup.window_s)}: at most 100,000 samples"
-            )
-    if sup.horizon_s is not None:
-        n = sup.horizon_s / Ts
-        if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) > 10_000_000:
-            raise ConfigError(
-                f"{where('supervisor', 'horizon_s', sup.horizon_s)}: must be a whole number "
-                f"of samples Ts = {Ts!r} ({n:.4g} here), at most 1e7"
-            )
-        window = window_samples(c)
-        if round(n) < window:
-            raise ConfigError(
-                f"{where('supervisor', 'horizon_s', sup.horizon_s)}: must be at least the "
-                f"evaluation window ({window} samples, {window * Ts:g} s)"
-            )
-    if sup.law == "rul_tracking" and not sup.factor > 1.0:
-        raise ConfigError(
-            f"{where('supervisor', 'factor', sup.factor)}: must be > 1 (the geometric step)"
-        )
-    if not 1.05 <= sup.du_growth < 1e6:
-        raise ConfigError(
-            f"{where('supervisor', 'du_growth', sup.du_growth)}: must lie in [1.05, 1e6) "
-            "(the bounds widen by it)"
-        )
-    if not sup.rho_min <= sup.rho0 <= sup.rho_max:
-        raise ConfigError(
-            f"{where('supervisor', 'rho0', sup.rho0)}: must lie in [rho_min, rho_max] = "
-            f"[{sup.rho_min:g}, {sup.rho_max:g}]"
-        )
-    if sup.law == "rul_tracking" and sup.margin < 1e-3:
-        raise ConfigError(
-            f"{where('supervisor', 'margin', sup.margin)}: rul_tracking needs a band above "
-            "the mission of at least 1e-3 (with none it cannot hold still)"
-        )
-    if sup.law == "rul_tracking" and sup.factor > 1e3:
-        raise ConfigError(f"{where('supervisor', 'factor', sup.factor)}: at most 1e3")
-
-
-DEFAULT_WINDOW_S = 0.5  # the supervisor's window for a reference without a period [s]
-
-
-def window_samples(c: ScenarioConfig) -> int:
-    """The supervisor's evaluation window in samples: ``[supervisor] window_s`` or
-    ``period``; by default one period of a sine reference (the duty the PHM takes as
-    repeating; 25 samples for the X-38 case), else :data:`DEFAULT_WINDOW_S`."""
-    sup, Ts, ref = c.supervisor, c.mpc.Ts, c.reference
-    if sup.window_s is not None:
-        return round(sup.window_s / Ts)
-    if sup.period is not None:
-        return int(sup.period)
-    if ref.kind == "sine":
-        return max(1, round(1.0 / (ref.frequency_hz * Ts)))
-    return max(1, round(DEFAULT_WINDOW_S / Ts))
 
 
 def load_scenario(path: str | Path) -> Scenario:

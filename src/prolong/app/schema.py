@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from prolong._io import read_bytes
-from prolong._validation import HUGE
+from prolong._validation import HUGE, finite_real
 from prolong.errors import ConfigError
 
 __all__ = [
@@ -258,7 +258,7 @@ def typed_matrix(section: str, key: str, value: Any, rows: int, cols: int | None
     out = np.empty((rows, widths.pop()))
     for i, row in enumerate(value):
         for j, v in enumerate(row):
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            if not finite_real(v):
                 raise ConfigError(
                     f"{where(section, key, value)}: entry ({i}, {j}) = "
                     f"{shown(v)} is not a finite number"
