@@ -28,6 +28,36 @@ def efficiency(
 
     With ``Q`` selecting one state (the motor current for the EMA), ``ρ`` cancels in
     (7.4). ``η > 0`` means less fault-driving cost, hence more life.
+
+    Parameters
+    ----------
+    nominal : ClosedLoopResult
+        The run without reconfiguration.
+    reconfigured : ClosedLoopResult
+        The run with the MPC, on the same grid.
+    state : int
+        Column of the fault-driving state in ``x``.
+    t_from : float
+        Start of the steady part of the run [s].
+
+    Returns
+    -------
+    float
+        η [-]: ``1 - Σ x_rec² / Σ x_nom²`` over the samples.
+
+    Examples
+    --------
+    >>> from prolong.control import SetpointLimits, SetpointMPC
+    >>> from prolong.simulation import Sine, run_closed_loop
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> limits = SetpointLimits.symmetric(2.0, 0.1, 0.05)
+    >>> mpc = SetpointMPC(discretize(plant, 0.1), 5, [[1.0]], 1.0, limits)
+    >>> run = dict(duration=4.0, Ts=0.1, mode="discrete")
+    >>> nominal = run_closed_loop(plant, Sine(1.0, 0.5), **run)
+    >>> reconfigured = run_closed_loop(plant, Sine(1.0, 0.5), controller=mpc, rho=10.0, **run)
+    >>> round(efficiency(nominal, reconfigured, state=0, t_from=2.0), 4)
+    0.1745
     """
     a, b = _samples(nominal, state, t_from), _samples(reconfigured, state, t_from)
     return sampled_efficiency(b, a)
@@ -74,6 +104,28 @@ class ConstraintReport:
 
     Angles in the plant's units; ``violation`` is the largest excess over any limit
     (0 when every limit holds, up to ``tol``).
+
+    Attributes
+    ----------
+    max_abs_u : float
+        Largest ``|u|`` of the set-point ``u = r + Δu`` [plant units; rad for the EMA].
+    max_abs_delta_u : float
+        Largest ``|Δu|`` [plant units].
+    max_abs_delta_u_step : float
+        Largest change of ``Δu`` between samples [plant units per sample].
+    max_abs_state : float
+        Largest ``|x_state|`` of the checked state (0 when none) [its unit].
+    violation : float
+        Largest excess over any limit (0 when every limit holds), in that limit's unit.
+    worst_limit : str
+        Which limit is exceeded most (``"u_max"``, ``"rate_min"``, ``"|x0|"``, ...; ""
+        when none is).
+
+    Examples
+    --------
+    >>> report = ConstraintReport(1.0, 0.1, 0.05, 0.4, 0.0)
+    >>> report.ok, report.worst_limit
+    (True, '')
     """
 
     max_abs_u: float
@@ -105,6 +157,41 @@ def check_constraints(
     ``|x_state| <= state_limit`` (the motor current), and ``|x_j| <= lim`` for every
     ``j: lim`` of ``state_limits``. ``max_abs_state`` reports ``state``. Excesses up to
     ``tol`` (rounding) are not counted.
+
+    Parameters
+    ----------
+    result : ClosedLoopResult
+        The run to check.
+    limits : SetpointLimits
+        Table 7.1's set-point limits [plant units; rad for the EMA].
+    state : int, optional
+        Column of a state whose magnitude is limited by ``state_limit``.
+    state_limit : float
+        Limit of ``|x_state|``, in that state's unit (the motor current [A]).
+    state_limits : mapping of int to float, optional
+        Further magnitude limits, per state column, in the states' units.
+    tol : float
+        Excess that counts as rounding, not as a violation.
+
+    Returns
+    -------
+    ConstraintReport
+        The largest use of each limit and the worst violation.
+
+    Examples
+    --------
+    >>> from prolong.control import SetpointLimits, SetpointMPC
+    >>> from prolong.simulation import Sine, run_closed_loop
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> limits = SetpointLimits.symmetric(2.0, 0.1, 0.05)
+    >>> mpc = SetpointMPC(discretize(plant, 0.1), 5, [[1.0]], 1.0, limits)
+    >>> run = dict(duration=4.0, Ts=0.1, mode="discrete")
+    >>> nominal = run_closed_loop(plant, Sine(1.0, 0.5), **run)
+    >>> reconfigured = run_closed_loop(plant, Sine(1.0, 0.5), controller=mpc, rho=10.0, **run)
+    >>> report = check_constraints(reconfigured, limits, state=0, state_limit=1.0)
+    >>> report.ok, report.max_abs_delta_u, report.max_abs_delta_u_step
+    (True, 0.1, 0.05)
     """
     steps = np.diff(np.concatenate([[0.0], result.delta_u_k]))
     early = result.unrecorded  # a long run's start, kept as its extremes

@@ -32,6 +32,30 @@ class SetpointLimits:
     """Limits on the set-point and its adjustment (Table 7.1), single reference input.
 
     Angles in the plant's units (radians for the EMA).
+
+    Attributes
+    ----------
+    u_min, u_max : float
+        Lowest and highest set-point ``u = r + Δu`` [plant units; rad for the EMA].
+    du_min, du_max : float
+        Lowest (<= 0) and highest (>= 0) adjustment ``Δu`` [plant units].
+    delta_min, delta_max : float
+        Lowest (< 0) and highest (> 0) change of ``Δu`` between samples [plant units per
+        sample].
+
+    Raises
+    ------
+    ConfigError
+        If a limit is not finite, ``u_min >= u_max``, the adjustment box excludes 0 or the
+        rate limits do not straddle 0.
+
+    Examples
+    --------
+    >>> limits = SetpointLimits.symmetric(1, 0.1, 0.05)
+    >>> limits.du_max, limits.delta_min
+    (0.1, -0.05)
+    >>> limits.project(0.5, 0.0, 0.0, 0.0)
+    0.05
     """
 
     u_min: float  # lowest set-point u = r + Δu
@@ -142,7 +166,25 @@ class SetpointLimits:
 
 
 def rate_matrix(horizon: int) -> FloatArray:
-    """``A_δu`` of (C.2): first differences, ``(A_δu z)_j = z_j - z_{j-1}``."""
+    """``A_δu`` of (C.2): first differences, ``(A_δu z)_j = z_j - z_{j-1}``.
+
+    Parameters
+    ----------
+    horizon : int
+        Prediction horizon ``p``.
+
+    Returns
+    -------
+    ndarray, shape (p, p)
+        Ones on the diagonal, minus ones below it.
+
+    Examples
+    --------
+    >>> rate_matrix(3)
+    array([[ 1.,  0.,  0.],
+           [-1.,  1.,  0.],
+           [ 0., -1.,  1.]])
+    """
     return np.ascontiguousarray(np.eye(horizon) - np.eye(horizon, k=-1))
 
 
@@ -153,6 +195,32 @@ def stack_constraints(
 
     From the bounds ``lb <= z <= ub`` and the rows ``A_lb <= A z <= A_ub`` (for the MPC:
     ``A = A_δu`` of (C.2), plus any state rows). Rows with an infinite bound are dropped.
+
+    Parameters
+    ----------
+    lb, ub : ndarray, shape (n,)
+        Bounds on the decisions ``z`` (may be ``±inf``).
+    A : ndarray, shape (m, n)
+        Constraint rows.
+    A_lb, A_ub : ndarray, shape (m,)
+        Bounds on ``A z`` (may be ``±inf``).
+
+    Returns
+    -------
+    M : ndarray, shape (k, n)
+        The rows ``[A; -A; I; -I]`` whose bound is finite.
+    c : ndarray, shape (k,)
+        Their right-hand sides ``[A_ub; -A_lb; ub; -lb]``.
+
+    Examples
+    --------
+    >>> M, c = stack_constraints(
+    ...     np.array([-1.0]), np.array([np.inf]), np.eye(1), np.array([-0.5]), np.array([0.5])
+    ... )
+    >>> M, c
+    (array([[ 1.],
+           [-1.],
+           [-1.]]), array([0.5, 0.5, 1. ]))
     """
     eye = np.eye(lb.size)
     M = np.vstack([A, -A, eye, -eye])

@@ -119,14 +119,55 @@ SolverFactory = Callable[[FloatArray, FloatArray, np.ndarray], QPSolver]
 
 
 class StateCost(StrEnum):
-    """How the state cost is measured over the horizon."""
+    """How the state cost is measured over the horizon.
+
+    Attributes
+    ----------
+    SAMPLES : str
+        ``"samples"``: the sum of ``x' Q x`` over the predicted samples, (6.6).
+    INTEGRATED : str
+        ``"integrated"``: the exact integral of ``x' Q x`` over the horizon, divided by
+        ``Ts``.
+
+    Examples
+    --------
+    >>> StateCost("integrated") is StateCost.INTEGRATED
+    True
+    """
 
     SAMPLES = "samples"
     INTEGRATED = "integrated"
 
 
 class StepStatus(StrEnum):
-    """Outcome of one controller step."""
+    """Outcome of one controller step.
+
+    Attributes
+    ----------
+    OK : str
+        ``"ok"``: the QP was solved.
+    STATE_LIMIT_RELAXED : str
+        The predicted states could not all stay inside their (soft) limits.
+    NOMINAL : str
+        ``rho = 0``: no reconfiguration requested (``Δu`` driven back to 0).
+    FALLBACK_INFEASIBLE : str
+        The QP was infeasible; the fallback move was applied.
+    FALLBACK_SOLVER : str
+        The solver failed; the fallback move was applied.
+    FALLBACK_INPUT : str
+        A non-finite measurement or preview; the fallback move was applied.
+    FALLBACK_MEASUREMENT : str
+        No usable measurement for too long; the fallback move was applied.
+    FALLBACK_DEADLINE : str
+        The solve took longer than allowed; the fallback move was applied.
+    PREDICTED_STATE : str
+        A sample was missing: the model's prediction was used as the state.
+
+    Examples
+    --------
+    >>> StepStatus.solved(0.0), StepStatus.solved(1.0)
+    (<StepStatus.NOMINAL: 'nominal'>, <StepStatus.OK: 'ok'>)
+    """
 
     OK = "ok"
     STATE_LIMIT_RELAXED = "state_limit_relaxed"  # the predicted states could not all stay inside
@@ -178,8 +219,21 @@ class MPCStep:
     plan : ndarray, shape (p,)
         The whole optimal sequence ``Δu_p`` (zeros on fallback).
     status : StepStatus
+        Outcome of the step (solved, nominal, or which fallback).
     iterations : int
         Active-set iterations of the QP.
+
+    Examples
+    --------
+    At ``rho = 0`` the MPC asks for no adjustment:
+
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> mpc = SetpointMPC(discretize(plant, 0.1), 5, [[1.0]], 1.0,
+    ...                   SetpointLimits.symmetric(1, 0.1, 0.05))
+    >>> step = mpc.step([0.5], np.zeros(6), rho=0.0)
+    >>> step.delta_u == 0.0, step.plan.shape, bool(np.all(step.plan == 0.0)), step.status
+    (True, (5,), True, <StepStatus.NOMINAL: 'nominal'>)
     """
 
     delta_u: float
@@ -216,6 +270,29 @@ class SetpointMPC:
         ``factory(H, A, soft) -> solver`` with the methods of :class:`DaqpSolver`
         (``set_hessian``, ``solve``); default daqp. For another QP solver or fault injection.
     cost : {"samples", "integrated"}
+        How the state cost is measured over the horizon (:class:`StateCost`).
+
+    Raises
+    ------
+    ConfigError
+        If ``cost`` is not a state cost, ``R`` is not positive, the horizon is not a positive
+        integer, the state limits are not ``lower < upper`` or ``intersample`` is not a
+        positive integer.
+    ShapeError
+        If ``Q`` is not ``(n_x, n_x)``.
+
+    Examples
+    --------
+    A first-order lag away from zero: the MPC pulls the set-point down as fast as the rate
+    limit (0.05 per sample) allows:
+
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> mpc = SetpointMPC(discretize(plant, 0.1), 5, [[1.0]], 1.0,
+    ...                   SetpointLimits.symmetric(1, 0.1, 0.05))
+    >>> step = mpc.step([0.5], np.zeros(6), rho=1.0)
+    >>> round(step.delta_u, 6), step.status
+    (-0.05, <StepStatus.OK: 'ok'>)
     """
 
     def __init__(

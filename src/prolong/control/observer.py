@@ -33,10 +33,32 @@ def observer_gain(model: DiscreteLinearPlant, poles_s: ArrayLike) -> FloatArray:
     position sensor; asking to slow them down needs enormous gains and fails
     numerically. Keep such poles fast and move the slow ones.
 
+    Parameters
+    ----------
+    model : DiscreteLinearPlant
+        The MPC's sampled model.
+    poles_s : array_like, shape (n_x,)
+        Continuous-time observer poles [rad/s], in the open left half plane.
+
+    Returns
+    -------
+    ndarray, shape (n_x, n_y)
+        The observer gain ``L``.
+
     Raises
     ------
     ConfigError
-        If a pole is not in the open left half plane or their number is not ``n_x``.
+        If a pole is not in the open left half plane or their number is not ``n_x``, or
+        the poles cannot be placed from the outputs.
+
+    Examples
+    --------
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> model = discretize(plant, 0.1)
+    >>> L = observer_gain(model, [-5.0])
+    >>> round(float((model.Ad - L @ model.C)[0, 0]), 6), round(float(np.exp(-0.5)), 6)
+    (0.606531, 0.606531)
     """
     s = np.atleast_1d(np.asarray(poles_s, dtype=complex))
     n = model.plant.n_x
@@ -71,7 +93,27 @@ def observer_gain(model: DiscreteLinearPlant, poles_s: ArrayLike) -> FloatArray:
 def default_observer_poles(model: DiscreteLinearPlant, speedup: float = 3.0) -> np.ndarray:
     """Observer poles from the model's own: each mode that lives longer than three samples
     (``|Re s| Ts < 3``) made ``speedup`` times faster in its real part, the faster ones
-    kept (they die within a sample; see :func:`observer_gain`)."""
+    kept (they die within a sample; see :func:`observer_gain`).
+
+    Parameters
+    ----------
+    model : DiscreteLinearPlant
+        The MPC's sampled model.
+    speedup : float
+        Factor by which the slow modes' real parts are made faster.
+
+    Returns
+    -------
+    ndarray of complex, shape (n_x,)
+        Continuous-time observer poles [rad/s].
+
+    Examples
+    --------
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> default_observer_poles(discretize(plant, 0.1))
+    array([-3.+0.j])
+    """
     s = np.linalg.eigvals(model.plant.A)
     slow = np.abs(s.real) * model.Ts < 3.0
     return np.where(slow, speedup * s.real + 1j * s.imag, s)
@@ -79,7 +121,15 @@ def default_observer_poles(model: DiscreteLinearPlant, speedup: float = 3.0) -> 
 
 @dataclass
 class MeasuredState:
-    """Every state is measured: ``x̂ = y`` (requires ``C = I``)."""
+    """Every state is measured: ``x̂ = y`` (requires ``C = I``).
+
+    It has no attributes: the estimate is the measurement, nothing is propagated.
+
+    Examples
+    --------
+    >>> MeasuredState().estimate([1.0, 2.0])
+    array([1., 2.])
+    """
 
     def estimate(self, y: ArrayLike) -> FloatArray:
         """The current state estimate given the measurement."""
@@ -94,6 +144,30 @@ class LuenbergerObserver:
     """Sampled Luenberger observer (5.12) on the MPC's own model.
 
     ``w`` is the model's input vector ``[u, v]`` (set-point and disturbance).
+
+    Attributes
+    ----------
+    model : DiscreteLinearPlant
+        The MPC's sampled model.
+    L : ndarray, shape (n_x, n_y)
+        Observer gain (:func:`observer_gain`).
+    x_hat : ndarray, shape (n_x,)
+        The current estimate, in the plant's state units (zero when not given).
+
+    Raises
+    ------
+    ShapeError
+        If ``L`` does not have shape ``(n_x, n_y)``.
+
+    Examples
+    --------
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> model = discretize(plant, 0.1)
+    >>> obs = LuenbergerObserver(model, observer_gain(model, [-5.0]))
+    >>> obs.advance([1.0], [0.0], [0.0])
+    >>> obs.estimate(None).round(6)
+    array([0.298307])
     """
 
     model: DiscreteLinearPlant

@@ -42,12 +42,28 @@ class Prediction:
 
     Attributes
     ----------
+    hold : Hold
+        The hold of the model and of the adjustment.
+    horizon : int
+        Prediction horizon ``p``.
+    n_x : int
+        Number of states.
     Sx, Su, Gr, Gv, g_prev : ndarray
         Blocks of (6.3): ``x_p = Sx x0 + Gr r_knots + Gv v_knots + g_prev Δu_prev + Su z``.
     K : ndarray, shape (p n_x, n_θ)
         ``[Sx, Gr, Gv, g_prev]``: the free response as one matrix.
     Z : ndarray, shape ((p+1), p)
         Adjustment at each knot as a function of the decisions (plus ``z_prev`` times Δu_prev).
+    z_prev : ndarray, shape (p+1,)
+        Weight of ``Δu_prev`` in the adjustment at each knot.
+
+    Examples
+    --------
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> pred = build_prediction(discretize(plant, 0.1), 3)
+    >>> pred.n_theta, pred.K.shape, round(float(pred.Su[0, 0]), 6)
+    (6, (3, 6), 0.095163)
     """
 
     hold: Hold
@@ -145,10 +161,31 @@ class Prediction:
 def build_prediction(model: DiscreteLinearPlant, horizon: int) -> Prediction:
     """Prediction matrices of (C.1) for ``model`` (single reference input).
 
+    Parameters
+    ----------
+    model : DiscreteLinearPlant
+        The sampled reference model (its hold is the hold of the adjustment).
+    horizon : int
+        Prediction horizon ``p`` [samples], >= 1.
+
+    Returns
+    -------
+    Prediction
+        The lifted prediction over the horizon.
+
     Raises
     ------
     ConfigError
         If the horizon is not a positive integer or the model has several references.
+
+    Examples
+    --------
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> build_prediction(discretize(plant, 0.1), 3).Su.round(6)
+    array([[0.095163, 0.      , 0.      ],
+           [0.086107, 0.095163, 0.      ],
+           [0.077913, 0.086107, 0.095163]])
     """
     if int(horizon) != horizon or horizon < 1:
         raise ConfigError(f"horizon must be a positive integer; got {horizon!r}")
@@ -194,6 +231,29 @@ def interval_cost_matrix(A: FloatArray, B: FloatArray, Ts: float, Q: FloatArray)
     exponential overflows for stiff plants (it contains ``exp(-A' Ts)``), so it is
     evaluated on ``Ts / 2^k`` with ``k`` chosen to keep ``|λ| Ts / 2^k <= 1/4`` and
     then doubled exactly: ``W(2h) = W(h) + Φ(h)' W(h) Φ(h)``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+        State matrix of the continuous plant.
+    B : ndarray, shape (n, m)
+        Input matrix of the continuous plant (all inputs ``w``).
+    Ts : float
+        Length of the interval [s].
+    Q : ndarray, shape (n, n)
+        State weight.
+
+    Returns
+    -------
+    ndarray, shape (n + 2 m, n + 2 m)
+        The symmetric matrix ``W``.
+
+    Examples
+    --------
+    For ``x' = 0`` the state is constant, so ``∫_0^2 x' x dt = 2 x(0)^2``:
+
+    >>> interval_cost_matrix(np.zeros((1, 1)), np.zeros((1, 0)), 2.0, np.eye(1))
+    array([[2.]])
     """
     n, m = B.shape
     N = n + 2 * m

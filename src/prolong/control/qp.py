@@ -19,7 +19,24 @@ __all__ = ["DaqpSolver", "QPSolution", "QPStatus"]
 
 
 class QPStatus(StrEnum):
-    """Outcome of one QP solve."""
+    """Outcome of one QP solve.
+
+    Attributes
+    ----------
+    OPTIMAL : str
+        ``"optimal"``: solved, every constraint holds.
+    SOFT_OPTIMAL : str
+        ``"soft_optimal"``: optimal, with some soft rows violated.
+    INFEASIBLE : str
+        ``"infeasible"``: the hard constraints cannot all hold.
+    FAILED : str
+        ``"failed"``: iteration limit, cycling, non-finite data, ...
+
+    Examples
+    --------
+    >>> QPStatus("soft_optimal") is QPStatus.SOFT_OPTIMAL
+    True
+    """
 
     OPTIMAL = "optimal"
     SOFT_OPTIMAL = "soft_optimal"  # optimal, with some soft rows violated
@@ -29,7 +46,28 @@ class QPStatus(StrEnum):
 
 @dataclass(frozen=True)
 class QPSolution:
-    """Result of one solve; ``z`` is meaningful only when ``status`` is (SOFT_)OPTIMAL."""
+    """Result of one solve; ``z`` is meaningful only when ``status`` is (SOFT_)OPTIMAL.
+
+    Attributes
+    ----------
+    z : ndarray, shape (n,)
+        The minimizer (zeros when the solve did not succeed).
+    status : QPStatus
+        Outcome of the solve.
+    iterations : int
+        Active-set iterations.
+    exitflag : int
+        daqp's exit flag (1 optimal, 2 soft optimal, negative on failure; -100 for
+        non-finite data, -101 for a plan that breaks a hard row).
+
+    Examples
+    --------
+    >>> solver = DaqpSolver(np.eye(2), np.zeros((0, 2)))
+    >>> sol = solver.solve(np.array([-1.0, 2.0]), -0.5 * np.ones(2), 0.5 * np.ones(2),
+    ...                    np.zeros(0), np.zeros(0))
+    >>> sol.z, sol.status, sol.exitflag
+    (array([ 0.5, -0.5]), <QPStatus.OPTIMAL: 'optimal'>, 1)
+    """
 
     z: FloatArray
     status: QPStatus
@@ -56,6 +94,16 @@ class DaqpSolver:
     soft : ndarray of bool, shape (m,), optional
         Rows that may be violated, at a high cost, when they cannot all hold (daqp's
         soft constraints); the bounds on ``z`` and the other rows are always hard.
+
+    Examples
+    --------
+    ``min 0.5 |z|^2 + z_0 - z_1`` on the box ``[-1, 1]^2``, with the row ``z_0 + z_1 <= 0``:
+
+    >>> solver = DaqpSolver(np.eye(2), np.array([[1.0, 1.0]]))
+    >>> sol = solver.solve(np.array([1.0, -1.0]), -np.ones(2), np.ones(2),
+    ...                    np.array([-np.inf]), np.array([0.0]))
+    >>> sol.z.round(6), sol.status
+    (array([-1.,  1.]), <QPStatus.OPTIMAL: 'optimal'>)
     """
 
     def __init__(self, H: FloatArray, A: FloatArray, soft: np.ndarray | None = None) -> None:

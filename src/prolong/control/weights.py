@@ -24,10 +24,29 @@ def normalized_weights(
     Q_prime : array_like, shape (n_x, n_x)
         Selects the states that drive the fault (for the EMA, ``diag(1, 0, 0, 0, 0)``, (7.6)).
     R_prime : array_like, shape (n_r, n_r)
+        Weight of the set-point adjustments before normalization.
     x_max : array_like, shape (n_x,)
         Largest state; entries where ``Q'`` is zero do not matter (the "don't care" ⋆ of (7.8)).
     du_max : array_like, shape (n_r,)
         Largest set-point adjustment.
+
+    Returns
+    -------
+    Q : ndarray, shape (n_x, n_x)
+        Normalized state weight.
+    R : ndarray, shape (n_r, n_r)
+        Normalized adjustment weight.
+
+    Raises
+    ------
+    ConfigError
+        If ``x_max' Q' x_max`` or ``du_max' R' du_max`` is not positive.
+
+    Examples
+    --------
+    >>> Q, R = normalized_weights(np.diag([1.0, 0.0]), [[1.0]], [2.0, np.nan], [0.1])
+    >>> float(Q[0, 0]), round(float(R[0, 0]), 6)
+    (0.25, 100.0)
     """
     Qp = np.atleast_2d(np.asarray(Q_prime, dtype=float))
     Rp = np.atleast_2d(np.asarray(R_prime, dtype=float))

@@ -59,6 +59,54 @@ class EMAParameters:
 
     Every field carries, in its metadata, its ``unit``, a ``description`` and its
     relative 95% ``uncertainty`` (0.10 for +-10%; 0 where Table D.1 gives none).
+
+    Attributes
+    ----------
+    b_l : float
+        Load damping [in*lbf/(rad/s)] (+-10 %).
+    b_m : float
+        Motor damping [in*lbf/(rad/s)] (+-10 %).
+    k_cs : float
+        Coupling stiffness [in*lbf/rad].
+    k_e : float
+        Back-emf coefficient [V/(rad/s)] (+-5 %).
+    k_l : float
+        Load stiffness [in*lbf/rad] (may be 0).
+    k1 : float
+        Controller gain 1 [V/V].
+    k2 : float
+        Controller gain 2, current feedback [V/A].
+    k3 : float
+        Controller gain 3, speed feedback [V/(rad/s)].
+    k4 : float
+        Controller gain 4, position loop [1/s].
+    k5 : float
+        Controller gain 5, gear-ratio feed-forward [rad/rad].
+    k_t : float
+        Motor torque coefficient [in*lbf/A] (+-5 %).
+    J_l : float
+        Load inertia [in*lbf*s^2] (+-20 %).
+    J_m : float
+        Motor inertia [in*lbf*s^2] (+-20 %).
+    L_tt : float
+        Turn-to-turn inductance [H] (+-5 %).
+    N_cl : float
+        Load coupling [-].
+    N_cm : float
+        Motor coupling, the gear ratio [-].
+    R_tt : float
+        Turn-to-turn resistance [ohm] (+-5 %).
+
+    Raises
+    ------
+    ConfigError
+        If a parameter is not finite and positive (``k_l`` may be 0).
+
+    Examples
+    --------
+    >>> p = EMAParameters()
+    >>> p.N_cm, EMAParameters.unit("J_l"), EMAParameters.uncertainty("J_l")
+    (8.0, 'in*lbf*s^2', 0.2)
     """
 
     b_l: float = _p(1.00, "in*lbf/(rad/s)", "load damping", 0.10)
@@ -112,6 +160,19 @@ class EMAParameterBatch:
     """S parameter sets of the EMA, one row each (drawn by :func:`sample_parameters`).
 
     ``values[s, j]`` is parameter ``names[j]`` of set ``s``.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The parameters' names, the fields of :class:`EMAParameters` (units there).
+    values : ndarray, shape (S, n_params)
+        One parameter set per row, in the units of :class:`EMAParameters`.
+
+    Examples
+    --------
+    >>> batch = sample_parameters(np.random.default_rng(0), 3)
+    >>> batch.size, batch.values.shape, batch.at(0).k_cs
+    (3, (3, 17), 400000.0)
     """
 
     names: tuple[str, ...]
@@ -163,6 +224,22 @@ def ema_matrices(
     p : EMAParameters or EMAParameterBatch
         One parameter set, or S sets drawn by :func:`sample_parameters` (then the
         result has a leading axis S: ``(S, 5, 5)``, ``(S, 5, 1)``, ``(S, 5, 1)``).
+
+    Returns
+    -------
+    A_m : ndarray, shape (5, 5) or (S, 5, 5)
+        State matrix for ``x = [i_m, theta_m, omega_m, theta_l, omega_l]`` (units [A],
+        [rad], [rad/s], [rad], [rad/s]).
+    B_mr : ndarray, shape (5, 1) or (S, 5, 1)
+        Input matrix of the position set-point ``theta_ref`` [rad].
+    B_mv : ndarray, shape (5, 1) or (S, 5, 1)
+        Input matrix of the load torque ``T_load`` [in*lbf].
+
+    Examples
+    --------
+    >>> A, B_r, B_v = ema_matrices(EMAParameters())
+    >>> A.shape, f"{A[0, 0]:.4g}", f"{B_r[0, 0]:.4g}", float(B_v[4, 0])
+    ((5, 5), '-2.346e+05', '2.605e+08', -50.0)
     """
     g = (lambda n: getattr(p, n)) if isinstance(p, EMAParameters) else p.column
     L, k1, k3, k4 = g("L_tt"), g("k1"), g("k3"), g("k4")
@@ -198,6 +275,24 @@ def ema_plant(p: EMAParameters | None = None) -> LinearPlant:
 
     Inputs: ``theta_ref`` [rad] (reference) and ``T_load`` [in*lbf] (disturbance);
     outputs: the five states (every state is measured, as §7.5 assumes).
+
+    Parameters
+    ----------
+    p : EMAParameters, optional
+        Table D.1's parameters (the nominal ones when omitted).
+
+    Returns
+    -------
+    LinearPlant
+        The closed production loop of the EMA, states :data:`EMA_STATE_NAMES`.
+
+    Examples
+    --------
+    >>> plant = ema_plant()
+    >>> plant.state_names, plant.is_stable()
+    (('i_m', 'theta_m', 'omega_m', 'theta_l', 'omega_l'), True)
+    >>> np.round(plant.steady_state([0.1], [0.0]), 6) + 0.0
+    array([0. , 0.8, 0. , 0.1, 0. ])
     """
     A, B_r, B_v = ema_matrices(p or EMAParameters())
     return LinearPlant(
@@ -279,6 +374,20 @@ def sample_parameters(
     EMAParameterBatch
         S parameter sets (certain parameters repeat their nominal value); pass it to
         :func:`ema_matrices` for a batch of matrices.
+
+    Raises
+    ------
+    ConfigError
+        If ``size`` is not a positive integer or ``distribution`` is not one of the two.
+
+    Examples
+    --------
+    >>> batch = sample_parameters(np.random.default_rng(0), 3)
+    >>> J_l = batch.column("J_l")
+    >>> J_l.shape, bool(np.all(np.abs(J_l / 2.0e-2 - 1.0) <= 0.2))
+    ((3,), True)
+    >>> ema_matrices(batch)[0].shape
+    (3, 5, 5)
     """
     if int(size) != size or size < 1:
         raise ConfigError(f"size must be a positive integer; got {size!r}")

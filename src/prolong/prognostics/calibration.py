@@ -35,6 +35,39 @@ def calibrate_c0(
     periodic squared current ``i_m2_period`` (samples over one period, step ``dt``)
     at ambient ``T_a``. Since :math:`\\dot L \\propto c_0^{-1}`,
     :math:`c_0 = t_{life} \\cdot \\bar{\\dot L}|_{c_0 = 1\\,s} / L_{fail}`.
+
+    Parameters
+    ----------
+    target_life_h : float
+        The life to reproduce [h], > 0.
+    i_m2_period : ndarray, shape (M,)
+        Squared motor current over one period [A^2].
+    dt : float
+        Sample step [s].
+    T_a : float
+        Ambient temperature [K].
+    L_fail : float
+        Damage at failure [-], > 0.
+    base : WindingParameters, optional
+        The other constants (Table E.1 as printed when omitted).
+
+    Returns
+    -------
+    WindingParameters
+        ``base`` with the calibrated ``c0_s`` [s].
+
+    Raises
+    ------
+    ConfigError
+        If ``target_life_h`` or ``L_fail`` is not positive.
+
+    Examples
+    --------
+    >>> from prolong.prognostics.periodic import life_under_periodic_duty_h
+    >>> i2 = np.full(4, 25.0)
+    >>> params = calibrate_c0(1000.0, i2, 0.1, 300.0)
+    >>> round(life_under_periodic_duty_h(WindingInsulationModel(params), i2, 0.1, 300.0), 6)
+    1000.0
     """
     check_positive("target_life_h", target_life_h)
     check_positive("L_fail", L_fail)
@@ -80,6 +113,30 @@ def calibrate_table_7_3(
     The worst-case current of :func:`table_7_3_worst_case_current` at ``T_a`` = 300 K
     (§7.7.1) consumes the whole life (``L_fail`` = 1, the lower edge of the hazard
     zone) in ``target_life_h``. Table E.1's other constants are kept as printed.
+
+    Parameters
+    ----------
+    target_life_h : float
+        The life to reproduce [h].
+    T_a : float
+        Ambient temperature [K].
+    L_fail : float
+        Damage at failure [-].
+
+    Returns
+    -------
+    WindingParameters
+        Table E.1 with the calibrated ``c0_s`` [s].
+
+    Raises
+    ------
+    ConfigError
+        If ``target_life_h`` or ``L_fail`` is not positive.
+
+    Examples
+    --------
+    >>> f"{calibrate_table_7_3().c0_s:.6g}"
+    '1.30207e-06'
     """
     i, dt = table_7_3_worst_case_current()
     return calibrate_c0(target_life_h, i**2, dt, T_a, L_fail=L_fail)

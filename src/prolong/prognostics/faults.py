@@ -70,6 +70,23 @@ class LifeCurve:
 
     Either a constant rate (``rate_per_h``; the curve is a line) or a table
     ``(t_h, L)`` increasing in both, linear in between and extended with the last slope.
+
+    Attributes
+    ----------
+    L0 : float
+        Life consumed at ``t = 0`` [-].
+    rate_per_h : float
+        Constant damage rate [1/h] (``nan`` for a tabulated curve).
+    t_h : ndarray, shape (K,)
+        Times of the table [h] (empty for a constant-rate curve).
+    L : ndarray, shape (K,)
+        Life consumed at ``t_h`` [-].
+
+    Examples
+    --------
+    >>> curve = LifeCurve.constant(0.2, 0.1)
+    >>> round(curve.time_to(1.0), 6), curve.at([0.0, 2.0])
+    (8.0, array([0.2, 0.4]))
     """
 
     L0: float
@@ -125,6 +142,13 @@ class FaultModel(Protocol):
         Name of the plant state that drives it.
     zone : HazardZone
         Failure when the damage enters ``[H_lb, H_ub]``.
+
+    Examples
+    --------
+    A shipped model satisfies the protocol:
+
+    >>> isinstance(PowerLawWear(driver="F", k_per_s=1e-6), FaultModel)
+    True
     """
 
     @property
@@ -149,7 +173,19 @@ class FaultModel(Protocol):
 
 
 class RateModel(Protocol):
-    """A fault whose damage rate, averaged over one period of the duty, depends on ``L`` only."""
+    """A fault whose damage rate, averaged over one period of the duty, depends on ``L`` only.
+
+    Attributes
+    ----------
+    damage_dependent : bool
+        Whether the mean rate depends on the damage ``L`` (else it is evaluated once).
+
+    Examples
+    --------
+    >>> wear = PowerLawWear(driver="F", k_per_s=1e-6)
+    >>> wear.damage_dependent, wear.mean_rate(np.array([2.0, -2.0]), 0.1, np.array([0.0]))
+    (False, array([8.e-06]))
+    """
 
     @property
     def damage_dependent(self) -> bool:
@@ -178,6 +214,39 @@ def life_from_rate(
     Constant rate: a line. Damage-dependent: ``t(L) = ∫_{L0}^{L} dL' / rate(L')`` by the
     trapezoidal rule on ``points`` levels spaced finer near ``L0`` (where a crack-like rate
     is smallest and the time is spent); a level where the rate vanishes is never reached.
+
+    Parameters
+    ----------
+    model : RateModel
+        The fault's mean damage rate.
+    driver : ndarray, shape (M,)
+        One period of the driving state, in its own unit.
+    dt : float
+        Sample step of ``driver`` [s].
+    L0 : float
+        Life consumed at the start [-].
+    L_end : float
+        Life consumed up to which the curve is tabulated [-] (damage-dependent rates).
+    points : int
+        Number of damage levels of the quadrature (damage-dependent rates).
+
+    Returns
+    -------
+    LifeCurve
+        Life consumed against time [h].
+
+    Raises
+    ------
+    ShapeError
+        If ``driver`` is not a non-empty 1-D array.
+    ConfigError
+        If ``driver`` is not finite or the model's rates are not finite or misshaped.
+
+    Examples
+    --------
+    >>> wear = PowerLawWear.from_rating(driver="F", rated_driver=2.0, rated_life_h=1000.0)
+    >>> round(life_from_rate(wear, np.array([4.0]), 0.1, 0.0, 1.0).time_to(1.0), 6)
+    125.0
     """
     d = _window(driver)
     if not model.damage_dependent:
@@ -236,6 +305,24 @@ class ArrheniusThermal:
     zone : HazardZone or (float, float)
         Hazard zone of ``L`` (default ``[1, 1]``: failure when the life is consumed).
     name : str
+        Name of the fault mode.
+
+    Raises
+    ------
+    ConfigError
+        If a constant is not finite and positive.
+
+    Examples
+    --------
+    Class F insulation held at its class temperature (155 °C) lasts its 20,000 h:
+
+    >>> act, c0 = insulation_class("F")
+    >>> fault = ArrheniusThermal(
+    ...     driver="i", tau_s=7.5, gain_K_per_unit2=0.12, activation_K=act, c0_s=c0,
+    ...     ambient_K=428.15,
+    ... )
+    >>> round(fault.life(np.zeros(4), 0.1, 0.0).time_to(1.0), 3)
+    20000.0
     """
 
     driver: str
@@ -308,6 +395,34 @@ def insulation_class(
     material). With Arrhenius ageing the activation temperature is then
     ``ln 2 · T_c (T_c + Δ) / Δ`` and ``c0 = life_h · 3600 / exp(T_act / T_c)``; further
     10 K steps change the life by slightly less (1.93 from ``T_c + 10`` to ``T_c + 20``).
+
+    Parameters
+    ----------
+    name : str
+        The class letter, a key of :data:`IEC_60085_CLASSES` (``"Y"`` ... ``"R"``).
+    life_h : float
+        Life at the class temperature [h].
+    halving_K : float
+        Temperature rise that halves the life [K].
+
+    Returns
+    -------
+    activation_K : float
+        Activation temperature ``E_a / k_B`` [K].
+    c0_s : float
+        Arrhenius life constant [s].
+
+    Raises
+    ------
+    ConfigError
+        If the class is unknown, ``life_h`` or ``halving_K`` is not positive, or they give
+        no finite constants.
+
+    Examples
+    --------
+    >>> act, c0 = insulation_class("F")
+    >>> round(act, 3), f"{c0:.4g}"
+    (13003.02, '4.653e-06')
     """
     if name not in IEC_60085_CLASSES:
         known = ", ".join(repr(k) for k in IEC_60085_CLASSES)
@@ -330,7 +445,33 @@ def insulation_class(
 
 def arrhenius_preset(name: str, *, driver: str, ambient_K: float = 300.0) -> ArrheniusThermal:
     """The winding-insulation presets of Appendix E (``dissertation_table_7_3``,
-    ``as_printed``, ``as_printed_seconds``; see :mod:`prolong.prognostics.presets`)."""
+    ``as_printed``, ``as_printed_seconds``; see :mod:`prolong.prognostics.presets`).
+
+    Parameters
+    ----------
+    name : str
+        Name of the preset.
+    driver : str
+        Name of the plant state that heats the winding (the motor current).
+    ambient_K : float
+        Ambient temperature [K].
+
+    Returns
+    -------
+    ArrheniusThermal
+        The preset's winding insulation, with the preset's hazard zone.
+
+    Raises
+    ------
+    ConfigError
+        If the preset is unknown.
+
+    Examples
+    --------
+    >>> fault = arrhenius_preset("dissertation_table_7_3", driver="i_m")
+    >>> fault.name, fault.tau_s, fault.zone.upper
+    ('winding_insulation', 7.5, 1.232967)
+    """
     from prolong.prognostics.presets import prognostic_preset
 
     p = prognostic_preset(name)
@@ -350,7 +491,22 @@ class PowerLawWear:
     exponent : float
         ``m`` (3 for ball bearings and ball screws, 10/3 for roller bearings).
     zone : HazardZone or (float, float)
+        Hazard zone of ``L`` (default ``[1, 1]``: failure when the life is consumed).
     name : str
+        Name of the fault mode.
+
+    Raises
+    ------
+    ConfigError
+        If ``k_per_s`` or ``exponent`` is not finite and positive.
+
+    Examples
+    --------
+    Rated for 1000 h at a constant load of 2 units, the part lasts 1000 h at that load:
+
+    >>> wear = PowerLawWear.from_rating(driver="F", rated_driver=2.0, rated_life_h=1000.0)
+    >>> round(wear.life(np.array([2.0, -2.0]), 0.1, 0.0).time_to(1.0), 6)
+    1000.0
     """
 
     driver: str

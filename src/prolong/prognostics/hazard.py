@@ -54,6 +54,23 @@ class HazardZone:
     """The hazard zone ``[H_lb, H_ub]`` of Definition 2.7 (fault-dimension units).
 
     ``lower == upper`` is allowed: a sharp failure threshold.
+
+    Attributes
+    ----------
+    lower : float
+        ``H_lb``, where the hazard zone begins [fault-dimension units].
+    upper : float
+        ``H_ub``, where it ends (``>= lower``) [fault-dimension units].
+
+    Raises
+    ------
+    ConfigError
+        If a bound is not finite or ``upper < lower``.
+
+    Examples
+    --------
+    >>> HazardZone(1.0, 1.2).lower
+    1.0
     """
 
     lower: float
@@ -70,7 +87,20 @@ class HazardZone:
 
 
 class RULStatus(StrEnum):
-    """Outcome of a RUL computation."""
+    """Outcome of a RUL computation.
+
+    Attributes
+    ----------
+    OK : str
+        ``"ok"``: both bounds are reached within the time grid.
+    BEYOND_HORIZON : str
+        ``"beyond_horizon"``: a bound is not reached within the time grid (it is ``inf``).
+
+    Examples
+    --------
+    >>> RULStatus("ok") is RULStatus.OK
+    True
+    """
 
     OK = "ok"
     BEYOND_HORIZON = "beyond_horizon"  # a bound is not reached within the time grid
@@ -88,6 +118,13 @@ class RULEstimate:
     beta : float
         Type-II error; ``confidence_level = 1 - 2 beta`` (2.6). ``nan`` for bounds.
     status : RULStatus
+        ``BEYOND_HORIZON`` when ``t_ub`` is not reached within the time grid.
+
+    Examples
+    --------
+    >>> est = RULEstimate(t_lb=4.0, t_ub=8.0, beta=0.025, status=RULStatus.OK)
+    >>> est.width, est.confidence_level
+    (4.0, 0.95)
     """
 
     t_lb: float
@@ -107,7 +144,28 @@ class RULEstimate:
 
 
 def confidence_level(beta: float) -> float:
-    """CL of (2.6) for type-II error ``beta``."""
+    """CL of (2.6) for type-II error ``beta``.
+
+    Parameters
+    ----------
+    beta : float
+        Type-II error, in (0, 0.5).
+
+    Returns
+    -------
+    float
+        The confidence level ``CL = 1 - 2 beta``.
+
+    Raises
+    ------
+    ConfigError
+        If ``beta`` is not in (0, 0.5).
+
+    Examples
+    --------
+    >>> confidence_level(0.025)
+    0.95
+    """
     return 1.0 - 2.0 * _check_beta(beta)
 
 
@@ -134,6 +192,32 @@ def crossing_time(t: ArrayLike, y: ArrayLike, level: float) -> FloatArray:
     """First time each trajectory ``y[..., n]`` reaches ``level``, linearly interpolated.
 
     Returns ``inf`` where the level is never reached, ``t[0]`` where it starts above it.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Strictly increasing time grid (any time unit).
+    y : array_like, shape (..., N)
+        One trajectory or a stack of them, sampled on ``t``.
+    level : float
+        The level to reach, in the units of ``y``.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The first crossing time of each trajectory, in the units of ``t``.
+
+    Raises
+    ------
+    ShapeError
+        If ``t`` is not 1-D with at least two samples or ``y`` does not match it.
+    ConfigError
+        If ``t`` is not strictly increasing.
+
+    Examples
+    --------
+    >>> crossing_time([0.0, 1.0, 2.0], [[0.0, 1.0, 2.0], [0.0, 0.0, 0.0]], 0.5)
+    array([0.5, inf])
     """
     t_arr, y_arr = _grid(t, y)
     above = y_arr >= level
@@ -152,12 +236,29 @@ def crossing_time(t: ArrayLike, y: ArrayLike, level: float) -> FloatArray:
 def failure_probability(L: ArrayLike, zone: HazardZone) -> tuple[FloatArray, FloatArray]:
     """Probabilities of failure over samples ``L`` of shape (S, N).
 
+    Parameters
+    ----------
+    L : array_like, shape (S, N) or (N,)
+        Fault trajectories, one per row [fault-dimension units].
+    zone : HazardZone
+        The hazard zone over which the failure threshold is uniform.
+
     Returns
     -------
     cumulative : ndarray, shape (N,)
         Probability that failure has occurred by each time (threshold uniform on the zone).
     in_zone : ndarray, shape (N,)
         (2.2) literally: the fraction of samples with ``H_lb <= L(t) <= H_ub``.
+
+    Raises
+    ------
+    ShapeError
+        If ``L`` has more than two dimensions.
+
+    Examples
+    --------
+    >>> failure_probability([[0.0, 1.1, 2.0]], HazardZone(1.0, 1.2))
+    (array([0. , 0.5, 1. ]), array([0., 1., 0.]))
     """
     L_arr = np.atleast_2d(np.asarray(L, dtype=float))
     if L_arr.ndim != 2:
@@ -174,7 +275,39 @@ def failure_probability(L: ArrayLike, zone: HazardZone) -> tuple[FloatArray, Flo
 def rul_from_samples(
     t: ArrayLike, L: ArrayLike, zone: HazardZone, beta: float = 0.025
 ) -> RULEstimate:
-    """RUL bounds (2.3)-(2.4) from Monte Carlo fault trajectories ``L`` (S, N) on grid ``t``."""
+    """RUL bounds (2.3)-(2.4) from Monte Carlo fault trajectories ``L`` (S, N) on grid ``t``.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Strictly increasing time grid (any time unit).
+    L : array_like, shape (S, N)
+        Sampled fault trajectories [fault-dimension units].
+    zone : HazardZone
+        The hazard zone of the fault.
+    beta : float
+        Type-II error, in (0, 0.5); the interval holds ``CL = 1 - 2 beta`` (2.6).
+
+    Returns
+    -------
+    RULEstimate
+        ``t_RUL(lb)`` and ``t_RUL(ub)`` in the units of ``t``.
+
+    Raises
+    ------
+    ConfigError
+        If ``beta`` is not in (0, 0.5) or ``t`` is not strictly increasing.
+    ShapeError
+        If ``t`` and ``L`` do not match.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 20.0, 21)
+    >>> est = rul_from_samples(t, np.outer([0.1, 0.15, 0.2], t), HazardZone(1.0, 1.2), beta=0.1)
+    >>> round(est.t_lb, 6), round(est.t_ub, 6), est.status
+    (5.3, 11.4, <RULStatus.OK: 'ok'>)
+    """
     b = _check_beta(beta)
     t_arr, L_arr = _grid(t, np.atleast_2d(L))
     cumulative, _ = failure_probability(L_arr, zone)
@@ -191,6 +324,35 @@ def rul_from_bounds(
 
     ``t_lb``: the worst case (fastest growth) reaches ``H_lb``; ``t_ub``: the best case
     reaches ``H_ub``.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Strictly increasing time grid (any time unit).
+    L_worst, L_best : array_like, shape (N,)
+        The fastest- and the slowest-growing fault trajectory [fault-dimension units].
+    zone : HazardZone
+        The hazard zone of the fault.
+
+    Returns
+    -------
+    RULEstimate
+        The bounds in the units of ``t``; ``beta`` is ``nan``.
+
+    Raises
+    ------
+    ShapeError
+        If a trajectory is not 1-D or does not match ``t``.
+    ConfigError
+        If ``t`` is not strictly increasing or ``L_worst`` grows slower than ``L_best``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 20.0, 21)
+    >>> est = rul_from_bounds(t, 0.2 * t, 0.1 * t, HazardZone(1.0, 1.2))
+    >>> round(est.t_lb, 6), round(est.t_ub, 6)
+    (5.0, 12.0)
     """
     t_arr, worst = _grid(t, L_worst)
     _, best = _grid(t_arr, L_best)
@@ -205,19 +367,80 @@ def rul_from_bounds(
 
 
 def delta_t_rul(before: RULEstimate, after: RULEstimate) -> float:
-    """RUL gained by reconfiguration, ``t*_RUL(lb) - t_RUL(lb)`` (5.37)."""
+    """RUL gained by reconfiguration, ``t*_RUL(lb) - t_RUL(lb)`` (5.37).
+
+    Parameters
+    ----------
+    before, after : RULEstimate
+        The RUL without and with the reconfiguration.
+
+    Returns
+    -------
+    float
+        The gain in ``t_RUL(lb)``, in the units of the estimates.
+
+    Examples
+    --------
+    >>> before = RULEstimate(4.0, 8.0, 0.025, RULStatus.OK)
+    >>> delta_t_rul(before, RULEstimate(5.0, 11.0, 0.025, RULStatus.OK))
+    1.0
+    """
     return after.t_lb - before.t_lb
 
 
 def rli(before: RULEstimate, after: RULEstimate) -> float:
-    """Remaining life increase (5.39): ``(t*_RUL(lb) - t_RUL(lb)) / t_RUL(lb)``."""
+    """Remaining life increase (5.39): ``(t*_RUL(lb) - t_RUL(lb)) / t_RUL(lb)``.
+
+    Parameters
+    ----------
+    before, after : RULEstimate
+        The RUL without and with the reconfiguration.
+
+    Returns
+    -------
+    float
+        The relative increase of ``t_RUL(lb)`` (dimensionless).
+
+    Raises
+    ------
+    ConfigError
+        If ``before.t_lb`` is not finite and positive.
+
+    Examples
+    --------
+    >>> before = RULEstimate(4.0, 8.0, 0.025, RULStatus.OK)
+    >>> rli(before, RULEstimate(5.0, 11.0, 0.025, RULStatus.OK))
+    0.25
+    """
     if not before.t_lb > 0 or not math.isfinite(before.t_lb):
         raise ConfigError(f"RLI needs a finite, positive t_RUL(lb); got {before.t_lb}")
     return (after.t_lb - before.t_lb) / before.t_lb
 
 
 def pui(before: RULEstimate, after: RULEstimate) -> float:
-    """Prediction uncertainty increase (5.40): ``(eps*_RUL - eps_RUL) / eps_RUL``."""
+    """Prediction uncertainty increase (5.40): ``(eps*_RUL - eps_RUL) / eps_RUL``.
+
+    Parameters
+    ----------
+    before, after : RULEstimate
+        The RUL without and with the reconfiguration.
+
+    Returns
+    -------
+    float
+        The relative increase of the confidence-interval width (dimensionless).
+
+    Raises
+    ------
+    ConfigError
+        If ``before.width`` is not finite and positive.
+
+    Examples
+    --------
+    >>> before = RULEstimate(4.0, 8.0, 0.025, RULStatus.OK)
+    >>> pui(before, RULEstimate(5.0, 11.0, 0.025, RULStatus.OK))
+    0.5
+    """
     if not before.width > 0 or not math.isfinite(before.width):
         raise ConfigError(f"PUI needs a finite, positive eps_RUL; got {before.width}")
     return (after.width - before.width) / before.width

@@ -37,6 +37,37 @@ def periodic_thermal_orbit(
 
     ``i_m2_period`` holds M samples of the squared current over one period
     ``[0, M dt)``; the signal is taken as repeating with period ``M dt``.
+
+    Parameters
+    ----------
+    model : WindingInsulationModel
+        The prognostic model (E.9).
+    i_m2_period : array_like, shape (M,)
+        Squared motor current over one period [A^2].
+    dt : float
+        Sample step [s], > 0.
+    hold : {"foh", "zoh"}
+        How the squared current varies between samples.
+
+    Returns
+    -------
+    ndarray, shape (M+1,)
+        Temperature rise ``T_wa`` [K] on the orbit; the last sample equals the first.
+
+    Raises
+    ------
+    ConfigError
+        If ``dt`` is not positive or ``hold`` is not a hold.
+    ShapeError
+        If ``i_m2_period`` is not a non-empty 1-D array.
+
+    Examples
+    --------
+    A constant 5 A settles at ``R_wa R_0 i^2 = 3 K``:
+
+    >>> model = WindingInsulationModel()
+    >>> periodic_thermal_orbit(model, np.full(4, 25.0), 0.1).round(6)
+    array([3., 3., 3., 3., 3.])
     """
     dt = check_positive("dt", dt)
     i2 = _period_samples(i_m2_period)
@@ -57,7 +88,40 @@ def periodic_damage_rate(
     T_a: float,
     hold: str | Hold = Hold.FOH,
 ) -> float:
-    """Mean damage rate :math:`\\bar{\\dot L}` [1/s] on the periodic orbit."""
+    """Mean damage rate :math:`\\bar{\\dot L}` [1/s] on the periodic orbit.
+
+    Parameters
+    ----------
+    model : WindingInsulationModel
+        The prognostic model (E.9).
+    i_m2_period : array_like, shape (M,)
+        Squared motor current over one period [A^2].
+    dt : float
+        Sample step [s], > 0.
+    T_a : float
+        Ambient temperature [K].
+    hold : {"foh", "zoh"}
+        How the squared current varies between samples.
+
+    Returns
+    -------
+    float
+        The damage per period divided by the period [1/s].
+
+    Raises
+    ------
+    ConfigError
+        If ``dt`` is not positive or ``hold`` is not a hold.
+    ShapeError
+        If ``i_m2_period`` is not a non-empty 1-D array.
+
+    Examples
+    --------
+    >>> from prolong.prognostics.winding import preset
+    >>> model = WindingInsulationModel(preset("dissertation_table_7_3"))
+    >>> f"{periodic_damage_rate(model, np.full(4, 25.0), 0.1, 300.0):.4g}"
+    '3.829e-08'
+    """
     i2 = _period_samples(i_m2_period)
     T = periodic_thermal_orbit(model, i_m2_period, dt, hold)
     new, _ = model.step(
@@ -80,6 +144,42 @@ def life_under_periodic_duty_h(
 
     Uses the periodic orbit from the first period on (the thermal transient of at
     most a few ``R_wa C_wa``, i.e. under a minute, is negligible against hours).
+
+    Parameters
+    ----------
+    model : WindingInsulationModel
+        The prognostic model (E.9).
+    i_m2_period : array_like, shape (M,)
+        Squared motor current over one period [A^2].
+    dt : float
+        Sample step [s], > 0.
+    T_a : float
+        Ambient temperature [K].
+    L_fail : float
+        Damage at failure [-].
+    L0 : float
+        Damage at the start [-].
+    hold : {"foh", "zoh"}
+        How the squared current varies between samples.
+
+    Returns
+    -------
+    float
+        Time until ``L`` reaches ``L_fail`` [h].
+
+    Raises
+    ------
+    ConfigError
+        If ``dt`` is not positive or ``hold`` is not a hold.
+    ShapeError
+        If ``i_m2_period`` is not a non-empty 1-D array.
+
+    Examples
+    --------
+    >>> from prolong.prognostics.winding import preset
+    >>> model = WindingInsulationModel(preset("dissertation_table_7_3"))
+    >>> f"{life_under_periodic_duty_h(model, np.full(4, 25.0), 0.1, 300.0):.4g}"
+    '7254'
     """
     rate = periodic_damage_rate(model, i_m2_period, dt, T_a, hold)
     return float((L_fail - L0) / rate / HOUR)

@@ -54,7 +54,30 @@ DISSERTATION_CURRENT_SIGMA = 0.2014
 
 
 def error_bound(sigma: float, beta: float) -> float:
-    """Relative modeling-error bound ``e = z_(1-β) σ`` ((7.12): 1.96 * 0.2014 = 0.395)."""
+    """Relative modeling-error bound ``e = z_(1-β) σ`` ((7.12): 1.96 * 0.2014 = 0.395).
+
+    Parameters
+    ----------
+    sigma : float
+        Relative spread of the model's prediction of the fault-driving state [-], >= 0.
+    beta : float
+        Type-II error, in (0, 0.5).
+
+    Returns
+    -------
+    float
+        The relative error bound ``e`` [-].
+
+    Raises
+    ------
+    ConfigError
+        If ``beta`` is not in (0, 0.5) or ``sigma`` is negative.
+
+    Examples
+    --------
+    >>> round(error_bound(DISSERTATION_CURRENT_SIGMA, 0.025), 3)
+    0.395
+    """
     if not 0.0 < beta < 0.5:
         raise ConfigError(f"beta must lie in (0, 0.5); got {beta!r}")
     check_positive("sigma", sigma, allow_zero=True)
@@ -84,6 +107,19 @@ class PrognosticInput:
         Part of the state that a constant disturbance explains (e.g. the load current
         0.151 A per in*lbf, (7.19)); it is taken as known, the modeling-error bound applies
         to the rest (the reading that reproduces Table 7.3).
+
+    Raises
+    ------
+    ConfigError
+        If ``dt`` is not positive or ``x_m`` is not finite.
+    ShapeError
+        If ``r``, ``delta_u`` and ``x_m`` do not have the same number of samples.
+
+    Examples
+    --------
+    >>> u_f = PrognosticInput.from_driver(np.full(10, 2.0), 0.01, n_x=2)
+    >>> u_f.x_m.shape, u_f.steady_offset
+    ((10, 2), array([0., 0.]))
     """
 
     dt: float
@@ -128,6 +164,32 @@ class ModePrediction:
 
     ``worst``, ``expected`` and ``best`` are the life curves of the driver at the upper
     bound of the modeling error, without error, and at the lower bound (§5.5.1).
+
+    Attributes
+    ----------
+    name : str
+        Name of the fault mode.
+    driver : str
+        Name of the state that drives it.
+    estimate : RULEstimate
+        ``t_RUL(lb)`` and ``t_RUL(ub)`` of the mode [h].
+    t_expected_h : float
+        Time for the expected case to reach ``H_lb`` [h].
+    worst, expected, best : LifeCurve
+        Life consumed against horizon [h] for the three cases.
+    damage : float
+        Damage of the mode at the start of the prediction [-].
+    zone : HazardZone
+        Hazard zone of the mode's damage [-].
+
+    Examples
+    --------
+    >>> from prolong.prognostics.faults import PowerLawWear
+    >>> wear = PowerLawWear.from_rating(driver="F", rated_driver=2.0, rated_life_h=1000.0)
+    >>> phm = FaultPHM(modes=(wear,), state_names=("F",), error=0.1)
+    >>> mode = phm.predict(PrognosticInput.from_driver(np.full(10, 2.0), 0.01)).modes[0]
+    >>> mode.name, round(mode.t_expected_h, 6), round(mode.worst.rate_per_h, 6)
+    ('power_law_wear', 1000.0, 0.001331)
     """
 
     name: str
@@ -149,6 +211,26 @@ class RULPrediction:
     at the first mode's failure time ``min_i T_i``, and ``T_i`` in ``[lb_i, ub_i]`` gives
     ``[min lb_i, min ub_i]``; ``modes`` holds each mode's own prediction and ``limiting``
     the index of the one with the smallest lower bound.
+
+    Attributes
+    ----------
+    estimate : RULEstimate
+        ``t_RUL(lb)`` and ``t_RUL(ub)`` of the plant [h].
+    t_expected_h : float
+        The smallest expected failure time of the modes [h].
+    modes : tuple of ModePrediction
+        Each fault mode's prediction, in the PHM's order.
+    limiting : int
+        Index in ``modes`` of the mode with the smallest lower bound.
+
+    Examples
+    --------
+    >>> from prolong.prognostics.faults import PowerLawWear
+    >>> wear = PowerLawWear.from_rating(driver="F", rated_driver=2.0, rated_life_h=1000.0)
+    >>> phm = FaultPHM(modes=(wear,), state_names=("F",), error=0.1)
+    >>> pred = phm.predict(PrognosticInput.from_driver(np.full(10, 2.0), 0.01))
+    >>> round(pred.t_lb_h, 3), round(pred.t_ub_h, 3), pred.first.name
+    (751.315, 1371.742, 'power_law_wear')
     """
 
     estimate: RULEstimate
@@ -188,7 +270,21 @@ class RULPrediction:
 
 
 class PHMModule(Protocol):
-    """What the supervisor and the runner need of a PHM module."""
+    """What the supervisor and the runner need of a PHM module.
+
+    Any object with a method ``predict(u_f: PrognosticInput) -> RULPrediction`` is one; it
+    has no attributes the core reads.
+
+    Examples
+    --------
+    :class:`FaultPHM` is a PHM module:
+
+    >>> from prolong.prognostics.faults import PowerLawWear
+    >>> wear = PowerLawWear(driver="F", k_per_s=1e-6)
+    >>> phm: PHMModule = FaultPHM(modes=(wear,), state_names=("F",))
+    >>> callable(phm.predict)
+    True
+    """
 
     def predict(self, u_f: PrognosticInput) -> RULPrediction:
         """RUL bounds if the window of ``u_f`` repeats until failure."""
@@ -223,6 +319,17 @@ class FaultPHM:
     ------
     ConfigError
         If a driver is not a state, two modes share a name, or ``error``/``rule`` is invalid.
+
+    Examples
+    --------
+    A part rated for 1000 h at its load, with a 10 % modeling error of the load:
+
+    >>> from prolong.prognostics.faults import PowerLawWear
+    >>> wear = PowerLawWear.from_rating(driver="F", rated_driver=2.0, rated_life_h=1000.0)
+    >>> phm = FaultPHM(modes=(wear,), state_names=("F",), error=0.1)
+    >>> pred = phm.predict(PrognosticInput.from_driver(np.full(10, 2.0), 0.01))
+    >>> round(pred.t_lb_h, 3), round(pred.t_expected_h, 3), round(pred.t_ub_h, 3)
+    (751.315, 1000.0, 1371.742)
     """
 
     modes: tuple[FaultModel, ...]
@@ -375,6 +482,26 @@ def WindingPHM(  # the name it had as a class; it builds a FaultPHM now
         See :class:`FaultPHM`.
     state_names : sequence of str, optional
         Names of the columns of ``x_m`` (default: five, ``x0 ... x4``, as the EMA has).
+
+    Returns
+    -------
+    FaultPHM
+        A PHM module with one :class:`~prolong.prognostics.faults.ArrheniusThermal` mode,
+        driven by the motor current.
+
+    Raises
+    ------
+    ConfigError
+        If ``ambient_K`` is not positive, ``current_index`` is not a column, or ``error``
+        or ``rule`` is invalid.
+
+    Examples
+    --------
+    >>> from prolong.prognostics.winding import preset
+    >>> model = WindingInsulationModel(preset("dissertation_table_7_3"))
+    >>> phm = WindingPHM(model, HazardZone(1.0, 1.2))
+    >>> phm.modes[0].driver, round(phm.error, 4)
+    ('x0', 0.3947)
     """
     check_positive("ambient_K", ambient_K)
     names = tuple(state_names) if state_names is not None else tuple(f"x{i}" for i in range(5))

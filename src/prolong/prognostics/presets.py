@@ -22,7 +22,25 @@ _H_UB_SECTION_7_7_1 = 1.232967
 
 @dataclass(frozen=True)
 class PrognosticPreset:
-    """Winding parameters and the hazard zone that go with them."""
+    """Winding parameters and the hazard zone that go with them.
+
+    Attributes
+    ----------
+    name : str
+        Name of the preset (its key in :data:`PROGNOSTIC_PRESETS`).
+    params : WindingParameters
+        Table E.1 constants of the preset.
+    zone : HazardZone
+        Hazard zone of the damage ``L`` [-].
+    description : str
+        Where the constants come from.
+
+    Examples
+    --------
+    >>> p = PROGNOSTIC_PRESETS["as_printed"]
+    >>> p.zone, p.params.tau_s
+    (HazardZone(lower=1.0, upper=1.0), 7.5)
+    """
 
     name: str
     params: WindingParameters
@@ -53,5 +71,26 @@ PROGNOSTIC_PRESETS: dict[str, PrognosticPreset] = {
 
 
 def prognostic_preset(name: str) -> PrognosticPreset:
-    """The named preset; see :data:`PROGNOSTIC_PRESETS`."""
+    """The named preset; see :data:`PROGNOSTIC_PRESETS`.
+
+    Parameters
+    ----------
+    name : str
+        ``"as_printed"``, ``"as_printed_seconds"`` or ``"dissertation_table_7_3"``.
+
+    Returns
+    -------
+    PrognosticPreset
+        The preset's parameters and hazard zone.
+
+    Raises
+    ------
+    ConfigError
+        If the name is not a preset.
+
+    Examples
+    --------
+    >>> prognostic_preset("dissertation_table_7_3").zone
+    HazardZone(lower=1.0, upper=1.232967)
+    """
     return named("prognostic preset", PROGNOSTIC_PRESETS, name)

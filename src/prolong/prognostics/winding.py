@@ -57,6 +57,32 @@ class WindingParameters:
     ``c0_s`` is the Arrhenius life constant in **seconds**; Table E.1 prints
     ``c_0 = 3.174e-5`` with the unit ``hr^-1``, which cannot be right since
     (E.3) makes ``c_0`` a time. See :data:`PRESETS` for the readings offered.
+
+    Attributes
+    ----------
+    c0_s : float
+        Arrhenius life constant ``c_0`` of (E.3) [s].
+    k_B : float
+        Boltzmann's constant [eV/K] (Table E.1's rounding, 8.62e-5).
+    C_wa : float
+        Thermal capacitance of the windings [J/K].
+    E_a : float
+        Activation energy [eV].
+    R_0 : float
+        Winding resistance [ohm].
+    R_wa : float
+        Winding-to-ambient thermal resistance [K/W].
+
+    Raises
+    ------
+    ConfigError
+        If a parameter is not finite and positive.
+
+    Examples
+    --------
+    >>> p = WindingParameters()
+    >>> round(p.tau_s, 6), round(p.thermal_gain, 6), round(p.activation_temperature, 3)
+    (7.5, 0.12, 9280.742)
     """
 
     c0_s: float = _p(3.174e-5 * 3600.0, "s", "Arrhenius life constant c0 of (E.3)")
@@ -113,12 +139,47 @@ PRESETS: dict[str, WindingParameters] = {
 
 
 def preset(name: str) -> WindingParameters:
-    """Return the named parameter preset; see :data:`PRESETS`."""
+    """Return the named parameter preset; see :data:`PRESETS`.
+
+    Parameters
+    ----------
+    name : str
+        ``"as_printed"``, ``"as_printed_seconds"`` or ``"dissertation_table_7_3"``.
+
+    Returns
+    -------
+    WindingParameters
+        The preset's Table E.1 constants.
+
+    Raises
+    ------
+    ConfigError
+        If the name is not a preset.
+
+    Examples
+    --------
+    >>> preset("as_printed_seconds").c0_s
+    3.174e-05
+    """
     return named("prognostic preset", PRESETS, name)
 
 
 class WindingState(NamedTuple):
-    """State of the prognostic model: temperature rise [K] and damage [-] (arrays broadcast)."""
+    """State of the prognostic model: temperature rise [K] and damage [-] (arrays broadcast).
+
+    Attributes
+    ----------
+    T_wa : ndarray
+        Winding-to-ambient temperature rise ``T_w - T_a`` [K].
+    L : ndarray
+        Damage, the fraction of life consumed [-].
+
+    Examples
+    --------
+    >>> state = WindingState(np.asarray(10.0), np.asarray(0.5))
+    >>> float(state.T_wa), float(state.L)
+    (10.0, 0.5)
+    """
 
     T_wa: FloatArray
     L: FloatArray
@@ -126,7 +187,27 @@ class WindingState(NamedTuple):
 
 @dataclass(frozen=True, kw_only=True)
 class MeasurementNoise:
-    """Additive zero-mean Gaussian noise of (E.10), per step (standard deviations)."""
+    """Additive zero-mean Gaussian noise of (E.10), per step (standard deviations).
+
+    Attributes
+    ----------
+    sigma_T : float
+        Thermal process noise ``n_1,1`` [K].
+    sigma_L : float
+        Damage process noise ``n_1,2`` [-].
+    sigma_f : float
+        Feature measurement noise ``n_2`` [K].
+
+    Raises
+    ------
+    ConfigError
+        If a standard deviation is negative or not finite.
+
+    Examples
+    --------
+    >>> MeasurementNoise(sigma_T=0.1)
+    MeasurementNoise(sigma_T=0.1, sigma_L=0.0, sigma_f=0.0)
+    """
 
     sigma_T: float = 0.0  # thermal process noise n_1,1 [K]
     sigma_L: float = 0.0  # damage process noise n_1,2 [-]
@@ -147,6 +228,14 @@ class WindingInsulationModel:
         Table E.1 constants (a preset from :data:`PRESETS` or your own); any object with
         ``tau_s``, ``thermal_gain``, ``heating_per_unit2``, ``activation_temperature`` and
         ``c0_s`` will do (:class:`prolong.prognostics.faults.ArrheniusThermal` passes its own).
+
+    Examples
+    --------
+    The temperature rise under a constant 5 A, one time constant (7.5 s) per step:
+
+    >>> model = WindingInsulationModel(preset("dissertation_table_7_3"))
+    >>> model.thermal_trajectory(0.0, np.full(3, 25.0), 7.5).round(6)
+    array([0.      , 1.896362, 2.593994])
     """
 
     params: WindingParameters = field(default_factory=WindingParameters)

@@ -45,7 +45,22 @@ Preview = tuple[FloatArray, FloatArray, FloatArray | None, FloatArray | None]
 
 
 class PlantMode(StrEnum):
-    """How the plant is simulated."""
+    """How the plant is simulated.
+
+    Attributes
+    ----------
+    DISCRETE : str
+        ``"discrete"``: the plant is the MPC's own sampled model at ``Ts`` (the matched
+        case); the reference is sampled and held like the adjustment.
+    CONTINUOUS : str
+        ``"continuous"``: the continuous-time plant, simulated exactly on a fine grid of
+        ``Ts / substeps``.
+
+    Examples
+    --------
+    >>> PlantMode("discrete") is PlantMode.DISCRETE
+    True
+    """
 
     DISCRETE = "discrete"
     CONTINUOUS = "continuous"
@@ -60,6 +75,57 @@ class ClosedLoopResult:
     disturbance); ``t_k, delta_u_k, status`` are per MPC sample. ``state_names``,
     ``disturbance_names``, ``units`` and ``tracked`` (the state that follows the set-point,
     when the run was given a :class:`~prolong.systems.roles.System`) say what the columns are.
+
+    Attributes
+    ----------
+    mode : PlantMode
+        How the plant was simulated.
+    hold : Hold
+        The hold of ``Δu`` (the controller's, else the nominal run's).
+    Ts : float
+        MPC sample time [s].
+    t : ndarray, shape (N,)
+        The simulation grid [s].
+    x : ndarray, shape (N, n_x)
+        The plant's states, in their units (:attr:`units`).
+    r, delta_u, u : ndarray, shape (N,)
+        Reference, adjustment and commanded set-point ``u = r + Δu`` [set-point unit].
+    v : ndarray, shape (N, n_v)
+        Measured disturbances (the EMA's load torque [in*lbf]).
+    t_k : ndarray, shape (K,)
+        Times of the MPC samples [s].
+    delta_u_k : ndarray, shape (K,)
+        The adjustment decided at each sample [set-point unit].
+    status : tuple of StepStatus
+        Outcome of each MPC step.
+    iterations : ndarray of int, shape (K,)
+        QP iterations of each step.
+    rho_k : ndarray, shape (K,)
+        ρ of each step [-].
+    clipped : ndarray of bool, shape (K,)
+        Per sample: the commanded set-point hit ``[u_min, u_max]``.
+    state_names, disturbance_names : tuple of str
+        Names of the columns of ``x`` and ``v``.
+    units : mapping of str to str
+        Unit of each named signal (empty without a System).
+    tracked : str or None
+        The state that follows the set-point (None without a System).
+    long_names : mapping of str to str
+        Descriptions of the signals (empty without a System).
+    unrecorded : Unrecorded or None
+        Extremes of a long run's start that was not kept on the fine grid.
+    x_hat_k : ndarray, shape (K, n_x)
+        The observer's estimates at the samples (empty without an observer).
+
+    Examples
+    --------
+    >>> from prolong.simulation.references import Ramp
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> res = run_closed_loop(plant, Ramp(1.0), duration=1.0, Ts=0.1, mode="discrete")
+    >>> res.x.shape, res.t_k.shape, res.status_counts()
+    ((11, 1), (10,), {'nominal': 10})
+    >>> round(res.max_abs("x0"), 6)
+    0.335747
     """
 
     mode: PlantMode
@@ -474,7 +540,21 @@ def _load_at(load: Load, t: FloatArray, n_v: int) -> FloatArray:
 @dataclass(frozen=True)
 class ConstantLoad:
     """Measured disturbances that stay at ``value``: one number (a plant with one
-    disturbance, e.g. the EMA's load torque [in*lbf]) or one per disturbance."""
+    disturbance, e.g. the EMA's load torque [in*lbf]) or one per disturbance.
+
+    Attributes
+    ----------
+    value : float or tuple of float
+        The disturbance(s), in their units (the EMA's load torque [in*lbf]).
+
+    Examples
+    --------
+    >>> ConstantLoad(2.0)(np.zeros(3))
+    array([2., 2., 2.])
+    >>> ConstantLoad((1.0, 2.0))(np.zeros(2))
+    array([[1., 2.],
+           [1., 2.]])
+    """
 
     value: float | tuple[float, ...]
 
@@ -785,6 +865,7 @@ def run_closed_loop(
     duration, Ts : float
         Length of the run and MPC sample time [s].
     mode : {"continuous", "discrete"}
+        How the plant is simulated (:class:`PlantMode`).
     controller : SetpointMPC or GuardedController, optional
         ``None`` runs the nominal loop (``Δu ≡ 0``). A bare MPC is put inside the safety
         envelope (:class:`~prolong.control.guard.GuardedController`) with its defaults;
@@ -820,6 +901,32 @@ def run_closed_loop(
         that end before ``record_from`` are reduced to their extremes
         (``ClosedLoopResult.unrecorded``); the samples (Δu, ρ, statuses) are kept whole.
         Default: keep the whole fine grid.
+
+    Returns
+    -------
+    ClosedLoopResult
+        The trajectories of the run and the MPC's per-sample record.
+
+    Raises
+    ------
+    ConfigError
+        If the mode, ``Ts``, ``duration`` or ``substeps`` is invalid, the controller's
+        ``Ts`` differs, or a supervisor or observer is given without a controller.
+    ShapeError
+        If the controller's or the observer's model does not match the plant.
+
+    Examples
+    --------
+    The nominal loop (no controller) of a first-order lag following a sine, in continuous
+    mode on 100 fine steps per sample:
+
+    >>> from prolong.simulation.references import Sine
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> res = run_closed_loop(plant, Sine(1.0, 0.5), duration=1.0, Ts=0.1)
+    >>> res.t.shape, res.points_per_sample, res.mode
+    ((1001,), 100, <PlantMode.CONTINUOUS: 'continuous'>)
+    >>> round(res.mean_square("x0"), 6)
+    0.082115
     """
     system = plant if isinstance(plant, System) else None
     plant = system.plant if system is not None else as_plant(plant)

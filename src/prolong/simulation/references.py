@@ -34,7 +34,22 @@ MAX_CSV_BYTES = 256 * 2**20  # a reference table (10 million rows of "t, value")
 
 
 class Reference(Protocol):
-    """A set-point signal ``r(t)``."""
+    """A set-point signal ``r(t)``.
+
+    Attributes
+    ----------
+    max_frequency_hz : float
+        Highest frequency in the signal [Hz] (``inf`` if not band-limited), for the
+        aliasing bound (6.8).
+
+    Examples
+    --------
+    Every shipped reference is one:
+
+    >>> ref: Reference = Sine(1.0, 2.0)
+    >>> ref.max_frequency_hz, ref(np.array([0.0])).shape
+    (2.0, (1,))
+    """
 
     @property
     def max_frequency_hz(self) -> float:
@@ -47,13 +62,56 @@ class Reference(Protocol):
 
 
 def nyquist_bound_hz(Ts: float) -> float:
-    """Highest reference frequency that can be reconfigured, ``f_ub = 1/(2 Ts)`` (6.8)."""
+    """Highest reference frequency that can be reconfigured, ``f_ub = 1/(2 Ts)`` (6.8).
+
+    Parameters
+    ----------
+    Ts : float
+        MPC sample time [s], > 0.
+
+    Returns
+    -------
+    float
+        The bound ``f_ub`` [Hz].
+
+    Raises
+    ------
+    ConfigError
+        If ``Ts`` is not a finite positive number.
+
+    Examples
+    --------
+    >>> nyquist_bound_hz(0.02)
+    25.0
+    """
     return 0.5 / check_positive("Ts", Ts)
 
 
 @dataclass(frozen=True)
 class Sine:
-    """``offset + amplitude sin(2π f t + phase)``."""
+    """``offset + amplitude sin(2π f t + phase)``.
+
+    Attributes
+    ----------
+    amplitude : float
+        Amplitude, >= 0 [plant units; rad for the EMA].
+    frequency_hz : float
+        Frequency ``f`` [Hz], > 0.
+    phase : float
+        Phase at ``t = 0`` [rad].
+    offset : float
+        Constant added [plant units].
+
+    Raises
+    ------
+    ConfigError
+        If the frequency is not positive or the amplitude is negative.
+
+    Examples
+    --------
+    >>> round(float(Sine(1.0, 2.0)(0.125)), 6)
+    1.0
+    """
 
     amplitude: float
     frequency_hz: float
@@ -79,7 +137,22 @@ class Sine:
 
 @dataclass(frozen=True)
 class Ramp:
-    """``offset + slope (t - start)`` after ``start``, ``offset`` before (Fig. 7.3)."""
+    """``offset + slope (t - start)`` after ``start``, ``offset`` before (Fig. 7.3).
+
+    Attributes
+    ----------
+    slope : float
+        Rate of the ramp [plant units/s; rad/s for the EMA].
+    start : float
+        Time the ramp starts [s].
+    offset : float
+        Value before ``start`` [plant units].
+
+    Examples
+    --------
+    >>> Ramp(0.5, start=1.0)([0.0, 2.0])
+    array([0. , 0.5])
+    """
 
     slope: float
     start: float = 0.0
@@ -104,6 +177,33 @@ class Aperiodic:
     ``[low_hz, bandwidth_hz]``, random phases, and amplitudes proportional to
     ``f^-rolloff`` (flat by default), scaled so that their sum is ``amplitude``:
     ``|r(t)| <= amplitude`` always holds.
+
+    Attributes
+    ----------
+    amplitude : float
+        Bound on ``|r(t)|``, >= 0 [plant units; rad for the EMA].
+    bandwidth_hz : float
+        Highest frequency a component may have [Hz], > 0.
+    seed : int
+        Seed of the random frequencies and phases.
+    components : int
+        Number of sinusoids, >= 1.
+    low_hz : float
+        Lowest frequency a component may have [Hz], in (0, ``bandwidth_hz``).
+    rolloff : float
+        Exponent of the amplitudes' ``f^-rolloff`` law [-].
+
+    Raises
+    ------
+    ConfigError
+        If a bound is invalid, ``low_hz`` is not in (0, ``bandwidth_hz``) or
+        ``components`` is not a positive integer.
+
+    Examples
+    --------
+    >>> ref = Aperiodic(amplitude=0.5, bandwidth_hz=1.0, seed=1)
+    >>> round(ref.max_frequency_hz, 6), bool(np.all(np.abs(ref(np.linspace(0, 10, 101))) <= 0.5))
+    (0.955417, True)
     """
 
     amplitude: float
@@ -149,7 +249,27 @@ class Aperiodic:
 
 @dataclass(frozen=True)
 class Tabulated:
-    """A reference given as samples ``(t_i, r_i)``, linear in between, held at the ends."""
+    """A reference given as samples ``(t_i, r_i)``, linear in between, held at the ends.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Strictly increasing times [s], N >= 2.
+    values : ndarray, shape (N,)
+        Reference at ``t`` [plant units; rad for the EMA].
+
+    Raises
+    ------
+    ConfigError
+        If there are fewer than two pairs, the shapes differ, a value is not finite or the
+        times do not increase.
+
+    Examples
+    --------
+    >>> ref = Tabulated(np.array([0.0, 1.0, 2.0]), np.array([0.0, 1.0, 0.0]))
+    >>> ref([0.5, 3.0]), ref.end_s
+    (array([0.5, 0. ]), 2.0)
+    """
 
     t: FloatArray
     values: FloatArray

@@ -29,7 +29,23 @@ __all__ = ["AdaptationLaw", "InflectionSearch", "RULTracking", "inflection_rho"]
 
 
 class AdaptationLaw(Protocol):
-    """Γ of Definition 4.4, in discrete time: the next ρ from the last one and the evidence."""
+    """Γ of Definition 4.4, in discrete time: the next ρ from the last one and the evidence.
+
+    Attributes
+    ----------
+    rho_min : float
+        Lower bound of ρ while reconfiguring [-].
+    rho_max : float
+        Upper bound of ρ [-]; reaching it ends the adaptation.
+
+    Examples
+    --------
+    Both shipped laws are adaptation laws:
+
+    >>> law: AdaptationLaw = RULTracking()
+    >>> law.rho_min, law.rho_max
+    (1.0, 100000.0)
+    """
 
     @property
     def rho_min(self) -> float:
@@ -73,6 +89,32 @@ class InflectionSearch:
     otherwise by a Gaussian ``ϖ`` of variance ``σ_ϖ²``; then clip to ``[ρ_min, ρ_max]``.
     Since ``dη/dρ >= 0`` (Fig. 7.6), ρ rises while η still gains at least ``ε_η`` per step
     and then wanders near the knee of η(ρ), an approximation of ρ* of (7.9).
+
+    Attributes
+    ----------
+    rho_min, rho_max : float
+        Range of ρ, ``[ρ_min, ρ_max]`` (Table 7.2: 1 and 1e5) [-].
+    gain : float
+        ``γ_ρ``, the step of ρ while η responds [-].
+    variance : float
+        ``σ_ϖ²``, the variance of the random step once η stops responding [-].
+    threshold : float
+        ``ε_η``, the change of η that counts as a response [-].
+
+    Raises
+    ------
+    ConfigError
+        If ``rho_min``/``rho_max`` are not positive with ``rho_min < rho_max``, ``gain`` is
+        not positive, or ``variance`` or ``threshold`` is negative.
+
+    Examples
+    --------
+    η rose by more than ``ε_η``, so ρ steps up by ``γ_ρ``:
+
+    >>> law = InflectionSearch()
+    >>> law.update(1.0, t_rul_h=0.0, t_mission_h=0.0, eta=0.5, eta_prev=0.4,
+    ...            rng=np.random.default_rng(0))
+    2.0
     """
 
     rho_min: float = 1.0  # Table 7.2
@@ -126,6 +168,34 @@ class RULTracking:
     Under noisy estimates it cannot settle exactly: its steps shrink to ``min_step`` and
     it dithers there (a reading's noise larger than the band also moves it, by that much).
     ``moves`` holds its past moves, 0 for a hold.
+
+    Attributes
+    ----------
+    rho_min, rho_max : float
+        Range of ρ (4.19) [-].
+    factor : float
+        Largest step factor ``f`` of ρ, in (1, 1e3].
+    margin : float
+        Fraction of the mission by which ``t_RUL`` must exceed it before ρ shrinks [-].
+    min_step : float
+        Smallest relative step of ρ [-], below ``factor - 1``.
+
+    Raises
+    ------
+    ConfigError
+        If the range is not positive and increasing, ``factor`` is outside (1, 1e3],
+        ``margin`` is negative or ``min_step`` is not in (0, factor - 1).
+
+    Examples
+    --------
+    The RUL misses the mission, so ρ grows by ``factor``:
+
+    >>> law = RULTracking()
+    >>> law.update(10.0, t_rul_h=100.0, t_mission_h=200.0, eta=0.0, eta_prev=0.0,
+    ...            rng=np.random.default_rng(0))
+    15.0
+    >>> law.direction(201.0, 200.0), law.direction(300.0, 200.0)
+    (0, -1)
     """
 
     rho_min: float = 1.0
@@ -200,6 +270,34 @@ def inflection_rho(rho: FloatArray, eta: FloatArray) -> float:
     a log axis; on a linear axis η(ρ) is concave from the start). "<= 0" is read as
     "bends down" (``< 0`` beyond rounding), so a straight line has no ρ*. Returns ``nan``
     if η never bends over within the samples.
+
+    Parameters
+    ----------
+    rho : ndarray, shape (K,)
+        Sampled values of ρ [-], positive, K >= 3 (any order).
+    eta : ndarray, shape (K,)
+        Efficiency η (7.4) at each ρ [-].
+
+    Returns
+    -------
+    float
+        ρ* [-], one of the sampled ρ, or ``nan``.
+
+    Raises
+    ------
+    ConfigError
+        If there are fewer than three samples, the shapes differ or a ρ is not positive.
+
+    Examples
+    --------
+    A logistic curve in ``log ρ`` bends over just after its midpoint ρ = 10:
+
+    >>> rho = np.logspace(-1, 3, 41)
+    >>> eta = 1.0 / (1.0 + np.exp(-(np.log(rho) - np.log(10.0))))
+    >>> round(inflection_rho(rho, eta), 3)
+    12.589
+    >>> inflection_rho(np.array([1.0, 10.0, 100.0]), np.array([0.0, 1.0, 2.0]))
+    nan
     """
     r = np.asarray(rho, dtype=float)
     e = np.asarray(eta, dtype=float)

@@ -64,7 +64,43 @@ TIER = "reconfiguration"  # the tier of §4.2 this supervisor is
 class SupervisorWindow:
     """The last ``horizon`` samples of the loop, as the supervisor sees them: the PHM takes
     them as the duty that repeats; η is measured over the last ``recent`` (the evaluation
-    window, 0: all)."""
+    window, 0: all).
+
+    Attributes
+    ----------
+    t_end : float
+        Time of the window's last sample [s].
+    dt : float
+        Sample step [s].
+    r, delta_u : ndarray, shape (N,)
+        Reference and set-point adjustment, in the set-point's unit (rad for the EMA).
+    x : ndarray, shape (N, n_x)
+        Measured / estimated state.
+    x_nominal : ndarray, shape (N, n_x)
+        The reference model's state without adjustment.
+    steady_offset : ndarray, shape (n_x,)
+        Part of the state explained by the constant disturbance.
+    recent : int
+        Samples at the end over which η is measured (0: all).
+    x_predicted : ndarray, shape (N, n_x), optional
+        ``x_nominal + Δx̂`` of Theorem 5.4, for ``phm_input = "theorem_5_4"``.
+
+    Examples
+    --------
+    A part rated 1000 h at the duty, on a 2000 h mission: the supervisor engages at ρ = 1:
+
+    >>> from prolong.prognostics import FaultPHM, PowerLawWear
+    >>> from prolong.supervision.adaptation import RULTracking
+    >>> wear = PowerLawWear.from_rating(driver="x0", rated_driver=2.0, rated_life_h=1000.0)
+    >>> phm = FaultPHM(modes=(wear,), state_names=("x0",))
+    >>> sup = LowLevelSupervisor(law=RULTracking(), phm=phm, t_mission_h=2000.0, period=10,
+    ...                          rng=np.random.default_rng(0))
+    >>> x = np.full((10, 1), 2.0)
+    >>> window = SupervisorWindow(t_end=1.0, dt=0.1, r=np.zeros(10), delta_u=np.zeros(10), x=x,
+    ...                           x_nominal=x, steady_offset=np.zeros(1))
+    >>> sup.evaluate(window)
+    1.0
+    """
 
     t_end: float
     dt: float
@@ -79,7 +115,37 @@ class SupervisorWindow:
 
 @dataclass(frozen=True)
 class SupervisorRecord:
-    """One evaluation: time, ρ decided, RUL bounds predicted, η measured, whether active."""
+    """One evaluation: time, ρ decided, RUL bounds predicted, η measured, whether active.
+
+    Attributes
+    ----------
+    t : float
+        Time of the evaluation (the window's end) [s].
+    rho : float
+        ρ decided [-].
+    t_rul_lb_h, t_rul_ub_h : float
+        RUL bounds predicted for the window's duty [h].
+    eta : float
+        Efficiency η (7.4) measured over the window [-].
+    active : bool
+        Whether reconfiguration is on after the evaluation.
+
+    Examples
+    --------
+    >>> from prolong.prognostics import FaultPHM, PowerLawWear
+    >>> from prolong.supervision.adaptation import RULTracking
+    >>> wear = PowerLawWear.from_rating(driver="x0", rated_driver=2.0, rated_life_h=1000.0)
+    >>> phm = FaultPHM(modes=(wear,), state_names=("x0",))
+    >>> sup = LowLevelSupervisor(law=RULTracking(), phm=phm, t_mission_h=2000.0, period=10,
+    ...                          rng=np.random.default_rng(0))
+    >>> x = np.full((10, 1), 2.0)
+    >>> window = SupervisorWindow(t_end=1.0, dt=0.1, r=np.zeros(10), delta_u=np.zeros(10), x=x,
+    ...                           x_nominal=x, steady_offset=np.zeros(1))
+    >>> sup.evaluate(window)
+    1.0
+    >>> sup.history[0]
+    SupervisorRecord(t=1.0, rho=1.0, t_rul_lb_h=1000.0, t_rul_ub_h=1000.0, eta=0.0, active=True)
+    """
 
     t: float
     rho: float
@@ -92,7 +158,38 @@ class SupervisorRecord:
 @dataclass(frozen=True)
 class SupervisorDecision:
     """A change of course: ``action`` is ``engage``, ``release``, ``widen`` (new
-    ``e_min+``/``e_max+``) or ``exhausted``; ``reason`` says why, with the numbers."""
+    ``e_min+``/``e_max+``) or ``exhausted``; ``reason`` says why, with the numbers.
+
+    Attributes
+    ----------
+    t : float
+        Time of the decision [s].
+    tier : str
+        The tier of §4.2 that decided (``"reconfiguration"``).
+    action : str
+        ``"engage"``, ``"release"``, ``"widen"`` or ``"exhausted"``.
+    reason : str
+        Why, with the numbers.
+
+    Examples
+    --------
+    >>> from prolong.prognostics import FaultPHM, PowerLawWear
+    >>> from prolong.supervision.adaptation import RULTracking
+    >>> wear = PowerLawWear.from_rating(driver="x0", rated_driver=2.0, rated_life_h=1000.0)
+    >>> phm = FaultPHM(modes=(wear,), state_names=("x0",))
+    >>> sup = LowLevelSupervisor(law=RULTracking(), phm=phm, t_mission_h=2000.0, period=10,
+    ...                          rng=np.random.default_rng(0))
+    >>> x = np.full((10, 1), 2.0)
+    >>> window = SupervisorWindow(t_end=1.0, dt=0.1, r=np.zeros(10), delta_u=np.zeros(10), x=x,
+    ...                           x_nominal=x, steady_offset=np.zeros(1))
+    >>> sup.evaluate(window)
+    1.0
+    >>> decision = sup.decisions[0]
+    >>> decision.tier, decision.action
+    ('reconfiguration', 'engage')
+    >>> decision.reason
+    't_RUL(lb) = 1,000 h < t_mission = 2,000 h: reconfiguration starts at rho = 1'
+    """
 
     t: float
     tier: str
@@ -113,6 +210,18 @@ class AdjustmentAuthority:
         (1: the hard bounds from the start, nothing left to widen).
     growth : float
         Factor by which the bounds widen each time ρ can do no more (> 1).
+
+    Raises
+    ------
+    ConfigError
+        If ``limits`` is not :class:`SetpointLimits`, ``start`` is outside [1e-6, 1] or
+        ``growth`` is outside [1.05, 1e6).
+
+    Examples
+    --------
+    >>> authority = AdjustmentAuthority(limits=SetpointLimits.symmetric(1, 0.1, 0.05), start=0.25)
+    >>> authority.at(0.5).du_max, authority.at(authority.start).du_min
+    (0.05, -0.025)
     """
 
     limits: SetpointLimits
@@ -145,7 +254,9 @@ class LowLevelSupervisor:
     Parameters
     ----------
     law : AdaptationLaw
+        The law that updates ρ at every evaluation (:mod:`prolong.supervision.adaptation`).
     phm : PHMModule
+        The PHM module that predicts the RUL of the window's duty.
     t_mission_h : float
         Mission time [h] the RUL lower bound must cover.
     period : int
@@ -181,6 +292,28 @@ class LowLevelSupervisor:
         model's prediction for the adjusted duty, ``x_nominal + Δx̂`` with Δx̂ the model's
         response to Δu alone (Theorem 5.4, (5.27)); they agree when the model is matched
         (docs/prognostics.md says by how much, and where they part).
+
+    Raises
+    ------
+    ConfigError
+        If a count, the mission, ``rho0`` or ``margin`` is invalid, ``rho0`` is outside the
+        law's range, ``horizon < period``, or an argument has the wrong type.
+
+    Examples
+    --------
+    >>> from prolong.prognostics import FaultPHM, PowerLawWear
+    >>> from prolong.supervision.adaptation import RULTracking
+    >>> wear = PowerLawWear.from_rating(driver="x0", rated_driver=2.0, rated_life_h=1000.0)
+    >>> phm = FaultPHM(modes=(wear,), state_names=("x0",))
+    >>> sup = LowLevelSupervisor(law=RULTracking(), phm=phm, t_mission_h=2000.0, period=10,
+    ...                          rng=np.random.default_rng(0))
+    >>> x = np.full((10, 1), 2.0)
+    >>> window = SupervisorWindow(t_end=1.0, dt=0.1, r=np.zeros(10), delta_u=np.zeros(10), x=x,
+    ...                           x_nominal=x, steady_offset=np.zeros(1))
+    >>> sup.evaluate(window)
+    1.0
+    >>> sup.active, sup.rho, sup.last_prediction.t_lb_h
+    (True, 1.0, 1000.0)
     """
 
     law: AdaptationLaw

@@ -46,7 +46,21 @@ __all__ = [
 
 
 class Hold(StrEnum):
-    """How an input is held between samples."""
+    """How an input is held between samples.
+
+    Attributes
+    ----------
+    ZOH : str
+        ``"zoh"``, zero-order hold: the input is constant between samples (Appendix A.1.3).
+    FOH : str
+        ``"foh"``, first-order (triangle) hold: the input is the straight line through
+        its samples.
+
+    Examples
+    --------
+    >>> Hold("foh") is Hold.FOH, Hold.ZOH.value
+    (True, 'zoh')
+    """
 
     ZOH = "zoh"
     FOH = "foh"
@@ -73,7 +87,7 @@ def hold_matrices(
         (Or stacks of systems, ``(..., n, n)`` and ``(..., n, m)``: the results keep the
         leading axes.)
     Ts : float
-        Sample time, > 0.
+        Sample time [s], > 0.
     hold : {"zoh", "foh"}
 
     Returns
@@ -81,12 +95,28 @@ def hold_matrices(
     A_d, B_0, B_1 : ndarray
         ``x[k+1] = A_d x[k] + B_0 u[k] + B_1 u[k+1]``; ``B_1`` is zero for ZOH.
 
+    Raises
+    ------
+    ConfigError
+        If ``hold`` is not a hold or ``Ts`` is not positive.
+    ShapeError
+        If ``A`` is not square or ``B`` does not have as many rows as ``A``.
+
     Notes
     -----
     With :math:`M = [[A T, B T, 0], [0, 0, I], [0, 0, 0]]`, :math:`e^M` holds
     :math:`\\Phi = e^{AT}`, :math:`\\Gamma = \\int_0^T e^{A s} ds\\, B` and
     :math:`\\Lambda = T^{-1} \\int_0^T e^{A (T-\\tau)} \\tau\\, d\\tau\\, B`; then
     ZOH gives :math:`(\\Phi, \\Gamma, 0)` and FOH :math:`(\\Phi, \\Gamma - \\Lambda, \\Lambda)`.
+
+    Examples
+    --------
+    An integrator ``x' = u`` sampled at 0.5 s:
+
+    >>> hold_matrices([[0.0]], [[1.0]], 0.5)
+    (array([[1.]]), array([[0.5]]), array([[0.]]))
+    >>> hold_matrices([[0.0]], [[1.0]], 0.5, "foh")
+    (array([[1.]]), array([[0.25]]), array([[0.25]]))
     """
     hold = parse_hold(hold)
     Ts = check_positive("Ts", Ts)
@@ -120,6 +150,28 @@ class DiscreteLinearPlant:
 
     ``x[k+1] = Ad x[k] + Br0 r[k] + Br1 r[k+1] + Bv0 v[k] + Bv1 v[k+1]``,
     ``y[k] = C x[k] + D_v v[k]``.
+
+    Attributes
+    ----------
+    plant : LinearPlant
+        The continuous-time plant that was sampled.
+    Ts : float
+        Sample time [s].
+    hold : Hold
+        How the inputs are held between samples.
+    Ad : ndarray, shape (n_x, n_x)
+        State transition matrix :math:`e^{A T_s}`.
+    Br0, Br1 : ndarray, shape (n_x, n_r)
+        Reference gains on ``r[k]`` and ``r[k+1]`` (``Br1`` is zero for ZOH).
+    Bv0, Bv1 : ndarray, shape (n_x, n_v)
+        Disturbance gains on ``v[k]`` and ``v[k+1]`` (``Bv1`` is zero for ZOH).
+
+    Examples
+    --------
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> d = discretize(plant, 0.1)
+    >>> d.hold, round(float(d.Ad[0, 0]), 6), round(float(d.B_r[0, 0]), 6)
+    (<Hold.ZOH: 'zoh'>, 0.904837, 0.095163)
     """
 
     plant: LinearPlant
@@ -158,6 +210,32 @@ def discretize(plant: Any, Ts: float, hold: str | Hold = Hold.ZOH) -> DiscreteLi
     ``plant`` is a :class:`LinearPlant`, a :class:`~prolong.systems.roles.System` or a
     continuous-time python-control ``StateSpace``. Reference and disturbance inputs are
     discretized together, from one matrix exponential.
+
+    Parameters
+    ----------
+    plant : LinearPlant, System or control.StateSpace
+        The continuous-time plant of Eq. (5.2).
+    Ts : float
+        Sample time [s], > 0.
+    hold : {"zoh", "foh"}
+        How the inputs are held between samples (zero-order by default).
+
+    Returns
+    -------
+    DiscreteLinearPlant
+        The sampled-data plant.
+
+    Raises
+    ------
+    ConfigError
+        If ``plant`` is not a plant, ``hold`` is not a hold or ``Ts`` is not positive.
+
+    Examples
+    --------
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> d = discretize(plant, 0.1, "foh")
+    >>> d.Ts, round(float(d.Br0[0, 0] + d.Br1[0, 0]), 6)
+    (0.1, 0.095163)
     """
     from prolong.systems.roles import as_plant
 
@@ -259,10 +337,14 @@ def simulate(
 
     Parameters
     ----------
+    plant : LinearPlant
+        The continuous-time plant of Eq. (5.2).
     t : array_like, shape (N,)
-        Uniformly spaced, increasing sample times.
+        Uniformly spaced, increasing sample times [s].
     r : array_like, shape (N,) or (N, n_r)
-        Reference samples; ``v`` likewise for the disturbance (zero when omitted).
+        Reference samples.
+    v : array_like, shape (N,) or (N, n_v), optional
+        Disturbance samples (zero when omitted).
     x0 : array_like, shape (n_x,), optional
         Initial state (zero when omitted).
     hold : {"foh", "zoh"}
@@ -273,6 +355,23 @@ def simulate(
     -------
     ndarray, shape (N, n_x)
         State trajectory, time-major.
+
+    Raises
+    ------
+    ShapeError
+        If ``t`` has fewer than two samples, or ``r``, ``v`` or ``x0`` has the wrong shape.
+    ConfigError
+        If ``t`` is not uniformly spaced and increasing, or an input is not finite.
+
+    Examples
+    --------
+    The step response of the first-order lag ``x' = -x + r``:
+
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> simulate(plant, [0.0, 1.0, 2.0], [1.0, 1.0, 1.0]).round(6)
+    array([[0.      ],
+           [0.632121],
+           [0.864665]])
     """
     t_arr = np.asarray(t, dtype=float)
     if t_arr.ndim != 1 or t_arr.size < 2:

@@ -65,6 +65,16 @@ class LinearPlant:
     ------
     ShapeError
         If a matrix has the wrong shape; the message names the matrix and both shapes.
+
+    Examples
+    --------
+    The first-order lag ``x' = -x + r``, ``y = x``:
+
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> plant.n_x, plant.n_r, plant.n_v, plant.state_names
+    (1, 1, 0, ('x0',))
+    >>> plant.steady_state([2.0])
+    array([2.])
     """
 
     A: FloatArray

@@ -25,7 +25,22 @@ __all__ = ["DisplayUnit", "PlantRoles", "System", "as_plant"]
 
 @dataclass(frozen=True)
 class DisplayUnit:
-    """How a unit is shown: ``shown = factor * value`` in ``unit`` (e.g. rad as deg)."""
+    """How a unit is shown: ``shown = factor * value`` in ``unit`` (e.g. rad as deg).
+
+    Attributes
+    ----------
+    unit : str
+        The unit the value is shown in (e.g. ``"deg"``).
+    factor : float
+        Multiplier from the signal's own unit to ``unit`` (1 when shown as is).
+
+    Examples
+    --------
+    >>> import math
+    >>> deg = DisplayUnit("deg", 180.0 / math.pi)
+    >>> round(deg.factor * math.pi, 6)
+    180.0
+    """
 
     unit: str
     factor: float = 1.0
@@ -48,6 +63,12 @@ class PlantRoles:
         the plant (the guard treats it as missing). States not named are not checked.
     display : mapping of str to DisplayUnit
         Unit conversions for people (the EMA: radians shown in degrees).
+
+    Examples
+    --------
+    >>> roles = PlantRoles(tracked="x0", units={"x0": "m"})
+    >>> roles.tracked, roles.units["x0"], dict(roles.plausible_range)
+    ('x0', 'm', {})
     """
 
     tracked: str
@@ -68,12 +89,21 @@ class System:
     plant : LinearPlant or control.StateSpace
         A python-control ``StateSpace`` is converted by :func:`as_plant`.
     roles : PlantRoles
+        The roles of the plant's signals (tracked state, units, plausible ranges, ...).
     description : str
+        One line on the plant for tables and reports ("" by default).
 
     Raises
     ------
     ConfigError
         If a role names a signal the plant does not have, or a plausible range is empty.
+
+    Examples
+    --------
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> lag = System(name="lag", plant=plant, roles=PlantRoles(tracked="x0", units={"x0": "m"}))
+    >>> lag.tracked_index, lag.unit("x0"), lag.signal_names
+    (0, 'm', ('x0', 'r0'))
     """
 
     name: str
@@ -156,12 +186,29 @@ def as_plant(plant: Any) -> LinearPlant:
     continuous-time python-control ``StateSpace`` (its first input is the set-point, the
     others are disturbances).
 
+    Parameters
+    ----------
+    plant : LinearPlant, System or control.StateSpace
+        The plant to convert; a ``LinearPlant`` is returned as is.
+
+    Returns
+    -------
+    LinearPlant
+        The continuous-time plant of Eq. (5.2).
+
     Raises
     ------
     ConfigError
         If ``plant`` is neither, or is a discrete-time system.
     ShapeError
         If a ``StateSpace`` has no input.
+
+    Examples
+    --------
+    >>> import control
+    >>> plant = as_plant(control.ss([[-2.0]], [[1.0, 0.5]], [[1.0]], [[0.0, 0.0]]))
+    >>> plant.n_x, plant.n_r, plant.n_v
+    (1, 1, 1)
     """
     if isinstance(plant, LinearPlant):
         return plant
