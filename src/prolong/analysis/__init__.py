@@ -1,5 +1,30 @@
-"""Feasibility and efficiency metrics (Fig. 7.1, Eq. 7.4), uncertainty studies."""
+"""Efficiency and constraint metrics (Eq. 7.4), the nominal-vs-reconfigured comparison,
+the feasibility flow of Fig. 7.1, uncertainty studies."""
 
 from prolong.analysis.efficiency import ConstraintReport, check_constraints, efficiency
+from prolong.analysis.feasibility import (
+    Feasibility,
+    RunConditions,
+    assess_feasibility,
+    rho_high_run,
+)
+from prolong.analysis.reconfiguration import (
+    Reconfiguration,
+    compare_reconfiguration,
+    predict_rul,
+    stage_runner,
+)
 
-__all__ = ["ConstraintReport", "check_constraints", "efficiency"]
+__all__ = [
+    "ConstraintReport",
+    "Feasibility",
+    "Reconfiguration",
+    "RunConditions",
+    "assess_feasibility",
+    "check_constraints",
+    "compare_reconfiguration",
+    "efficiency",
+    "predict_rul",
+    "rho_high_run",
+    "stage_runner",
+]

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from prolong._validation import finite_real
 from prolong.analysis.reconfiguration import Reconfiguration, compare_reconfiguration
 from prolong.analysis.uncertainty import current_frequency_response
 from prolong.control.guard import GuardedController
@@ -64,6 +65,30 @@ class RunConditions:
 
     ``duration_s`` and ``steady_from_s`` are the run of a reference without a period (a
     sine's short run is a few of its periods after the plant settles instead).
+
+    Attributes
+    ----------
+    t_mission_h : float
+        The mission the RUL lower bound must cover [h].
+    duration_s, steady_from_s : float
+        A run of a reference without a period and the start of its steady window [s].
+    load : sequence of float
+        Constant disturbances, one per disturbance of the plant (in their units).
+    mode : {"continuous", "discrete"}
+        The plant between samples.
+    substeps : int
+        Fine-grid points per sample (the short runs use at most 20).
+    hold : {"zoh", "foh"}, optional
+        The set-point's hold (the controller's by default).
+    state_limits : mapping of str to float, optional
+        ``|x_name| <= limit``, checked in each run.
+    initial_damage : float
+        Life fraction consumed before the runs, in [0, 1).
+
+    Examples
+    --------
+    >>> RunConditions(t_mission_h=4700.0).substeps
+    100
     """
 
     t_mission_h: float  # the mission the RUL lower bound must cover [h]
@@ -101,7 +126,43 @@ class DriverReach:
 
 @dataclass(frozen=True)
 class Feasibility:
-    """The answers of Fig. 7.1 (times in hours)."""
+    """The answers of Fig. 7.1 (times in hours).
+
+    Attributes
+    ----------
+    rul_controllable, rul_observable, rul_stabilizable : bool
+        Definitions 4.1-4.3.
+    reach : tuple of DriverReach
+        The set-point's reach of each fault's driver.
+    du_authority, rate_authority : float or None
+        ``du_max`` over the reference's amplitude and ``rate_max`` over its largest change
+        per sample (None for a reference that does not move).
+    eta_high : float
+        η of (7.4) at ρ high.
+    t_rul_lb_nominal_h, t_rul_lb_high_h : float
+        t_RUL(lb) of the production loop and at ρ high [h].
+    delta_t_rul_max_h, required_delta_t_rul_h : float
+        The life ρ high buys and the life the mission needs beyond the nominal [h].
+    rli_max : float or None
+        RLI at ρ high.
+    feasible : bool
+        ρ high meets the mission (or the production loop does).
+    reason : str
+        Why, in one sentence.
+    du_max_needed : float or None
+        The smallest ``du_max`` whose ρ-high run would meet the mission (set-point unit),
+        when the given one does not and one within the set-point limit does.
+    du_max : float
+        The given ``du_max`` (set-point unit).
+    setpoint_unit : str
+    notes : tuple of str
+        What the numbers alone do not say.
+
+    Examples
+    --------
+    See ``docs/api.md``: ``assess_feasibility(...)`` returns one; ``docs/feasibility.md``
+    explains each answer.
+    """
 
     rul_controllable: bool
     rul_observable: bool
@@ -298,7 +359,38 @@ def rho_high_run(
     """One short fixed-ρ comparison (a fresh copy of ``controller``, ``du_max`` in place of
     its own when given). A sine: a few of its periods after the plant settles (at most
     :data:`MAX_SHORT_S`, with one period when three do not fit); any other reference: the
-    run of ``conditions``. The fine grid has at most 20 points per sample."""
+    run of ``conditions``. The fine grid has at most 20 points per sample.
+
+    Parameters
+    ----------
+    system, reference, controller, phm, conditions
+        As for :func:`assess_feasibility`; ``controller`` itself is left as it was.
+    rho : float, optional
+        The MPC's fixed weight (:data:`RHO_HIGH` by default).
+    du_max : float, optional
+        A ``|Δu|`` limit to try instead of the controller's (set-point unit, > 0).
+    periods : int, optional
+        Periods of a sine in the steady window (a positive integer).
+
+    Returns
+    -------
+    Reconfiguration
+        The short comparison.
+
+    Raises
+    ------
+    ConfigError
+        A sine whose period is too long for a short run, ``du_max`` or ``periods`` that is
+        not one, objects that do not belong together.
+
+    Examples
+    --------
+    See ``docs/api.md``: a recommended ``du_max`` tried, and 5 % less.
+    """
+    if du_max is not None and not (finite_real(du_max) and float(du_max) > 0.0):
+        raise ConfigError(f"du_max must be a finite number > 0; got {du_max!r:.40}")
+    if isinstance(periods, bool) or not isinstance(periods, int) or periods < 1:
+        raise ConfigError(f"periods must be a whole number >= 1; got {periods!r:.40}")
     c = controller.fresh()
     if du_max is not None:
         mpc = c.mpc if isinstance(c, GuardedController) else c

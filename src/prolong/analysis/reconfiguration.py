@@ -135,6 +135,11 @@ class Reconfiguration:
         How the reconfigured loop saturated ("" when it did not).
     warnings : tuple of str
         What the numbers alone do not say (most steps fell back, a limit exceeded, ...).
+
+    Examples
+    --------
+    See ``docs/api.md``: ``compare_reconfiguration(...)`` returns one; ``out.level``,
+    ``out.metrics.eta``, ``out.prognostics.t_rul_lb_reconfigured_h``, ``out.to_json()``.
     """
 
     nominal: ClosedLoopResult
@@ -253,6 +258,23 @@ def predict_rul(
     -------
     RULPrediction
         The bounds (t_RUL(lb), t_RUL(ub)) of the first mode to fail, and each mode's.
+
+    Examples
+    --------
+    The X-38's production loop at its default duty, with the error bound of (7.12) from
+    σ = 0.2014 (§7.5): the t_RUL(lb) of the default run's nominal loop.
+
+    >>> import numpy as np
+    >>> from prolong.plants.ema import ema_system
+    >>> from prolong.prognostics import FaultPHM, arrhenius_preset, error_bound
+    >>> from prolong.simulation import Sine, run_closed_loop
+    >>> system = ema_system()
+    >>> run = run_closed_loop(system, Sine(np.radians(60), 2.0), duration=2.0, Ts=0.02)
+    >>> winding = arrhenius_preset("dissertation_table_7_3", driver="i_m")
+    >>> phm = FaultPHM(modes=(winding,), state_names=system.plant.state_names,
+    ...                error=error_bound(0.2014, 0.025))
+    >>> f"{predict_rul(phm, system.plant, run, 1.0, [0.0]).t_lb_h:,.0f} h"
+    '4,399 h'
     """
     keep = result.t >= t_from - 1e-12
     dt = float(result.t[1] - result.t[0])
@@ -568,6 +590,11 @@ def stage_runner(
     -------
     callable
         ``run(phase: int, demand: float, reference: Reference) -> Reconfiguration``.
+
+    Examples
+    --------
+    See ``docs/api.md``: two DC motors share one command, each channel's ``run`` made
+    here, then ``prolong.supervision.run_tiers``.
     """
 
     def run(phase: int, demand: float, reference: Reference) -> Reconfiguration:

@@ -1,4 +1,5 @@
-"""Adaptation laws (4.17-4.19, 7.10-7.11) and the low-level supervisor (Fig. 4.5)."""
+"""Adaptation laws (4.17-4.19, 7.10-7.11), the low-level supervisor (Fig. 4.5), the
+mission's phases and the tiers of §4.2 (redistribution, mission adaptation)."""
 
 from prolong.supervision.adaptation import (
     AdaptationLaw,
@@ -6,6 +7,7 @@ from prolong.supervision.adaptation import (
     RULTracking,
     inflection_rho,
 )
+from prolong.supervision.phases import Phase
 from prolong.supervision.supervisor import (
     AdjustmentAuthority,
     LowLevelSupervisor,
@@ -13,15 +15,21 @@ from prolong.supervision.supervisor import (
     SupervisorRecord,
     SupervisorWindow,
 )
+from prolong.supervision.tiers import Channel, MissionPhase, TiersOutcome, run_tiers
 
 __all__ = [
     "AdaptationLaw",
     "AdjustmentAuthority",
+    "Channel",
     "InflectionSearch",
     "LowLevelSupervisor",
+    "MissionPhase",
+    "Phase",
     "RULTracking",
     "SupervisorDecision",
     "SupervisorRecord",
     "SupervisorWindow",
+    "TiersOutcome",
     "inflection_rho",
+    "run_tiers",
 ]

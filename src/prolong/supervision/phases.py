@@ -47,6 +47,11 @@ class Phase:
         1 = highest; mission adaptation scales the largest numbers first.
     min_scale : float
         The smallest scale of the phase's demand (reference amplitude or slope), in (0, 1].
+
+    Examples
+    --------
+    >>> Phase(name="training", fraction=0.3, priority=2, min_scale=0.5).min_scale
+    0.5
     """
 
     name: str

@@ -126,6 +126,11 @@ class Channel:
         ``e_i`` (the channels' are normalized to sum 1).
     share : float, optional
         The nominal share (normalized likewise); its effectiveness by default.
+
+    Examples
+    --------
+    See ``docs/api.md``: ``Channel(name="left", run=stage_runner(...), phm=phm,
+    setpoint_max=1.0)``.
     """
 
     name: str
@@ -139,7 +144,21 @@ class Channel:
 
 @dataclass(frozen=True)
 class MissionPhase:
-    """One phase of the mission and the command it repeats (at scale 1)."""
+    """One phase of the mission and the command it repeats (at scale 1).
+
+    Attributes
+    ----------
+    phase : Phase
+        Its name, fraction of the mission, priority and smallest scale.
+    reference : Reference
+        The command of the phase at scale 1 (the effect the channels produce together).
+
+    Examples
+    --------
+    >>> from prolong.simulation import Sine
+    >>> MissionPhase(Phase(name="cruise", fraction=1.0), Sine(0.3, 0.5)).phase.name
+    'cruise'
+    """
 
     phase: Phase
     reference: Reference
@@ -182,7 +201,39 @@ class Stage:
 @dataclass(frozen=True, eq=False)
 class TiersOutcome:
     """The level reached, each channel's and phase's figures, the decisions and stages,
-    and the final stage's runs (``runs[i][p]``: channel ``i`` in phase ``p``)."""
+    and the final stage's runs (``runs[i][p]``: channel ``i`` in phase ``p``).
+
+    Attributes
+    ----------
+    level : str
+        One of :data:`LEVELS`.
+    mission_met : bool
+        Every channel's simulated t_RUL(lb) covers the mission.
+    t_mission_h, infeasible_by_h : float
+        The mission and the weakest channel's simulated shortfall (0 when met) [h].
+    channels : tuple of ChannelResult
+        Each channel's final share, effectiveness, damage, lives and final ρ per phase.
+    phases : tuple of MissionPhase
+    scales : tuple of float
+        Each phase's final demand scale.
+    decisions : tuple of Decision
+        Every decision, with its time [s], tier, action and reason.
+    stages : tuple of Stage
+        Each stage's start [s], tier, shares and scales.
+    runs : tuple of tuple
+        The final stage's runs (``StageRun``).
+    constraint_violation : float
+        The largest limit violation of the final stage's runs.
+    effect_error_max, effect_setpoint_error_max : float
+        The largest error of the commanded effect from the references, and from the
+        set-points applied, over the final stage (set-point unit).
+    warnings : tuple of str
+
+    Examples
+    --------
+    See ``docs/api.md``: ``run_tiers(...)`` returns one; ``docs/hierarchy.md`` explains the
+    JSON of :meth:`to_json`.
+    """
 
     level: str
     mission_met: bool
