@@ -204,3 +204,17 @@ def test_names_that_look_like_markup_are_printed_as_they_are(tmp_path):
     p = prolong("run", str(f), "--no-plots", "--out", str(tmp_path / "out"))
     assert p.returncode == 0, p.stderr
     assert "[/bold]" in p.stdout and "[red]b" in p.stdout
+
+
+def test_a_scenario_changed_in_python_is_refused_by_the_tiers_not_ignored():
+    """The hostile review: the tiers built each channel from the file's tables, so a
+    configuration replaced in Python was silently ignored; now it is refused by name."""
+    import dataclasses
+
+    from prolong.app import load_scenario
+    from prolong.errors import ConfigError
+
+    s = load_scenario(Path(__file__).parents[2] / "examples/two_rudders/redistribution.toml")
+    s2 = dataclasses.replace(s, config=s.config.replace(reference={"amplitude": 0.1}))
+    with pytest.raises(ConfigError, match="changed after it was read"):
+        run_hierarchy(s2)

@@ -101,19 +101,43 @@ def test_what_the_tiers_refuse(loop):
     T = 1000.0
     a, b = _channel(loop, "a", 0.0, T), _channel(loop, "b", 0.0, T)
     cases = [
-        (([a, a], _phases(1.0)), "same name"),
-        (([], _phases(1.0)), "Channel"),
-        (([a, b], []), "MissionPhase"),
-        (([a, b], _phases(0.5, 0.4)), "sum"),
-        (([a, _channel(loop, "c", 0.0, T, share=0.5)], _phases(1.0)), "share"),
-        (([_channel(loop, "c", 1.0, T), b], _phases(1.0)), "initial_damage"),
-        (([_channel(loop, "c", 0.0, T, effectiveness=0.0), b], _phases(1.0)), "effectiveness"),
+        (lambda: ([a, a], _phases(1.0)), "same name"),
+        (lambda: ([], _phases(1.0)), "Channel"),
+        (lambda: (a, _phases(1.0)), "sequences"),
+        (lambda: ([a, b], []), "MissionPhase"),
+        (lambda: ([a, b], _phases(0.5, 0.4)), "sum"),
+        (lambda: ([a, _channel(loop, "c", 0.0, T, share=0.5)], _phases(1.0)), "share"),
+        (lambda: ([_channel(loop, "c", 1.0, T), b], _phases(1.0)), "initial_damage"),
+        (lambda: ([_channel(loop, "c", 0.0, T, effectiveness=0.0), b], _phases(1.0)), "effect"),
+        (lambda: ([_channel(loop, "c", 0.0, T, share=1e308), b], _phases(1.0)), "share"),
+        (lambda: ([a, b], [MissionPhase(Phase(name="m", fraction=1.0), 3.0)]), "reference"),
+        (lambda: ([a, b], [MissionPhase("m", REF)]), "Phase"),
     ]
-    for (channels, phases), words in cases:
+    for make, words in cases:
         with pytest.raises(ConfigError, match=words):
+            channels, phases = make()
             run_tiers(channels, phases, t_mission_h=T, stage_s=6.0)
     for bad in (0.0, -1.0, float("nan"), float("inf"), "x"):
         with pytest.raises(ConfigError, match="t_mission_h"):
             run_tiers([a, b], _phases(1.0), t_mission_h=bad, stage_s=6.0)
         with pytest.raises(ConfigError, match="stage_s"):
             run_tiers([a, b], _phases(1.0), t_mission_h=T, stage_s=bad)
+
+
+def test_a_channel_whose_phm_is_not_its_plants_is_refused(loop):
+    """The hostile review's case: a PHM with the plant's states in another order read the
+    wrong columns and gave a life five times too long, silently."""
+    system, mpc, phm = loop
+    run = stage_runner(system, mpc, phm, t_mission_h=1.0, **STAGE)
+    shuffled = FaultPHM(modes=phm.modes, state_names=("i", "omega", "theta"), error=0.0)
+    with pytest.raises(ConfigError, match="PHM's states"):
+        Channel(name="a", run=run, phm=shuffled, setpoint_max=1.0)
+    with pytest.raises(ConfigError, match="phm must be a FaultPHM"):
+        Channel(name="a", run=run, phm="x", setpoint_max=1.0)
+
+    def garbage(phase, demand, reference):
+        return 3
+
+    c = Channel(name="a", run=garbage, phm=phm, setpoint_max=1.0)
+    with pytest.raises(ConfigError, match="not a stage's run"):
+        run_tiers([c], _phases(1.0), t_mission_h=1.0, stage_s=6.0)

@@ -33,7 +33,11 @@ from typing import Any
 import numpy as np
 
 from prolong._validation import finite_real
-from prolong.analysis.reconfiguration import Reconfiguration, compare_reconfiguration
+from prolong.analysis.reconfiguration import (
+    Reconfiguration,
+    check_objects,
+    compare_reconfiguration,
+)
 from prolong.analysis.uncertainty import current_frequency_response
 from prolong.control.guard import GuardedController
 from prolong.control.mpc import SetpointMPC
@@ -56,6 +60,7 @@ __all__ = [
 
 RHO_HIGH = 1.0e5  # "rho high" of §7.1.3: the MPC's whole authority on the fault's driver
 MAX_SHORT_S = 120.0  # longest simulated time of one short run [s]
+MIN_TOLERANCE = 1e-6  # du_max_needed's finest relative precision (a bisection of ~20 runs)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -100,6 +105,38 @@ class RunConditions:
     hold: str | None = None  # the set-point's hold, "zoh" or "foh" (the controller's)
     state_limits: Mapping[str, float] | None = None  # |x_name| <= limit, checked
     initial_damage: float = 0.0  # life fraction consumed before the runs
+
+    def __post_init__(self) -> None:
+        for name in ("t_mission_h", "duration_s"):
+            v = getattr(self, name)
+            if not (finite_real(v) and float(v) > 0.0):
+                raise ConfigError(
+                    f"RunConditions.{name} must be a finite number > 0; got {v!r:.40}"
+                )
+        t0 = self.steady_from_s
+        if not (finite_real(t0) and 0.0 <= float(t0) < float(self.duration_s)):
+            raise ConfigError(
+                f"RunConditions.steady_from_s must lie in [0, duration_s = {self.duration_s!r}); "
+                f"got {t0!r:.40}"
+            )
+        n = self.substeps
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= 100_000:
+            raise ConfigError(
+                f"RunConditions.substeps must be a whole number in [1, 1e5]; got {n!r:.40}"
+            )
+        if self.mode not in ("continuous", "discrete"):
+            raise ConfigError(
+                f"RunConditions.mode must be 'continuous' or 'discrete'; got {self.mode!r:.40}"
+            )
+        if isinstance(self.load, str | bytes) or not all(
+            finite_real(v) for v in np.atleast_1d(np.asarray(self.load, dtype=object))
+        ):
+            raise ConfigError(
+                f"RunConditions.load must be a sequence of finite numbers; got {self.load!r:.60}"
+            )
+        d = self.initial_damage
+        if not (finite_real(d) and 0.0 <= float(d) < 1.0):
+            raise ConfigError(f"RunConditions.initial_damage must lie in [0, 1); got {d!r:.40}")
 
 
 def finite_or_none(v: float) -> float | None:
@@ -283,8 +320,16 @@ def assess_feasibility(
     --------
     See ``docs/api.md``: a DC motor from a python-control ``StateSpace``.
     """
-    if not isinstance(tolerance, float | int) or not 0.0 < tolerance < 1.0:
-        raise ConfigError(f"tolerance must lie in (0, 1); got {tolerance!r:.40}")
+    if not (finite_real(tolerance) and MIN_TOLERANCE <= float(tolerance) < 1.0):
+        raise ConfigError(
+            f"tolerance must lie in [{MIN_TOLERANCE:g}, 1) (relative, of du_max_needed); got "
+            f"{tolerance!r:.40}"
+        )
+    if not isinstance(conditions, RunConditions):
+        raise ConfigError(f"conditions must be RunConditions; got {type(conditions).__name__}")
+    if isinstance(notes, str) or not all(isinstance(n, str) for n in notes):
+        raise ConfigError("notes must be a sequence of texts")
+    check_objects(system, controller, phm, None, conditions.t_mission_h, reference)
     mpc = controller.mpc if isinstance(controller, GuardedController) else controller
     limits = mpc.limits
     reach = _reach(system, reference, phm, mpc.model.Ts, conditions, limits.du_max)
@@ -391,6 +436,9 @@ def rho_high_run(
         raise ConfigError(f"du_max must be a finite number > 0; got {du_max!r:.40}")
     if isinstance(periods, bool) or not isinstance(periods, int) or periods < 1:
         raise ConfigError(f"periods must be a whole number >= 1; got {periods!r:.40}")
+    if not isinstance(conditions, RunConditions):
+        raise ConfigError(f"conditions must be RunConditions; got {type(conditions).__name__}")
+    check_objects(system, controller, phm, None, conditions.t_mission_h, reference)
     c = controller.fresh()
     if du_max is not None:
         mpc = c.mpc if isinstance(c, GuardedController) else c

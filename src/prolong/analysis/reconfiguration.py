@@ -368,7 +368,7 @@ def compare_reconfiguration(
     See ``docs/api.md``: a DC motor from a python-control ``StateSpace``, compared in a
     few lines.
     """
-    _check_objects(system, controller, phm, supervisor, t_mission_h)
+    check_objects(system, controller, phm, supervisor, t_mission_h, reference)
     plant = system.plant
     mpc = controller.mpc if isinstance(controller, GuardedController) else controller
     limits = mpc.limits
@@ -554,6 +554,30 @@ def compare_reconfiguration(
     )
 
 
+@dataclass(frozen=True, eq=False)
+class StageRunner:
+    """One channel's stages for the tiers, made by :func:`stage_runner`: calling it runs
+    one stage; ``system`` and ``phm`` are the channel's (the tiers check its PHM against
+    them)."""
+
+    system: System
+    controller: GuardedController | SetpointMPC
+    phm: FaultPHM
+    settings: Mapping[str, Any]
+    supervisor: Callable[[], LowLevelSupervisor] | None = None
+
+    def __call__(self, phase: int, demand: float, reference: Reference) -> Reconfiguration:
+        """Compare the loop on ``reference`` (a fresh controller, a new supervisor)."""
+        return compare_reconfiguration(
+            self.system,
+            reference,
+            self.controller.fresh(),
+            self.phm,
+            supervisor=None if self.supervisor is None else self.supervisor(),
+            **self.settings,
+        )
+
+
 def stage_runner(
     system: System,
     controller: GuardedController | SetpointMPC,
@@ -570,7 +594,7 @@ def stage_runner(
     hold: str | Hold | None = None,
     state_limits: Mapping[str, float] | None = None,
     initial_damage: float = 0.0,
-) -> Callable[[int, float, Reference], Reconfiguration]:
+) -> StageRunner:
     """One channel's stages for the tiers (:func:`prolong.supervision.tiers.run_tiers`):
     ``run(phase, demand, reference)`` compares the loop on ``reference`` with a fresh copy
     of ``controller`` and a new supervisor from ``supervisor()`` (fixed ``rho`` without).
@@ -588,36 +612,39 @@ def stage_runner(
 
     Returns
     -------
-    callable
+    StageRunner
         ``run(phase: int, demand: float, reference: Reference) -> Reconfiguration``.
+
+    Raises
+    ------
+    ConfigError
+        Objects that do not belong together, a supervisor factory that is not callable.
 
     Examples
     --------
     See ``docs/api.md``: two DC motors share one command, each channel's ``run`` made
     here, then ``prolong.supervision.run_tiers``.
     """
-
-    def run(phase: int, demand: float, reference: Reference) -> Reconfiguration:
-        return compare_reconfiguration(
-            system,
-            reference,
-            controller.fresh(),
-            phm,
-            t_mission_h=t_mission_h,
-            duration_s=duration_s,
-            steady_from_s=steady_from_s,
-            rho=rho,
-            supervisor=None if supervisor is None else supervisor(),
-            load=load,
-            mode=mode,
-            substeps=substeps,
-            hold=hold,
-            record_from_s=steady_from_s,
-            state_limits=state_limits,
-            initial_damage=initial_damage,
+    check_objects(system, controller, phm, None, t_mission_h)
+    if supervisor is not None and not callable(supervisor):
+        raise ConfigError(
+            "supervisor must be a callable that makes a LowLevelSupervisor for each stage; "
+            f"got {type(supervisor).__name__}"
         )
-
-    return run
+    settings = {
+        "t_mission_h": t_mission_h,
+        "duration_s": duration_s,
+        "steady_from_s": steady_from_s,
+        "rho": rho,
+        "load": load,
+        "mode": mode,
+        "substeps": substeps,
+        "hold": hold,
+        "record_from_s": steady_from_s,
+        "state_limits": state_limits,
+        "initial_damage": initial_damage,
+    }
+    return StageRunner(system, controller, phm, settings, supervisor)
 
 
 def _number(name: str, value: object) -> float:
@@ -627,16 +654,25 @@ def _number(name: str, value: object) -> float:
     return float(value)
 
 
-def _check_objects(
+def check_objects(
     system: System,
     controller: object,
     phm: FaultPHM,
     supervisor: LowLevelSupervisor | None,
     t_mission_h: float,
+    reference: object = None,
 ) -> None:
     """The objects of a comparison belong together: the PHM's and the controller's states are
     the plant's, in its order (the controller's matrices may be a model's, not the plant's);
-    a supervisor is fresh and has the comparison's mission."""
+    a supervisor is fresh and has the comparison's mission; a reference (when given) is one
+    (callable, with ``max_frequency_hz``). A ConfigError naming the object otherwise."""
+    if reference is not None and not (
+        callable(reference) and hasattr(reference, "max_frequency_hz")
+    ):
+        raise ConfigError(
+            "reference must be a prolong.simulation Reference (Sine, Ramp, Aperiodic, "
+            f"Tabulated, ...); got {type(reference).__name__}"
+        )
     if not isinstance(system, System):
         raise ConfigError(f"system must be a prolong.systems.System; got {type(system).__name__}")
     if not isinstance(controller, GuardedController | SetpointMPC):

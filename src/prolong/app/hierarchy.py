@@ -377,6 +377,12 @@ def run_hierarchy(s: Scenario) -> HierarchyOutcome:
     and phases of ``s``, each stage ``[simulation] duration_s`` long."""
     if s.hierarchy is None:
         raise ConfigError("this scenario has no [[channels]] or [[mission.phases]]")
+    if parse_scenario(dict(s.given), source=s.source, base_dir=s.base_dir).config != s.config:
+        raise ConfigError(
+            "the tiers build each channel and phase from what the scenario file says; this "
+            "scenario's configuration was changed after it was read: change the file (or the "
+            "dict) instead, or run prolong.supervision.run_tiers with Channel objects"
+        )
     built = _Channels(s)
     try:
         out = run_tiers(

@@ -41,6 +41,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from prolong._validation import finite_real
 from prolong.errors import ConfigError
 from prolong.prognostics.phm import FaultPHM
 from prolong.simulation.references import Reference, scaled
@@ -103,6 +104,14 @@ class StageRun(Protocol):
 
 
 Runner = Callable[[int, float, Reference], Any]
+_RUN_FIELDS = (
+    "reconfigured",
+    "metrics",
+    "constraints",
+    "supervisor_decisions",
+    "warnings",
+    "duty_window",
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -141,6 +150,32 @@ class Channel:
     effectiveness: float = 1.0
     share: float | None = None
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ConfigError(f"a channel's name must be a text; got {self.name!r:.40}")
+        label = f"channel {self.name!r}"
+        if not callable(self.run):
+            raise ConfigError(f"{label}: run must be callable as run(phase, demand, reference)")
+        if not isinstance(self.phm, FaultPHM):
+            raise ConfigError(f"{label}: phm must be a FaultPHM; got {type(self.phm).__name__}")
+        system = getattr(self.run, "system", None)  # a stage_runner's: its plant and PHM
+        if system is not None:
+            states = tuple(system.plant.state_names)
+            if tuple(self.phm.state_names) != states:
+                raise ConfigError(
+                    f"{label}: the PHM's states ({', '.join(self.phm.state_names)}) are not its "
+                    f"plant's, in its order ({', '.join(states)}): it would read the wrong columns"
+                )
+        _positive(f"{label}: effectiveness", self.effectiveness)
+        _positive(f"{label}: setpoint_max", self.setpoint_max)
+        d = self.initial_damage
+        if not (finite_real(d) and 0.0 <= float(d) < 1.0):
+            raise ConfigError(f"{label}: initial_damage must lie in [0, 1); got {d!r:.40}")
+        if self.share is not None and not (finite_real(self.share) and float(self.share) >= 0):
+            raise ConfigError(
+                f"{label}: share must be a finite number >= 0; got {self.share!r:.40}"
+            )
+
 
 @dataclass(frozen=True)
 class MissionPhase:
@@ -162,6 +197,18 @@ class MissionPhase:
 
     phase: Phase
     reference: Reference
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.phase, Phase):
+            raise ConfigError(
+                f"MissionPhase.phase must be a Phase; got {type(self.phase).__name__}"
+            )
+        ref = self.reference
+        if not (callable(ref) and hasattr(ref, "max_frequency_hz")):
+            raise ConfigError(
+                f"phase {self.phase.name!r}: reference must be a prolong.simulation Reference "
+                f"(Sine, Ramp, ...); got {type(ref).__name__}"
+            )
 
 
 @dataclass(frozen=True)
@@ -287,51 +334,45 @@ class TiersOutcome:
 
 
 def _positive(label: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < math.inf:
+    if not (finite_real(value) and float(value) > 0.0):
         raise ConfigError(f"{label} must be a finite number > 0; got {value!r:.40}")
     return float(value)
 
 
-def _normalized(values: np.ndarray) -> np.ndarray:
+def _normalized(values: np.ndarray, what: str) -> np.ndarray:
     """``values / sum`` unless they already sum to 1 (then untouched, to the last bit)."""
     total = float(values.sum())
+    if not (math.isfinite(total) and total > 0.0):
+        raise ConfigError(f"the channels' {what} must have a finite sum > 0; got {total!r}")
     return values if abs(total - 1.0) <= 1e-12 else values / total
 
 
-def _checked(
-    channels: Sequence[Channel], phases: Sequence[MissionPhase]
-) -> tuple[tuple[Channel, ...], tuple[MissionPhase, ...]]:
+def _checked(channels: Any, phases: Any) -> tuple[tuple[Channel, ...], tuple[MissionPhase, ...]]:
     """The channels with their effectiveness and shares normalized; the phases checked."""
-    if not channels or not all(isinstance(c, Channel) for c in channels):
+    try:
+        chans, phs = tuple(channels), tuple(phases)
+    except TypeError:
+        raise ConfigError(
+            "channels and phases must be sequences (lists of Channel, MissionPhase)"
+        ) from None
+    if not chans or not all(isinstance(c, Channel) for c in chans):
         raise ConfigError("the tiers need one or more Channel objects")
-    if not phases or not all(isinstance(p, MissionPhase) for p in phases):
+    if not phs or not all(isinstance(p, MissionPhase) for p in phs):
         raise ConfigError("the tiers need one or more MissionPhase objects")
-    if len({c.name for c in channels}) != len(channels):
+    if len({c.name for c in chans}) != len(chans):
         raise ConfigError("two channels have the same name")
-    check_phases([p.phase for p in phases])
-    for c in channels:
-        _positive(f"channel {c.name!r}: effectiveness", c.effectiveness)
-        _positive(f"channel {c.name!r}: setpoint_max", c.setpoint_max)
-        d = c.initial_damage
-        if isinstance(d, bool) or not isinstance(d, int | float) or not 0.0 <= d < 1.0:
-            raise ConfigError(f"channel {c.name!r}: initial_damage must lie in [0, 1); got {d!r}")
-        if c.share is not None and not (
-            isinstance(c.share, int | float) and 0.0 <= c.share < math.inf
-        ):
-            raise ConfigError(f"channel {c.name!r}: share must be >= 0; got {c.share!r:.40}")
-    given = [c.share is not None for c in channels]
+    check_phases([p.phase for p in phs])
+    given = [c.share is not None for c in chans]
     if any(given) and not all(given):
         raise ConfigError("give every channel a share, or none (its effectiveness then)")
-    e = _normalized(np.array([float(c.effectiveness) for c in channels]))
-    shares = np.array([float(c.share or 0.0) for c in channels]) if all(given) else e
-    if not shares.sum() > 0:
-        raise ConfigError("the shares sum to 0")
-    shares = _normalized(shares)
+    e = _normalized(np.array([float(c.effectiveness) for c in chans]), "effectiveness")
+    shares = np.array([float(c.share or 0.0) for c in chans]) if all(given) else e
+    shares = _normalized(shares, "shares")
     out = tuple(
         dataclasses.replace(c, effectiveness=float(ei), share=float(si))
-        for c, ei, si in zip(channels, e, shares, strict=True)
+        for c, ei, si in zip(chans, e, shares, strict=True)
     )
-    return out, tuple(phases)
+    return out, phs
 
 
 class _Runner:
@@ -380,7 +421,14 @@ class _Runner:
             row = []
             for k, p in enumerate(self.phases):
                 demand = float(shares[i] / c.effectiveness * scales[k])
-                row.append(c.run(k, demand, scaled(p.reference, demand)))
+                out = c.run(k, demand, scaled(p.reference, demand))
+                missing = [a for a in _RUN_FIELDS if not hasattr(out, a)]
+                if missing:
+                    raise ConfigError(
+                        f"channel {c.name!r}: its run returned a {type(out).__name__}, not a "
+                        f"stage's run (no {', '.join(missing)}; a Reconfiguration is one)"
+                    )
+                row.append(out)
             runs.append(row)
         return runs
 
