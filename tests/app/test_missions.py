@@ -96,7 +96,7 @@ def test_the_model_based_predictor_remains_the_alternative():
         ({"sensors": {"current_noise": -0.1}}, "current_noise"),
         ({"prognostics": {"estimator": "kalman"}}, "estimator"),
         ({"prognostics": {"particles": 5}}, "particles"),
-        ({"prognostics": {"initial_damage": 1.1}}, "hazard zone"),
+        ({"prognostics": {"initial_damage": 1.1}}, "initial_damage = 1.1: must lie in \\[0, 1\\)"),
         ({"sensors": {"measured": ["theta_l"]}}, "driver"),
         ({"sensors": {"measured": ["i_m", "i_m"]}}, "distinct"),
     ],
