@@ -177,3 +177,34 @@ def test_old_names_are_refused_with_the_new_ones():
     assert parse_scenario({"population": {"gain_band": 0.2}}).config.population.gain_band == 0.2
     with pytest.raises(ImportError, match="now prolong.supervision.phases"):
         importlib.import_module("prolong.supervision.mission")
+
+
+def test_config_replace_checks_like_the_reader_and_runs():
+    """#25: ScenarioConfig.replace checks each key, the sub-tables' names against the
+    plant, the cross-checks; [plant] and [mission] phases are refused; the copy runs."""
+    import dataclasses
+    import math
+
+    from prolong.app.runner import run_scenario
+
+    s = default_scenario()
+    c = s.config
+    bad = [
+        ({"load": {"T_load": math.nan}}, "finite"),
+        ({"load": {"zz": 1.0}}, "unknown key"),
+        ({"mpc": {"weights": {"zz": 1.0}}}, "not one of the plant's states"),
+        ({"simulation": {"steady_from_s": 100.0}}, "shorter than duration_s"),
+        ({"supervisor": {"rho0": 1e9}}, "rho0"),
+        ({"plant": {"substeps": 5}}, "cannot change"),
+        ({"mission": {"phases": []}}, "cannot change"),
+        ({"bogus": {}}, "no section"),
+        ({"mpc": 3}, "mapping"),
+    ]
+    for changes, words in bad:
+        with pytest.raises(ConfigError, match=words):
+            c.replace(**changes)
+    short = c.replace(simulation={"duration_s": 3.0, "steady_from_s": 1.0}, mpc={"rho": 1e3})
+    assert (short.mpc.rho, c.mpc.rho) == (1e3, 1e4)  # a copy; the original unchanged
+    s2 = dataclasses.replace(s, config=short.replace(supervisor={"law": "off"}))
+    out = run_scenario(s2)
+    assert out.reconfigured.t[-1] == pytest.approx(3.0)

@@ -156,3 +156,24 @@ def test_the_interpolated_forecast_holds_the_direct_one(phm):
         got = f.life(scales)
         assert got[0] == pytest.approx(direct[0], rel=2e-3), scales
         assert got[1] == pytest.approx(direct[1], rel=2e-3), scales
+
+
+def test_an_infeasible_mission_gets_the_max_min_shares_when_a_share_of_zero_lasts_forever():
+    """The newcomer's review: a fault that does not age without its driver has a life of
+    1e300 at share 0; the bisection on the margin started there and returned the caps'
+    split instead of equal margins. Analytic case: life_i(s) = c_i / s^3, the max-min
+    shares equalize c_i / s_i^3, so s_i ∝ c_i^(1/3)."""
+    import numpy as np
+
+    from prolong.supervision.redistribution import allocate
+
+    c = np.array([1.0, 0.8, 0.35]) * 1000.0
+
+    def life(i: int, s: float) -> float:
+        return float(c[i] / s**3) if s > 0 else 1e300
+
+    out = allocate(life, np.full(3, 1 / 3), np.full(3, 0.5), t_mission_h=1e6)
+    assert not out.feasible
+    want = np.cbrt(c) / np.cbrt(c).sum()
+    np.testing.assert_allclose(out.shares, want, rtol=2e-3)
+    np.testing.assert_allclose(out.t_rul_lb_h, out.t_rul_lb_h.mean(), rtol=5e-3)

@@ -1,6 +1,8 @@
 """The tiers of §4.2 from objects (#25 item 3): prolong.supervision.tiers.run_tiers with
 channels that simulate themselves (stage_runner), and its refusals."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -141,3 +143,32 @@ def test_a_channel_whose_phm_is_not_its_plants_is_refused(loop):
     c = Channel(name="a", run=garbage, phm=phm, setpoint_max=1.0)
     with pytest.raises(ConfigError, match="not a stage's run"):
         run_tiers([c], _phases(1.0), t_mission_h=1.0, stage_s=6.0)
+
+
+def test_the_numbers_a_channel_and_its_run_share_must_agree(loop):
+    """The newcomer's review: damage, mission and stage length were given two or three
+    times and nothing checked they agree; shares not summing to 1 were normalized."""
+    system, mpc, phm = loop
+    T = 1000.0
+
+    def channel(damage=0.0, run_damage=0.0, run_T=T, duration=6.0, **kw):
+        run = stage_runner(
+            system, mpc, phm, t_mission_h=run_T, initial_damage=run_damage,
+            duration_s=duration, steady_from_s=2.0, rho=1e3,
+        )  # fmt: skip
+        return Channel(name="a", run=run, phm=phm, setpoint_max=1.0, initial_damage=damage, **kw)
+
+    for c, words in [
+        (channel(damage=0.4), "initial_damage"),
+        (channel(run_T=2000.0), "t_mission_h"),
+        (channel(duration=8.0), "duration_s"),
+    ]:
+        with pytest.raises(ConfigError, match=words):
+            run_tiers([c], _phases(1.0), t_mission_h=T, stage_s=6.0)
+    a = dataclasses.replace(channel(share=0.4), name="a")
+    b = dataclasses.replace(channel(share=0.4), name="b")
+    with pytest.raises(ConfigError, match="sum to 1"):
+        run_tiers([a, b], _phases(1.0), t_mission_h=T, stage_s=6.0)
+    for kw in ({"fraction": True}, {"priority": True}, {"name": 3}):
+        with pytest.raises(ConfigError):
+            Phase(**{"name": "p", "fraction": 1.0, **kw})

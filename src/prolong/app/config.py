@@ -499,6 +499,14 @@ safety, simulation : Section
         """
         update: dict[str, Any] = {}
         for name, changes in sections.items():
+            if name == "plant" or (
+                name == "mission" and isinstance(changes, Mapping) and "phases" in changes
+            ):
+                what = "[plant]" if name == "plant" else "[mission] phases"
+                raise ConfigError(
+                    f"replace cannot change {what}: the system (and the tiers) are built from "
+                    "it when the scenario is read; change the file or dict and read it again"
+                )
             if name not in type(self).model_fields:
                 raise ConfigError(
                     f"no section [{name}]; sections: {', '.join(type(self).model_fields)}"

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from prolong._validation import FloatArray
+from prolong._validation import FloatArray, finite_real
 from prolong.errors import ConfigError
 from prolong.prognostics.phm import PHMModule, PrognosticInput
 
@@ -60,11 +60,14 @@ class Phase:
     min_scale: float = 1.0
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.fraction, int | float) and 0.0 < self.fraction <= 1.0):
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ConfigError(f"a phase's name must be a text; got {self.name!r:.40}")
+        if not (finite_real(self.fraction) and 0.0 < float(self.fraction) <= 1.0):
             raise ConfigError(f"phase {self.name!r}: fraction must lie in (0, 1]")
-        if not (isinstance(self.priority, int) and self.priority >= 1):
+        p = self.priority
+        if isinstance(p, bool) or not isinstance(p, int | np.integer) or p < 1:
             raise ConfigError(f"phase {self.name!r}: priority must be an integer >= 1")
-        if not (isinstance(self.min_scale, int | float) and 0.0 < self.min_scale <= 1.0):
+        if not (finite_real(self.min_scale) and 0.0 < float(self.min_scale) <= 1.0):
             raise ConfigError(f"phase {self.name!r}: min_scale must lie in (0, 1]")
 
 

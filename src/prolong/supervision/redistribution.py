@@ -159,9 +159,15 @@ def _max_min_margin(tables: Sequence[_Tabulated], t_mission_h: float) -> FloatAr
     each channel takes the largest share that keeps ``m`` (0 if none does), and the shares
     must carry the command (interpolated in the tables while bisecting, exact at the end)."""
     lo = min(float(tb.t[-1]) for tb in tables) / t_mission_h - 1.0  # all at their caps
-    hi = max(float(tb.t[0]) for tb in tables) / t_mission_h - 1.0
-    if not math.isfinite(hi):
+    # the shares sum to 1, so some channel carries at least 1/n: the smallest margin is at
+    # most the best life at 1/n (not the life at share 0, which for a fault that does not
+    # age without its driver is 1e300 and would leave the bisection there)
+    n = len(tables)
+    at_fair = [tb.life(tb.i, 1.0 / n) for tb in tables if tb.cap >= 1.0 / n]
+    hi = max(at_fair, default=max(float(tb.t[0]) for tb in tables)) / t_mission_h - 1.0
+    if not math.isfinite(hi) or hi > 1e6:
         hi = max(lo, 0.0) + 1e6
+    hi = max(hi, lo)
 
     def caps(m: float, exact: bool) -> FloatArray:
         target = (1.0 + m) * t_mission_h

@@ -35,7 +35,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -134,7 +134,7 @@ class Channel:
     effectiveness : float
         ``e_i`` (the channels' are normalized to sum 1).
     share : float, optional
-        The nominal share (normalized likewise); its effectiveness by default.
+        The nominal share (the channels' must sum to 1); its effectiveness by default.
 
     Examples
     --------
@@ -367,6 +367,8 @@ def _checked(channels: Any, phases: Any) -> tuple[tuple[Channel, ...], tuple[Mis
         raise ConfigError("give every channel a share, or none (its effectiveness then)")
     e = _normalized(np.array([float(c.effectiveness) for c in chans]), "effectiveness")
     shares = np.array([float(c.share or 0.0) for c in chans]) if all(given) else e
+    if all(given) and not abs(float(shares.sum()) - 1.0) <= 1e-9:
+        raise ConfigError(f"the channels' shares must sum to 1; they sum to {shares.sum():.6g}")
     shares = _normalized(shares, "shares")
     out = tuple(
         dataclasses.replace(c, effectiveness=float(ei), share=float(si))
@@ -388,6 +390,21 @@ class _Runner:
         self.channels, self.phases = _checked(channels, phases)
         self.T = _positive("t_mission_h", t_mission_h)
         self.duration = _positive("stage_s", stage_s)
+        for c in self.channels:  # a stage_runner's own numbers must be the tiers'
+            given = getattr(c.run, "settings", None)
+            if not isinstance(given, Mapping):
+                continue
+            for key, want in (
+                ("initial_damage", c.initial_damage),
+                ("t_mission_h", self.T),
+                ("duration_s", self.duration),
+            ):
+                if key in given and float(given[key]) != float(want):
+                    what = "the channel's" if key == "initial_damage" else "the tiers'"
+                    raise ConfigError(
+                        f"channel {c.name!r}: its run has {key} = {given[key]!r}, {what} is "
+                        f"{want!r} (stage_s is the runs' duration_s): give the same number"
+                    )
         self.fractions = [p.phase.fraction for p in self.phases]
         self.e = np.array([c.effectiveness for c in self.channels])
         self.nominal = np.array([float(c.share or 0.0) for c in self.channels])
