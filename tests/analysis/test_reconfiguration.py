@@ -181,3 +181,24 @@ def test_objects_that_do_not_belong_together_are_refused():
     compare_reconfiguration(system, ref, mpc, phm, supervisor=s, **kw)
     with pytest.raises(ConfigError, match="has run before"):
         compare_reconfiguration(system, ref, mpc, phm, supervisor=s, **kw)
+
+
+def test_the_result_leaves_as_a_dataset_a_table_and_a_figure():
+    """#25 item 3: to_xarray() holds both runs along ``loop`` (the same numbers as each
+    run's own Dataset), to_pandas() both side by side, plot() Fig. 7.5's panels."""
+    system, mpc, phm, ref = _setup()
+    out = compare_reconfiguration(
+        system, ref, mpc, phm, t_mission_h=15_000.0, duration_s=3.0, steady_from_s=1.0, rho=1e3
+    )
+    ds = out.to_xarray()
+    assert list(ds["loop"].values) == ["nominal", "reconfigured"]
+    np.testing.assert_array_equal(
+        ds["i"].sel(loop="reconfigured").values, out.reconfigured.state("i")
+    )
+    np.testing.assert_array_equal(ds["i"].sel(loop="nominal").values, out.nominal.state("i"))
+    assert ds["i"].attrs["units"] == out.reconfigured.to_xarray()["i"].attrs["units"]
+    df = out.to_pandas()
+    np.testing.assert_array_equal(df[("reconfigured", "i")].to_numpy(), out.reconfigured.state("i"))
+    assert df.index[-1] == pytest.approx(3.0)
+    fig = out.plot()
+    assert len(fig.axes) >= 3

@@ -177,6 +177,35 @@ class Reconfiguration:
             steady_offset=np.zeros(n) if offset is None else offset,
         )
 
+    def to_xarray(self) -> Any:
+        """Both runs as one CF-style ``xarray.Dataset`` along a ``loop`` dimension
+        (``"nominal"``, ``"reconfigured"``), each variable with its units and long name
+        (:meth:`~prolong.simulation.closed_loop.ClosedLoopResult.to_xarray`)."""
+        import xarray as xr
+
+        runs = [self.nominal.to_xarray(), self.reconfigured.to_xarray()]
+        return xr.concat(runs, dim="loop", join="outer").assign_coords(
+            loop=["nominal", "reconfigured"]
+        )
+
+    def to_pandas(self) -> Any:
+        """Both runs as one ``pandas.DataFrame`` indexed by time [s], its columns
+        ``(loop, signal)``; ``df.attrs["units"]`` holds the units."""
+        import pandas as pd
+
+        runs = {"nominal": self.nominal.to_pandas(), "reconfigured": self.reconfigured.to_pandas()}
+        out = pd.concat(runs, axis=1, names=["loop", "signal"])
+        out.attrs["units"] = dict(runs["reconfigured"].attrs.get("units", {}))
+        return out
+
+    def plot(self) -> Any:
+        """Fig. 7.5's three panels: the tracked state and the set-point, the adjustment,
+        the first fault's driver, nominal and reconfigured
+        (:func:`prolong.plotting.plot_reconfiguration`)."""
+        from prolong.plotting.closed_loop import plot_reconfiguration
+
+        return plot_reconfiguration(self.nominal, self.reconfigured, driver=self.modes[0].driver)
+
     @property
     def level(self) -> str:
         """``"none"`` (the nominal loop meets the mission), ``"reconfiguration"`` (the
