@@ -69,7 +69,10 @@ def test_every_public_name_has_its_numpydoc_sections():
     assert missing == {}, missing
 
 
-MODULES = sorted({inspect.getmodule(obj).__name__ for _, obj in _public()})
+# the plants' scenario declarations too (plain data the application reads)
+MODULES = sorted(
+    {inspect.getmodule(obj).__name__ for _, obj in _public()} | {"prolong.plants.ema_scenario"}
+)
 
 
 @pytest.mark.parametrize("module", MODULES)

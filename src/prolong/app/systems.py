@@ -18,13 +18,13 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import importlib.util
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from pydantic import Field, create_model
 
 from prolong.app import config as cfg
 from prolong.app.config import (
@@ -51,13 +51,12 @@ from prolong.app.schema import (
     where,
 )
 from prolong.errors import ConfigError, ProlongError
+from prolong.plants import ball_screw, dc_motor, ema_scenario
 from prolong.prognostics.faults import FaultModel
 from prolong.systems.linear import LinearPlant
 from prolong.systems.roles import PlantRoles, System, as_plant
 
 __all__ = ["SYSTEMS", "Alias", "SystemSpec", "load_factory", "plant_spec"]
-
-DEG = math.pi / 180.0
 
 
 @dataclass(frozen=True)
@@ -355,115 +354,57 @@ def _ema(p: cfg.ParametricPlant, base: Path) -> System:
     return ema_system(_parameters(EMAParameters, p) if p.parameters else None)
 
 
-EMA_ALIASES: tuple[Alias, ...] = (
-    Alias(
-        "reference",
-        "amplitude_deg",
-        ("reference", "amplitude"),
-        NonNegative,
-        "[deg]",
-        DEG,
-    ),
-    Alias("reference", "offset_deg", ("reference", "offset"), Number, "[deg]", DEG),
-    Alias("reference", "slope_deg_s", ("reference", "slope"), Number, "[deg/s]", DEG),
-    Alias("load", "torque_inlbf", ("load", "T_load"), Number, "load torque [in*lbf]"),
-    Alias(
-        "constraints",
-        "u_max_deg",
-        ("constraints", "setpoint_max"),
-        Positive,
-        "[deg]",
-        DEG,
-    ),
-    Alias(
-        "constraints",
-        "du_max_deg",
-        ("constraints", "du_max"),
-        Positive,
-        "[deg]",
-        DEG,
-    ),
-    Alias(
-        "constraints",
-        "rate_max_deg",
-        ("constraints", "rate_max"),
-        Positive,
-        "[deg]",
-        DEG,
-    ),
-    Alias(
-        "constraints",
-        "i_max_A",
-        ("constraints", "state_max", "i_m"),
-        Positive,
-        "[A]",
-    ),
-    Alias(
-        "constraints",
-        "enforce_current",
-        ("constraints", "enforce_state_limits"),
-        bool,
-    ),
-    Alias(
-        "mpc",
-        "q_norm_current_A",
-        ("mpc", "normalize", "i_m"),
-        Positive,
-        "[A]",
-    ),
-    Alias(
-        "prognostics",
-        "current_sigma",
-        ("prognostics", "driver_sigma"),
-        NonNegative,
-    ),
-)
+_KINDS: dict[str, Any] = {
+    "number": Number,
+    "non_negative": NonNegative,
+    "positive": Positive,
+    "bool": bool,
+    "count": Count,
+}
 
 
-class X38Prognostics(Prognostics):
-    """``[prognostics]`` of the X-38 EMA: its built-in winding fault's keys too."""
-
-    preset: Literal["dissertation_table_7_3", "as_printed", "as_printed_seconds"] = (
-        "dissertation_table_7_3"
+def _aliases(declared: Any) -> tuple[Alias, ...]:
+    """A plant's own keys (plain data in its module) as :class:`Alias` objects."""
+    return tuple(
+        Alias(a.section, a.key, a.target, _KINDS[a.kind], a.doc, a.scale) for a in declared
     )
-    """winding-insulation preset"""
-    ambient_K: Positive = 300.0
-    """ambient temperature T_a [K]"""
-    uncertainty: Literal["dissertation", "table_d1"] = "dissertation"
-    """sigma = 0.2014 (§7.5) | table_d1"""
-    seed: Count = 0
-    """seed of the Table D.1 Monte Carlo"""
 
 
-def _x38_prognostics(c: ScenarioConfig) -> X38Prognostics:
-    if not isinstance(c.prognostics, X38Prognostics):
-        raise TypeError("the X-38 EMA's configuration has its [prognostics] model")
-    return c.prognostics
+def _section_model(name: str, base: type[Section], keys: Mapping[str, Any]) -> type[Section]:
+    """``base`` with a plant's own keys (``name -> (kind, default, doc, choices)``)."""
+    fields: dict[str, Any] = {}
+    for key, (kind, default, doc, choices) in keys.items():
+        annotation = Literal[tuple(choices)] if kind == "choice" else _KINDS[kind]
+        fields[key] = (annotation, Field(default, description=doc))
+    model: type[Section] = create_model(name, __base__=base, **fields)
+    return model
+
+
+EMA_ALIASES: tuple[Alias, ...] = _aliases(ema_scenario.ALIASES)
+X38Prognostics = _section_model("X38Prognostics", Prognostics, ema_scenario.PROGNOSTICS_KEYS)
+
+
+def _own(section: Section, key: str) -> Any:
+    """A plant's own key of a section (declared by the plant, so unknown to mypy)."""
+    return getattr(section, key)
 
 
 def _ema_faults(c: ScenarioConfig, system: System) -> tuple[FaultModel, ...]:
-    from prolong.prognostics.faults import arrhenius_preset
-
-    prog = _x38_prognostics(c)
-    return (arrhenius_preset(prog.preset, driver="i_m", ambient_K=prog.ambient_K),)
+    prog = c.prognostics
+    return ema_scenario.builtin_faults(_own(prog, "preset"), _own(prog, "ambient_K"))
 
 
 def _ema_error(c: ScenarioConfig) -> float | None:
-    from prolong.prognostics.phm import DISSERTATION_CURRENT_SIGMA, error_bound
+    from prolong.prognostics.phm import error_bound
 
-    prog = _x38_prognostics(c)
-    if prog.uncertainty == "dissertation":
-        sigma = DISSERTATION_CURRENT_SIGMA
-    else:
-        from prolong.plants.ema_studies import current_uncertainty
-
-        study = current_uncertainty(np.random.default_rng(prog.seed), samples=2000)
-        sigma = float(study.sigma.max())
+    prog = c.prognostics
+    uncertainty = _own(prog, "uncertainty")
+    sigma = ema_scenario.current_sigma(uncertainty, _own(prog, "seed"))
     e = error_bound(sigma, prog.beta)
     if not 0.0 <= e < 1.0:
         raise ConfigError(
             f"{where('prognostics', 'beta', prog.beta)}: with the current's relative sigma "
-            f"{sigma:.4g} ([prognostics] uncertainty = {prog.uncertainty!r}) the error "
+            f"{sigma:.4g} ([prognostics] uncertainty = {uncertainty!r}) the error "
             f"bound z(1 - beta) sigma = {e:.3g} is not below 1: raise beta"
         )
     return e
@@ -474,20 +415,12 @@ _X38 = SystemSpec(
     build=_ema,
     plant_model=cfg.X38Plant,
     aliases=EMA_ALIASES,
-    defaults={
-        ("reference", "amplitude"): 60.0 * DEG,
-        ("reference", "slope"): 20.0 * DEG,
-        ("constraints", "setpoint_max"): 60.0 * DEG,
-        ("constraints", "du_max"): 5.0 * DEG,
-        ("constraints", "rate_max"): 2.5 * DEG,
-        ("constraints", "state_max"): {"i_m": 20.0},
-        ("mpc", "weights"): {"i_m": 1.0},
-    },
+    defaults=ema_scenario.DEFAULTS,
     sections={"prognostics": X38Prognostics},
     builtin_faults=_ema_faults,
     error_bound=_ema_error,
-    csv_scale=DEG,
-    description="X-38 rudder EMA (Appendix D) with winding insulation (Appendix E)",
+    csv_scale=ema_scenario.CSV_SCALE,
+    description=ema_scenario.DESCRIPTION,
 )
 
 
@@ -539,21 +472,7 @@ SYSTEMS: dict[str, SystemSpec] = {
         name="dc_motor",
         build=_dc_motor,
         plant_model=cfg.DCMotorPlant,
-        defaults={
-            ("load", "T_load"): 0.35,
-            ("reference", "amplitude"): 100.0,
-            ("reference", "offset"): 200.0,
-            ("reference", "frequency_hz"): 1.0,
-            ("reference", "slope"): 50.0,
-            ("constraints", "setpoint_max"): 320.0,
-            ("constraints", "du_max"): 8.0,
-            ("constraints", "rate_max"): 1.0,
-            ("constraints", "state_max"): {"i": 8.0},
-            ("mpc", "weights"): {"i": 1.0},
-            ("mpc", "Ts"): 0.01,
-            ("mpc", "horizon"): 20,
-            ("mission", "t_mission_h"): 13_000.0,
-        },
+        defaults=dc_motor.SCENARIO_DEFAULTS,
         builtin_faults=_dc_motor_faults,
         description="DC motor speed loop, PI controller, IEC 60085 class F insulation",
     ),
@@ -561,22 +480,7 @@ SYSTEMS: dict[str, SystemSpec] = {
         name="ball_screw",
         build=_ball_screw,
         plant_model=cfg.BallScrewPlant,
-        defaults={
-            ("load", "F_ext"): 500.0,
-            ("reference", "amplitude"): 0.03,
-            ("reference", "phase_deg"): -90.0,
-            ("reference", "offset"): 0.15,
-            ("reference", "frequency_hz"): 2.0,
-            ("reference", "slope"): 0.05,
-            ("constraints", "setpoint_max"): 0.3,
-            ("constraints", "du_max"): 0.0024,
-            ("constraints", "rate_max"): 0.0004,
-            ("constraints", "state_max"): {"F": 2000.0},
-            ("mpc", "weights"): {"F": 1.0},
-            ("mpc", "Ts"): 0.01,
-            ("mpc", "horizon"): 25,
-            ("mission", "t_mission_h"): 8300.0,
-        },
+        defaults=ball_screw.SCENARIO_DEFAULTS,
         builtin_faults=_ball_screw_faults,
         description="ball-screw feed axis, ISO 3408-5 rolling-contact fatigue",
     ),

@@ -144,3 +144,22 @@ def ball_screw_fault(p: BallScrewParameters | None = None) -> PowerLawWear:
     p = p or BallScrewParameters()
     k = p.wear_speed_rev_s / (p.C_a**3 * 1.0e6)
     return PowerLawWear(driver="F", k_per_s=k, exponent=3.0, name="rolling_contact_fatigue")
+
+
+#: defaults of generic scenario keys for this axis, in its units (read by prolong.app)
+SCENARIO_DEFAULTS: dict[tuple[str, str], object] = {
+    ("load", "F_ext"): 500.0,
+    ("reference", "amplitude"): 0.03,
+    ("reference", "phase_deg"): -90.0,
+    ("reference", "offset"): 0.15,
+    ("reference", "frequency_hz"): 2.0,
+    ("reference", "slope"): 0.05,
+    ("constraints", "setpoint_max"): 0.3,
+    ("constraints", "du_max"): 0.0024,
+    ("constraints", "rate_max"): 0.0004,
+    ("constraints", "state_max"): {"F": 2000.0},
+    ("mpc", "weights"): {"F": 1.0},
+    ("mpc", "Ts"): 0.01,
+    ("mpc", "horizon"): 25,
+    ("mission", "t_mission_h"): 8300.0,
+}

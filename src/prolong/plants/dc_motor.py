@@ -118,3 +118,21 @@ def dc_motor_fault(p: DCMotorParameters | None = None) -> ArrheniusThermal:
         ambient_K=p.ambient_K,
         name=f"insulation_class_{p.insulation}",
     )
+
+
+#: defaults of generic scenario keys for this motor, in its units (read by prolong.app)
+SCENARIO_DEFAULTS: dict[tuple[str, str], object] = {
+    ("load", "T_load"): 0.35,
+    ("reference", "amplitude"): 100.0,
+    ("reference", "offset"): 200.0,
+    ("reference", "frequency_hz"): 1.0,
+    ("reference", "slope"): 50.0,
+    ("constraints", "setpoint_max"): 320.0,
+    ("constraints", "du_max"): 8.0,
+    ("constraints", "rate_max"): 1.0,
+    ("constraints", "state_max"): {"i": 8.0},
+    ("mpc", "weights"): {"i": 1.0},
+    ("mpc", "Ts"): 0.01,
+    ("mpc", "horizon"): 20,
+    ("mission", "t_mission_h"): 13_000.0,
+}
