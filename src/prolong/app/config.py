@@ -40,17 +40,22 @@ from prolong.app.schema import Key, Table, unknown_key, where
 from prolong.errors import ConfigError
 
 __all__ = [
+    "FAULT_MODELS",
     "TINY",
+    "ArrheniusFault",
     "BallScrewPlant",
     "Constraints",
     "DCMotorPlant",
+    "FaultConfig",
     "Load",
     "MPCSettings",
     "Mission",
     "ParametricPlant",
     "PlantConfig",
     "Population",
+    "PowerLawFault",
     "Prognostics",
+    "PythonFault",
     "PythonPlant",
     "ReferenceConfig",
     "Safety",
@@ -423,6 +428,84 @@ class PythonPlant(_Roles):
     """package.module:function or file.py:function"""
     parameters: dict[str, Any] = {}
     """keyword arguments of the factory"""
+
+
+# --------------------------------------------------------------------------------- [fault]
+class FaultConfig(Section):
+    """``[fault]`` / ``[[fault]]``: the keys every fault model has."""
+
+    model: str
+    """arrhenius_thermal | power_law_wear | python"""
+    name: str | None = None
+    """name of the mode"""
+    driver: str | None = None
+    """the state that drives the fault"""
+    hazard: list[Any] | None = None
+    """[H_lb, H_ub] of the damage"""
+
+
+class ArrheniusFault(FaultConfig):
+    """An Arrhenius-thermal fault (a thermal state, an Arrhenius rate)."""
+
+    model: Literal["arrhenius_thermal"]
+    """arrhenius_thermal"""
+    preset: Literal["dissertation_table_7_3", "as_printed", "as_printed_seconds"] | None = None
+    """winding preset of App. E"""
+    insulation_class: str | None = None
+    """IEC 60085 thermal class (Y, A, E, B, F, H, N, R)"""
+    life_h: Positive = 20_000.0
+    """life at the class temperature [h]"""
+    halving_K: Positive = 10.0
+    """temperature rise that halves the life [K]"""
+    tau_s: Positive | None = None
+    """thermal time constant [s]"""
+    gain_K_per_unit2: Positive | None = None
+    """temperature rise per unit mean square driver [K/unit^2]"""
+    activation_K: Positive | None = None
+    """activation temperature E_a/k_B [K]"""
+    c0_s: Positive | None = None
+    """Arrhenius life constant [s]"""
+    ambient_K: Positive = 300.0
+    """ambient temperature [K]"""
+
+
+class PowerLawFault(FaultConfig):
+    """Wear under load, ``dL/dt = k |d|^m``."""
+
+    model: Literal["power_law_wear"]
+    """power_law_wear"""
+    k_per_s: Positive | None = None
+    """rate constant [1/(s unit^m)]"""
+    rated_driver: Positive | None = None
+    """driver of the rating [unit]"""
+    rated_life_h: Positive | None = None
+    """life at the rated driver [h]"""
+    exponent: Positive = 3.0
+    """m of |d|^m"""
+
+
+class PythonFault(FaultConfig):
+    """A fault model from a Python factory (or a NASA ProgPy model)."""
+
+    model: Literal["python"]
+    """python"""
+    factory: str | None = None
+    """package.module:function or file.py:function"""
+    parameters: dict[str, Any] | None = None
+    """keyword arguments of the factory"""
+    input: str | None = None
+    """ProgPy: the input the driver feeds"""
+    event: str | None = None
+    """ProgPy: the event whose state is 1 - L"""
+
+
+#: the fault models by ``[fault] model``
+FAULT_MODELS: dict[str, type[FaultConfig]] = {
+    "arrhenius_thermal": ArrheniusFault,
+    "power_law_wear": PowerLawFault,
+    "python": PythonFault,
+}
+Fault = Annotated[ArrheniusFault | PowerLawFault | PythonFault, Field(discriminator="model")]
 
 
 Plant = Annotated[
@@ -873,8 +956,8 @@ def scenario_json_schema() -> dict[str, Any]:
     """The JSON Schema of a scenario file (Draft 2020-12), generated from the models.
 
     Sub-tables keyed by the plant's signals accept any name here; the reader checks the
-    names against the plant. ``[[fault]]``, ``[[channels]]`` and ``[[mission.phases]]`` are
-    described by their own readers.
+    names against the plant. ``[[channels]]`` and ``[[mission.phases]]`` are described by
+    their own readers.
     """
     schema = ScenarioConfig.model_json_schema(mode="validation")
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
@@ -883,9 +966,11 @@ def scenario_json_schema() -> dict[str, Any]:
     props = schema["properties"]
     for name in props:
         props[name].pop("title", None)
+    fault = TypeAdapter(Fault).json_schema(ref_template="#/$defs/{model}")
+    schema["$defs"].update(fault.pop("$defs", {}))
     props["fault"] = {
-        "description": "[fault] (one mode) or [[fault]] (several): see docs/scenario.md",
-        "anyOf": [{"type": "object"}, {"type": "array", "items": {"type": "object"}}],
+        "description": "[fault] (one mode) or [[fault]] (several modes)",
+        "anyOf": [fault, {"type": "array", "items": fault, "minItems": 1}],
     }
     props["channels"] = {
         "description": "[[channels]]: the redundant actuators of the tiers",

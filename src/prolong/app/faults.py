@@ -24,7 +24,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from prolong._validation import finite_real
-from prolong.app.schema import Key, one_of, positive, typed, unknown_key, where
+from prolong.app.config import (
+    FAULT_MODELS,
+    ArrheniusFault,
+    PowerLawFault,
+    PythonFault,
+    describe,
+    read_section,
+)
+from prolong.app.schema import Key, Spec, one_of, typed, where
 from prolong.errors import ConfigError, ProlongError
 from prolong.prognostics.faults import (
     ArrheniusThermal,
@@ -42,49 +50,9 @@ if TYPE_CHECKING:
 
 __all__ = ["FAULT_KEYS", "build_faults"]
 
-_COMMON: dict[str, Key] = {
-    "model": Key(str, None, one_of("arrhenius_thermal", "power_law_wear", "python"), "fault model"),
-    "name": Key(str, None, None, "name of the mode"),
-    "driver": Key(str, None, None, "the state that drives the fault"),
-    "hazard": Key(list, None, None, "[H_lb, H_ub] of the damage"),
-}
-FAULT_KEYS: dict[str, dict[str, Key]] = {
-    "arrhenius_thermal": {
-        **_COMMON,
-        "preset": Key(
-            str,
-            None,
-            one_of("dissertation_table_7_3", "as_printed", "as_printed_seconds"),
-            "winding preset of App. E",
-        ),
-        "insulation_class": Key(
-            str, None, None, "IEC 60085 thermal class (Y, A, E, B, F, H, N, R)"
-        ),
-        "life_h": Key(float, 20_000.0, positive, "life at the class temperature [h]"),
-        "halving_K": Key(float, 10.0, positive, "temperature rise that halves the life [K]"),
-        "tau_s": Key(float, None, positive, "thermal time constant [s]"),
-        "gain_K_per_unit2": Key(
-            float, None, positive, "temperature rise per unit mean square driver [K/unit^2]"
-        ),
-        "activation_K": Key(float, None, positive, "activation temperature E_a/k_B [K]"),
-        "c0_s": Key(float, None, positive, "Arrhenius life constant [s]"),
-        "ambient_K": Key(float, 300.0, positive, "ambient temperature [K]"),
-    },
-    "power_law_wear": {
-        **_COMMON,
-        "k_per_s": Key(float, None, positive, "rate constant [1/(s unit^m)]"),
-        "rated_driver": Key(float, None, positive, "driver of the rating [unit]"),
-        "rated_life_h": Key(float, None, positive, "life at the rated driver [h]"),
-        "exponent": Key(float, 3.0, positive, "m of |d|^m"),
-    },
-    "python": {
-        **_COMMON,
-        "factory": Key(str, None, None, "package.module:function or file.py:function"),
-        "parameters": Key(dict, None, None, "keyword arguments of the factory"),
-        "input": Key(str, None, None, "ProgPy: the input the driver feeds"),
-        "event": Key(str, None, None, "ProgPy: the event whose state is 1 - L"),
-    },
-}
+#: the keys of each fault model, described (the generated reference, the corpus)
+FAULT_KEYS: dict[str, Mapping[str, Spec]] = {name: describe(m) for name, m in FAULT_MODELS.items()}
+_MODEL = Key(str, None, one_of(*FAULT_MODELS), "fault model")
 
 
 def _hazard(label: str, value: Any, default: HazardZone) -> HazardZone:
@@ -105,23 +73,22 @@ def _hazard(label: str, value: Any, default: HazardZone) -> HazardZone:
     return HazardZone(lo, hi)
 
 
-def _required(label: str, cfg: Mapping[str, Any], *keys: str) -> None:
+def _required(label: str, model: str, values: Mapping[str, Any], *keys: str) -> None:
     for key in keys:
-        if cfg.get(key) is None:
-            raise ConfigError(
-                f"scenario key [{label}] {key}: required for model = {cfg['model']!r}"
-            )
+        if values.get(key) is None:
+            raise ConfigError(f"scenario key [{label}] {key}: required for model = {model!r}")
 
 
-def _arrhenius(label: str, cfg: dict[str, Any]) -> ArrheniusThermal:
+def _arrhenius(label: str, cfg: ArrheniusFault) -> ArrheniusThermal:
     base: dict[str, Any] = {}
     zone = HazardZone(1.0, 1.0)
-    if cfg.get("preset") and cfg.get("insulation_class"):
+    driver = str(cfg.driver)
+    if cfg.preset and cfg.insulation_class:
         raise ConfigError(
             f"scenario key [{label}] insulation_class: give preset or insulation_class, not both"
         )
-    if cfg.get("preset"):
-        p = arrhenius_preset(cfg["preset"], driver=cfg["driver"])
+    if cfg.preset:
+        p = arrhenius_preset(cfg.preset, driver=driver)
         base = {
             "tau_s": p.tau_s,
             "gain_K_per_unit2": p.gain_K_per_unit2,
@@ -129,92 +96,92 @@ def _arrhenius(label: str, cfg: dict[str, Any]) -> ArrheniusThermal:
             "c0_s": p.c0_s,
         }
         zone = p.zone
-    if cfg.get("insulation_class"):
+    if cfg.insulation_class:
         try:
             act, c0 = insulation_class(
-                cfg["insulation_class"], life_h=cfg["life_h"], halving_K=cfg["halving_K"]
+                cfg.insulation_class, life_h=cfg.life_h, halving_K=cfg.halving_K
             )
         except ConfigError as exc:
             raise ConfigError(
-                f"{where(label, 'insulation_class', cfg['insulation_class'])}: {exc}"
+                f"{where(label, 'insulation_class', cfg.insulation_class)}: {exc}"
             ) from None
         base = {"activation_K": act, "c0_s": c0}
     for key in ("tau_s", "gain_K_per_unit2", "activation_K", "c0_s"):
-        if cfg.get(key) is None:
+        value = getattr(cfg, key)
+        if value is None:
             continue
         if key in base:
-            source = "preset" if cfg.get("preset") else "insulation_class"
+            source = "preset" if cfg.preset else "insulation_class"
             raise ConfigError(
-                f"{where(label, key, cfg[key])}: {source} = {cfg[source]!r} sets it already; "
-                "give one of them"
+                f"{where(label, key, value)}: {source} = {getattr(cfg, source)!r} sets it "
+                "already; give one of them"
             )
-        base[key] = cfg[key]
-    if not cfg.get("insulation_class"):
+        base[key] = value
+    if not cfg.insulation_class:
         for key in ("life_h", "halving_K"):
-            if cfg.get(key) != FAULT_KEYS["arrhenius_thermal"][key].default:
-                raise ConfigError(f"{where(label, key, cfg[key])}: only with insulation_class")
-    _required(
-        label, {**base, "model": cfg["model"]}, "tau_s", "gain_K_per_unit2", "activation_K", "c0_s"
-    )
+            if getattr(cfg, key) != type(cfg).model_fields[key].default:
+                raise ConfigError(
+                    f"{where(label, key, getattr(cfg, key))}: only with insulation_class"
+                )
+    _required(label, cfg.model, base, "tau_s", "gain_K_per_unit2", "activation_K", "c0_s")
     return ArrheniusThermal(
-        driver=cfg["driver"],
-        ambient_K=cfg["ambient_K"],
-        zone=_hazard(label, cfg.get("hazard"), zone),
-        name=cfg.get("name") or "arrhenius_thermal",
+        driver=driver,
+        ambient_K=cfg.ambient_K,
+        zone=_hazard(label, cfg.hazard, zone),
+        name=cfg.name or "arrhenius_thermal",
         **base,
     )
 
 
-def _power_law(label: str, cfg: dict[str, Any]) -> PowerLawWear:
-    zone = _hazard(label, cfg.get("hazard"), HazardZone(1.0, 1.0))
-    name = cfg.get("name") or "power_law_wear"
-    if cfg.get("k_per_s") is not None:
-        if cfg.get("rated_driver") is not None or cfg.get("rated_life_h") is not None:
+def _power_law(label: str, cfg: PowerLawFault) -> PowerLawWear:
+    zone = _hazard(label, cfg.hazard, HazardZone(1.0, 1.0))
+    name = cfg.name or "power_law_wear"
+    driver = str(cfg.driver)
+    if cfg.k_per_s is not None:
+        if cfg.rated_driver is not None or cfg.rated_life_h is not None:
             raise ConfigError(
                 f"scenario key [{label}] k_per_s: give k_per_s or rated_driver and "
                 "rated_life_h, not both"
             )
         return PowerLawWear(
-            driver=cfg["driver"],
-            k_per_s=cfg["k_per_s"],
-            exponent=cfg["exponent"],
-            zone=zone,
-            name=name,
+            driver=driver, k_per_s=cfg.k_per_s, exponent=cfg.exponent, zone=zone, name=name
         )
-    for key in ("rated_driver", "rated_life_h"):
-        if cfg.get(key) is None:
-            raise ConfigError(
-                f"scenario key [{label}] {key}: required for model = 'power_law_wear' (or give "
-                "k_per_s instead of rated_driver and rated_life_h)"
-            )
+    if cfg.rated_driver is None or cfg.rated_life_h is None:
+        key = "rated_driver" if cfg.rated_driver is None else "rated_life_h"
+        raise ConfigError(
+            f"scenario key [{label}] {key}: required for model = 'power_law_wear' (or give "
+            "k_per_s instead of rated_driver and rated_life_h)"
+        )
     return PowerLawWear.from_rating(
-        driver=cfg["driver"],
-        rated_driver=cfg["rated_driver"],
-        rated_life_h=cfg["rated_life_h"],
-        exponent=cfg["exponent"],
+        driver=driver,
+        rated_driver=cfg.rated_driver,
+        rated_life_h=cfg.rated_life_h,
+        exponent=cfg.exponent,
         zone=zone,
         name=name,
     )
 
 
-def _python(label: str, cfg: dict[str, Any], base: Path) -> FaultModel:
+def _python(label: str, cfg: PythonFault, base: Path) -> FaultModel:
     from prolong.app.systems import call_factory, load_factory
 
-    _required(label, cfg, "factory")
-    tag = where(label, "factory", cfg["factory"])
-    made = call_factory(load_factory(cfg["factory"], base, label), cfg.get("parameters") or {}, tag)
+    if not cfg.factory:
+        raise ConfigError(f"scenario key [{label}] factory: required for model = 'python'")
+    tag = where(label, "factory", cfg.factory)
+    made = call_factory(load_factory(cfg.factory, base, label), cfg.parameters or {}, tag)
     if _is_progpy(made):
         from prolong.prognostics.progpy_adapter import ProgPyFault
 
-        _required(label, cfg, "input")
+        if cfg.input is None:
+            raise ConfigError(f"scenario key [{label}] input: required for model = 'python'")
         try:
             return ProgPyFault(
                 made,
-                driver=cfg["driver"],
-                input=cfg["input"],
-                event=cfg.get("event"),
-                zone=_hazard(label, cfg.get("hazard"), HazardZone(1.0, 1.0)),
-                name=cfg.get("name") or type(made).__name__,
+                driver=str(cfg.driver),
+                input=cfg.input,
+                event=cfg.event,
+                zone=_hazard(label, cfg.hazard, HazardZone(1.0, 1.0)),
+                name=cfg.name or type(made).__name__,
             )
         except ProlongError as exc:
             raise ConfigError(f"{tag}: {exc}") from None
@@ -224,7 +191,7 @@ def _python(label: str, cfg: dict[str, Any], base: Path) -> FaultModel:
             "driver, zone, life(driver, dt, L0)) nor a ProgPy PrognosticsModel"
         )
     for key in ("driver", "hazard", "name"):
-        if cfg.get(key) is not None:
+        if getattr(cfg, key) is not None:
             raise ConfigError(f"scenario key [{label}] {key}: the factory's fault model sets it")
     zone = made.zone
     if not isinstance(made.name, str) or not made.name or not isinstance(made.driver, str):
@@ -280,26 +247,22 @@ def build_faults(
         label = "fault" if not isinstance(raw, list) else f"fault #{i + 1}"
         if not isinstance(cfg_in, Mapping):
             raise ConfigError(f"scenario key {label} = {cfg_in!r:.60}: expected a [fault] table")
-        model = typed(label, "model", _COMMON["model"], cfg_in.get("model", "<missing>"))
-        keys = FAULT_KEYS[model]
-        cfg: dict[str, Any] = {}
-        for key, value in cfg_in.items():
-            if key not in keys:
-                raise unknown_key(label, key, value, list(keys), f" for model {model!r}")
-            cfg[key] = typed(label, key, keys[key], value)
-        for key, k in keys.items():
-            cfg.setdefault(key, k.default)
-        if model != "python" or cfg.get("driver") is not None:
-            _required(label, cfg, "driver")
-            if cfg["driver"] not in system.plant.state_names:
+        model = typed(label, "model", _MODEL, cfg_in.get("model", "<missing>"))
+        cfg = read_section(
+            label, FAULT_MODELS[model], cfg_in, unknown_context=f" for model {model!r}"
+        )
+        if model != "python" or cfg.driver is not None:
+            if cfg.driver is None:
+                raise ConfigError(f"scenario key [{label}] driver: required for model = {model!r}")
+            if cfg.driver not in system.plant.state_names:
                 raise ConfigError(
-                    f"{where(label, 'driver', cfg['driver'])}: not a state of the plant; states: "
+                    f"{where(label, 'driver', cfg.driver)}: not a state of the plant; states: "
                     f"{', '.join(system.plant.state_names)}"
                 )
         try:
-            if model == "arrhenius_thermal":
+            if isinstance(cfg, ArrheniusFault):
                 mode: FaultModel = _arrhenius(label, cfg)
-            elif model == "power_law_wear":
+            elif isinstance(cfg, PowerLawFault):
                 mode = _power_law(label, cfg)
             else:
                 mode = _python(label, cfg, base)
