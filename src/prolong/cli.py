@@ -113,6 +113,20 @@ def _console() -> Console:
     return Console() if sys.stdout.isatty() else Console(width=120)
 
 
+def _between(low: int, high: int | None = None) -> Any:
+    """A flag's range check, one way for every numeric flag: the usage line names the flag,
+    the range and the value given."""
+
+    def check(value: int | None) -> int | None:
+        if value is not None and (value < low or (high is not None and value > high)):
+            span = f"in [{low:,}, {high:,}]" if high is not None else f">= {low:,}"
+            given = str(value) if len(str(value)) <= 20 else str(value)[:17] + "..."
+            raise typer.BadParameter(f"must be a whole number {span}; got {given}")
+        return value
+
+    return check
+
+
 QuietFlag = Annotated[
     bool, typer.Option("--quiet", "-q", help="No progress bar (none is shown on a pipe either).")
 ]
@@ -560,10 +574,15 @@ def mission(
     scenario: ScenarioArg = None,
     as_json: JsonFlag = False,
     missions: Annotated[
-        int, typer.Option("--missions", min=1, max=100_000, help="Paired missions to draw.")
+        int,
+        typer.Option("--missions", callback=_between(1, 100_000), help="Paired missions to draw."),
     ] = 10,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the draws.")] = 0,
-    workers: Annotated[int, typer.Option("--workers", min=1, help="Processes to run on.")] = 1,
+    seed: Annotated[
+        int, typer.Option("--seed", callback=_between(0), help="Seed of the draws.")
+    ] = 0,
+    workers: Annotated[
+        int, typer.Option("--workers", callback=_between(1), help="Processes to run on.")
+    ] = 1,
     out: Annotated[
         str, typer.Option("--out", help="Folder for mission.json and the plots.")
     ] = "prolong-mission",
@@ -787,7 +806,9 @@ def sweep(
     ] = None,
     workers: Annotated[
         int | None,
-        typer.Option(min=1, max=1024, help="Local worker processes (default: the cores)."),
+        typer.Option(
+            callback=_between(1, 1024), help="Local worker processes (default: the cores)."
+        ),
     ] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
     as_json: JsonFlag = False,
@@ -944,9 +965,13 @@ def faults_renamed(ctx: typer.Context) -> None:
 
 @app.command()
 def inject(
-    runs: Annotated[int, typer.Option(min=1, max=10_000, help="Closed-loop runs.")] = 40,
-    steps: Annotated[int, typer.Option(min=10, max=1_000_000, help="Samples per run.")] = 2500,
-    seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 2026,
+    runs: Annotated[int, typer.Option(callback=_between(1, 10_000), help="Closed-loop runs.")] = 40,
+    steps: Annotated[
+        int, typer.Option(callback=_between(10, 1_000_000), help="Samples per run.")
+    ] = 2500,
+    seed: Annotated[
+        int, typer.Option(callback=_between(0), help="Seed of every random choice.")
+    ] = 2026,
     mode: Annotated[str, typer.Option(help="Plant mode: discrete or continuous.")] = "discrete",
     inputs: Annotated[
         bool,
@@ -1029,7 +1054,9 @@ def reproduce(
     out: Annotated[str, typer.Option("--out", help="Folder for the report.")] = "prolong-reproduce",
     quick: Annotated[bool, typer.Option("--quick", help="Short runs, fewer samples.")] = False,
     list_: Annotated[bool, typer.Option("--list", help="List the items and exit.")] = False,
-    seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 0,
+    seed: Annotated[
+        int, typer.Option(callback=_between(0), help="Seed of every random choice.")
+    ] = 0,
     quiet: QuietFlag = False,
     as_json: JsonFlag = False,
 ) -> None:

@@ -511,3 +511,23 @@ def test_clipping_and_a_wrong_sign_are_warned():
     )
     out = run_scenario(parse_scenario(tomllib.loads(flipped)))
     assert any("settles at -1 times the set-point" in w for w in out.warnings)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"hazard": [0.5, 1e300]}, "hazard = .*bounds must lie in"),
+        ({"hazard": [1e-320, 1.0]}, "hazard = .*bounds must lie in"),
+        ({"name": ""}, "name = '': must not be empty"),
+        ({"exponent": 1e5}, "exponent = 100000.0: must lie in"),
+    ],
+)
+def test_a_fault_table_refuses_what_the_final_review_found(change, message):
+    """The last hostile pass: an absurd hazard zone wrote 1.9e307 h into results.json, an
+    empty name was replaced, an exponent of 1e5 gave a life of 0 h: each refused by key."""
+    from prolong.app.scenario import parse_scenario
+    from prolong.errors import ConfigError
+
+    fault = {"model": "power_law_wear", "driver": "i", "k_per_s": 1e-9, **change}
+    with pytest.raises(ConfigError, match=message):
+        parse_scenario({"plant": {"model": "dc_motor"}, "fault": fault})

@@ -96,7 +96,7 @@ Number = Annotated[float, _MAG]
 NonNegative = Annotated[float, Field(ge=0), _MAG]
 Positive = Annotated[float, Field(gt=0), _MAG]
 UnitInterval = Annotated[float, Field(ge=0, lt=1), _MAG]  # a relative bound or a probability
-Count = Annotated[int, Field(ge=0)]
+Count = Annotated[int, Field(ge=0, le=2**63 - 1)]  # a seed or a count
 
 
 def _signals(kind: str, *, listed: bool = False) -> AfterValidator:
@@ -436,7 +436,7 @@ class FaultConfig(Section):
 
     model: str
     """arrhenius_thermal | power_law_wear | python"""
-    name: str | None = None
+    name: Annotated[str, Field(min_length=1, max_length=60)] | None = None
     """name of the mode"""
     driver: str | None = None
     """the state that drives the fault"""
@@ -480,8 +480,8 @@ class PowerLawFault(FaultConfig):
     """driver of the rating [unit]"""
     rated_life_h: Positive | None = None
     """life at the rated driver [h]"""
-    exponent: Positive = 3.0
-    """m of |d|^m"""
+    exponent: Annotated[float, Field(gt=0, le=20), _MAG] = 3.0
+    """m of |d|^m (ISO 281: 3 for ball bearings)"""
 
 
 class PythonFault(FaultConfig):
@@ -840,6 +840,8 @@ _TEXTS = {
     "bool_type": "expected a bool",
     "list_type": "expected a list",
     "missing": "required",
+    "string_too_short": "must not be empty",
+    "string_too_long": "at most 60 characters",
 }
 _BOUNDS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
 

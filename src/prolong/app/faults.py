@@ -23,9 +23,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from prolong._validation import finite_real
+from prolong._validation import HUGE, finite_real
 from prolong.app.config import (
     FAULT_MODELS,
+    TINY,
     ArrheniusFault,
     PowerLawFault,
     PythonFault,
@@ -70,6 +71,10 @@ def _hazard(label: str, value: Any, default: HazardZone) -> HazardZone:
     lo, hi = float(value[0]), float(value[1])
     if not (0 < lo <= hi) or hi == float("inf"):
         raise ConfigError(f"{where(label, 'hazard', value)}: needs 0 < H_lb <= H_ub < inf")
+    if not (TINY <= lo and hi < HUGE):
+        raise ConfigError(
+            f"{where(label, 'hazard', value)}: its bounds must lie in [{TINY:g}, {HUGE:g})"
+        )
     return HazardZone(lo, hi)
 
 
@@ -83,7 +88,7 @@ def _arrhenius(label: str, cfg: ArrheniusFault) -> ArrheniusThermal:
     base: dict[str, Any] = {}
     zone = HazardZone(1.0, 1.0)
     driver = str(cfg.driver)
-    if cfg.preset and cfg.insulation_class:
+    if cfg.preset is not None and cfg.insulation_class is not None:
         raise ConfigError(
             f"scenario key [{label}] insulation_class: give preset or insulation_class, not both"
         )
@@ -96,7 +101,7 @@ def _arrhenius(label: str, cfg: ArrheniusFault) -> ArrheniusThermal:
             "c0_s": p.c0_s,
         }
         zone = p.zone
-    if cfg.insulation_class:
+    if cfg.insulation_class is not None:
         try:
             act, c0 = insulation_class(
                 cfg.insulation_class, life_h=cfg.life_h, halving_K=cfg.halving_K
@@ -111,15 +116,15 @@ def _arrhenius(label: str, cfg: ArrheniusFault) -> ArrheniusThermal:
         if value is None:
             continue
         if key in base:
-            source = "preset" if cfg.preset else "insulation_class"
+            source = "preset" if cfg.preset is not None else "insulation_class"
             raise ConfigError(
                 f"{where(label, key, value)}: {source} = {getattr(cfg, source)!r} sets it "
                 "already; give one of them"
             )
         base[key] = value
-    if not cfg.insulation_class:
+    if cfg.insulation_class is None:
         for key in ("life_h", "halving_K"):
-            if getattr(cfg, key) != type(cfg).model_fields[key].default:
+            if key in cfg.model_fields_set:  # given: it means something only with a class
                 raise ConfigError(
                     f"{where(label, key, getattr(cfg, key))}: only with insulation_class"
                 )
