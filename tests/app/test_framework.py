@@ -368,7 +368,7 @@ def test_bad_plants_and_faults_are_one_line_errors_naming_the_key(plant, fault, 
         ),
         (
             {"constraints": {"i_max_A": 10.0, "state_max": {"i_m": 12.0}}},
-            r"\[constraints\] i_max_A = 10.0: also given as \[constraints.state_max i_m\]",
+            r"\[constraints\] i_max_A = 10.0: also given as \[constraints.state_max\] i_m",
         ),
         (
             {"reference": {"amplitude_deg": 10.0, "amplitude": 0.1}},

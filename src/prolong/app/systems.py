@@ -93,9 +93,9 @@ class Alias:
             return
         name = self.target[-1]
         if name in holder:
-            tgt = ".".join(self.target[:-1]) + " " + name
+            tgt = f"[{'.'.join(self.target[:-1])}] {name}"
             raise ConfigError(
-                f"{where(self.section, self.key, value)}: also given as [{tgt}]; give one of them"
+                f"{where(self.section, self.key, value)}: also given as {tgt}; give one of them"
             )
         holder[name] = value * self.scale if isinstance(value, float) else value
 
