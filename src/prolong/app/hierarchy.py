@@ -1,28 +1,11 @@
 """The three tiers of §4.2 on a scenario: ``[[channels]]`` and ``[[mission.phases]]``.
 
-Several channels (actuators of the same plant, each with its own production loop,
-guarded set-point MPC, low-level supervisor and PHM, and its own fault state) produce one
-effect: ``E = Σ_i e_i u_i`` with effectiveness ``e_i`` (``Σ e_i = 1``). Channel ``i``
-follows ``(s_i / e_i) σ_p r_p`` in phase ``p``: its share ``s_i`` of the command
-(``Σ s_i = 1``) times the phase's demand scale ``σ_p``, so the commanded effect is
-``σ_p r_p`` whatever the shares. One escalating supervisor (Fig. 4.5 extended):
-
-1. **none / reconfiguration** — every channel runs every phase with the nominal shares;
-   if the production loops alone leave every channel ``t_RUL(lb) >= t_mission`` over the
-   mission the level is ``none``; if the low-level supervisors (ρ, new e+) make it, it is
-   ``reconfiguration``;
-2. **redistribution** — otherwise the shares move (:func:`~prolong.supervision.
-   redistribution.allocate`) on a forecast of each channel's mission life as its share
-   changes, from its steady windows (:class:`~prolong.supervision.phases.
-   ChannelForecast`); the new shares are simulated (the low-level tier keeps running on
-   each channel on top) and the simulated lives decide;
-3. **mission adaptation** — otherwise the lowest-priority phases' demand is scaled
-   (:func:`~prolong.supervision.redistribution.adapt_mission`), simulated likewise; if
-   even the smallest scales miss, the level is ``infeasible`` and the shortfall in hours
-   is reported.
-
-The tiers run as stages of ``[simulation] duration_s`` each on one clock (stage ``k``
-starts at ``k · duration_s``); every decision is logged with its time, tier and reason.
+The tiers themselves (the channels' shares and effectiveness, the escalation from
+low-level reconfiguration to redistribution to mission adaptation, the decisions and the
+stages) are :func:`prolong.supervision.tiers.run_tiers`; this module reads the scenario's
+channels and phases (:func:`parse_hierarchy`) and turns them into its ``Channel`` and
+``MissionPhase`` objects (:func:`run_hierarchy`), each stage ``[simulation] duration_s``
+long.
 """
 
 from __future__ import annotations
@@ -38,7 +21,14 @@ from prolong.app.scenario import Scenario, parse_scenario
 from prolong.app.schema import shown
 from prolong.errors import ConfigError
 from prolong.supervision.phases import Phase, check_phases
-from prolong.supervision.tiers import LEVELS, Channel, MissionPhase, TiersOutcome, run_tiers
+from prolong.supervision.tiers import (
+    LEVELS,
+    Channel,
+    LimitsCannotCarry,
+    MissionPhase,
+    TiersOutcome,
+    run_tiers,
+)
 
 __all__ = [
     "LEVELS",
@@ -342,7 +332,7 @@ class _Channels:
 
         out = []
         for i, c in enumerate(self.h.channels):
-            own = self._scenario(c, self.h.phases[0], 1.0)  # its plant, fault and limits
+            own = self.variant(i, 0)  # its plant, fault and limits (parsed once, reused)
 
             def run(k: int, demand: float, _ref: Any, i: int = i) -> Any:
                 from prolong.app.runner import build_reference, run_scenario
@@ -391,8 +381,6 @@ def run_hierarchy(s: Scenario) -> HierarchyOutcome:
             t_mission_h=s.config.mission.t_mission_h,
             stage_s=s.config.simulation.duration_s,
         )
-    except ConfigError as exc:
-        if "set-point limits cannot carry" in str(exc):
-            raise ConfigError(f"scenario key [[channels]] constraints: {exc}") from None
-        raise
+    except LimitsCannotCarry as exc:
+        raise ConfigError(f"scenario key [[channels]] constraints: {exc}") from None
     return HierarchyOutcome(scenario=s, tiers=out)

@@ -87,19 +87,13 @@ class SupervisorWindow:
 
     Examples
     --------
-    A part rated 1000 h at the duty, on a 2000 h mission: the supervisor engages at ρ = 1:
+    Ten samples of a one-state duty (:class:`LowLevelSupervisor` evaluates one):
 
-    >>> from prolong.prognostics import FaultPHM, PowerLawWear
-    >>> from prolong.supervision.adaptation import RULTracking
-    >>> wear = PowerLawWear.from_rating(driver="x0", rated_driver=2.0, rated_life_h=1000.0)
-    >>> phm = FaultPHM(modes=(wear,), state_names=("x0",))
-    >>> sup = LowLevelSupervisor(law=RULTracking(), phm=phm, t_mission_h=2000.0, period=10,
-    ...                          rng=np.random.default_rng(0))
     >>> x = np.full((10, 1), 2.0)
     >>> window = SupervisorWindow(t_end=1.0, dt=0.1, r=np.zeros(10), delta_u=np.zeros(10), x=x,
     ...                           x_nominal=x, steady_offset=np.zeros(1))
-    >>> sup.evaluate(window)
-    1.0
+    >>> window.x.shape
+    (10, 1)
     """
 
     t_end: float
@@ -132,19 +126,11 @@ class SupervisorRecord:
 
     Examples
     --------
-    >>> from prolong.prognostics import FaultPHM, PowerLawWear
-    >>> from prolong.supervision.adaptation import RULTracking
-    >>> wear = PowerLawWear.from_rating(driver="x0", rated_driver=2.0, rated_life_h=1000.0)
-    >>> phm = FaultPHM(modes=(wear,), state_names=("x0",))
-    >>> sup = LowLevelSupervisor(law=RULTracking(), phm=phm, t_mission_h=2000.0, period=10,
-    ...                          rng=np.random.default_rng(0))
-    >>> x = np.full((10, 1), 2.0)
-    >>> window = SupervisorWindow(t_end=1.0, dt=0.1, r=np.zeros(10), delta_u=np.zeros(10), x=x,
-    ...                           x_nominal=x, steady_offset=np.zeros(1))
-    >>> sup.evaluate(window)
-    1.0
-    >>> sup.history[0]
-    SupervisorRecord(t=1.0, rho=1.0, t_rul_lb_h=1000.0, t_rul_ub_h=1000.0, eta=0.0, active=True)
+    One is appended to ``LowLevelSupervisor.history`` at every evaluation (its example):
+
+    >>> SupervisorRecord(t=1.0, rho=1.0, t_rul_lb_h=1000.0, t_rul_ub_h=1000.0, eta=0.0,
+    ...                  active=True).active
+    True
     """
 
     t: float
@@ -173,22 +159,11 @@ class SupervisorDecision:
 
     Examples
     --------
-    >>> from prolong.prognostics import FaultPHM, PowerLawWear
-    >>> from prolong.supervision.adaptation import RULTracking
-    >>> wear = PowerLawWear.from_rating(driver="x0", rated_driver=2.0, rated_life_h=1000.0)
-    >>> phm = FaultPHM(modes=(wear,), state_names=("x0",))
-    >>> sup = LowLevelSupervisor(law=RULTracking(), phm=phm, t_mission_h=2000.0, period=10,
-    ...                          rng=np.random.default_rng(0))
-    >>> x = np.full((10, 1), 2.0)
-    >>> window = SupervisorWindow(t_end=1.0, dt=0.1, r=np.zeros(10), delta_u=np.zeros(10), x=x,
-    ...                           x_nominal=x, steady_offset=np.zeros(1))
-    >>> sup.evaluate(window)
-    1.0
-    >>> decision = sup.decisions[0]
-    >>> decision.tier, decision.action
-    ('reconfiguration', 'engage')
-    >>> decision.reason
-    't_RUL(lb) = 1,000 h < t_mission = 2,000 h: reconfiguration starts at rho = 1'
+    One is appended to ``LowLevelSupervisor.decisions`` at a change of course (its
+    example shows the first of a run):
+
+    >>> SupervisorDecision(t=1.0, tier="reconfiguration", action="engage", reason="...").action
+    'engage'
     """
 
     t: float
@@ -301,6 +276,8 @@ class LowLevelSupervisor:
 
     Examples
     --------
+    A part rated 1000 h at the duty, on a 2000 h mission: the supervisor engages at ρ = 1.
+
     >>> from prolong.prognostics import FaultPHM, PowerLawWear
     >>> from prolong.supervision.adaptation import RULTracking
     >>> wear = PowerLawWear.from_rating(driver="x0", rated_driver=2.0, rated_life_h=1000.0)
@@ -314,6 +291,13 @@ class LowLevelSupervisor:
     1.0
     >>> sup.active, sup.rho, sup.last_prediction.t_lb_h
     (True, 1.0, 1000.0)
+    >>> sup.history[0]
+    SupervisorRecord(t=1.0, rho=1.0, t_rul_lb_h=1000.0, t_rul_ub_h=1000.0, eta=0.0, active=True)
+    >>> decision = sup.decisions[0]
+    >>> decision.tier, decision.action
+    ('reconfiguration', 'engage')
+    >>> decision.reason
+    't_RUL(lb) = 1,000 h < t_mission = 2,000 h: reconfiguration starts at rho = 1'
     """
 
     law: AdaptationLaw

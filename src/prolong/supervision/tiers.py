@@ -66,6 +66,7 @@ __all__ = [
     "Channel",
     "ChannelResult",
     "Decision",
+    "LimitsCannotCarry",
     "MissionPhase",
     "Stage",
     "StageRun",
@@ -101,6 +102,10 @@ class StageRun(Protocol):
     def warnings(self) -> Sequence[str]: ...
 
     def duty_window(self, loop: str = ..., points: int | None = ...) -> DutyWindow: ...
+
+
+class LimitsCannotCarry(ConfigError):
+    """The channels' set-point limits cannot carry a phase's command together."""
 
 
 Runner = Callable[[int, float, Reference], Any]
@@ -418,7 +423,7 @@ class _Runner:
         lim = self.limit_shares(np.ones(len(self.phases)))
         if lim.sum() < 1.0 - 1e-12:
             worst = self.phases[int(np.argmax(self.peak))].phase.name
-            raise ConfigError(
+            raise LimitsCannotCarry(
                 "the channels' set-point limits cannot carry the command of phase "
                 f"{worst!r} together (their largest shares sum to {lim.sum():.3g} < 1)"
             )
