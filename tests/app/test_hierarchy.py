@@ -180,7 +180,9 @@ def test_a_reviewers_cases_are_handled():
     assert b.share / b.effectiveness * 40.0 <= 30.0 + 1e-9  # started within its limit
     assert o.decisions[0].tier == "redistribution"
     d["channels"][0]["constraints"] = {"u_max_deg": 30.0}
-    with pytest.raises(ConfigError, match=r"\[\[channels\]\] constraints: .*cannot carry the command"):
+    with pytest.raises(
+        ConfigError, match=r"\[\[channels\]\] constraints: .*cannot carry the command"
+    ):
         run_hierarchy(parse_scenario(d))
     d = json.loads(json.dumps(base))
     d["channels"][1]["plant"] = {"mode": "discrete"}
