@@ -470,29 +470,32 @@ def bench_missions(pairs: int = 100, workers: int = 2) -> dict[str, Any]:
     import dataclasses
 
     from prolong.app import default_scenario
-    from prolong.app.mission_window import _draw
-    from prolong.app.missions import one_mission, run_missions
+    from prolong.app.missions import mission_setup, run_mission_study
+    from prolong.prognostics.faults import ArrheniusThermal
+    from prolong.simulation.missions import one_mission
     from prolong.simulation.two_scale import Spacing
 
     s = default_scenario()
-    run_missions(s, 1, np.random.default_rng(0))  # compile and warm
-    truths = [_draw(np.random.default_rng(k), s) for k in range(4)]
+    setup = mission_setup(s)
+    run_mission_study(s, 1, 0)  # compile and warm
+    truths = [setup.population.draw(np.random.default_rng(k)) for k in range(4)]
     t0 = time.perf_counter()
     for k, truth in enumerate(truths):  # 8 missions, each to failure or 3 x the mission
         for flag in (False, True):
-            one_mission(s, truth, flag, np.random.default_rng(k))
+            one_mission(setup, truth, flag, np.random.default_rng(k))
     one = (time.perf_counter() - t0) / 8.0
     t0 = time.perf_counter()
-    run_missions(s, pairs, np.random.default_rng(2), workers=workers)
+    run_mission_study(s, pairs, 2, workers=workers)
     many = time.perf_counter() - t0
-    truth = _draw(np.random.default_rng(3), s)
+    truth = setup.population.draw(np.random.default_rng(3))
+    assert isinstance(truth.fault, ArrheniusThermal)
     fast = dataclasses.replace(truth.fault, c0_s=truth.fault.c0_s / 2e5)
     truth = dataclasses.replace(truth, fault=fast)
     f_hz = float(s.config.reference.frequency_hz)
     window_h = s.config.population.window_periods / f_hz / 3600.0  # one window, back to back
 
     def life(spacing: Spacing) -> tuple[float, int]:
-        tr = one_mission(s, truth, False, np.random.default_rng(0), spacing=spacing,
+        tr = one_mission(setup, truth, False, np.random.default_rng(0), spacing=spacing,
                          t_end_h=10.0)  # fmt: skip
         return tr.t_failure_h, tr.windows
 

@@ -581,10 +581,15 @@ def mission(
         int, typer.Option("--seed", callback=_between(0), help="Seed of the draws.")
     ] = 0,
     workers: Annotated[
-        int, typer.Option("--workers", callback=_between(1), help="Processes to run on.")
+        int,
+        typer.Option("--workers", callback=_between(1), help="Local Dask worker processes."),
     ] = 1,
+    scheduler: Annotated[
+        str | None,
+        typer.Option("--scheduler", help="Address of a running Dask scheduler (tcp://...)."),
+    ] = None,
     out: Annotated[
-        str, typer.Option("--out", help="Folder for mission.json and the plots.")
+        str, typer.Option("--out", help="Folder for mission.json, missions.nc and the plots.")
     ] = "prolong-mission",
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figures.")] = True,
     quiet: QuietFlag = False,
@@ -592,13 +597,13 @@ def mission(
     """Whole missions, counted: drawn actuators run to failure by two time scales, without
     and with reconfiguration, the PHM estimating from noisy sensors (docs/missions.md)."""
     from prolong._io import OutputFolder, write_json
-    from prolong.app.missions import run_missions
+    from prolong.app.missions import run_mission_study
 
     sc = _scenario(scenario)
     folder = OutputFolder(out)
     with folder as outdir:
-        report = run_missions(
-            sc, missions, np.random.default_rng(seed), workers=workers,
+        report = run_mission_study(
+            sc, missions, seed, out=out, workers=workers, scheduler=scheduler,
             progress=None if as_json or quiet else _progress(missions),
         )  # fmt: skip
         rep = report.to_json()

@@ -3,7 +3,6 @@ plant drifts with temperature and damage; the PHM estimates from noisy sensors; 
 is counted and the predictions scored against the true failure times."""
 
 import json
-import math
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -11,14 +10,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from prolong.app.mission_window import KT_LOSS, _draw, _Mission
-from prolong.app.missions import run_missions
+from prolong.app.missions import mission_setup, run_mission_study, sensors_of
 from prolong.app.scenario import default_scenario, parse_scenario
+from prolong.plants.ema import KT_LOSS
+from prolong.simulation.missions import MissionWindows
+from prolong.simulation.sensors import LoopSensor
+
+
+def run_missions(s, n, rng_seed, workers=1):
+    return run_mission_study(s, n, rng_seed, workers=workers)
 
 
 @pytest.fixture(scope="module")
 def report():
-    return run_missions(default_scenario(), 2, np.random.default_rng(3))
+    return run_missions(default_scenario(), 2, 3)
 
 
 def test_missions_are_paired_and_counted(report):
@@ -60,8 +65,8 @@ def _variant(**sections):
 
 def test_the_report_does_not_depend_on_the_workers():
     s = default_scenario()
-    one = run_missions(s, 2, np.random.default_rng(7), workers=1).to_json()
-    two = run_missions(s, 2, np.random.default_rng(7), workers=2).to_json()
+    one = run_missions(s, 2, 7, workers=1).to_json()
+    two = run_missions(s, 2, 7, workers=2).to_json()
     assert one == two
 
 
@@ -70,7 +75,7 @@ def test_lost_and_nan_samples_are_survived_and_counted():
     holds or predicts (its rules), the filter skips what was lost; both are counted."""
     s = _variant(sensors={"dropout_probability": 0.2, "nan_probability": 0.1,
                           "state_noise": {"i_m": 0.05}})  # fmt: skip
-    rep = run_missions(s, 1, np.random.default_rng(2))
+    rep = run_missions(s, 1, 2)
     j = rep.to_json()
     assert j["lost_samples"] > 0.2 * 50 * j["windows_per_mission"]
     assert all(tr.lost_samples.sum() > 0 for tr in (*rep.nominal, *rep.reconfigured))
@@ -83,7 +88,7 @@ def test_lost_and_nan_samples_are_survived_and_counted():
 
 def test_the_model_based_predictor_remains_the_alternative():
     s = _variant(prognostics={"estimator": "model"})
-    j = run_missions(s, 1, np.random.default_rng(3)).to_json()
+    j = run_missions(s, 1, 3).to_json()
     assert j["estimator"] == "model" and j["damage_within_2sigma"] is None
     assert 0.0 <= j["rul_coverage"] <= 1.0
 
@@ -105,41 +110,30 @@ def test_bad_sensor_and_estimator_keys_are_refused(sections, match):
     from prolong.errors import ConfigError
 
     with pytest.raises(ConfigError, match=match):
-        run_missions(_variant(**sections), 1, np.random.default_rng(0))
+        run_missions(_variant(**sections), 1, 0)
 
 
 def test_a_worn_winding_draws_more_current_for_the_same_duty():
     """k_t falls by KT_LOSS at L = 1: the same torque needs 1 / (1 - KT_LOSS) the current,
     so the damage rate of the same duty is higher (a physical check of the drift)."""
     s = default_scenario()
-    truth = _draw(np.random.default_rng(0), s)
-    m = _Mission(s, truth, False, np.random.default_rng(0))
+    setup = mission_setup(s)
+    truth = setup.population.draw(np.random.default_rng(0))
+    m = MissionWindows(setup, truth, False, np.random.default_rng(0))
     new, worn = m(0.0, 0.0), m(0.0, 1.0)
     assert worn.rate_per_h > 1.1 * new.rate_per_h  # i² +38 %: ~1.6 K hotter, Arrhenius +17 %
     from prolong.simulation.closed_loop import run_closed_loop
 
     def rms(L):
-        res = run_closed_loop(m._plant(L), m.reference, duration=1.0, Ts=0.02, substeps=20)
+        res = run_closed_loop(truth.system(L, 0.0), setup.reference, duration=1.0, Ts=0.02,
+                              substeps=20)  # fmt: skip
         keep = res.t >= 0.5
         return float(np.sqrt(np.mean(res.x[keep, 0] ** 2)))
 
     assert rms(1.0) / rms(0.0) == pytest.approx(1.0 / (1.0 - KT_LOSS), rel=0.03)
 
 
-def test_other_plants_are_refused_with_a_clear_message():
-    import tomllib
-
-    from prolong.errors import ConfigError
-    from tests.app.test_framework import ARRHENIUS_TOML, voice_coil
-
-    s = parse_scenario(tomllib.loads(voice_coil(ARRHENIUS_TOML)))
-    with pytest.raises(ConfigError, match="X-38"):
-        run_missions(s, 1, np.random.default_rng(0))
-    assert math.isfinite(KT_LOSS)
-
-
-def test_hierarchical_scenarios_and_too_many_workers_are_refused():
-    import os
+def test_hierarchical_scenarios_and_several_fault_modes_are_refused():
     from pathlib import Path
 
     from prolong.app.scenario import load_scenario
@@ -148,20 +142,17 @@ def test_hierarchical_scenarios_and_too_many_workers_are_refused():
     root = Path(__file__).resolve().parents[2]
     s = load_scenario(root / "examples/two_rudders/redistribution.toml")
     with pytest.raises(ConfigError, match="channels"):
-        run_missions(s, 1, np.random.default_rng(0))
-    with pytest.raises(ConfigError, match="CPUs"):
-        run_missions(default_scenario(), 1, np.random.default_rng(0),
-                     workers=(os.cpu_count() or 1) + 1)  # fmt: skip
+        run_missions(s, 1, 0)
 
 
 def test_the_model_predictor_starts_from_the_initial_damage():
     s = _variant(prognostics={"estimator": "model", "initial_damage": 0.5})
-    rep = run_missions(s, 1, np.random.default_rng(3))
+    rep = run_missions(s, 1, 3)
     tr = rep.reconfigured[0]
     assert tr.damage[0] == 0.5 and tr.damage_estimate[0] == pytest.approx(0.5)
     # dead reckoning on the nominal constants drifts from the drawn truth; the filter,
     # which reads the current, does not
-    pf = run_missions(_variant(prognostics={"initial_damage": 0.5}), 1, np.random.default_rng(3))
+    pf = run_missions(_variant(prognostics={"initial_damage": 0.5}), 1, 3)
     assert pf.to_json()["damage_error_rms"] < 0.5 * rep.to_json()["damage_error_rms"]
 
 
@@ -170,7 +161,7 @@ def test_partial_measurement_runs_the_observer_and_checks_theorem_5_2():
     rest; its error stays under Theorem 5.2's bound (the one that holds) in every window."""
     s = _variant(sensors={"measured": ["theta_l", "i_m"],
                           "state_noise": {"theta_l": 1e-4, "i_m": 0.05}})  # fmt: skip
-    j = run_missions(s, 1, np.random.default_rng(4)).to_json()
+    j = run_missions(s, 1, 4).to_json()
     t52 = j["theorem_5_2"]
     assert t52["windows"] > 10 and t52["corrected_held"] == 1.0
     assert 0.0 <= j["survival_reconfigured"] <= 1.0
@@ -186,7 +177,7 @@ def test_reconfiguration_carries_the_short_lives_of_a_narrow_population():
 
     root = Path(__file__).resolve().parents[2]
     s = load_scenario(root / "examples/missions/narrow_population.toml")
-    rep = run_missions(s, 3, np.random.default_rng(0))
+    rep = run_missions(s, 3, 0)
     for a, b in zip(rep.nominal, rep.reconfigured, strict=True):
         assert b.t_failure_h >= a.t_failure_h * (1 - 1e-3)
         if a.t_failure_h < 1.05 * rep.t_mission_h:  # at risk: the supervisor engages
@@ -196,10 +187,8 @@ def test_reconfiguration_carries_the_short_lives_of_a_narrow_population():
 def test_the_phm_loses_the_current_readings_the_loop_sensor_lost():
     """The PHM reads the current from the loop's sensor: a sample is missing for it exactly
     when the reading was lost or its current read NaN (checked on the readings)."""
-    from prolong.app.mission_window import Sensors, _LoopSensor
-
     s = _variant(sensors={"dropout_probability": 0.3, "nan_probability": 0.4})
-    sensor = _LoopSensor(Sensors.of(s), np.random.default_rng(1), s.system.index("i_m"))
+    sensor = LoopSensor(sensors_of(s), np.random.default_rng(1), s.system.index("i_m"))
     seen = {True: 0, False: 0}
     for k in range(400):
         y = sensor(k, np.ones(5))

@@ -233,27 +233,54 @@ class Prognostics(Section):
     """relative driver sigma: e = z(1-beta) sigma"""
     bound_rule: Literal["gain", "envelope"] = "gain"
     """gain | envelope ((5.33) as printed)"""
-    estimator: Literal["particle_filter", "model"] = "particle_filter"
+    estimator: Literal["particle_filter", "model"] | None = None
     """prolong mission's PHM: a particle filter over the damage and the fault's parameters
-    from the sensors, or the model-based predictor dead-reckoning the damage"""
+    from the sensors (an Arrhenius-thermal fault), or the model-based predictor
+    dead-reckoning the damage; default the filter where it applies, else the model"""
     particles: Annotated[int, Field(ge=20, le=1_000_000)] = 1000
     """particle filter: particles"""
+
+
+class DriftEntry(Section):
+    """One ``[[population.drift]]`` entry: a plant parameter of the true actuator scaled by
+    ``(1 + per_damage min(L, damage_cap)) (1 + per_kelvin ΔT)`` as it runs."""
+
+    parameter: str
+    """the plant parameter (a registered plant's field, a state-space entry "A[row,col]",
+    "B_r[row]" or "B_v[row,col]" by signal names, a Python factory's keyword argument)"""
+    per_damage: Annotated[float, Field(ge=-10, le=10), _MAG] = 0.0
+    """relative change per unit damage L"""
+    per_kelvin: Annotated[float, Field(ge=-10, le=10), _MAG] = 0.0
+    """relative change per kelvin of the fault's mean temperature rise"""
+    damage_cap: Annotated[float, Field(gt=0, le=100), _MAG] = 1.5
+    """the damage beyond which it no longer changes"""
 
 
 class Population(Section):
     """``[population]``: the actuators ``prolong mission`` draws."""
 
     gain_band: UnitInterval = 0.10
-    """prolong mission: 95 % band of the winding's thermal gain (relative) of the drawn
-    actuators and the particle filter's prior"""
+    """prolong mission (an Arrhenius-thermal fault): 95 % band of its thermal gain
+    (relative) of the drawn actuators and the particle filter's prior"""
     activation_band: UnitInterval = 0.02
     """likewise, of the activation temperature (relative)"""
     tau_band: UnitInterval = 0.10
     """likewise, of the thermal time constant"""
     ambient_band_K: Annotated[float, Field(ge=0, le=100), _MAG] = 10.0
     """likewise, of the ambient temperature [K]"""
-    plant_bands: Literal["table_d1", "none"] = "table_d1"
-    """draw the plant's parameters from Table D.1's 95 % bands, or keep them nominal"""
+    fault_bands: dict[str, UnitInterval] = {}
+    """95 % bands (relative) of further fault parameters, by field name (e.g. k_per_s of a
+    power-law wear)"""
+    plant_bands: Literal["declared", "table_d1", "none"] | dict[str, UnitInterval] = "declared"
+    """the plant's parameters drawn from the 95 % bands the plant declares (Table D.1 for
+    the X-38; "table_d1" says the same), kept nominal ("none"), or a table of relative
+    bands by parameter name"""
+    drift: list[DriftEntry] | None = None
+    """how the true plant drifts with damage and temperature ([[population.drift]]); default
+    the plant's preset (the X-38: copper R(T), k_t and k_e lost with L), else none"""
+    self_heating_per_K: Annotated[float, Field(ge=0, le=1), _MAG] | None = None
+    """an Arrhenius fault's heating grows by this per kelvin of rise (copper: 0.00393);
+    default the plant's preset (the X-38: copper), else 0"""
     window_periods: Annotated[int, Field(gt=0, le=100)] = 2
     """reference periods in a fast window"""
     jump_fraction: Annotated[float, Field(gt=0, le=0.5), _MAG] = 0.10
@@ -265,10 +292,10 @@ class Population(Section):
 class Sensors(Section):
     """``[sensors]``: what the loop and the PHM measure, and how badly."""
 
-    current_noise: NonNegative = 0.05
-    """σ of the fault driver's sensor (the motor current) [A]"""
+    driver_noise: NonNegative = 0.0
+    """σ of the PHM's sensor of the fault's driver [driver unit]"""
     temperature: bool = False
-    """a winding-temperature sensor is fitted"""
+    """a sensor of the fault's temperature (the winding's) is fitted"""
     temperature_noise_K: NonNegative = 2.0
     """σ of its samples [K]"""
     state_noise: NonNegativeStates = {}

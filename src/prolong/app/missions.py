@@ -1,304 +1,249 @@
-"""Whole missions of a scenario, counted (issue 13; docs/missions.md).
+"""``prolong mission``: a scenario's whole missions, counted (docs/missions.md).
 
-Each mission draws a true actuator and runs it by the two-time-scale scheme of
-:mod:`prolong.simulation.two_scale` — fast windows of the closed loop on the drifting
-plant (:mod:`prolong.app.mission_window`), jumps of hours between them — until it fails,
-once without and once with reconfiguration, on worker processes when asked; the report
-counts survival at the mission's end, reads failure-time quantiles off the Kaplan-Meier
-curve and scores the PHM's predictions against the true failure times (ProgPy's metrics).
+The scenario becomes a :class:`~prolong.simulation.missions.MissionSetup` (the plant's
+named parameters, ``[population]``'s bands and drift, ``[sensors]``, the PHM of
+``[prognostics] estimator``); :func:`prolong.simulation.missions.run_missions` runs the
+pairs here or on Dask (the sweep's client: a ``LocalCluster`` of ``workers`` processes or
+the cluster at ``scheduler``); :class:`~prolong.analysis.missions.MissionReport` counts
+them. Each finished pair is kept beside the output folder until the study completes, so
+an interrupted study resumes without running a finished mission again.
 """
 
 from __future__ import annotations
 
-import dataclasses
+import hashlib
+import json
 import math
-import os
-import signal
+import shutil
 from collections.abc import Callable
-from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from prolong._environ import environment
-from prolong._validation import FloatArray
-from prolong.analysis.survival import (
-    alpha_lambda,
-    kaplan_meier,
-    prognostic_horizon,
-    relative_accuracy,
-    survival_at,
-)
-from prolong.app.mission_window import (
-    COPPER_PER_K,
-    KT_LOSS,
-    Sensors,
-    _draw,
-    _Mission,
-    _Truth,
-    check_missions,
-)
+from prolong.analysis.missions import MissionReport
+from prolong.app.population import check_population, plant_parameters, population_of
 from prolong.app.scenario import Scenario
 from prolong.errors import ConfigError
-from prolong.simulation.two_scale import MissionTrace, Spacing, simulate_mission
+from prolong.simulation.missions import (
+    MissionPair,
+    MissionSetup,
+    ModelPredictor,
+    ParticleFilterPHM,
+    run_missions,
+)
+from prolong.simulation.sensors import Sensors
+from prolong.simulation.two_scale import MissionTrace, Spacing
 
-__all__ = ["COPPER_PER_K", "KT_LOSS", "MissionReport", "Sensors", "run_missions"]
-
-
-@dataclass(frozen=True)
-class MissionReport:
-    """Counted survival of ``missions`` paired missions, nominal and reconfigured, and
-    the two-time-scale scheme's error measured on the first (``scheme_error``)."""
-
-    missions: int
-    t_mission_h: float
-    beta: float
-    estimator: str
-    nominal: tuple[MissionTrace, ...]
-    reconfigured: tuple[MissionTrace, ...]
-    scheme_error: float = math.nan
-
-    def to_json(self) -> dict[str, Any]:
-        """The keys of ``prolong mission --json`` (docs/missions.md)."""
-        T = self.t_mission_h
-        out: dict[str, Any] = {
-            "missions": self.missions, "t_mission_h": T, "beta": self.beta,
-            "estimator": self.estimator,
-        }  # fmt: skip
-        both = {"nominal": self.nominal, "reconfigured": self.reconfigured}
-        for name, traces in both.items():
-            failed = [tr.failed for tr in traces]
-            times = [tr.t_failure_h for tr in traces]
-            c = survival_at(T, failed, times)
-            km = kaplan_meier(failed, times)
-            out[f"survival_{name}"] = c.fraction
-            out[f"survival_ci_{name}"] = list(c.ci)
-            out[f"failure_time_quantiles_{name}_h"] = [
-                _num(km.quantile(q)) for q in (0.05, 0.5, 0.95)
-            ]
-        every = (*self.nominal, *self.reconfigured)
-        for name, traces in (*both.items(), ("", every)):
-            out["rul_coverage" + (f"_{name}" if name else "")] = _coverage(traces)
-        out.update(_metrics(every))
-        est = [(tr.damage_estimate - tr.damage, tr.damage_estimate_std) for tr in every]
-        err = np.concatenate([e for e, _ in est]) if est else np.zeros(0)
-        sd = np.concatenate([s for _, s in est]) if est else np.zeros(0)
-        ok = np.isfinite(err)
-        out["damage_error_rms"] = _num(float(np.sqrt(np.mean(err[ok] ** 2)))) if ok.any() else None
-        within = np.abs(err[ok]) <= 2.0 * sd[ok]
-        out["damage_within_2sigma"] = float(np.mean(within)) if ok.any() and sd[ok].any() else None
-        out["windows_per_mission"] = float(np.mean([tr.windows for tr in every]))
-        out["lost_samples"] = int(sum(int(tr.lost_samples.sum()) for tr in every))
-        out["guard_fallbacks"] = int(sum(int(tr.fallbacks.sum()) for tr in every))
-        out["two_scale_error"] = _num(self.scheme_error)
-        out["theorem_5_3"] = _bounds(every, "prediction_error")
-        out["theorem_5_2"] = _bounds(every, "observer_error")
-        return out
+__all__ = ["MissionReport", "mission_setup", "run_mission_study", "sensors_of"]
 
 
-def _bounds(traces: tuple[MissionTrace, ...], name: str) -> dict[str, Any] | None:
-    """How a theorem's bounds fared against the simulated errors (``name``: a trace's
-    (windows, 3) array of simulated, printed, corrected): the share of windows where each
-    held, and the largest simulated error over each bound (None where none was computed)."""
-    e = np.concatenate([getattr(tr, name) for tr in traces]) if traces else np.zeros((0, 3))
-    e = e[np.all(np.isfinite(e), axis=1)]
-    if not e.size:
-        return None
-    tiny = 1e-8 * max(float(np.max(e[:, 0])), 1e-300)  # rounding: a drift-free window holds
-
-    def ratio(b: FloatArray) -> float | None:
-        ok = b > tiny
-        return float(np.max(e[ok, 0] / b[ok])) if ok.any() else None
-
-    return {
-        "windows": int(e.shape[0]),
-        "printed_held": float(np.mean(e[:, 0] <= e[:, 1] + tiny)),
-        "corrected_held": float(np.mean(e[:, 0] <= e[:, 2] + tiny)),
-        "simulated_over_printed_max": ratio(e[:, 1]),
-        "simulated_over_corrected_max": ratio(e[:, 2]),
-    }
-
-
-def _coverage(traces: tuple[MissionTrace, ...]) -> float | None:
-    """The fraction of predictions, in missions whose failure was seen, whose
-    ``[t_RUL(lb), t_RUL(ub)]`` holds the true remaining life."""
-    covered = [
-        (lb <= true <= ub)
-        for tr in traces
-        for lb, ub, true in zip(tr.t_rul_lb_h, tr.t_rul_ub_h, tr.true_rul_h, strict=True)
-        if math.isfinite(true) and math.isfinite(lb)
-    ]
-    return float(np.mean(covered)) if covered else None
+def sensors_of(s: Scenario) -> Sensors:
+    """``[sensors]`` as :class:`~prolong.simulation.sensors.Sensors` (the states by index)."""
+    c = s.config.sensors
+    names = s.system.plant.state_names
+    noise = np.zeros(len(names))
+    for name, v in (c.state_noise or {}).items():
+        noise[s.system.index(name)] = float(v)
+    given = c.measured
+    if given is None:
+        measured = tuple(range(len(names)))
+    else:
+        bad = [m for m in given if not isinstance(m, str) or m not in names]
+        if bad or not given or len(set(given)) != len(given):
+            raise ConfigError(
+                f"[sensors] measured must list distinct states of the plant; got {given!r} "
+                f"(states: {', '.join(names)})"
+            )
+        if s.driver not in given:
+            raise ConfigError(
+                f"[sensors] measured: the PHM reads the fault's driver {s.driver!r}; measure it"
+            )
+        measured = tuple(names.index(m) for m in given)
+    try:
+        return Sensors(
+            state_noise=noise, measured=measured, driver_noise=float(c.driver_noise),
+            temperature=bool(c.temperature), temperature_noise_K=float(c.temperature_noise_K),
+            dropout_probability=float(c.dropout_probability),
+            nan_probability=float(c.nan_probability), observer_speedup=float(c.observer_speedup),
+        )  # fmt: skip
+    except ConfigError as exc:
+        raise ConfigError(f"[sensors] {exc}") from None
 
 
-def _metrics(traces: tuple[MissionTrace, ...], lam: float = 0.5) -> dict[str, Any]:
-    """ProgPy's prediction metrics over the missions whose failure was seen: the α-λ pass
-    fraction (α = 0.2, λ = 0.5 of the life), the mean relative accuracy at λ, the median
-    prognostic horizon (α = 0.2, β = 0.5) [h] and the fraction of missions that have one."""
-    passed, ra, ph = [], [], []
-    for tr in traces:
-        if not tr.failed or tr.windows < 2:
-            continue
-        toe = [tr.t_h[j] + row[np.isfinite(row)] for j, row in enumerate(tr.rul_samples_h)]
-        if not all(len(x) for x in toe) or tr.t_h[-1] < lam * tr.t_failure_h:
-            continue
-        t_lam = lam * tr.t_failure_h
-        passed.append(alpha_lambda(tr.t_h, toe, tr.t_failure_h, lambda_time=t_lam))
-        ra.append(relative_accuracy(tr.t_h, toe, tr.t_failure_h, lambda_time=t_lam))
-        ph.append(prognostic_horizon(tr.t_h, toe, tr.t_failure_h))
-    have = [p for p in ph if math.isfinite(p)]
-    return {
-        "metrics_missions": len(passed),
-        "alpha_lambda": float(np.mean(passed)) if passed else None,
-        "relative_accuracy": float(np.mean(ra)) if ra else None,
-        "prognostic_horizon_h": float(np.median(have)) if have else None,
-        "prognostic_horizon_found": float(len(have) / len(ph)) if ph else None,
-    }
+def _phm(s: Scenario, indicator_loss: float) -> ModelPredictor | ParticleFilterPHM:
+    from prolong.app.runner import build_phm
+    from prolong.prognostics.faults import ArrheniusThermal
+    from prolong.prognostics.particle import ParticleFilterConfig
+
+    est = s.config.prognostics.estimator
+    if est is None:
+        est = "particle_filter" if isinstance(s.faults[0], ArrheniusThermal) else "model"
+    if est == "model":
+        return ModelPredictor(phm=build_phm(s))
+    if not isinstance(s.faults[0], ArrheniusThermal):
+        raise ConfigError(
+            f"scenario key [prognostics] estimator = 'particle_filter': the filter estimates an "
+            f"Arrhenius-thermal fault; the fault is {type(s.faults[0]).__name__}: give "
+            "estimator = 'model'"
+        )
+    c = s.config.population
+    try:
+        config = ParticleFilterConfig(
+            particles=int(s.config.prognostics.particles), gain_band=c.gain_band,
+            activation_band=c.activation_band, ambient_band_K=c.ambient_band_K,
+        )  # fmt: skip
+    except ConfigError as e:
+        raise ConfigError(f"[prognostics] {e}") from None
+    return ParticleFilterPHM(config=config, indicator_loss=indicator_loss)
 
 
-def _num(v: float) -> float | None:
-    return float(v) if math.isfinite(v) else None
+def mission_setup(s: Scenario) -> MissionSetup:
+    """The mission study of ``s`` as objects (module docstring).
 
+    Raises
+    ------
+    ConfigError
+        A scenario ``prolong mission`` cannot run: channels or phases, several fault modes,
+        bands or drift naming no parameter, a drift that makes the plant unstable, the
+        particle filter on a fault it cannot estimate, the sensors, the observer's poles.
+    """
+    from prolong.app.runner import build_controller, build_law, build_reference, loads
 
-def spacing_of(s: Scenario) -> Spacing:
-    """The scheme's jumps for ``s``: ``[population] jump_fraction`` of the life the current
-    rate leaves, within [0.2 %, 5 %] of the mission."""
+    if s.hierarchy is not None:
+        raise ConfigError(
+            "prolong mission runs one actuator over one duty; [[channels]] and "
+            "[[mission.phases]] are for prolong run (docs/hierarchy.md)"
+        )
+    if len(s.faults) != 1:
+        names = ", ".join(f.name for f in s.faults)
+        raise ConfigError(
+            f"prolong mission runs one fault mode; the scenario has {len(s.faults)} ({names}): "
+            "keep the one to study"
+        )
+    params = plant_parameters(s)
+    population = population_of(s, params)
+    check_population(population)
     T = float(s.config.mission.t_mission_h)
-    return Spacing(fraction=s.config.population.jump_fraction, min_step_h=0.002 * T,
-                   max_step_h=0.05 * T)  # fmt: skip
-
-
-def one_mission(
-    s: Scenario, truth: _Truth, reconfigure: bool, rng: np.random.Generator, *,
-    spacing: Spacing | None = None, t_end_h: float | None = None,
-) -> MissionTrace:  # fmt: skip
-    """One drawn actuator ``truth`` (:func:`~prolong.app.mission_window._draw`) through the
-    mission of ``s``, until it fails or ``t_end_h`` (default ``[population] horizon_factor``
-    × the mission)."""
-    T = float(s.config.mission.t_mission_h)
-    end = float(s.config.population.horizon_factor) * T if t_end_h is None else t_end_h
-    return simulate_mission(
-        _Mission(s, truth, reconfigure, rng), threshold=truth.threshold, t_end_h=end,
-        spacing=spacing or spacing_of(s), damage0=float(s.config.prognostics.initial_damage),
+    c = s.config.population
+    setup = MissionSetup(
+        system=s.system, reference=build_reference(s), controller=build_controller(s)[0],
+        population=population, t_mission_h=T,
+        law=build_law(s.config.supervisor, law="rul_tracking"),  # type: ignore[arg-type]
+        phm=_phm(s, params.indicator_loss), sensors=sensors_of(s),
+        beta=float(s.config.prognostics.beta),
+        damage0=float(s.config.prognostics.initial_damage), window_periods=c.window_periods,
+        spacing=Spacing(fraction=c.jump_fraction, min_step_h=0.002 * T, max_step_h=0.05 * T),
+    horizon_factor=c.horizon_factor, load=loads(s),
     )  # fmt: skip
+    if setup.the_sensors.partial:
+        setup.the_sensors.observer(setup.controller.mpc.model)  # its poles can be placed
+    return setup
 
 
-def _pair(args: tuple[Scenario, np.random.Generator, bool]) -> tuple[Any, ...]:
-    """One drawn actuator, once without and once with reconfiguration (the workers' job;
-    its generator is the mission's own, so results do not depend on the workers)."""
-    s, rng, check = args
-    truth = _draw(rng, s)
-    out = [one_mission(s, truth, flag, rng) for flag in (False, True)]
-    err = math.nan
-    if check:  # the scheme's error: the nominal actuator to failure, jumps as set and halved
-        T, sp = float(s.config.mission.t_mission_h), spacing_of(s)
-        half = dataclasses.replace(sp, fraction=sp.fraction / 2, min_step_h=sp.min_step_h / 2)
-        ends = [one_mission(s, truth, False, np.random.default_rng(0), spacing=x,
-                            t_end_h=50.0 * T) for x in (sp, half)]  # fmt: skip
-        if all(tr.failed for tr in ends) and ends[1].t_failure_h > 0.0:
-            err = abs(ends[0].t_failure_h - ends[1].t_failure_h) / ends[1].t_failure_h
-    return out[0], out[1], err
+# ------------------------------------------------------------------ finished pairs, kept
+_TRACE = [f for f in MissionTrace.__dataclass_fields__]
 
 
-def run_missions(
+def _save(path: Path, pair: MissionPair) -> None:
+    from prolong._io import atomic_write
+
+    arrays: dict[str, Any] = {}
+    for arm in ("nominal", "reconfigured"):
+        tr = getattr(pair, arm)
+        for f in _TRACE:
+            arrays[f"{arm}.{f}"] = np.asarray(getattr(tr, f))
+    meta = {"index": pair.index, "drawn": dict(pair.drawn), "scheme_error": pair.scheme_error}
+    arrays["meta"] = np.asarray(json.dumps(meta))
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    atomic_write(path, write)
+
+
+def _load(path: Path) -> MissionPair | None:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            arms = {}
+            for arm in ("nominal", "reconfigured"):
+                kw = {f: z[f"{arm}.{f}"] for f in _TRACE}
+                for f in ("failed",):
+                    kw[f] = bool(kw[f])
+                for f in ("t_failure_h", "threshold", "t_end_h"):
+                    kw[f] = float(kw[f])
+                arms[arm] = MissionTrace(**kw)
+    except (OSError, ValueError, KeyError, TypeError):
+        return None  # unreadable: run again
+    err = meta.get("scheme_error")
+    return MissionPair(int(meta["index"]), meta["drawn"], arms["nominal"], arms["reconfigured"],
+                       math.nan if err is None else float(err))  # fmt: skip
+
+
+def _cache(out: Path, s: Scenario, seed: int) -> Path:
+    key = hashlib.sha256(json.dumps([s.as_dict(), seed], sort_keys=True, default=str).encode())
+    return out.parent / f".{out.name}.missions" / key.hexdigest()[:16]
+
+
+def run_mission_study(
     s: Scenario,
     missions: int,
-    rng: np.random.Generator,
+    seed: int,
     *,
+    out: str | Path | None = None,
     workers: int = 1,
+    scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> MissionReport:
-    """``missions`` paired missions of ``s``: each drawn actuator once without and once
-    with reconfiguration, simulated until failure or ``[population] horizon_factor`` × the
-    mission (windows of ``window_periods``, jumps of ``jump_fraction``: the scenario's), on
-    ``workers`` processes (each mission draws from its own child of ``rng``, so the result
-    does not depend on ``workers``). ``progress(done, total)`` is called as missions end."""
-    if not (isinstance(missions, int) and 1 <= missions <= 100_000):
-        raise ConfigError(f"--missions must be a whole number in [1, 100000]; got {missions!r}")
-    cpus = os.cpu_count() or 1
-    if not (isinstance(workers, int) and 1 <= workers <= cpus):
-        raise ConfigError(
-            f"--workers must be a whole number in [1, {cpus}] (the CPUs here); got {workers!r}"
-        )
-    check_missions(s)
-    T = float(s.config.mission.t_mission_h)
-    jobs = [(s, child, i == 0) for i, child in enumerate(rng.spawn(missions))]
-    results = _map(_pair, jobs, workers, progress)
-    return MissionReport(
-        missions, T, float(s.config.prognostics.beta), str(s.config.prognostics.estimator),
-        tuple(r[0] for r in results), tuple(r[1] for r in results), results[0][2],
-    )  # fmt: skip
+    """``missions`` paired missions of ``s`` from ``seed``: here (``workers = 1``), on a
+    ``LocalCluster`` of ``workers`` processes, or on the Dask cluster at ``scheduler``.
 
+    With ``out`` (the command's folder) each finished pair is kept in a hidden folder
+    beside it, reused by the same study (scenario and seed) after an interruption and
+    removed when the study completes. ``progress(done, total)`` as pairs finish.
+    """
+    from prolong.app.sweep import dask_client
 
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+    setup = mission_setup(s)
+    cache = _cache(Path(out), s, seed) if out is not None else None
+    done: dict[int, MissionPair] = {}
+    if cache is not None and cache.is_dir():
+        for f in sorted(cache.glob("*.npz")):
+            pair = _load(f)
+            if pair is not None and 0 <= pair.index < missions:
+                done[pair.index] = pair
+    count = len(done)
+    if progress is not None and count:
+        progress(count, missions)
 
+    def arrived(pair: MissionPair) -> None:
+        nonlocal count
+        if cache is not None:
+            cache.mkdir(parents=True, exist_ok=True)
+            _save(cache / f"{pair.index:06d}.npz", pair)
+        count += 1
+        if progress is not None:
+            progress(count, missions)
 
-def _map(fn: Callable[[Any], Any], jobs: list[Any], workers: int,
-         progress: Callable[[int, int], None] | None) -> list[Any]:  # fmt: skip
-    """``[fn(j) for j in jobs]``, on ``workers`` processes (spawned: a worker inherits no
-    state of this one) when more than one."""
-    n = len(jobs)
-    if workers == 1 or n == 1:
-        out = []
-        for i, j in enumerate(jobs):
-            out.append(fn(j))
-            if progress:
-                progress(i + 1, n)
-        return out
-    # one thread of BLAS/OpenMP per worker: the missions' small matrices gain nothing from
-    # more, and two workers' threads fighting over two cores ran 3x slower (workers read
-    # these when they start, which may be at any submission; a value the user set is kept)
-    with environment(dict.fromkeys(_THREAD_VARS, "1"), keep_given=True):
-        return _pool(fn, jobs, workers, progress)
-
-
-def _pool(fn: Callable[[Any], Any], jobs: list[Any], workers: int,
-          progress: Callable[[int, int], None] | None) -> list[Any]:  # fmt: skip
-    import concurrent.futures as cf
-    import multiprocessing as mp
-
-    n = len(jobs)
-    ex = cf.ProcessPoolExecutor(
-        min(workers, n), mp_context=mp.get_context("spawn"), initializer=_worker_init
-    )
-    term = _on_term()
+    client = cluster = None
     try:
-        futures = {ex.submit(fn, j): i for i, j in enumerate(jobs)}
-        res: list[Any] = [None] * n
-        for done, f in enumerate(cf.as_completed(futures), 1):
-            res[futures[f]] = f.result()
-            if progress:
-                progress(done, n)
-    except BaseException:  # Ctrl-C, SIGTERM, a worker's error: stop the others now
-        procs = list((getattr(ex, "_processes", None) or {}).values())  # shutdown forgets
-        ex.shutdown(wait=False, cancel_futures=True)
-        for proc in procs:
-            proc.terminate()
-        for proc in procs:
-            proc.join(timeout=5.0)
-        raise
+        if (workers > 1 or scheduler is not None) and len(done) < missions:
+            client, cluster = dask_client(scheduler, workers)
+        pairs = run_missions(setup, missions, np.random.default_rng(seed), client=client,
+                             done=done, arrived=arrived)  # fmt: skip
     finally:
-        if term is not None:
-            signal.signal(signal.SIGTERM, term)
-    ex.shutdown()
-    return res
-
-
-def _worker_init() -> None:
-    """A worker leaves Ctrl-C to the parent (which stops it) and dies on SIGTERM."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def _on_term() -> Any:
-    """In the main thread: SIGTERM exits through the clean-up (exit code 143); returns the
-    handler it replaced (None elsewhere)."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return None
-
-    def stop(signum: int, frame: Any) -> None:
-        raise SystemExit(128 + signum)
-
-    return signal.signal(signal.SIGTERM, stop)
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    report = MissionReport.of(pairs, t_mission_h=setup.t_mission_h, beta=setup.beta,
+                              estimator=setup.phm.name)  # fmt: skip
+    if cache is not None:
+        shutil.rmtree(cache, ignore_errors=True)
+        try:
+            cache.parent.rmdir()
+        except OSError:
+            pass
+    return report

@@ -56,7 +56,7 @@ from prolong.prognostics.faults import FaultModel
 from prolong.systems.linear import LinearPlant
 from prolong.systems.roles import PlantRoles, System, as_plant
 
-__all__ = ["SYSTEMS", "Alias", "SystemSpec", "load_factory", "plant_spec"]
+__all__ = ["SYSTEMS", "Alias", "SystemSpec", "load_factory", "plant_spec", "python_system"]
 
 
 @dataclass(frozen=True)
@@ -322,8 +322,14 @@ def call_factory(factory: Callable[..., Any], params: Mapping[str, Any], label: 
 def _python(p: cfg.PythonPlant, base: Path) -> System:
     if not p.factory:
         raise ConfigError("scenario key [plant] factory: required for model = 'python'")
+    return python_system(p, base, load_factory(p.factory, base, "plant"), {})
+
+
+def python_system(p: cfg.PythonPlant, base: Path, factory: Callable[..., Any],
+                  overrides: Mapping[str, float]) -> System:  # fmt: skip
+    """The plant ``factory(**[plant] parameters, **overrides)`` makes, with its roles."""
     label = where("plant", "factory", p.factory)
-    made = call_factory(load_factory(p.factory, base, "plant"), p.parameters, label)
+    made = call_factory(factory, {**p.parameters, **overrides}, label)
     if isinstance(made, System):
         if p.model_fields_set & set(_ROLE_KEYS):
             raise ConfigError(

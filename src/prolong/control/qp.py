@@ -120,6 +120,16 @@ class DaqpSolver:
         self._bupper = np.zeros(self._n + self._m)
         self._blower = np.zeros(self._n + self._m)
 
+    def __getstate__(self) -> dict[str, object]:
+        """The workspace pickles without daqp's model (a C object): the copy starts cold."""
+        state = dict(self.__dict__)
+        state["_model"], state["_ready"] = None, False
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._model = daqp.Model()
+
     def set_hessian(self, H: FloatArray) -> None:
         """Replace the Hessian (e.g. when the supervisor changes ρ)."""
         self._H = _c(H)

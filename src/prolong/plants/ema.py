@@ -15,8 +15,9 @@ load speed [rad/s]).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -26,10 +27,14 @@ from prolong.systems.linear import LinearPlant, PlantStack
 from prolong.systems.roles import DisplayUnit, PlantRoles, System
 
 __all__ = [
+    "COPPER_PER_K",
     "EMA_PLAUSIBLE_RANGE",
     "EMA_STATE_NAMES",
+    "KT_LOSS",
     "EMAParameterBatch",
     "EMAParameters",
+    "ema_drift",
+    "ema_from_parameters",
     "ema_matrices",
     "ema_plant",
     "ema_system",
@@ -413,3 +418,42 @@ def sample_parameters(
                     bad = np.abs(z) > 1.0
         values[:, j] = value * (1.0 + band * z)
     return EMAParameterBatch(names=names, values=values)
+
+
+# ------------------------------------------------------------------ the drawn actuator's drift
+COPPER_PER_K = 0.00393  # copper's resistance coefficient [1/K] (Table E.1's R_0 at ambient)
+KT_LOSS = 0.15  # fraction of k_t and k_e lost at L = 1 (this model's degradation term)
+
+
+def ema_from_parameters(parameters: Mapping[str, float]) -> System:
+    """The X-38 EMA with the named parameters of :class:`EMAParameters` (a mission's drawn
+    and drifted actuator).
+
+    Examples
+    --------
+    >>> ema_from_parameters({"k_t": 0.5}).plant.n_x
+    5
+    """
+    return ema_system(EMAParameters(**parameters))
+
+
+def ema_drift() -> tuple[Any, ...]:
+    """How a mission's true X-38 EMA drifts (as
+    :class:`~prolong.simulation.population.ParameterDrift`): the winding resistance follows
+    its mean temperature rise (copper, +0.393 %/K), and the insulation's damage costs
+    torque constant (``k_t``, ``k_e`` fall by :data:`KT_LOSS` × L, so a worn winding draws
+    more current for the same torque and heats faster). Together with the fault's
+    self-heating by :data:`COPPER_PER_K` this is the X-38's preset.
+
+    Examples
+    --------
+    >>> [d.parameter for d in ema_drift()]
+    ['R_tt', 'k_t', 'k_e']
+    """
+    from prolong.simulation.population import ParameterDrift
+
+    return (
+        ParameterDrift(parameter="R_tt", per_kelvin=COPPER_PER_K),
+        ParameterDrift(parameter="k_t", per_damage=-KT_LOSS),
+        ParameterDrift(parameter="k_e", per_damage=-KT_LOSS),
+    )

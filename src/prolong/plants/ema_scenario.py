@@ -80,6 +80,13 @@ ALIASES: tuple[KeyAlias, ...] = (
     KeyAlias("constraints", "enforce_current", ("constraints", "enforce_state_limits"), "bool"),
     KeyAlias("mpc", "q_norm_current_A", ("mpc", "normalize", "i_m"), "positive", "[A]"),
     KeyAlias("prognostics", "current_sigma", ("prognostics", "driver_sigma"), "non_negative"),
+    KeyAlias(
+        "sensors",
+        "current_noise",
+        ("sensors", "driver_noise"),
+        "non_negative",
+        "σ of the motor-current sensor the PHM reads [A]",
+    ),
 )
 
 #: defaults of generic keys in the plant's units (§7.2.3.2, Table 7.1)
@@ -91,6 +98,7 @@ DEFAULTS: dict[tuple[str, str], Any] = {
     ("constraints", "rate_max"): 2.5 * DEG,
     ("constraints", "state_max"): {"i_m": 20.0},
     ("mpc", "weights"): {"i_m": 1.0},
+    ("sensors", "driver_noise"): 0.05,
 }
 
 #: the keys the EMA adds to ``[prognostics]``: name -> (kind, default, doc, choices)
