@@ -461,19 +461,53 @@ def bench_hierarchy(duration_s: float = 30.0) -> dict[str, Any]:
     }
 
 
-def bench_missions(pairs: int = 100, workers: int = 2) -> dict[str, Any]:
-    """``prolong mission`` on the default X-38 case: one mission on one core, ``pairs``
-    paired missions on ``workers`` processes (and the 1,000 pairs of the issue's target,
-    extrapolated), and the two-time-scale error against full-rate simulation of a
-    time-compressed case (the drawn actuator's life constant cut 2e5-fold: a life of
-    minutes, every 1 s window back to back, against the scheme's jumps)."""
+def hot_mission_case() -> tuple[Any, Any]:
+    """The hot case of the scheme's check: the default X-38 setup whose true actuator loses
+    45 % of k_t and k_e at L = 1 and heats four times as much (its damage rate grows ~40x
+    over the life), drawn from seed 3, time-compressed 1e3-fold (a life of ~2 h)."""
     import dataclasses
 
     from prolong.app import default_scenario
-    from prolong.app.missions import mission_setup, run_mission_study
+    from prolong.app.missions import mission_setup
+    from prolong.plants.ema import COPPER_PER_K
     from prolong.prognostics.faults import ArrheniusThermal
+    from prolong.simulation.continuous import compressed
+    from prolong.simulation.population import ParameterDrift
+
+    setup = mission_setup(default_scenario())
+    drift = (ParameterDrift(parameter="R_tt", per_kelvin=COPPER_PER_K),
+             *(ParameterDrift(parameter=p, per_damage=-0.45, damage_cap=1.0)
+               for p in ("k_t", "k_e")))  # fmt: skip
+    setup = dataclasses.replace(setup, population=dataclasses.replace(setup.population,
+                                                                      drift=drift))  # fmt: skip
+    truth = setup.population.draw(np.random.default_rng(3))
+    fault = truth.fault
+    assert isinstance(fault, ArrheniusThermal)
+    hot = dataclasses.replace(fault, gain_K_per_unit2=4.0 * fault.gain_K_per_unit2)
+    return setup, compressed(dataclasses.replace(truth, fault=hot), 1e3)
+
+
+def default_mission_case() -> tuple[Any, Any]:
+    """The default case of the scheme's check: the default X-38 setup's actuator drawn
+    from seed 3, time-compressed 2e4-fold (a life of ~0.8 h)."""
+    from prolong.app import default_scenario
+    from prolong.app.missions import mission_setup
+    from prolong.simulation.continuous import compressed
+
+    setup = mission_setup(default_scenario())
+    return setup, compressed(setup.population.draw(np.random.default_rng(3)), 2e4)
+
+
+def bench_missions(pairs: int = 100, workers: int = 2) -> dict[str, Any]:
+    """``prolong mission`` on the default X-38 case: one mission on one core, ``pairs``
+    paired missions on ``workers`` Dask processes (and the 1,000 pairs of the issue's
+    target, extrapolated), and the two-time-scale scheme against the continuous run to
+    failure (:mod:`prolong.simulation.continuous`) of a time-compressed default and hot
+    case, from cold."""
+    from prolong.app import default_scenario
+    from prolong.app.missions import mission_setup, run_mission_study
+    from prolong.simulation.continuous import scheme_against_continuous
     from prolong.simulation.missions import one_mission
-    from prolong.simulation.two_scale import Spacing
 
     s = default_scenario()
     setup = mission_setup(s)
@@ -487,29 +521,17 @@ def bench_missions(pairs: int = 100, workers: int = 2) -> dict[str, Any]:
     t0 = time.perf_counter()
     run_mission_study(s, pairs, 2, workers=workers)
     many = time.perf_counter() - t0
-    truth = setup.population.draw(np.random.default_rng(3))
-    assert isinstance(truth.fault, ArrheniusThermal)
-    fast = dataclasses.replace(truth.fault, c0_s=truth.fault.c0_s / 2e5)
-    truth = dataclasses.replace(truth, fault=fast)
-    f_hz = float(s.config.reference.frequency_hz)
-    window_h = s.config.population.window_periods / f_hz / 3600.0  # one window, back to back
-
-    def life(spacing: Spacing) -> tuple[float, int]:
-        tr = one_mission(setup, truth, False, np.random.default_rng(0), spacing=spacing,
-                         t_end_h=10.0)  # fmt: skip
-        return tr.t_failure_h, tr.windows
-
-    full, n_full = life(Spacing(fraction=1e-9, min_step_h=window_h, max_step_h=window_h))
-    fraction = s.config.population.jump_fraction
-    scheme, n_scheme = life(Spacing(fraction=fraction, min_step_h=window_h, max_step_h=1.0))
+    default = scheme_against_continuous(*default_mission_case(), t_end_h=10.0)
+    hot = scheme_against_continuous(*hot_mission_case(), t_end_h=20.0)
     return {
         "mission_one_s": one,
         "missions_pairs": pairs,
         "missions_workers": workers,
         "missions_pairs_s": many,
         "missions_1000_pairs_estimate_s": many / pairs * 1000.0,
-        "two_scale_compressed_error": abs(scheme - full) / full,
-        "two_scale_compressed_windows": [n_scheme, n_full],
+        "two_scale_error_vs_continuous": default.error,
+        "two_scale_error_vs_continuous_hot": hot.error,
+        "two_scale_windows_vs_periods": [default.windows, default.periods],
     }
 
 

@@ -597,7 +597,7 @@ def mission(
     """Whole missions, counted: drawn actuators run to failure by two time scales, without
     and with reconfiguration, the PHM estimating from noisy sensors (docs/missions.md)."""
     from prolong._io import OutputFolder, write_json
-    from prolong.app.missions import run_mission_study
+    from prolong.app.missions import run_mission_study, write_records
 
     sc = _scenario(scenario)
     folder = OutputFolder(out)
@@ -607,7 +607,8 @@ def mission(
             progress=None if as_json or quiet else _progress(missions),
         )  # fmt: skip
         rep = report.to_json()
-        written = [write_json(outdir / "mission.json", rep)]
+        written = [write_json(outdir / "mission.json", rep),
+                   write_records(report, outdir / "missions.nc")]  # fmt: skip
         if plots:
             written += _mission_plots(report, outdir)
         folder.seal(written, scenario=sc.as_dict(), seeds={"missions": seed})
@@ -683,12 +684,27 @@ def _print_missions(rep: dict[str, Any], source: str, files: list[str]) -> None:
                 f"{b['printed_held']:.1%}, corrected in {b['corrected_held']:.1%} of "
                 f"{b['windows']} windows"
             )
+    cal = [b for b in rep["calibration"] if b["miss_below_lb"] is not None]
+    if cal:
+        worst = max(cal, key=lambda b: b["miss_below_lb"] - b["margin"])
+        bad = sum(1 for b in cal if not b["calibrated"])
+        con.print(
+            f"  t_RUL(lb) above the true life: at most {worst['miss_below_lb']:.1%} of the time "
+            f"(at {worst['life_fraction_low']:.0%}-{worst['life_fraction_high']:.0%} of the "
+            f"life; beta {rep['beta']:.1%} + margin {worst['margin']:.1%}); "
+            + ("calibrated in every tenth" if not bad else f"[yellow]beyond beta in {bad} "
+               f"tenth(s) of the life[/yellow]")
+            + " (nominal arm; the table in mission.json)"
+        )  # fmt: skip
     err = rep["two_scale_error"]
     con.print(
         f"  two-time-scale error {'-' if err is None else f'{err:.1e}'}; "
         f"{rep['windows_per_mission']:.0f} windows per mission; "
         f"{rep['lost_samples']} lost samples, {rep['guard_fallbacks']} guard fallbacks"
     )
+    con.print(f"  {rep['verdict']}")
+    for w in rep["warnings"]:
+        con.print(f"  [yellow]warning:[/yellow] {escape(w)}")
     for f in files:
         con.print(f"  wrote {escape(f)}")
 

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from prolong._validation import FloatArray
+from prolong.analysis.paired import PairedOutcome, paired_outcome
 from prolong.analysis.survival import (
     alpha_lambda,
     kaplan_meier,
@@ -27,7 +28,19 @@ from prolong.analysis.survival import (
 from prolong.simulation.missions import MissionPair
 from prolong.simulation.two_scale import MissionTrace
 
-__all__ = ["MissionReport"]
+__all__ = ["MissionReport", "calibration_table"]
+
+_WINDOW_VARS = (
+    ("t_h", "h", "mission time of the window"),
+    ("damage", "1", "true damage L"),
+    ("damage_estimate", "1", "the PHM's damage estimate"),
+    ("damage_estimate_std", "1", "its standard deviation"),
+    ("t_rul_lb_h", "h", "t_RUL(lb)"),
+    ("t_rul_ub_h", "h", "t_RUL(ub)"),
+    ("t_rul_median_h", "h", "median RUL prediction"),
+    ("true_rul_h", "h", "true remaining life (NaN where the twin did not fail)"),
+    ("rho", "1", "the MPC's weight rho"),
+)
 
 
 @dataclass(frozen=True)
@@ -43,10 +56,11 @@ class MissionReport:
     reconfigured: tuple[MissionTrace, ...]
     scheme_error: float = math.nan
     pairs: tuple[MissionPair, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, pairs: Sequence[MissionPair], *, t_mission_h: float, beta: float,
-           estimator: str) -> MissionReport:  # fmt: skip
+           estimator: str, warnings: Sequence[str] = ()) -> MissionReport:  # fmt: skip
         """The report of ``pairs`` (by index; the first's scheme error is the study's).
 
         Examples
@@ -56,7 +70,21 @@ class MissionReport:
         ps = tuple(pairs)
         return cls(len(ps), float(t_mission_h), float(beta), estimator,
                    tuple(p.nominal for p in ps), tuple(p.reconfigured for p in ps),
-                   ps[0].scheme_error if ps else math.nan, ps)  # fmt: skip
+                   ps[0].scheme_error if ps else math.nan, ps, tuple(warnings))  # fmt: skip
+
+    @property
+    def paired(self) -> PairedOutcome:
+        """Saved, lost, McNemar and the paired failure-time difference
+        (:func:`~prolong.analysis.paired.paired_outcome`)."""
+        a, b = self.nominal, self.reconfigured
+        return paired_outcome([t.failed for t in a], [t.t_failure_h for t in a],
+                              [t.failed for t in b], [t.t_failure_h for t in b],
+                              self.t_mission_h)  # fmt: skip
+
+    @property
+    def calibration(self) -> list[dict[str, Any]]:
+        """The nominal arm's predictions by tenth of the life (:func:`calibration_table`)."""
+        return calibration_table(self.nominal, self.beta)
 
     def to_json(self) -> dict[str, Any]:
         """The keys of ``prolong mission --json`` (docs/missions.md)."""
@@ -93,7 +121,86 @@ class MissionReport:
         out["two_scale_error"] = _num(self.scheme_error)
         out["theorem_5_3"] = _bounds(every, "prediction_error")
         out["theorem_5_2"] = _bounds(every, "observer_error")
+        pr = self.paired
+        out["missions_saved"], out["missions_lost"] = pr.saved, pr.lost
+        out["mcnemar_p"] = pr.mcnemar_p
+        out["failure_time_difference_h"] = {
+            "median": _num(pr.difference_median_h), "low": _num(pr.difference_low_h),
+            "high": _num(pr.difference_high_h), "pairs": pr.compared,
+        }  # fmt: skip
+        out["calibration"] = self.calibration
+        out["verdict"] = pr.verdict
+        out["warnings"] = list(self.warnings)
         return out
+
+    def to_xarray(self) -> Any:
+        """Every mission's record as an ``xarray.Dataset`` (``missions.nc``): along
+        ``mission`` what was drawn, both arms' failure times and censoring, the largest ρ
+        the reconfigured arm reached; along ``mission`` × ``window`` each arm's windows
+        (time, true damage, the estimate and its σ, the bounds, the true remaining life,
+        ρ), NaN beyond a mission's last window. Units in the attributes."""
+        import xarray as xr
+
+        n = self.missions
+        width = max((tr.windows for tr in (*self.nominal, *self.reconfigured)), default=0)
+        data: dict[str, Any] = {}
+
+        def per_mission(name: str, values: Any, units: str, long: str) -> None:
+            data[name] = (("mission",), np.asarray(values), {"units": units, "long_name": long})
+
+        for arm, traces in (("nominal", self.nominal), ("reconfigured", self.reconfigured)):
+            per_mission(
+                f"failure_time_{arm}_h",
+                [t.t_failure_h for t in traces],
+                "h",
+                f"failure time, {arm} (the simulation's end where censored)",
+            )
+            per_mission(
+                f"censored_{arm}",
+                np.array([not t.failed for t in traces], np.int8),
+                "1",
+                f"the {arm} twin had not failed when the simulation ended",
+            )
+            for f, units, long in _WINDOW_VARS:
+                arr = np.full((n, width), np.nan)
+                for i, t in enumerate(traces):
+                    v = t.true_rul_h if f == "true_rul_h" else getattr(t, f)
+                    arr[i, : t.windows] = v
+                data[f"{f}_{arm}"] = (
+                    ("mission", "window"),
+                    arr,
+                    {"units": units, "long_name": f"{long}, {arm}"},
+                )
+        per_mission(
+            "threshold",
+            [t.threshold for t in self.nominal],
+            "1",
+            "failure threshold of the damage (drawn)",
+        )
+        per_mission(
+            "rho_max_reconfigured",
+            [float(np.nanmax(t.rho)) if t.windows else math.nan for t in self.reconfigured],
+            "1",
+            "largest rho the supervisor reached (0: never engaged)",
+        )
+        names = sorted({k for p in self.pairs for k in p.drawn} - {"threshold"})
+        for k in names:
+            per_mission(
+                f"drawn_{k.replace('.', '_')}",
+                [float(p.drawn.get(k, math.nan)) for p in self.pairs],
+                "",
+                f"drawn {k}",
+            )
+        ds = xr.Dataset(data, coords={"mission": np.arange(n), "window": np.arange(width)})
+        ds.attrs.update(
+            {
+                "t_mission_h": self.t_mission_h,
+                "beta": self.beta,
+                "estimator": self.estimator,
+                "missions": n,
+            }
+        )
+        return ds
 
 
 def _bounds(traces: tuple[MissionTrace, ...], name: str) -> dict[str, Any] | None:
@@ -158,3 +265,63 @@ def _metrics(traces: tuple[MissionTrace, ...], lam: float = 0.5) -> dict[str, An
 
 def _num(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
+
+
+def calibration_table(traces: Sequence[MissionTrace], beta: float,
+                      bins: int = 10) -> list[dict[str, Any]]:  # fmt: skip
+    """The predictions of the missions whose failure was seen, by fraction of the life at
+    which they were made (``bins`` equal bins of ``t / t_failure``).
+
+    Each prediction stands for the time until the next window (or the failure): the
+    scheme crowds its windows where the true life left is short, so a plain count would
+    over-weigh the last moments (46 % of the predictions in the last tenth of the life);
+    weighted by time, a bin's miss rate is what a PHM queried at regular times would show.
+    Per bin: the predictions and the hours they cover, the time-weighted share whose true
+    remaining life fell below ``t_RUL(lb)`` and above ``t_RUL(ub)`` (each should be at most
+    ``beta``), the one-sided binomial 95 % margin on ``beta`` at the bin's effective sample
+    size (Kish's ``(Σw)² / Σw²``), whether the lower bound keeps ``beta`` within it
+    (``calibrated``), and the median width ``ub - lb`` [h]. Meant for the nominal arm, whose
+    duty does not change after a prediction (the reconfigured arm's supervisor acts on it).
+
+    Examples
+    --------
+    See docs/missions.md.
+    """
+    frac, below, above, width, weight = [], [], [], [], []
+    for tr in traces:
+        if not tr.failed or tr.t_failure_h <= 0.0:
+            continue
+        true = tr.true_rul_h
+        w = np.diff(np.append(tr.t_h, tr.t_failure_h))
+        ok = np.isfinite(tr.t_rul_lb_h) & np.isfinite(true) & (w > 0)
+        frac.append(tr.t_h[ok] / tr.t_failure_h)
+        below.append(true[ok] < tr.t_rul_lb_h[ok])
+        above.append(true[ok] > tr.t_rul_ub_h[ok])
+        width.append(tr.t_rul_ub_h[ok] - tr.t_rul_lb_h[ok])
+        weight.append(w[ok])
+    f, w, wd = (np.concatenate(x) if x else np.zeros(0) for x in (frac, weight, width))
+    b, a = (np.concatenate(x) if x else np.zeros(0, bool) for x in (below, above))
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    idx = np.clip(np.searchsorted(edges, f, side="right") - 1, 0, bins - 1)
+    rows = []
+    for k in range(bins):
+        m = idx == k
+        count, wk = int(m.sum()), w[m]
+        total = float(wk.sum())
+        row: dict[str, Any] = {
+            "life_fraction_low": float(edges[k]), "life_fraction_high": float(edges[k + 1]),
+            "predictions": count, "hours": total, "miss_below_lb": None,
+            "miss_above_ub": None, "margin": None, "calibrated": None, "median_width_h": None,
+        }  # fmt: skip
+        if count and total > 0:
+            n_eff = total**2 / float(np.sum(wk**2))
+            miss = float(np.sum(wk * b[m]) / total)
+            margin = 1.645 * math.sqrt(beta * (1.0 - beta) / n_eff)
+            width_k = wd[m][np.isfinite(wd[m])]
+            row.update({
+                "miss_below_lb": miss, "miss_above_ub": float(np.sum(wk * a[m]) / total),
+                "margin": margin, "calibrated": bool(miss <= beta + margin),
+                "median_width_h": float(np.median(width_k)) if width_k.size else None,
+            })  # fmt: skip
+        rows.append(row)
+    return rows

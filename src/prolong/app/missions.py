@@ -35,7 +35,14 @@ from prolong.simulation.missions import (
 from prolong.simulation.sensors import Sensors
 from prolong.simulation.two_scale import MissionTrace, Spacing
 
-__all__ = ["MissionReport", "mission_setup", "run_mission_study", "sensors_of"]
+__all__ = [
+    "MissionReport",
+    "mission_setup",
+    "mission_study",
+    "run_mission_study",
+    "sensors_of",
+    "write_records",
+]
 
 
 def sensors_of(s: Scenario) -> Sensors:
@@ -71,22 +78,34 @@ def sensors_of(s: Scenario) -> Sensors:
         raise ConfigError(f"[sensors] {exc}") from None
 
 
-def _phm(s: Scenario, indicator_loss: float) -> ModelPredictor | ParticleFilterPHM:
+def _phm(s: Scenario, indicator_loss: float) -> tuple[ModelPredictor | ParticleFilterPHM,
+                                                      list[str]]:  # fmt: skip
+    """The PHM ``[prognostics] estimator`` names (default: the particle filter where it has
+    a measurement that depends on the damage, else the model-based predictor), and the
+    warnings it earns."""
     from prolong.app.runner import build_phm
     from prolong.prognostics.faults import ArrheniusThermal
     from prolong.prognostics.particle import ParticleFilterConfig
 
+    thermal = isinstance(s.faults[0], ArrheniusThermal)
+    informed = indicator_loss > 0.0 or bool(s.config.sensors.temperature)
     est = s.config.prognostics.estimator
     if est is None:
-        est = "particle_filter" if isinstance(s.faults[0], ArrheniusThermal) else "model"
+        est = "particle_filter" if thermal and informed else "model"
     if est == "model":
-        return ModelPredictor(phm=build_phm(s))
-    if not isinstance(s.faults[0], ArrheniusThermal):
+        return ModelPredictor(phm=build_phm(s)), []
+    if not thermal:
         raise ConfigError(
             f"scenario key [prognostics] estimator = 'particle_filter': the filter estimates an "
             f"Arrhenius-thermal fault; the fault is {type(s.faults[0]).__name__}: give "
             "estimator = 'model'"
         )
+    warnings = [] if informed else [
+        "[prognostics] estimator = 'particle_filter': nothing it measures depends on the "
+        "damage (the plant's drift does not change the driver with L, and no [sensors] "
+        "temperature): it predicts from its priors and the actuator's survival alone, and "
+        "its bounds are not calibrated (see the calibration table)"
+    ]  # fmt: skip
     c = s.config.population
     try:
         config = ParticleFilterConfig(
@@ -95,11 +114,17 @@ def _phm(s: Scenario, indicator_loss: float) -> ModelPredictor | ParticleFilterP
         )  # fmt: skip
     except ConfigError as e:
         raise ConfigError(f"[prognostics] {e}") from None
-    return ParticleFilterPHM(config=config, indicator_loss=indicator_loss)
+    return ParticleFilterPHM(config=config, indicator_loss=indicator_loss), warnings
 
 
 def mission_setup(s: Scenario) -> MissionSetup:
-    """The mission study of ``s`` as objects (module docstring).
+    """The mission study of ``s`` as objects (:func:`mission_study`, without its warnings)."""
+    return mission_study(s)[0]
+
+
+def mission_study(s: Scenario) -> tuple[MissionSetup, list[str]]:
+    """The mission study of ``s`` as objects (module docstring), and what its report should
+    warn of.
 
     Raises
     ------
@@ -126,11 +151,12 @@ def mission_setup(s: Scenario) -> MissionSetup:
     check_population(population)
     T = float(s.config.mission.t_mission_h)
     c = s.config.population
+    phm, warnings = _phm(s, params.indicator_loss)
     setup = MissionSetup(
         system=s.system, reference=build_reference(s), controller=build_controller(s)[0],
         population=population, t_mission_h=T,
         law=build_law(s.config.supervisor, law="rul_tracking"),  # type: ignore[arg-type]
-        phm=_phm(s, params.indicator_loss), sensors=sensors_of(s),
+        phm=phm, sensors=sensors_of(s),
         beta=float(s.config.prognostics.beta),
         damage0=float(s.config.prognostics.initial_damage), window_periods=c.window_periods,
         spacing=Spacing(fraction=c.jump_fraction, min_step_h=0.002 * T, max_step_h=0.05 * T),
@@ -138,7 +164,7 @@ def mission_setup(s: Scenario) -> MissionSetup:
     )  # fmt: skip
     if setup.the_sensors.partial:
         setup.the_sensors.observer(setup.controller.mpc.model)  # its poles can be placed
-    return setup
+    return setup, warnings
 
 
 # ------------------------------------------------------------------ finished pairs, kept
@@ -206,7 +232,7 @@ def run_mission_study(
     """
     from prolong.app.sweep import dask_client
 
-    setup = mission_setup(s)
+    setup, warnings = mission_study(s)
     cache = _cache(Path(out), s, seed) if out is not None else None
     done: dict[int, MissionPair] = {}
     if cache is not None and cache.is_dir():
@@ -239,7 +265,7 @@ def run_mission_study(
         if cluster is not None:
             cluster.close()
     report = MissionReport.of(pairs, t_mission_h=setup.t_mission_h, beta=setup.beta,
-                              estimator=setup.phm.name)  # fmt: skip
+                              estimator=setup.phm.name, warnings=warnings)  # fmt: skip
     if cache is not None:
         shutil.rmtree(cache, ignore_errors=True)
         try:
@@ -247,3 +273,15 @@ def run_mission_study(
         except OSError:
             pass
     return report
+
+
+def write_records(report: MissionReport, path: Path) -> Path:
+    """``missions.nc``: :meth:`MissionReport.to_xarray`, written atomically (netCDF 3)."""
+    from prolong._io import atomic_write
+
+    ds = report.to_xarray()
+
+    def write(tmp: Path) -> None:
+        ds.to_netcdf(tmp, engine="scipy")
+
+    return atomic_write(path, write)

@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from prolong._environ import environment
 from prolong._io import atomic_write, write_json
 from prolong._version import __version__
 from prolong.app.schema import read_toml
@@ -380,15 +381,22 @@ def dask_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
     # A Ctrl-C that came while they started is delivered here as soon as the cluster is up.
     sigint = {signal.SIGINT}
     signal.pthread_sigmask(signal.SIG_BLOCK, sigint)
+    # one thread of BLAS/OpenMP per worker: the studies' small matrices gain nothing from
+    # more, and two workers' threads fighting over two cores ran 3x slower (the workers
+    # inherit these as they start; a value the user set is kept)
+    threads = dict.fromkeys(
+        ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"), "1"
+    )
     try:
-        cluster = LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",  # a free port: a second sweep does not collide
-            silence_logs=logging.CRITICAL,
-            preload=["prolong.app._dask_worker"],
-        )
+        with environment(threads, keep_given=True):
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",  # a free port: a second sweep does not collide
+                silence_logs=logging.CRITICAL,
+                preload=["prolong.app._dask_worker"],
+            )
     finally:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, sigint)
     return Client(cluster), cluster

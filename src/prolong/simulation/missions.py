@@ -32,7 +32,12 @@ from prolong.errors import ConfigError
 from prolong.prognostics.faults import ArrheniusThermal
 from prolong.prognostics.particle import ParticleFilterConfig
 from prolong.prognostics.phm import FaultPHM
-from prolong.simulation.population import ActuatorPopulation, TrueActuator, window_rate
+from prolong.simulation.population import (
+    ActuatorPopulation,
+    TrueActuator,
+    warm_up_damage,
+    window_rate,
+)
 from prolong.simulation.references import Reference
 from prolong.simulation.sensors import LoopSensor, Sensors
 from prolong.simulation.two_scale import MissionTrace, Spacing, Window, simulate_mission
@@ -111,6 +116,8 @@ class MissionSetup:
         Fine steps per MPC sample in a window.
     load : tuple of float
         One constant per disturbance of the plant.
+    start_rise_K : float
+        The fault's temperature rise at the start [K] (0: the actuator starts cold).
     """
 
     system: System
@@ -128,6 +135,7 @@ class MissionSetup:
     horizon_factor: float = 3.0
     substeps: int = 20
     load: tuple[float, ...] = ()
+    start_rise_K: float = 0.0
 
     def __post_init__(self) -> None:
         check_positive("MissionSetup.t_mission_h", self.t_mission_h)
@@ -223,7 +231,8 @@ class MissionWindows:
         self.rho, self.t_last, self.rate_hat = 0.0, 0.0, 0.0
         self.L_hat = float(setup.damage0)  # the model's dead reckoning
         self.moves = [0.0]
-        self.rise = 0.0  # the last window's mean temperature rise [K]
+        self.rise = float(setup.start_rise_K)  # the last window's mean temperature rise [K]
+        self.first = True
         self.pf = _filter(setup, rng) if isinstance(setup.phm, ParticleFilterPHM) else None
 
     def __call__(self, t: float, L: float) -> Window:
@@ -236,10 +245,12 @@ class MissionWindows:
         res = run_closed_loop(
             plant, s.reference, duration=self.duration, Ts=self.Ts,
             controller=self.guard.fresh(), rho=self.rho, substeps=self.sub, sensor=sensor,
-            observer=self.observer, load=s.load or None,
+            observer=self.observer, load=(s.load if any(s.load) else None),
         )  # fmt: skip
-        keep = res.t >= res.t[-1] - self.period - 1e-12  # the last period: on its orbit
         dt = float(res.t[1] - res.t[0])
+        # the last period, on its orbit: M samples, its end point not repeated (the periodic
+        # rate closes the period itself; M + 1 counted the end point twice)
+        keep = res.t > res.t[-1] - self.period + 0.5 * dt
         drv = res.x[keep, self.j]
         rate, self.rise = self.truth.rate_per_h(drv, dt, L)
         fallbacks = sum(1 for st in res.status if st.startswith("fallback"))
@@ -250,9 +261,17 @@ class MissionWindows:
             w = self._dead_reckoned(t, res, keep, dt)
         if self.reconfigure:
             self._adapt(w.t_rul_lb_h, s.t_mission_h - t)
+        warm, lag = 0.0, 0.0
+        if self.first:  # the warm-up from the start and the rate's lag (two_scale)
+            self.first = False
+            fault = self.truth.fault
+            heat = self.truth.population.self_heating_per_K
+            warm = warm_up_damage(fault, drv, dt, heat, s.start_rise_K)
+            lag = fault.tau_s / 3600.0 if isinstance(fault, ArrheniusThermal) else 0.0
         return dataclasses.replace(w, rate_per_h=rate, lost_samples=lost, fallbacks=fallbacks,
                                    prediction_error=self._theorem_5_3(plant, res),
-                                   observer_error=self._theorem_5_2(res, sensor))  # fmt: skip
+                                   observer_error=self._theorem_5_2(res, sensor),
+                                   warmup_damage=warm, lag_h=lag)  # fmt: skip
 
     def _theorem_5_2(self, res: Any, sensor: LoopSensor | None) -> tuple[float, float, float]:
         """The observer's error ``||x - x̂||`` over the window's samples against Theorem 5.2's
@@ -301,7 +320,10 @@ class MissionWindows:
         sim = horizon_errors(self.model_fine, res.x, res.u, res.v, p * self.sub, self.sub)
         b = prediction_error_bound(plant.plant, self.guard.mpc.model.plant, res.x, res.u,
                                    res.v, p * self.Ts)  # fmt: skip
-        return float(sim.max()), b.printed, b.corrected
+        err = float(sim.max())
+        if err <= 1e-9 * max(float(np.abs(res.x).max()), 1.0):  # rounding: no drift to bound
+            err = 0.0
+        return err, b.printed, b.corrected
 
     def _filtered(self, t: float, res: Any, sensor: LoopSensor | None) -> Window:
         """The particle filter's window: advance to ``t``, weigh by the sensors' features
@@ -419,7 +441,10 @@ def mission_pair(setup: MissionSetup, index: int, rng: np.random.Generator,
                  check: bool = False) -> MissionPair:  # fmt: skip
     """Mission ``index`` of a study: one actuator drawn from ``rng``, without and with
     reconfiguration (the generator is the mission's own, so results do not depend on where
-    it ran); ``check`` also estimates the scheme's error on it (jumps as set and halved)."""
+    it ran); ``check`` also estimates the scheme's error on it: its nominal mission run to
+    failure with the jumps as set and halved, the difference doubled (Richardson's estimate
+    for a scheme of first order in the jump; the continuous reference of
+    :mod:`prolong.simulation.continuous` measures it on compressed cases)."""
     truth = setup.population.draw(rng)
     nominal, reconfigured = (one_mission(setup, truth, flag, rng) for flag in (False, True))
     err = math.nan
@@ -429,7 +454,7 @@ def mission_pair(setup: MissionSetup, index: int, rng: np.random.Generator,
         ends = [one_mission(setup, truth, False, np.random.default_rng(0), spacing=x,
                             t_end_h=50.0 * setup.t_mission_h) for x in (sp, half)]  # fmt: skip
         if all(tr.failed for tr in ends) and ends[1].t_failure_h > 0.0:
-            err = abs(ends[0].t_failure_h - ends[1].t_failure_h) / ends[1].t_failure_h
+            err = 2.0 * abs(ends[0].t_failure_h - ends[1].t_failure_h) / ends[1].t_failure_h
     return MissionPair(index, truth.drawn, nominal, reconfigured, err)
 
 

@@ -36,7 +36,13 @@ from prolong.errors import ConfigError
 from prolong.prognostics.faults import ArrheniusThermal, FaultModel
 from prolong.systems.roles import System
 
-__all__ = ["ActuatorPopulation", "ParameterDrift", "TrueActuator", "window_rate"]
+__all__ = [
+    "ActuatorPopulation",
+    "ParameterDrift",
+    "TrueActuator",
+    "warm_up_damage",
+    "window_rate",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -299,3 +305,43 @@ def window_rate(fault: FaultModel, driver: Any, dt: float, damage: float,
         return float(curve.rate_per_h), 0.0
     h = float(curve.t_h[1]) if curve.t_h.size > 1 else 1.0
     return float((curve.at([h])[0] - damage) / h), 0.0
+
+
+def warm_up_damage(fault: FaultModel, driver: Any, dt: float, self_heating_per_K: float = 0.0,
+                   rise0_K: float = 0.0, *, time_constants: float = 12.0) -> float:  # fmt: skip
+    """What the thermal transient from the rise ``rise0_K`` [K] (0: cold) costs against the
+    periodic orbit, in damage, under a repeated window of the driver (one period, samples
+    at ``dt`` [s]): the exact transient's damage over ``time_constants`` time constants
+    minus the orbit's over the same time (negative from cold; 0 for a fault without a
+    temperature).
+
+    Examples
+    --------
+    From cold, an Arrhenius winding ages less than on its orbit while it warms; started on
+    the orbit it does not:
+
+    >>> from prolong.prognostics.faults import arrhenius_preset
+    >>> fault = arrhenius_preset("dissertation_table_7_3", driver="i")
+    >>> d = 6.0 * np.sin(np.linspace(0.0, 2 * np.pi, 50, endpoint=False))
+    >>> warm_up_damage(fault, d, 0.01) < 0.0
+    True
+    """
+    from prolong.prognostics.winding import WindingState
+
+    if not isinstance(fault, ArrheniusThermal):
+        return 0.0
+    d2 = np.asarray(driver, dtype=float) ** 2
+    M = d2.size
+    rate = window_rate(fault, driver, dt, 0.0, self_heating_per_K)[0]
+    model = fault.thermal
+    periods = max(math.ceil(time_constants * fault.tau_s / (M * dt)), 1)
+    i2c = np.concatenate([d2, d2[:1]])
+    theta, mean, total = float(rise0_K), float(rise0_K), 0.0
+    for _ in range(periods):
+        i2 = i2c * (1.0 + self_heating_per_K * mean)
+        T = model.thermal_trajectory(theta, i2, dt, "foh")
+        new, _ = model.step(WindingState(T[:-1], np.zeros(M)), i2[:-1], i2[1:], dt,
+                            fault.ambient_K)  # fmt: skip
+        total += float(np.sum(new.L))
+        theta, mean = float(T[-1]), float(np.mean(T[:-1]))
+    return total - rate / 3600.0 * periods * M * dt

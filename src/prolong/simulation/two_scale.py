@@ -15,10 +15,17 @@ alternates:
 
 ``Δt`` adapts: a fraction of the remaining life the window's rate implies, within
 ``[min_step_h, max_step_h]``, so the windows crowd where the damage (and with it the
-plant) changes fastest relative to what is left. The error of the scheme is the error of
-holding the rate over a jump; :func:`simulate_mission` with ``fraction`` → 0 is the
-full-rate reference (every window back to back), and a test measures the difference on
-a case with a closed form.
+plant) changes fastest relative to what is left.
+
+A window on the periodic orbit misses two things a thermal fault does between orbits,
+both counted when the first window reports them: the **warm-up** from the start's thermal
+state (cold: less damage than on the orbit, ``Window.warmup_damage``, the transient's
+exact integral under the first window's duty), and the **lag** of the rate behind a duty
+that changes with the damage (the temperature follows its heating with the time constant
+``τ``, ``Window.lag_h``: a rate that grows with the damage by ``s = dr/dL`` then grows
+``1 + τ s`` times slower than on the orbit, to first order in ``τ s``). Against a
+continuous simulation of the loop to failure (:mod:`prolong.simulation.continuous`) the
+scheme is measured in the tests and ``prolong bench``.
 """
 
 from __future__ import annotations
@@ -44,7 +51,10 @@ class Window:
     prediction error over the MPC's horizon (simulated, Theorem 5.3's bound as printed, as
     it holds; :func:`prolong.prognostics.state_bounds.prediction_error_bound`) and the
     observer's error against Theorem 5.2 (``observer_error_bound``) — nan, empty or 0
-    where the window does not say."""
+    where the window does not say. The first window of a mission may say what the
+    thermal warm-up from the start costs against the orbit (``warmup_damage``, negative
+    from cold) and how far the rate lags the duty (``lag_h``, a thermal time constant):
+    the scheme then counts both (module docstring)."""
 
     rate_per_h: float
     t_rul_lb_h: float = math.nan
@@ -58,6 +68,8 @@ class Window:
     fallbacks: int = 0
     prediction_error: tuple[float, float, float] = (math.nan, math.nan, math.nan)
     observer_error: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+    warmup_damage: float = 0.0
+    lag_h: float = 0.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -159,23 +171,42 @@ def simulate_mission(
     ws: list[Window] = []
     if L >= threshold:
         return _trace(ts, Ls, ws, True, 0.0, threshold, t_end_h)
+    warm, lag = 0.0, 0.0  # the warm-up's damage not yet counted, the rate's lag [h]
     for _ in range(int(max_windows)):
         w = window(t, L)
         r = float(w.rate_per_h)
         if not (math.isfinite(r) and r >= 0.0):
             raise ConfigError(f"a window's damage rate must be a number >= 0; got {r!r}")
+        if not ws:
+            warm, lag = float(w.warmup_damage), float(w.lag_h)
         ts.append(t)
         Ls.append(L)
         ws.append(w)
-        slope = 0.0  # d rate / d damage, from the last two windows
+        # how the rate moves with the damage, from the last two windows: a growing rate
+        # exponentially in L (log-secant: exact for r ∝ e^{κL}, as Arrhenius of a heating
+        # that grows with the damage nearly is), else linearly (secant)
+        slope, kappa = 0.0, 0.0
         if len(Ls) >= 2 and Ls[-1] > Ls[-2]:
-            slope = (r - ws[-2].rate_per_h) / (Ls[-1] - Ls[-2])
-        left = _time_to(threshold - L, r, slope)
+            r_prev = ws[-2].rate_per_h
+            if r > r_prev > 0.0:
+                kappa = math.log(r / r_prev) / (Ls[-1] - Ls[-2])
+            else:
+                slope = (r - r_prev) / (Ls[-1] - Ls[-2])
+        # the lag: the temperature follows its heating with tau, so a rate growing with the
+        # damage by s = dr/dL grows 1 + tau s times slower (first order; module docstring)
+        grow = kappa * r if kappa > 0.0 else max(slope, 0.0)
+        f = 1.0 / (1.0 + lag * grow)
+        r_eff, s_eff, k_eff = r * f, slope * f, kappa
+        # the warm-up's damage (negative from cold) accrues over the first jumps
+        gap = threshold - L - warm
+        left = _time_exp(gap, r_eff, k_eff) if k_eff > 0.0 else _time_to(gap, r_eff, s_eff)
         # until two windows tell how the rate moves with the damage, jump a tenth as far
-        dt = min(sp.step_h(left) * (1.0 if len(Ls) >= 2 else 0.1), t_end_h - t)
+        dt = min(sp.step_h(left) * (1.0 if len(ws) >= 2 else 0.1), t_end_h - t)
         if left <= dt:
             return _trace(ts, Ls, ws, True, t + left, threshold, t_end_h)
-        t, L = t + dt, L + _growth(dt, r, slope)
+        grown = (_growth_exp(dt, r_eff, k_eff) if k_eff > 0.0 else _growth(dt, r_eff, s_eff)) + warm
+        warm = min(grown, 0.0)
+        t, L = t + dt, L + max(grown, 0.0)
         if t >= t_end_h * (1.0 - 1e-12):
             return _trace(ts, Ls, ws, False, t_end_h, threshold, t_end_h)
     raise ConfigError(f"the mission needed more than {max_windows} windows")
@@ -187,6 +218,20 @@ def _growth(dt: float, r: float, s: float) -> float:
     if abs(x) < 1e-8:
         return r * dt * (1.0 + 0.5 * x)
     return r / s * math.expm1(x)
+
+
+def _growth_exp(dt: float, r: float, kappa: float) -> float:
+    """Damage grown over ``dt`` from rate ``r`` growing as ``e^{κ ΔL}`` (``dL/dt = r e^{κ ΔL}``;
+    inf if it diverges within ``dt``)."""
+    x = kappa * r * dt
+    return -math.log1p(-x) / kappa if x < 1.0 else math.inf
+
+
+def _time_exp(gap: float, r: float, kappa: float) -> float:
+    """Time for the damage to grow by ``gap`` at rate ``r e^{κ ΔL}``."""
+    if r <= 0.0:
+        return math.inf
+    return -math.expm1(-kappa * gap) / (kappa * r)
 
 
 def _time_to(gap: float, r: float, s: float) -> float:
