@@ -151,7 +151,7 @@ def test_a_filter_with_nothing_to_weigh_is_warned_of():
                 }
             },
             "zero or below",
-        ),  # fmt: skip
+        ),
         (
             {
                 "population": {
@@ -159,7 +159,7 @@ def test_a_filter_with_nothing_to_weigh_is_warned_of():
                 }
             },
             "not stable",
-        ),  # fmt: skip
+        ),
         ({"prognostics": {"estimator": "particle_filter", "particles": 10}}, "particles"),
     ],
 )
