@@ -64,10 +64,23 @@ def _variant(**sections):
 
 
 def test_the_report_does_not_depend_on_the_workers():
-    s = default_scenario()
-    one = run_missions(s, 2, 7, workers=1).to_json()
-    two = run_missions(s, 2, 7, workers=2).to_json()
-    assert one == two
+    """Here, and on a Dask cluster of one worker process (the setup pickled to it, the
+    controller's solver restarting cold there): the same pairs, to the last digit."""
+    from distributed import Client, LocalCluster
+
+    from prolong.simulation.missions import run_missions as core_missions
+
+    setup = mission_setup(default_scenario())
+    here = core_missions(setup, 2, np.random.default_rng(7))
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:  # fmt: skip
+        there = core_missions(setup, 2, np.random.default_rng(7), client=client)
+    for a, b in zip(here, there, strict=True):
+        assert a.drawn == b.drawn
+        np.testing.assert_equal(a.scheme_error, b.scheme_error)
+        for arm in ("nominal", "reconfigured"):
+            np.testing.assert_array_equal(getattr(a, arm).t_rul_lb_h, getattr(b, arm).t_rul_lb_h)
+            assert getattr(a, arm).t_failure_h == getattr(b, arm).t_failure_h
 
 
 def test_lost_and_nan_samples_are_survived_and_counted():

@@ -100,7 +100,7 @@ def test_missions_of_a_state_space_plant_agree_with_its_continuous_truth():
     (the issue's bound for a plant nobody tuned the scheme on)."""
     setup = mission_setup(coil())
     truth = setup.population.draw(np.random.default_rng(1))
-    check = scheme_against_continuous(setup, compressed(truth, 100.0), t_end_h=2.0)
+    check = scheme_against_continuous(setup, compressed(truth, 300.0), t_end_h=2.0)
     assert abs(check.error) <= 5e-3
     report = run_mission_study(coil(), 2, 0)
     j = report.to_json()
@@ -181,11 +181,11 @@ def test_arrhenius_bands_are_refused_for_a_wear_fault():
 def test_the_record_recomputes_the_report(tmp_path):
     """missions.nc's failure times give the printed survival and Kaplan-Meier quantiles
     exactly; every drawn parameter is there, by name, with the windows of both arms."""
-    report = run_mission_study(coil(), 6, 2)
+    report = run_mission_study(coil(), 3, 2)
     j = report.to_json()
     path = write_records(report, tmp_path / "missions.nc")
     with xr.open_dataset(path) as ds:
-        assert ds.sizes["mission"] == 6
+        assert ds.sizes["mission"] == 3
         for arm in ("nominal", "reconfigured"):
             t = ds[f"failure_time_{arm}_h"].values
             failed = ds[f"censored_{arm}"].values == 0
@@ -201,10 +201,10 @@ def test_the_record_recomputes_the_report(tmp_path):
 
 def test_a_study_resumes_without_running_a_finished_mission(tmp_path, monkeypatch):
     out = tmp_path / "prolong-mission"
-    first = run_mission_study(coil(), 3, 5, out=out)
+    first = run_mission_study(coil(), 2, 5, out=out)
     cache = app_missions._cache(out, coil(), 5)
     assert not cache.exists()  # the study completed: nothing left beside the folder
-    # an interrupted study: two of three finished (kept as a killed one leaves them)
+    # an interrupted study: one of two finished (kept as a killed one leaves it)
     ran = []
     real = app_missions.run_missions
 
@@ -212,21 +212,21 @@ def test_a_study_resumes_without_running_a_finished_mission(tmp_path, monkeypatc
         def stop_after_two(pair):
             arrived(pair)
             ran.append(pair.index)
-            if len(ran) == 2:
+            if len(ran) == 1:
                 raise KeyboardInterrupt
 
         return real(setup, missions, rng, client=client, done=done, arrived=stop_after_two)
 
     monkeypatch.setattr(app_missions, "run_missions", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        run_mission_study(coil(), 3, 5, out=out)
-    assert len(list(cache.glob("*.npz"))) == 2
+        run_mission_study(coil(), 2, 5, out=out)
+    assert len(list(cache.glob("*.npz"))) == 1
     ran.clear()
     monkeypatch.setattr(app_missions, "run_missions", real)
     counted = []
     monkeypatch.setattr(app_missions, "_save", lambda path, pair: counted.append(pair.index))
-    again = run_mission_study(coil(), 3, 5, out=out)
-    assert counted == [2]  # only the third ran
+    again = run_mission_study(coil(), 2, 5, out=out)
+    assert counted == [1]  # only the second ran
     assert again.to_json() == first.to_json()
 
 

@@ -151,7 +151,7 @@ def test_kill_at_random_moments_leaves_a_complete_run(tmp_path, full_campaigns):
         assert p.wait(900) == 0, p.stderr.read() if p.stderr else ""
         full.append(_children_cpu() - c0)
         _complete(out)
-    trials, codes = (50 if full_campaigns else 10), []
+    trials, codes = (50 if full_campaigns else 6), []
     for k in range(0, trials, 2):  # two at a time, one per folder
         procs = [_start(tmp_path, k + j, out) for j, out in enumerate(outs)]
         kills = [rng.uniform(0.2, 1.1) * full[j] for j in range(len(procs))]

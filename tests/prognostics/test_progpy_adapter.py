@@ -71,3 +71,29 @@ def test_progpy_fault_through_the_scenario_file():
     assert out.prognostics.t_rul_lb_reconfigured_h == pytest.approx(
         native.prognostics.t_rul_lb_reconfigured_h, rel=5e-3
     )
+
+
+def test_a_progpy_model_with_other_inputs_needs_each_of_them():
+    """A centrifugal pump (five inputs): the driver feeds one; the others were fed 0
+    silently, and a pump without its supply never wore (t_RUL inf, "mission met")."""
+    from progpy.models import CentrifugalPumpWithWear
+
+    pump = CentrifugalPumpWithWear()
+    with pytest.raises(ConfigError, match="'Tamb', 'V', 'pdisch', 'psuc' get no value"):
+        ProgPyFault(pump, driver="w", input="wsync")
+    given = {"Tamb": 290.0, "V": 471.2389, "pdisch": 928654.0, "psuc": 239179.0}
+    fault = ProgPyFault(pump, driver="w", input="wsync", other_inputs=given)
+    assert fault.other_inputs == given
+
+
+def test_a_fault_that_never_progresses_is_warned_of():
+    import tomllib
+
+    from prolong.app import parse_scenario, run_scenario
+
+    text = (EXAMPLE / "scenario.toml").read_text()
+    data = tomllib.loads(text)
+    data["fault"] = {"model": "power_law_wear", "driver": "i_m", "k_per_s": 1e-6}
+    data["reference"]["amplitude_deg"] = 0.0  # the motor at rest: |i|^3 = 0, no wear
+    out = run_scenario(parse_scenario(data, base_dir=EXAMPLE))
+    assert any("never progresses" in w for w in out.warnings)

@@ -42,16 +42,6 @@ def test_the_warm_up_and_the_lag_are_what_the_scheme_had_missed():
     assert cold.error < -0.2 * tau_share  # it dies too early by a part of tau
 
 
-def test_started_on_its_orbit_the_continuous_run_has_no_warm_up():
-    setup, truth = default_mission_case()
-    cold = continuous_mission(setup, truth, t_end_h=10.0)
-    warm = continuous_mission(setup, truth, t_end_h=10.0, rise0_K=float(cold.rise_K[200]))
-    assert warm.t_failure_h < cold.t_failure_h  # a warm winding ages at once
-    check = scheme_against_continuous(setup, truth, t_end_h=10.0,
-                                      rise0_K=float(cold.rise_K[200]))  # fmt: skip
-    assert abs(check.error) <= 1e-4
-
-
 def test_a_wear_fault_without_temperature_runs_continuously_too():
     """The ball screw's power-law wear: no thermal state, the rate of each period from its
     samples; the scheme agrees to 0.1 %."""

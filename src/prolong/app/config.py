@@ -524,6 +524,8 @@ class PythonFault(FaultConfig):
     """ProgPy: the input the driver feeds"""
     event: str | None = None
     """ProgPy: the event whose state is 1 - L"""
+    other_inputs: dict[str, Number] | None = None
+    """ProgPy: a constant for each of the model's other inputs (every one must be given)"""
 
 
 #: the fault models by ``[fault] model``

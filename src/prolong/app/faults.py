@@ -185,6 +185,7 @@ def _python(label: str, cfg: PythonFault, base: Path) -> FaultModel:
                 driver=str(cfg.driver),
                 input=cfg.input,
                 event=cfg.event,
+                other_inputs=cfg.other_inputs,
                 zone=_hazard(label, cfg.hazard, HazardZone(1.0, 1.0)),
                 name=cfg.name or type(made).__name__,
             )
@@ -198,6 +199,12 @@ def _python(label: str, cfg: PythonFault, base: Path) -> FaultModel:
     for key in ("driver", "hazard", "name"):
         if getattr(cfg, key) is not None:
             raise ConfigError(f"scenario key [{label}] {key}: the factory's fault model sets it")
+    for key in ("input", "event", "other_inputs"):
+        if getattr(cfg, key) is not None:
+            raise ConfigError(
+                f"scenario key [{label}] {key}: for a ProgPy model; the factory returned a "
+                f"{type(made).__name__}"
+            )
     zone = made.zone
     if not isinstance(made.name, str) or not made.name or not isinstance(made.driver, str):
         raise ConfigError(f"{tag}: the fault model's name and driver must be non-empty texts")

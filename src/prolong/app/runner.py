@@ -648,6 +648,11 @@ def run_scenario(s: Scenario, *, reference: Reference | None = None) -> Scenario
             t_mission,
         )
         warnings += _sample_grid_warning(comparison.supervisor_history, after.t_lb_h)
+    if not math.isfinite(comparison.rul_nominal.t_lb_h):
+        warnings.append(
+            "the fault never progresses under this duty (t_RUL infinite without "
+            "reconfiguration): check its driver, its inputs and its constants"
+        )
     return ScenarioOutcome(
         scenario=s, comparison=comparison, warnings=tuple(warnings + list(comparison.warnings))
     )

@@ -64,7 +64,7 @@ class ProgPyFault:
         Hazard zone of ``L`` (default ``[1, 1]``: the event).
     name : str, optional
     other_inputs : mapping of str to float
-        Constant values of the model's other inputs (default 0).
+        Constant values of the model's other inputs (every one must be given).
     samples_per_window : int
         The window (one or more periods of the duty) is resampled to at most this many model steps.
     warmup_periods : int
@@ -112,6 +112,12 @@ class ProgPyFault:
         for key in others:
             if key not in model.inputs:
                 raise ConfigError(f"other_inputs names {key!r}, which is not an input of the model")
+        unset = [k for k in model.inputs if k != input and k not in others]
+        if unset:  # fed 0 silently, a pump without its flow never wears (issue 26)
+            raise ConfigError(
+                f"the ProgPy model's input(s) {', '.join(map(repr, unset))} get no value: give "
+                f"each in other_inputs (a constant); the driver feeds {input!r} only"
+            )
         if not 0.0 < zone.upper <= 1.0:
             raise ConfigError(
                 f"a ProgPy event state lies in [0, 1], so the hazard zone must too; got "
