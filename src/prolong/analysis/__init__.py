@@ -8,6 +8,8 @@ from prolong.analysis.feasibility import (
     assess_feasibility,
     rho_high_run,
 )
+from prolong.analysis.missions import MissionReport, calibration_table
+from prolong.analysis.paired import PairedOutcome, median_interval, paired_outcome
 from prolong.analysis.reconfiguration import (
     Reconfiguration,
     compare_reconfiguration,
@@ -18,12 +20,17 @@ from prolong.analysis.reconfiguration import (
 __all__ = [
     "ConstraintReport",
     "Feasibility",
+    "MissionReport",
+    "PairedOutcome",
     "Reconfiguration",
     "RunConditions",
     "assess_feasibility",
+    "calibration_table",
     "check_constraints",
     "compare_reconfiguration",
     "efficiency",
+    "median_interval",
+    "paired_outcome",
     "predict_rul",
     "rho_high_run",
     "stage_runner",

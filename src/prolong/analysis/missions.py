@@ -45,8 +45,29 @@ _WINDOW_VARS = (
 
 @dataclass(frozen=True)
 class MissionReport:
-    """Counted survival of ``missions`` paired missions, nominal and reconfigured, and
-    the two-time-scale scheme's error measured on the first (``scheme_error``)."""
+    """Counted survival of ``missions`` paired missions, nominal and reconfigured.
+
+    Attributes
+    ----------
+    missions : int
+    t_mission_h, beta : float
+        The mission [h] and the RUL bounds' tail probability.
+    estimator : str
+        The PHM's name.
+    nominal, reconfigured : tuple of MissionTrace
+        The arms, by mission.
+    scheme_error : float
+        The two-time-scale scheme's error estimate, on the first mission.
+    pairs : tuple of MissionPair
+        The pairs themselves (what was drawn).
+    warnings : tuple of str
+        What makes the study doubtful.
+
+    Examples
+    --------
+    docs/missions.md counts two X-38 pairs; :meth:`to_json` is ``mission.json``,
+    :meth:`to_xarray` ``missions.nc``.
+    """
 
     missions: int
     t_mission_h: float
@@ -271,6 +292,20 @@ def calibration_table(traces: Sequence[MissionTrace], beta: float,
                       bins: int = 10) -> list[dict[str, Any]]:  # fmt: skip
     """The predictions of the missions whose failure was seen, by fraction of the life at
     which they were made (``bins`` equal bins of ``t / t_failure``).
+
+    Parameters
+    ----------
+    traces : sequence of MissionTrace
+        The missions (meant: the nominal arm).
+    beta : float
+        The bounds' tail probability.
+    bins : int
+        Bins of the life fraction.
+
+    Returns
+    -------
+    list of dict
+        One row per bin (the keys below).
 
     Each prediction stands for the time until the next window (or the failure): the
     scheme crowds its windows where the true life left is short, so a plain count would

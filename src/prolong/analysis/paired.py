@@ -41,6 +41,10 @@ class PairedOutcome:
     compared : int
         Pairs whose both arms failed (the differences' sample).
     t_mission_h : float
+
+    Examples
+    --------
+    See :func:`paired_outcome`.
     """
 
     pairs: int
@@ -79,6 +83,18 @@ def median_interval(values: ArrayLike, level: float = 0.95) -> tuple[float, floa
     falls below ``k`` with probability at most ``(1 - level) / 2`` (nan below 6 values,
     where no such ``k`` exists at 95 %).
 
+    Parameters
+    ----------
+    values : array_like
+        The sample (non-finite values are dropped).
+    level : float
+        The interval's confidence.
+
+    Returns
+    -------
+    (float, float, float)
+        The median, the interval's low and high ends.
+
     Examples
     --------
     >>> m, lo, hi = median_interval(np.arange(1.0, 21.0))
@@ -113,6 +129,19 @@ def paired_outcome(
 
     A twin that did not fail is censored at its time (it lived at least that long): it
     survived the mission if that time reaches the mission's end.
+
+    Parameters
+    ----------
+    failed_nominal, failed_reconfigured : array_like of bool
+        Whether each twin failed.
+    t_nominal_h, t_reconfigured_h : array_like
+        Its failure (or censoring) time [h].
+    t_mission_h : float
+        The mission [h].
+
+    Returns
+    -------
+    PairedOutcome
 
     Raises
     ------

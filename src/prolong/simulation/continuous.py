@@ -208,10 +208,29 @@ def scheme_against_continuous(
     """The nominal mission of ``truth`` by the scheme (the setup's spacing scaled to this
     life) and continuously (:func:`continuous_mission`), both from the rise ``rise0_K``.
 
+    Parameters
+    ----------
+    setup : MissionSetup
+    truth : TrueActuator
+        The drawn actuator, time-compressed (:func:`compressed`).
+    t_end_h : float
+        Where the continuous run gives up [h].
+    rise0_K : float
+        The fault's temperature rise at the start [K] (0: cold).
+
+    Returns
+    -------
+    SchemeCheck
+
     Raises
     ------
     ConfigError
         If the continuous run does not fail by ``t_end_h``.
+
+    Examples
+    --------
+    ``prolong bench`` (``bench_missions``) and tests/simulation/test_continuous.py: the
+    default X-38 actuator, cut 2e4-fold, within 1e-4.
     """
     from prolong.simulation.missions import one_mission
     from prolong.simulation.two_scale import Spacing

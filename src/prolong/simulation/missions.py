@@ -118,6 +118,18 @@ class MissionSetup:
         One constant per disturbance of the plant.
     start_rise_K : float
         The fault's temperature rise at the start [K] (0: the actuator starts cold).
+
+    Raises
+    ------
+    ConfigError
+        If the fault's driver is not a state, the initial damage is in the hazard zone,
+        the particle filter is asked of a fault it cannot estimate, the sensors do not
+        measure the driver, or a count is out of its range.
+
+    Examples
+    --------
+    docs/api.md ("Whole missions from objects") builds one for the X-38 from objects;
+    ``prolong.app.missions.mission_setup`` makes one from a scenario.
     """
 
     system: System
@@ -427,8 +439,23 @@ def one_mission(
 
 @dataclass(frozen=True, eq=False)
 class MissionPair:
-    """One drawn actuator (``drawn``: what was drawn, by name), once without and once with
-    reconfiguration, and (for the first of a study) the scheme's error estimate."""
+    """One drawn actuator, once without and once with reconfiguration.
+
+    Attributes
+    ----------
+    index : int
+        The mission's place in its study (its generator is the study's ``index``-th child).
+    drawn : mapping of str to float
+        What was drawn, by name (:attr:`~prolong.simulation.population.TrueActuator.drawn`).
+    nominal, reconfigured : MissionTrace
+        The two arms.
+    scheme_error : float
+        The scheme's error estimate (the first mission of a study; nan otherwise).
+
+    Examples
+    --------
+    See :func:`run_missions`.
+    """
 
     index: int
     drawn: Mapping[str, float]
@@ -495,6 +522,13 @@ def run_missions(
     ------
     ConfigError
         If ``missions`` is out of range.
+
+    Examples
+    --------
+    docs/api.md runs two X-38 pairs from objects; on a cluster::
+
+        from distributed import Client
+        pairs = run_missions(setup, 1000, np.random.default_rng(0), client=Client(address))
     """
     if not (isinstance(missions, int) and not isinstance(missions, bool)
             and 1 <= missions <= 100_000):  # fmt: skip

@@ -139,7 +139,8 @@ class ActuatorPopulation:
     >>> from prolong.systems.roles import PlantRoles
     >>> def build(p):
     ...     a = -1.0 / p["tau"]
-    ...     plant = LinearPlant(A=[[a]], B_r=[[-a]], state_names=("y",))
+    ...     plant = LinearPlant(A=[[a]], B_r=[[-a]], B_v=np.zeros((1, 0)), C=[[1.0]],
+    ...                         D_v=np.zeros((1, 0)), state_names=("y",))
     ...     return System(name="lag", plant=plant, roles=PlantRoles(tracked="y"))
     >>> pop = ActuatorPopulation(
     ...     build=build, nominal={"tau": 0.5}, plant_bands={"tau": 0.1},
@@ -150,7 +151,7 @@ class ActuatorPopulation:
     >>> abs(truth.parameters["tau"] / 0.5 - 1) <= 0.1, truth.threshold
     (True, 1.0)
     >>> truth.system(1.0, 0.0).plant.A.round(3)
-    array([[-1.683]])
+    array([[-1.638]])
     """
 
     build: Callable[[Mapping[str, float]], System]
@@ -237,6 +238,21 @@ class TrueActuator:
 
     Built by :meth:`ActuatorPopulation.draw`; :meth:`system` gives its plant as it has
     drifted.
+
+    Attributes
+    ----------
+    parameters : mapping of str to float
+        Every named plant parameter, as drawn.
+    fault : FaultModel
+        The fault model with its drawn constants.
+    threshold : float
+        The damage at which it fails.
+    population : ActuatorPopulation
+        Where it was drawn from (its build function and drift).
+
+    Examples
+    --------
+    See :class:`ActuatorPopulation`.
     """
 
     parameters: Mapping[str, float]
