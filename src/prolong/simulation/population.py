@@ -327,9 +327,13 @@ def warm_up_damage(fault: FaultModel, driver: Any, dt: float, self_heating_per_K
                    rise0_K: float = 0.0, *, time_constants: float = 12.0) -> float:  # fmt: skip
     """What the thermal transient from the rise ``rise0_K`` [K] (0: cold) costs against the
     periodic orbit, in damage, under a repeated window of the driver (one period, samples
-    at ``dt`` [s]): the exact transient's damage over ``time_constants`` time constants
-    minus the orbit's over the same time (negative from cold; 0 for a fault without a
-    temperature).
+    at ``dt`` [s]): the transient's damage over ``time_constants`` time constants minus the
+    orbit's over the same time (negative from cold; 0 for a fault without a temperature).
+
+    The thermal ODE is linear, so the transient is the orbit plus its initial offset decaying
+    with the time constant, exactly; the heating is the orbit's throughout (its
+    self-heating at the orbit's rise: a first-order error in ``self_heating_per_K`` times
+    the warm-up's own deficit). The excess rate is summed over the samples.
 
     Examples
     --------
@@ -341,23 +345,26 @@ def warm_up_damage(fault: FaultModel, driver: Any, dt: float, self_heating_per_K
     >>> d = 6.0 * np.sin(np.linspace(0.0, 2 * np.pi, 50, endpoint=False))
     >>> warm_up_damage(fault, d, 0.01) < 0.0
     True
+    >>> cold = warm_up_damage(fault, d, 0.01)
+    >>> rise = window_rate(fault, d, 0.01, 0.0)[1]
+    >>> abs(warm_up_damage(fault, d, 0.01, rise0_K=rise)) < 0.05 * abs(cold)
+    True
     """
-    from prolong.prognostics.winding import WindingState
+    from prolong.prognostics.periodic import periodic_thermal_orbit
 
     if not isinstance(fault, ArrheniusThermal):
         return 0.0
+    rise = window_rate(fault, driver, dt, 0.0, self_heating_per_K)[1]
+    g = fault.gain_K_per_unit2 * (1.0 + self_heating_per_K * rise)
+    hot = dataclasses.replace(fault, gain_K_per_unit2=g) if self_heating_per_K else fault
+    model = hot.thermal
     d2 = np.asarray(driver, dtype=float) ** 2
     M = d2.size
-    rate = window_rate(fault, driver, dt, 0.0, self_heating_per_K)[0]
-    model = fault.thermal
+    orbit = periodic_thermal_orbit(model, d2, dt)  # (M + 1,), the last the first
     periods = max(math.ceil(time_constants * fault.tau_s / (M * dt)), 1)
-    i2c = np.concatenate([d2, d2[:1]])
-    theta, mean, total = float(rise0_K), float(rise0_K), 0.0
-    for _ in range(periods):
-        i2 = i2c * (1.0 + self_heating_per_K * mean)
-        T = model.thermal_trajectory(theta, i2, dt, "foh")
-        new, _ = model.step(WindingState(T[:-1], np.zeros(M)), i2[:-1], i2[1:], dt,
-                            fault.ambient_K)  # fmt: skip
-        total += float(np.sum(new.L))
-        theta, mean = float(T[-1]), float(np.mean(T[:-1]))
-    return total - rate / 3600.0 * periods * M * dt
+    t = np.arange(periods * M) * dt
+    T_orbit = np.tile(orbit[:-1], periods)
+    T = T_orbit + (float(rise0_K) - orbit[0]) * np.exp(-t / fault.tau_s)
+    # the difference of two sums on the same samples: their quadrature errors cancel
+    excess = model.damage_rate(T, fault.ambient_K) - model.damage_rate(T_orbit, fault.ambient_K)
+    return float(np.sum(excess)) * dt
