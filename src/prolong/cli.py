@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -582,7 +583,11 @@ def mission(
     ] = 0,
     workers: Annotated[
         int,
-        typer.Option("--workers", callback=_between(1), help="Local Dask worker processes."),
+        typer.Option(
+            "--workers",
+            callback=_between(1, os.cpu_count() or 1),
+            help="Local Dask worker processes (at most the CPUs here).",
+        ),
     ] = 1,
     scheduler: Annotated[
         str | None,
@@ -696,6 +701,13 @@ def _print_missions(rep: dict[str, Any], source: str, files: list[str]) -> None:
                f"tenth(s) of the life[/yellow]")
             + " (nominal arm; the table in mission.json)"
         )  # fmt: skip
+        above = max(cal, key=lambda b: b["miss_above_ub"])
+        if above["miss_above_ub"] > rep["beta"] + above["margin"]:
+            con.print(
+                f"  [yellow]t_RUL(ub) below the true life {above['miss_above_ub']:.1%} of the "
+                f"time at {above['life_fraction_low']:.0%}-{above['life_fraction_high']:.0%} "
+                "of the life[/yellow] (beyond beta and its margin)"
+            )
     err = rep["two_scale_error"]
     con.print(
         f"  two-time-scale error {'-' if err is None else f'{err:.1e}'}; "
@@ -1298,10 +1310,14 @@ def _unraisable_interrupted(args: Any) -> None:
         _unraisable(args)
 
 
+_INTERRUPTED: list[bool] = []  # set once Ctrl-C arrived: what fails after it is its doing
+
+
 def on_interrupt(signum: int, frame: Any) -> None:
     """The command's SIGINT handler: Python's own (raise KeyboardInterrupt), after muting
     what finalizers report from then on (see ``_unraisable_interrupted``)."""
     sys.unraisablehook = _unraisable_interrupted
+    _INTERRUPTED.append(True)
     raise KeyboardInterrupt
 
 
@@ -1355,7 +1371,9 @@ def main(argv: list[str] | None = None) -> None:
         typer.echo(f"prolong: error: cannot write{where}: {exc.strerror or exc}", err=True)
         sys.exit(2)
     except Exception as exc:
-        if not _interrupt_inside(exc):
+        # Ctrl-C that numba swallowed while it compiled leaves its library half-built: the
+        # next use raises "no compiled object yet for <Library ...>", not the interrupt
+        if not (_interrupt_inside(exc) or _INTERRUPTED):
             raise
         # Ctrl-C that Python wrapped: in a class body being imported it comes out as
         # "RuntimeError: Error calling __set_name__ ..." with the KeyboardInterrupt as cause

@@ -161,6 +161,22 @@ def test_a_filter_with_nothing_to_weigh_is_warned_of():
             "not stable",
         ),
         ({"prognostics": {"estimator": "particle_filter", "particles": 10}}, "particles"),
+        (
+            {"population": {"plant_bands": {"A[v,i]": -0.05}}},
+            "plant_bands = .*A\\[v,i\\] = -0.05: a relative band in \\[0, 1\\)",
+        ),
+        (
+            {"population": {"drift": [{"parameter": "A[v,i]", "per_damag": -0.1}]}},
+            "unknown key \\[population.drift\\[0\\]\\] per_damag",
+        ),
+        (
+            {"population": {"drift": [{"parameter": "A[v,i]", "per_damage": 1e300}]}},
+            "\\[population.drift\\[0\\]\\] per_damage = 1e\\+300: must lie in \\[-10, 10\\]",
+        ),
+        (
+            {"population": {"drift": [{"per_damage": -0.1}]}},
+            "\\[population.drift\\[0\\]\\] parameter: required",
+        ),
     ],
 )
 def test_bad_population_keys_are_refused_naming_the_key(sections, match):
@@ -168,11 +184,14 @@ def test_bad_population_keys_are_refused_naming_the_key(sections, match):
         mission_setup(coil(**sections))
 
 
-def test_arrhenius_bands_are_refused_for_a_wear_fault():
+def test_arrhenius_keys_are_refused_for_a_wear_fault():
     s = load_scenario(ROOT / "examples/ball_screw/scenario.toml")
-    data = {**s.given, "population": {"gain_band": 0.1}}
-    with pytest.raises(ConfigError, match="gain_band: an Arrhenius-thermal fault's band"):
-        mission_setup(parse_scenario(data, base_dir=s.base_dir))
+    for key in ("gain_band", "self_heating_per_K"):
+        data = {**s.given, "population": {key: 0.1}}
+        with pytest.raises(ConfigError, match=f"{key}: an Arrhenius-thermal fault's key"):
+            mission_setup(parse_scenario(data, base_dir=s.base_dir))
+    setup, warnings = mission_study(s)  # its model-based predictor with no error bound
+    assert any("interval of no width" in w for w in warnings)
     data = {**s.given, "prognostics": {"estimator": "particle_filter"}}
     with pytest.raises(ConfigError, match="estimator = 'model'"):
         mission_setup(parse_scenario(data, base_dir=s.base_dir))
@@ -193,7 +212,8 @@ def test_the_record_recomputes_the_report(tmp_path):
             km = kaplan_meier(failed, t)
             q = [km.quantile(p) for p in (0.05, 0.5, 0.95)]
             assert [None if math.isnan(v) else v for v in q] == j[f"failure_time_quantiles_{arm}_h"]
-        assert ds["drawn_plant_A[v,i]"].attrs["long_name"] == "drawn plant.A[v,i]"
+        drawn = ds["drawn_plant_A_v_i"]  # a CF-style name, the parameter's own in attributes
+        assert drawn.attrs["parameter"] == "plant.A[v,i]" and drawn.sizes["mission"] == 3
         assert ds.damage_nominal.dims == ("mission", "window")
         assert ds.t_rul_lb_h_reconfigured.attrs["units"] == "h"
     json.dumps(j)
@@ -243,8 +263,41 @@ def test_the_pairs_are_compared_as_pairs():
     assert out.mcnemar_p == pytest.approx(2 * 0.5**4)
     assert out.compared == 10 and out.difference_median_h == pytest.approx(55.0)
     assert "saved 4 and lost 0 of 10" in out.verdict and "not significant" in out.verdict
+    few = paired_outcome([True] * 3, [90.0, 95, 99], [True] * 3, [91.0, 99, 104], T)
+    assert "nan" not in few.verdict and "of 3 pairs (too few for an interval)" in few.verdict
     med, lo, hi = median_interval(np.arange(1.0, 21.0))
     assert (med, lo, hi) == (10.5, 6.0, 15.0)
     assert math.isnan(median_interval([1.0, 2.0, 3.0])[1])
     with pytest.raises(ConfigError, match="censored before"):
         paired_outcome([False], [50.0], [True], [60.0], T)
+
+
+def test_more_workers_than_cpus_are_refused():
+    import os
+
+    from tests._cli import prolong
+
+    n = (os.cpu_count() or 1) + 1
+    r = prolong("mission", "--workers", str(n), "--missions", "1", timeout=120)
+    assert r.returncode == 2 and "--workers" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_what_fails_after_ctrl_c_is_the_interrupt(monkeypatch, capsys):
+    """numba swallows a Ctrl-C that lands while it compiles; the half-built library then
+    raises a RuntimeError of its own. Once the interrupt arrived, that is one line."""
+    from prolong import cli
+
+    def cut(*args, **kwargs):
+        with pytest.raises(KeyboardInterrupt):
+            cli.on_interrupt(2, None)
+        raise RuntimeError("no compiled object yet for <Library 'stack_theta'>")
+
+    import sys
+
+    monkeypatch.setattr(sys, "unraisablehook", sys.unraisablehook)  # on_interrupt sets it
+    monkeypatch.setattr(cli, "app", cut)
+    monkeypatch.setattr(cli, "_INTERRUPTED", [])
+    with pytest.raises(SystemExit) as stop:
+        cli.main([])
+    assert stop.value.code == 130
+    assert capsys.readouterr().err.strip() == "prolong: interrupted"

@@ -10,6 +10,7 @@ truth, and how Theorems 5.2 and 5.3's bounds fared against the simulated errors.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -205,13 +206,11 @@ class MissionReport:
             "largest rho the supervisor reached (0: never engaged)",
         )
         names = sorted({k for p in self.pairs for k in p.drawn} - {"threshold"})
-        for k in names:
-            per_mission(
-                f"drawn_{k.replace('.', '_')}",
-                [float(p.drawn.get(k, math.nan)) for p in self.pairs],
-                "",
-                f"drawn {k}",
-            )
+        for k in names:  # a CF-style variable name; the parameter's own name in the attributes
+            var = "drawn_" + re.sub(r"_+", "_", re.sub(r"[^0-9A-Za-z_]", "_", k)).strip("_")
+            per_mission(var, [float(p.drawn.get(k, math.nan)) for p in self.pairs],
+                        "(the plant's or the fault's unit)", f"drawn {k}")  # fmt: skip
+            data[var][2]["parameter"] = k
         ds = xr.Dataset(data, coords={"mission": np.arange(n), "window": np.arange(width)})
         ds.attrs.update(
             {

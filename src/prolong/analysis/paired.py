@@ -66,14 +66,17 @@ class PairedOutcome:
             f"reconfiguration saved {s} and lost {ls} of {n} missions "
             f"(exact McNemar p = {self.mcnemar_p:.3g}: {sig} at 5 %)"
         )
-        if math.isfinite(self.difference_median_h):
+        if math.isfinite(self.difference_low_h):
             line += (
                 f"; it moved the failure time by {self.difference_median_h:+,.0f} h in the median "
                 f"(95 % CI {self.difference_low_h:+,.0f} to {self.difference_high_h:+,.0f} h, "
                 f"{self.compared} pairs)"
             )
         elif self.compared:
-            line += f"; too few pairs failed in both arms ({self.compared}) for an interval"
+            line += (
+                f"; it moved the failure time by {self.difference_median_h:+,.0f} h in the median "
+                f"of {self.compared} pairs (too few for an interval)"
+            )
         return line
 
 

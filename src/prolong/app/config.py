@@ -18,6 +18,7 @@ pydantic's errors), a :class:`~prolong.errors.ConfigError`.
 from __future__ import annotations
 
 import functools
+import math
 import typing
 from collections.abc import Mapping, Sequence
 from typing import Annotated, Any, Literal
@@ -26,6 +27,7 @@ import annotated_types
 from pydantic import (
     AfterValidator,
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
     PrivateAttr,
@@ -91,6 +93,26 @@ def _magnitude(v: float) -> float:
 
 
 _MAG = AfterValidator(_magnitude)
+
+
+def _plant_bands(v: Any) -> Any:
+    """``[population] plant_bands``: one of its words, or a table of relative bands (checked
+    here, entry by entry: a union's error would name the words only)."""
+    words = ("declared", "table_d1", "none")
+    if isinstance(v, str):
+        if v not in words:
+            raise PydanticCustomError(
+                "bands", "must be 'declared', 'table_d1', 'none' or a table of relative bands"
+            )
+        return v
+    if not isinstance(v, dict):
+        raise PydanticCustomError("bands", "expected a text or a table of relative bands")
+    for k, band in v.items():
+        ok = isinstance(band, int | float) and not isinstance(band, bool)
+        if not (ok and math.isfinite(band) and 0.0 <= band < 1.0):
+            raise PydanticCustomError("bands", f"{k} = {band!r}: a relative band in [0, 1)")
+    return {str(k): float(b) for k, b in v.items()}
+
 
 Number = Annotated[float, _MAG]
 NonNegative = Annotated[float, Field(ge=0), _MAG]
@@ -271,7 +293,10 @@ class Population(Section):
     fault_bands: dict[str, UnitInterval] = {}
     """95 % bands (relative) of further fault parameters, by field name (e.g. k_per_s of a
     power-law wear)"""
-    plant_bands: Literal["declared", "table_d1", "none"] | dict[str, UnitInterval] = "declared"
+    plant_bands: Annotated[
+        Literal["declared", "table_d1", "none"] | dict[str, UnitInterval],
+        BeforeValidator(_plant_bands),
+    ] = "declared"
     """the plant's parameters drawn from the 95 % bands the plant declares (Table D.1 for
     the X-38; "table_d1" says the same), kept nominal ("none"), or a table of relative
     bands by parameter name"""
@@ -832,6 +857,16 @@ def _message(
 ) -> str:
     loc, kind, value = err["loc"], err["type"], err["input"]
     key = str(loc[0]) if loc else ""
+    sub = _entry_model(model, key)
+    if len(loc) > 2 and isinstance(loc[1], int) and sub is not None:  # a table of a list
+        entries = data.get(key)
+        entry = entries[loc[1]] if isinstance(entries, list) and loc[1] < len(entries) else {}
+        label = f"{section}.{key}[{loc[1]}]"
+        if kind == "missing":
+            return f"scenario key [{label}] {loc[2]}: required"
+        inner: ErrorDetails = {**err, "loc": loc[2:]}
+        return _message(label, sub, inner,
+                        entry if isinstance(entry, dict) else {}, (), "")  # fmt: skip
     if kind == "extra_forbidden":
         names = [*model.model_fields, *(k for k in known if k not in model.model_fields)]
         return str(unknown_key(section, key, value, names, unknown_context))
@@ -859,6 +894,18 @@ def _message(
     elif text is None:
         text = str(err["msg"])
     return f"{where(label, name, value)}: {text}"
+
+
+def _entry_model(model: type[Section], key: str) -> type[Section] | None:
+    """The model of the tables ``[[section.key]]`` holds (``list[DriftEntry]``), if any."""
+    field = model.model_fields.get(key)
+    stack = [field.annotation] if field is not None else []
+    while stack:
+        t = stack.pop()
+        if isinstance(t, type) and issubclass(t, Section):
+            return t
+        stack.extend(typing.get_args(t))
+    return None
 
 
 _TEXTS = {

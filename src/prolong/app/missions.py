@@ -93,7 +93,13 @@ def _phm(s: Scenario, indicator_loss: float) -> tuple[ModelPredictor | ParticleF
     if est is None:
         est = "particle_filter" if thermal and informed else "model"
     if est == "model":
-        return ModelPredictor(phm=build_phm(s)), []
+        phm = build_phm(s)
+        zero = [] if phm.error > 0.0 else [
+            "[prognostics] estimator = 'model' with a driver error bound of 0 "
+            "([prognostics] driver_error_bound or driver_sigma): t_RUL(lb) = t_RUL(ub), an "
+            "interval of no width that holds the truth only by chance"
+        ]  # fmt: skip
+        return ModelPredictor(phm=phm), zero
     if not thermal:
         raise ConfigError(
             f"scenario key [prognostics] estimator = 'particle_filter': the filter estimates an "

@@ -179,19 +179,19 @@ def population_of(s: Scenario, p: PlantParameters | None = None) -> ActuatorPopu
         fault_bands = {"gain_K_per_unit2": c.gain_band, "activation_K": c.activation_band,
                        "tau_s": c.tau_band}  # fmt: skip
     else:
-        given = sorted(set(arrhenius_keys) & c.model_fields_set)
+        given = sorted((set(arrhenius_keys) | {"self_heating_per_K"}) & c.model_fields_set)
         if given:
             raise ConfigError(
-                f"scenario key [population] {given[0]}: an Arrhenius-thermal fault's band; the "
-                f"fault is {type(fault).__name__}: give its bands in fault_bands"
+                f"scenario key [population] {given[0]}: an Arrhenius-thermal fault's key; the "
+                f"fault is {type(fault).__name__} (its bands go in fault_bands)"
             )
     fault_bands.update(c.fault_bands)
-    drift = p.drift if c.drift is None else tuple(
-        ParameterDrift(parameter=d.parameter, per_damage=d.per_damage, per_kelvin=d.per_kelvin,
-                       damage_cap=d.damage_cap) for d in c.drift
-    )  # fmt: skip
     heating = p.self_heating_per_K if c.self_heating_per_K is None else c.self_heating_per_K
     try:
+        drift = p.drift if c.drift is None else tuple(
+            ParameterDrift(parameter=d.parameter, per_damage=d.per_damage,
+                           per_kelvin=d.per_kelvin, damage_cap=d.damage_cap) for d in c.drift
+        )  # fmt: skip
         return ActuatorPopulation(
             build=p.build, nominal=p.nominal, fault=fault, plant_bands=bands,
             fault_bands=fault_bands, ambient_band_K=c.ambient_band_K if thermal else 0.0,
@@ -202,16 +202,24 @@ def population_of(s: Scenario, p: PlantParameters | None = None) -> ActuatorPopu
 
 
 def check_population(pop: ActuatorPopulation) -> None:
-    """Draw one actuator and build its plant worn (``L = 1``) and hot: a drift that makes the
+    """Build the plant at the bands' ends (every banded parameter at its low and at its high
+    end) new and worn to the hazard zone's top, cold and hot: a band or drift that makes the
     plant unbuildable or unstable is refused before any mission."""
     truth = pop.draw(np.random.default_rng(0))
-    try:
-        plant = truth.system(1.0, 50.0 if truth.drifts else 0.0).plant
-    except ConfigError as exc:
-        raise ConfigError(f"scenario key [population] the drawn, worn plant: {exc}") from None
-    worst = max(np.linalg.eigvals(plant.A).real)
-    if not worst < 0:
-        raise ConfigError(
-            "scenario key [population]: a drawn actuator worn to L = 1 is not stable "
-            f"(eigenvalue real part {worst:.4g}): its bands or drift are too wide"
-        )
+    worn = max(pop.fault.zone.upper, 1.0)
+    for end in (-1.0, 1.0):
+        params = {k: v * (1.0 + end * pop.plant_bands.get(k, 0.0)) for k, v in pop.nominal.items()}
+        probe = dataclasses.replace(truth, parameters=params)
+        for L, rise in ((0.0, 0.0), (worn, 0.0), (worn, 80.0 if truth.drifts else 0.0)):
+            try:
+                plant = probe.system(L, rise).plant
+            except ConfigError as exc:
+                raise ConfigError(f"scenario key [population] the drawn plant: {exc}") from None
+            worst = max(np.linalg.eigvals(plant.A).real)
+            if not worst < 0:
+                side = "high" if end > 0 else "low"
+                raise ConfigError(
+                    f"scenario key [population]: an actuator at its bands' {side} end worn to "
+                    f"L = {L:g} is not stable (eigenvalue real part {worst:.4g}): its bands or "
+                    "drift are too wide"
+                )

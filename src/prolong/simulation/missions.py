@@ -159,6 +159,11 @@ class MissionSetup:
                 f"({', '.join(names)})"
             )
         zone = fault.zone
+        if not (isinstance(self.damage0, int | float) and math.isfinite(self.damage0)
+                and self.damage0 >= 0.0):  # fmt: skip
+            raise ConfigError(f"initial damage must be a number >= 0; got {self.damage0!r}")
+        if not 0.0 < self.beta < 0.5:
+            raise ConfigError(f"beta must lie in (0, 0.5); got {self.beta!r}")
         if not 0.0 <= self.damage0 < zone.lower:
             raise ConfigError(
                 f"initial damage {self.damage0:g} is in the hazard zone [{zone.lower:g}, "
@@ -533,6 +538,8 @@ def run_missions(
     if not (isinstance(missions, int) and not isinstance(missions, bool)
             and 1 <= missions <= 100_000):  # fmt: skip
         raise ConfigError(f"missions must be a whole number in [1, 100000]; got {missions!r}")
+    if not isinstance(rng, np.random.Generator):
+        raise ConfigError(f"rng must be a numpy.random.Generator; got {type(rng).__name__}")
     have = {i: p for i, p in (done or {}).items() if 0 <= i < missions}
     children = rng.spawn(missions)
     todo = [i for i in range(missions) if i not in have]
