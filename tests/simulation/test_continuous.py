@@ -23,7 +23,8 @@ def test_the_default_case_is_within_a_hundredth_of_a_percent_from_cold():
 
 
 def test_the_hot_case_is_within_a_tenth_of_a_percent_from_cold():
-    check = scheme_against_continuous(*hot_mission_case(), t_end_h=20.0)
+    setup, truth = hot_mission_case()  # the bench's (a life of 1.84 h: 2.3e-4), cut 5x more
+    check = scheme_against_continuous(setup, compressed(truth, 5.0), t_end_h=20.0)
     assert abs(check.error) <= 1e-3
     assert check.rate_growth >= 20.0  # the hot case: the rate grows >= 20x
 
