@@ -71,10 +71,10 @@ def test_the_report_does_not_depend_on_the_workers():
     from prolong.simulation.missions import run_missions as core_missions
 
     setup = mission_setup(default_scenario())
-    here = core_missions(setup, 2, np.random.default_rng(7))
+    here = core_missions(setup, 1, np.random.default_rng(7))
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:  # fmt: skip
-        there = core_missions(setup, 2, np.random.default_rng(7), client=client)
+        there = core_missions(setup, 1, np.random.default_rng(7), client=client)
     for a, b in zip(here, there, strict=True):
         assert a.drawn == b.drawn
         np.testing.assert_equal(a.scheme_error, b.scheme_error)

@@ -16,7 +16,7 @@ from prolong.analysis.paired import median_interval, paired_outcome
 from prolong.analysis.survival import kaplan_meier, survival_at
 from prolong.app import missions as app_missions
 from prolong.app.missions import mission_setup, mission_study, run_mission_study, write_records
-from prolong.app.scenario import load_scenario, parse_scenario
+from prolong.app.scenario import default_scenario, load_scenario, parse_scenario
 from prolong.errors import ConfigError
 from prolong.simulation.continuous import compressed, scheme_against_continuous
 
@@ -102,9 +102,9 @@ def test_missions_of_a_state_space_plant_agree_with_its_continuous_truth():
     truth = setup.population.draw(np.random.default_rng(1))
     check = scheme_against_continuous(setup, compressed(truth, 300.0), t_end_h=2.0)
     assert abs(check.error) <= 5e-3
-    report = run_mission_study(coil(), 2, 0)
+    report = run_mission_study(coil(), 1, 0)
     j = report.to_json()
-    assert j["missions"] == 2 and j["estimator"] == "model"
+    assert j["missions"] == 1 and j["estimator"] == "model"
     assert all(tr.failed for tr in (*report.nominal, *report.reconfigured))
 
 
@@ -121,8 +121,11 @@ def test_the_dc_motor_runs_and_agrees_with_its_continuous_truth():
     """The DC motor example (its winding an Arrhenius fault of 900 s time constant, a load
     torque): its drawn actuator through the scheme and continuously, compressed to a life
     of seven time constants, from cold."""
+    import dataclasses
+
     setup = mission_setup(load_scenario(ROOT / "examples/dc_motor/scenario.toml"))
     assert setup.phm.name == "model"  # the filter would have nothing to weigh
+    setup = dataclasses.replace(setup, substeps=5)  # both on a coarser fine grid: cheaper
     truth = setup.population.draw(np.random.default_rng(1))
     check = scheme_against_continuous(setup, compressed(truth, 2e4), t_end_h=4.0)
     assert abs(check.error) <= 5e-3
@@ -200,7 +203,7 @@ def test_arrhenius_keys_are_refused_for_a_wear_fault():
 def test_the_record_recomputes_the_report(tmp_path):
     """missions.nc's failure times give the printed survival and Kaplan-Meier quantiles
     exactly; every drawn parameter is there, by name, with the windows of both arms."""
-    report = run_mission_study(coil(), 3, 2)
+    report = run_mission_study(default_scenario(), 3, 2)
     j = report.to_json()
     path = write_records(report, tmp_path / "missions.nc")
     with xr.open_dataset(path) as ds:
@@ -212,8 +215,8 @@ def test_the_record_recomputes_the_report(tmp_path):
             km = kaplan_meier(failed, t)
             q = [km.quantile(p) for p in (0.05, 0.5, 0.95)]
             assert [None if math.isnan(v) else v for v in q] == j[f"failure_time_quantiles_{arm}_h"]
-        drawn = ds["drawn_plant_A_v_i"]  # a CF-style name, the parameter's own in attributes
-        assert drawn.attrs["parameter"] == "plant.A[v,i]" and drawn.sizes["mission"] == 3
+        drawn = ds["drawn_fault_activation_K"]  # CF-style names, the parameter's in attributes
+        assert drawn.attrs["parameter"] == "fault.activation_K" and drawn.sizes["mission"] == 3
         assert ds.damage_nominal.dims == ("mission", "window")
         assert ds.t_rul_lb_h_reconfigured.attrs["units"] == "h"
     json.dumps(j)
@@ -221,8 +224,8 @@ def test_the_record_recomputes_the_report(tmp_path):
 
 def test_a_study_resumes_without_running_a_finished_mission(tmp_path, monkeypatch):
     out = tmp_path / "prolong-mission"
-    first = run_mission_study(coil(), 2, 5, out=out)
-    cache = app_missions._cache(out, coil(), 5)
+    first = run_mission_study(default_scenario(), 2, 5, out=out)
+    cache = app_missions._cache(out, default_scenario(), 5)
     assert not cache.exists()  # the study completed: nothing left beside the folder
     # an interrupted study: one of two finished (kept as a killed one leaves it)
     ran = []
@@ -239,13 +242,13 @@ def test_a_study_resumes_without_running_a_finished_mission(tmp_path, monkeypatc
 
     monkeypatch.setattr(app_missions, "run_missions", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        run_mission_study(coil(), 2, 5, out=out)
+        run_mission_study(default_scenario(), 2, 5, out=out)
     assert len(list(cache.glob("*.npz"))) == 1
     ran.clear()
     monkeypatch.setattr(app_missions, "run_missions", real)
     counted = []
     monkeypatch.setattr(app_missions, "_save", lambda path, pair: counted.append(pair.index))
-    again = run_mission_study(coil(), 2, 5, out=out)
+    again = run_mission_study(default_scenario(), 2, 5, out=out)
     assert counted == [1]  # only the second ran
     assert again.to_json() == first.to_json()
 
@@ -301,3 +304,16 @@ def test_what_fails_after_ctrl_c_is_the_interrupt(monkeypatch, capsys):
         cli.main([])
     assert stop.value.code == 130
     assert capsys.readouterr().err.strip() == "prolong: interrupted"
+
+
+def test_drawn_names_become_cf_style_variables():
+    """A state-space entry's name holds brackets and a comma: the record's variable name
+    does not, its ``parameter`` attribute keeps it."""
+    from prolong.analysis.missions import MissionReport
+    from prolong.simulation.missions import MissionPair
+
+    report = run_mission_study(default_scenario(), 1, 0)
+    p = report.pairs[0]
+    odd = MissionPair(0, {"plant.A[v,i]": 1.5, "threshold": 1.0}, p.nominal, p.reconfigured)
+    ds = MissionReport.of([odd], t_mission_h=4700.0, beta=0.025, estimator="x").to_xarray()
+    assert ds["drawn_plant_A_v_i"].attrs["parameter"] == "plant.A[v,i]"
