@@ -317,3 +317,35 @@ def test_drawn_names_become_cf_style_variables():
     odd = MissionPair(0, {"plant.A[v,i]": 1.5, "threshold": 1.0}, p.nominal, p.reconfigured)
     ds = MissionReport.of([odd], t_mission_h=4700.0, beta=0.025, estimator="x").to_xarray()
     assert ds["drawn_plant_A_v_i"].attrs["parameter"] == "plant.A[v,i]"
+
+
+def _trace(t, lb, ub, t_fail, failed=True):
+    from prolong.simulation.two_scale import MissionTrace
+
+    t = np.asarray(t, float)
+    n = t.size
+    nan = np.full(n, np.nan)
+    return MissionTrace(
+        t, nan, nan, np.asarray(lb, float), np.asarray(ub, float), nan, nan, nan,
+        np.zeros((n, 0)), nan, np.zeros(n, int), np.zeros(n, int), np.full((n, 3), np.nan),
+        np.full((n, 3), np.nan), failed, float(t_fail), 1.0, 200.0,
+    )  # fmt: skip
+
+
+def test_the_calibration_table_weighs_each_prediction_by_the_time_it_stands_for():
+    """Worked by hand: windows at 0, 50, 90, 99 h of a life of 100 h stand for 50, 40, 9 and
+    1 h; the lower bound is above the truth at 50 h (60 > 50) and at 99 h (5 > 1)."""
+    from prolong.analysis.missions import calibration_table
+
+    failed = _trace([0, 50, 90, 99], [90, 60, 5, 5], [120, 80, 20, 20], 100.0)
+    censored = _trace([0, 50], [500, 500], [600, 600], 200.0, failed=False)  # truth unknown
+    rows = calibration_table([failed, censored], beta=0.025)
+    assert [r["predictions"] for r in rows] == [1, 0, 0, 0, 0, 1, 0, 0, 0, 2]
+    first, middle, last = rows[0], rows[5], rows[9]
+    assert (first["miss_below_lb"], first["hours"], first["median_width_h"]) == (0.0, 50.0, 30.0)
+    assert middle["miss_below_lb"] == 1.0 and middle["calibrated"] is False
+    assert last["hours"] == 10.0 and last["miss_below_lb"] == pytest.approx(0.1)  # not 1/2
+    n_eff = 10.0**2 / (9.0**2 + 1.0**2)
+    assert last["margin"] == pytest.approx(1.645 * math.sqrt(0.025 * 0.975 / n_eff))
+    assert last["miss_above_ub"] == 0.0 and last["median_width_h"] == 15.0
+    assert rows[1]["miss_below_lb"] is None and rows[1]["calibrated"] is None

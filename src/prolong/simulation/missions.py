@@ -262,7 +262,7 @@ class MissionWindows:
         res = run_closed_loop(
             plant, s.reference, duration=self.duration, Ts=self.Ts,
             controller=self.guard.fresh(), rho=self.rho, substeps=self.sub, sensor=sensor,
-            observer=self.observer, load=(s.load if any(s.load) else None),
+            observer=self.observer, load=s.load or None,
         )  # fmt: skip
         dt = float(res.t[1] - res.t[0])
         # the last period, on its orbit: M samples, its end point not repeated (the periodic

@@ -24,6 +24,7 @@ never knows which plant it is.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -223,14 +224,6 @@ class ActuatorPopulation:
         )
         return TrueActuator(parameters=params, fault=fault, threshold=threshold, population=self)
 
-    def drawn_names(self) -> tuple[str, ...]:
-        """The names of what :meth:`draw` draws, as :attr:`TrueActuator.drawn` gives them."""
-        names = [f"plant.{k}" for k in self.plant_bands]
-        names += [f"fault.{k}" for k in self.fault_bands]
-        if isinstance(self.fault, ArrheniusThermal):
-            names.append("fault.ambient_K")
-        return (*names, "threshold")
-
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class TrueActuator:
@@ -261,11 +254,18 @@ class TrueActuator:
     population: ActuatorPopulation
 
     def system(self, damage: float, rise_K: float) -> System:
-        """The true plant at damage ``damage`` and mean temperature rise ``rise_K`` [K]."""
+        """The true plant at damage ``damage`` and mean temperature rise ``rise_K`` [K] (built
+        once when it does not drift)."""
+        if not self.population.drift:
+            return self._undrifted
         p = dict(self.parameters)
         for d in self.population.drift:
             p[d.parameter] = p[d.parameter] * d.factor(damage, rise_K)
         return self.population.build(p)
+
+    @functools.cached_property
+    def _undrifted(self) -> System:
+        return self.population.build(dict(self.parameters))
 
     @property
     def drifts(self) -> bool:
@@ -274,7 +274,8 @@ class TrueActuator:
 
     @property
     def drawn(self) -> dict[str, float]:
-        """What was drawn, by the names of :meth:`ActuatorPopulation.drawn_names`."""
+        """What was drawn, by name: ``plant.<parameter>``, ``fault.<field>`` (an Arrhenius
+        fault's ``fault.ambient_K`` too) and ``threshold``."""
         out = {f"plant.{k}": float(self.parameters[k]) for k in self.population.plant_bands}
         out.update({f"fault.{k}": float(getattr(self.fault, k))
                     for k in self.population.fault_bands})  # fmt: skip
@@ -308,10 +309,7 @@ def window_rate(fault: FaultModel, driver: Any, dt: float, damage: float,
     """
     d = np.asarray(driver, dtype=float)
     if isinstance(fault, ArrheniusThermal):
-        m2 = float(np.mean(d**2))
-        g, a = fault.gain_K_per_unit2, self_heating_per_K
-        rise = g * m2 / max(1.0 - a * g * m2, 1e-6)
-        hot = dataclasses.replace(fault, gain_K_per_unit2=g * (1.0 + a * rise)) if a else fault
+        hot, rise = _self_heated(fault, float(np.mean(d**2)), self_heating_per_K)
         return float(hot.mean_rate(d, dt, np.zeros(1))[0]) * 3600.0, rise
     mean_rate = getattr(fault, "mean_rate", None)
     if callable(mean_rate):
@@ -321,6 +319,17 @@ def window_rate(fault: FaultModel, driver: Any, dt: float, damage: float,
         return float(curve.rate_per_h), 0.0
     h = float(curve.t_h[1]) if curve.t_h.size > 1 else 1.0
     return float((curve.at([h])[0] - damage) / h), 0.0
+
+
+def _self_heated(fault: ArrheniusThermal, m2: float,
+                 per_K: float) -> tuple[ArrheniusThermal, float]:  # fmt: skip
+    """``fault`` with its heating at the mean temperature rise a driver of mean square
+    ``m2`` gives when the heating grows by ``per_K`` per kelvin (the rise solved with the
+    heating it implies), and that rise [K]."""
+    g = fault.gain_K_per_unit2
+    rise = g * m2 / max(1.0 - per_K * g * m2, 1e-6)
+    hot = dataclasses.replace(fault, gain_K_per_unit2=g * (1.0 + per_K * rise)) if per_K else fault
+    return hot, rise
 
 
 def warm_up_damage(fault: FaultModel, driver: Any, dt: float, self_heating_per_K: float = 0.0,
@@ -354,11 +363,8 @@ def warm_up_damage(fault: FaultModel, driver: Any, dt: float, self_heating_per_K
 
     if not isinstance(fault, ArrheniusThermal):
         return 0.0
-    rise = window_rate(fault, driver, dt, 0.0, self_heating_per_K)[1]
-    g = fault.gain_K_per_unit2 * (1.0 + self_heating_per_K * rise)
-    hot = dataclasses.replace(fault, gain_K_per_unit2=g) if self_heating_per_K else fault
-    model = hot.thermal
     d2 = np.asarray(driver, dtype=float) ** 2
+    model = _self_heated(fault, float(np.mean(d2)), self_heating_per_K)[0].thermal
     M = d2.size
     orbit = periodic_thermal_orbit(model, d2, dt)  # (M + 1,), the last the first
     periods = max(math.ceil(time_constants * fault.tau_s / (M * dt)), 1)
