@@ -413,14 +413,15 @@ def bench_import(repeats: int = 5) -> dict[str, Any]:
 
 def bench_hierarchy(duration_s: float = 30.0) -> dict[str, Any]:
     """The tiers of §4.2 on the two-rudder case (examples/two_rudders, right rudder at
-    0.45 damage: mission adaptation): one escalation decision (a redistribution and a
-    mission-adaptation plan on the forecast, no simulation), the whole supervised run,
-    and beside them the single-channel run of the same duty."""
+    0.45 damage: mission adaptation): the nominal split's runs and their forecasts, one
+    escalation decision on them (a redistribution and a mission-adaptation plan, no new
+    simulation), the whole supervised run, and beside them the single-channel run."""
     import json
 
     from prolong.app import parse_scenario, run_scenario
     from prolong.app.hierarchy import _Channels, run_hierarchy
     from prolong.supervision.redistribution import adapt_mission
+    from prolong.supervision.search import Plan, SimulatedLives
     from prolong.supervision.tiers import _Runner
 
     data = json.loads(json.dumps(_TWO_RUDDERS))
@@ -441,22 +442,22 @@ def bench_hierarchy(duration_s: float = 30.0) -> dict[str, Any]:
         s.config.mission.t_mission_h,
         s.config.simulation.duration_s,
     )
-    shares, scales = run.nominal, np.ones(len(s.hierarchy.phases))
-    runs = run.simulate(shares, scales)
+    store = SimulatedLives(run.channels, run.phases, run.widest(), run.run_one)
+    scales = np.ones(len(s.hierarchy.phases))
     t0 = time.perf_counter()
-    life = run.forecasts(runs, shares, scales)
+    store.simulate(Plan(run.nominal, scales))
     forecast = time.perf_counter() - t0
     phases = [p.phase for p in s.hierarchy.phases]
     t0 = time.perf_counter()
-    run.allocate(life, scales)
-    adapt_mission(phases, lambda sigma: run.allocate(life, sigma), run.T)
+    run.allocate(store, scales)
+    adapt_mission(phases, lambda sigma: run.allocate(store, sigma), run.T)
     decision = time.perf_counter() - t0
     return {
         "hierarchy_level": out.level,
         "hierarchy_run_s": whole,
         "hierarchy_single_channel_run_s": single,
         "hierarchy_run_over_single": whole / single,
-        "hierarchy_forecast_s": forecast,
+        "hierarchy_nominal_runs_s": forecast,
         "hierarchy_decision_s": decision,
     }
 

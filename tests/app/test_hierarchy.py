@@ -81,6 +81,20 @@ def test_mission_adaptation_scales_only_the_lowest_priority_and_only_when_needed
     assert run_hierarchy(parse_scenario(held)).level == "infeasible"
 
 
+def test_the_training_scale_is_the_least_that_meets_the_mission(sweep):
+    """#27, the audit's case: the scale the tiers adopt (~0.77, where the forecast of the
+    first stage's windows asked for 0.635 and the audit found 0.757 enough) meets the
+    mission on single runs of each phase at the plan, and 1 % less adaptation misses
+    whatever the shares."""
+    o = sweep[0.45]
+    training = o.scales[1]
+    lives = [_single_phase_life(o, i, d) for i, d in ((0, 0.0), (1, 0.45))]
+    assert min(lives) >= o.t_mission_h and min(lives) / o.t_mission_h - 1 < 0.005
+    held = _with(0.45)
+    held["mission"]["phases"][1]["min_scale"] = 1.01 * training
+    assert run_hierarchy(parse_scenario(held)).level == "infeasible"
+
+
 def _single_phase_life(o, i, damage):
     """Channel ``i``'s t_RUL(lb) over the mission recomputed from single-loop runs of each
     phase with its damage (the runner's own prediction, no forecast): each phase's damage
@@ -111,6 +125,31 @@ def test_the_json_validates_and_names_every_field(sweep):
         jsonschema.validate(o.to_json(), SCHEMA)
     for key in SCHEMA["properties"]:
         assert f"`{key}`" in docs, key
+
+
+def _row(o):
+    """One line of docs/hierarchy.md's table, as the docs print it."""
+    left, right = o.channels
+    level = o.level
+    if level == "infeasible":
+        level += f" ({o.infeasible_by_h:,.0f} h short)"
+    shares = " / ".join(f"{c.share:.3f}".rstrip("0").rstrip(".") for c in o.channels)
+    scale = f"{o.scales[1]:.3f}".rstrip("0").rstrip(".")
+    lives = " / ".join(f"{c.t_rul_lb_h:,.0f}" for c in o.channels)
+    return [f"{right.initial_damage:g}", level, shares, scale, lives]
+
+
+def test_the_docs_table_is_what_the_tiers_give(sweep):
+    """Every figure of docs/hierarchy.md's two-rudder table comes from this sweep."""
+    docs = (Path(__file__).parents[2] / "docs" / "hierarchy.md").read_text()
+    rows = [
+        [c.strip().strip("`") for c in line.strip("|").split("|")]
+        for line in docs.splitlines()
+        if line.startswith("| ") and ("toml" in line or "healthy" in line)
+    ]
+    assert len(rows) == len(sweep)
+    for row, d in zip(rows, sorted(sweep), strict=True):
+        assert row[1:] == _row(sweep[d]), row[0]
 
 
 @pytest.mark.parametrize(

@@ -172,3 +172,58 @@ def test_the_numbers_a_channel_and_its_run_share_must_agree(loop):
     for kw in ({"fraction": True}, {"priority": True}, {"name": 3}):
         with pytest.raises(ConfigError):
             Phase(**{"name": "p", "fraction": 1.0, **kw})
+
+
+def _mission_life(loop, share, damage, T, phases, scales):
+    """One channel's t_RUL(lb) over a mission, from single runs of each phase (no forecast,
+    no tiers): each phase's damage rate is (H_lb - L0) / t_p, so 1 / Σ_p (f_p / t_p)."""
+    system, mpc, phm = loop
+    rate = 0.0
+    for p, a in zip(phases, scales, strict=True):
+        ref = scaled(p.reference, share / 0.5 * a)
+        run = compare_reconfiguration(
+            system, ref, mpc, phm, t_mission_h=T, initial_damage=damage, **STAGE
+        )
+        rate += p.phase.fraction / run.prognostics.t_rul_lb_reconfigured_h
+    return 1.0 / rate
+
+
+def test_mission_adaptation_finds_the_least_scale_that_meets(loop):
+    """#27: the scale is the largest that meets on simulated lives (the supervisors engaged
+    at the shares tried), within 1 %: the plan meets on runs of its own, and 1 % less
+    adaptation does not, whatever the shares."""
+    phases = [
+        MissionPhase(Phase(name="cruise", fraction=0.6, priority=1), REF),
+        MissionPhase(
+            Phase(name="train", fraction=0.4, priority=2, min_scale=0.5),
+            Sine(amplitude=0.4, frequency_hz=0.5),
+        ),
+    ]
+    T = 0.9 * _life(loop, 0.5, 0.0, 1.0)
+
+    def tiers(phases):
+        channels = [_channel(loop, "a", 0.0, T), _channel(loop, "b", 0.4, T)]
+        return run_tiers(channels, phases, t_mission_h=T, stage_s=6.0)
+
+    out = tiers(phases)
+    assert out.level == "mission_adaptation" and out.mission_met, out.decisions
+    cruise, train = out.scales
+    assert cruise == 1.0 and 0.5 < train < 1.0
+    lives = [
+        _mission_life(loop, c.share, c.initial_damage, T, phases, out.scales) for c in out.channels
+    ]
+    assert min(lives) >= T
+    np.testing.assert_allclose(lives, [c.t_rul_lb_h for c in out.channels], rtol=1e-6)
+    # the smallest margin is within the search's tolerance of the mission
+    assert min(lives) / T - 1.0 < 0.005
+    # 1 % less adaptation: the same shares miss, and so does every plan the tiers try
+    less = [1.0, 1.01 * train]
+    assert (
+        min(_mission_life(loop, c.share, c.initial_damage, T, phases, less) for c in out.channels)
+        < T
+    )
+    held = [phases[0], dataclasses.replace(phases[1], phase=dataclasses.replace(
+        phases[1].phase, min_scale=1.01 * train))]  # fmt: skip
+    assert tiers(held).level == "infeasible"
+    searched = [d.reason for d in out.decisions if d.action == "scales"]
+    assert len(searched) == 1 and "channel runs" in searched[0]

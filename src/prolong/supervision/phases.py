@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray, finite_real
 from prolong.errors import ConfigError
@@ -217,7 +218,7 @@ class ChannelForecast:
         self._tab = np.exp(np.array(tabs))  # rates, (P, F, modes, 2)
         self._f3 = self.fractions[:, None, None]
 
-    def rates(self, scales: Sequence[float]) -> FloatArray:
+    def rates(self, scales: ArrayLike) -> FloatArray:
         """Mission damage rates [1/h] toward ``H_lb`` and ``H_ub``, per mode: (modes, 2)."""
         a = np.clip(np.asarray(scales, dtype=float), 0.0, self.fine[-1])
         pos = a / self.fine[-1] * (self.fine.size - 1)
@@ -227,6 +228,6 @@ class ChannelForecast:
         per_phase = (1.0 - w) * self._tab[P, i0] + w * self._tab[P, i0 + 1]
         return np.asarray((self._f3 * per_phase).sum(axis=0))
 
-    def life(self, scales: Sequence[float]) -> tuple[float, float]:
+    def life(self, scales: ArrayLike) -> tuple[float, float]:
         """``(t_RUL(lb), t_RUL(ub))`` [h] with phase ``p``'s demand at ``scales[p]``."""
         return _lives(self.rates(scales), self._left)

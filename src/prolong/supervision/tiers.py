@@ -12,14 +12,15 @@ follows ``(s_i / e_i) σ_p r_p`` in phase ``p``: its share ``s_i`` of the comman
    mission the level is ``none``; if the low-level supervisors (ρ, new e+) make it, it is
    ``reconfiguration``;
 2. **redistribution** — otherwise the shares move (:func:`~prolong.supervision.
-   redistribution.allocate`) on a forecast of each channel's mission life as its share
-   changes, from its steady windows (:class:`~prolong.supervision.phases.
-   ChannelForecast`); the new shares are simulated (the low-level tier keeps running on
-   each channel on top) and the simulated lives decide;
+   redistribution.allocate`) on each channel's simulated lives: the forecast from its
+   simulated run nearest the share asked, then the plan simulated (the low-level tier
+   keeps running on each channel on top), planned again and bisected on simulated lives
+   until the least change of the shares is found (:func:`~prolong.supervision.search.
+   refine`); nothing assumes life falls with the share;
 3. **mission adaptation** — otherwise the lowest-priority phases' demand is scaled
-   (:func:`~prolong.supervision.redistribution.adapt_mission`), simulated likewise; if
-   even the smallest scales miss, the level is ``infeasible`` and the shortfall in hours
-   is reported.
+   (:func:`~prolong.supervision.redistribution.adapt_mission`), searched likewise for
+   the largest scales that meet; if even the smallest scales miss, the level is
+   ``infeasible`` and the simulated shortfall in hours is reported.
 
 The tiers run as stages of ``stage_s`` each on one clock (stage ``k`` starts at
 ``k · stage_s``); every decision is logged with its time, tier and reason.
@@ -46,7 +47,6 @@ from prolong.errors import ConfigError
 from prolong.prognostics.phm import FaultPHM
 from prolong.simulation.references import Reference, scaled
 from prolong.supervision.phases import (
-    ChannelForecast,
     DutyWindow,
     Phase,
     check_phases,
@@ -58,6 +58,7 @@ from prolong.supervision.redistribution import (
     allocate,
     project_shares,
 )
+from prolong.supervision.search import FORECAST_POINTS, Plan, Search, SimulatedLives, refine
 
 __all__ = [
     "FORECAST_POINTS",
@@ -75,11 +76,11 @@ __all__ = [
 ]
 
 LEVELS = ("none", "reconfiguration", "redistribution", "mission_adaptation", "infeasible")
-_CONFIRM = 3  # redistributions tried on the simulated windows before the next tier
-# grid points of a window the forecasts take (every k-th of the fine grid): the current is
-# smooth on it (2 Hz on 5 kHz), and the decision is confirmed on the whole grid anyway
-FORECAST_POINTS = 1000
-PLAN_MARGIN = 0.002  # the tiers above aim this far above the mission (forecast error ~0.1 %)
+# the tiers above aim this far above the mission: each plan is simulated and the forecast is
+# exact at the plan's own run, so the aim need only keep a plan that lands on it from rounding
+# below; life can be flat in a scale (a supervisor that engages absorbs it), so a wider aim
+# would cost far more in the scale than in life
+PLAN_MARGIN = 1e-4
 
 
 class StageRun(Protocol):
@@ -437,22 +438,17 @@ class _Runner:
                 )
             )
 
-    def simulate(self, shares: np.ndarray, scales: np.ndarray) -> list[list[Any]]:
-        runs = []
-        for i, c in enumerate(self.channels):
-            row = []
-            for k, p in enumerate(self.phases):
-                demand = float(shares[i] / c.effectiveness * scales[k])
-                out = c.run(k, demand, scaled(p.reference, demand))
-                missing = [a for a in _RUN_FIELDS if not hasattr(out, a)]
-                if missing:
-                    raise ConfigError(
-                        f"channel {c.name!r}: its run returned a {type(out).__name__}, not a "
-                        f"stage's run (no {', '.join(missing)}; a Reconfiguration is one)"
-                    )
-                row.append(out)
-            runs.append(row)
-        return runs
+    def run_one(self, i: int, k: int, demand: float) -> Any:
+        """Channel ``i`` in phase ``k`` following the phase's command times ``demand``."""
+        c, p = self.channels[i], self.phases[k]
+        out = c.run(k, demand, scaled(p.reference, demand))
+        missing = [a for a in _RUN_FIELDS if not hasattr(out, a)]
+        if missing:
+            raise ConfigError(
+                f"channel {c.name!r}: its run returned a {type(out).__name__}, not a "
+                f"stage's run (no {', '.join(missing)}; a Reconfiguration is one)"
+            )
+        return out
 
     def lives(self, runs: list[list[Any]], loop: str) -> list[tuple[float, float]]:
         return [
@@ -471,44 +467,39 @@ class _Runner:
         peak = max(a * pk for a, pk in zip(scales, self.peak, strict=True))
         return np.full(self.e.size, np.inf) if peak == 0 else self.e * self.u_max / peak
 
-    def forecasts(self, runs: list[list[Any]], shares: np.ndarray, scales: np.ndarray) -> Any:
-        """``life(σ)(i, s)``: channel i's forecast t_RUL(lb) with share s at phase scales σ,
-        from the windows ``runs`` ran at ``shares`` and ``scales``."""
-        # the largest demand a forecast is asked for: a channel's largest share (at the
-        # smallest phase scales) over the share and scale its windows ran at
+    def widest(self) -> np.ndarray:
+        """The largest share any plan may give each channel: its set-point limit at every
+        phase's smallest scale (at most 1)."""
         lowest = np.array([p.phase.min_scale for p in self.phases])
-        widest = np.minimum(self.limit_shares(lowest), 1.0)
-        a_max = [
-            min(20.0, max(2.0, 1.1 * widest[i] / shares[i] / float(np.min(scales)) + 0.05))
-            for i in range(self.e.size)
-        ]
-        fc = [
-            ChannelForecast(
-                self.phm[i],
-                [r.duty_window(points=FORECAST_POINTS) for r in runs[i]],
-                self.fractions,
-                c.initial_damage,
-                a_max=a_max[i],
-            )
-            for i, c in enumerate(self.channels)
-        ]
+        return np.minimum(self.limit_shares(lowest), 1.0)
 
-        def life(sigma: np.ndarray) -> Any:
-            def at(i: int, s: float) -> float:
-                return fc[i].life(
-                    [s / shares[i] * sg / sc for sg, sc in zip(sigma, scales, strict=True)]
-                )[0]
-
-            return at
-
-        return life
-
-    def allocate(self, life: Any, sigma: np.ndarray) -> Allocation:
-        """The redistribution at phase scales ``sigma``, aiming :data:`PLAN_MARGIN` above
-        the mission (the forecast's error; the simulation then judges against the mission)."""
+    def allocate(self, lives: SimulatedLives, sigma: np.ndarray) -> Allocation:
+        """The redistribution at phase scales ``sigma`` on the simulated lives, aiming
+        :data:`PLAN_MARGIN` above the mission (the simulation then judges against it)."""
         return allocate(
-            life(sigma), self.nominal, self.limit_shares(sigma), self.T * (1.0 + PLAN_MARGIN)
+            lives.life(sigma),
+            self.nominal,
+            self.limit_shares(sigma),
+            self.T * (1.0 + PLAN_MARGIN),
         )
+
+    def less_change(self, a: Plan, b: Plan) -> bool:
+        """Plan ``a`` changes the mission less than ``b``: the highest-priority phases'
+        demand kept first (each priority's fraction-weighted log scale), then the shares
+        nearer the nominal split."""
+        return self._change(a) < self._change(b)
+
+    def _change(self, p: Plan) -> tuple[float, ...]:
+        kept = []
+        for prio in sorted({q.phase.priority for q in self.phases}):
+            kept.append(
+                -sum(
+                    q.phase.fraction * math.log(float(a))
+                    for q, a in zip(self.phases, p.scales, strict=True)
+                    if q.phase.priority == prio
+                )
+            )
+        return (*(round(k, 9) for k in kept), float(np.linalg.norm(p.shares - self.nominal)))
 
 
 def run_tiers(
@@ -549,15 +540,15 @@ def run_tiers(
     """
     run = _Runner(channels, phases, t_mission_h, stage_s)
     chans, T, D = run.channels, run.T, run.duration
+    store = SimulatedLives(chans, run.phases, run.widest(), run.run_one)
     decisions: list[Decision] = []
     shares, scales = run.nominal.copy(), np.ones(len(run.phases))
-    runs = run.simulate(shares, scales)
+    runs, lives = store.simulate(Plan(shares, scales))
     stages = [Stage(0.0, "reconfiguration", tuple(shares), tuple(scales))]
     if run.start_note:
         decisions.append(Decision(0.0, "redistribution", "shares", run.start_note))
     _log_low_level(runs, chans, run.phases, decisions, 0.0)
     nominal = run.lives(runs, "nominal")
-    lives = run.lives(runs, "reconfigured")
     level = "none" if all(lb >= T for lb, _ in nominal) else "reconfiguration"
     short = [c.name for c, (lb, _) in zip(chans, lives, strict=True) if lb < T]
     if short:
@@ -569,11 +560,13 @@ def run_tiers(
                 _short_text(chans, lives, T, "low-level reconfiguration leaves"),
             )
         )
-        level, shares, runs, lives, t = _redistribute(run, runs, shares, scales, decisions, stages)
-        if level != "redistribution":
-            level, shares, scales, runs, lives, _forecast_short = _adapt(
-                run, runs, shares, scales, decisions, stages, t
-            )
+        found = _redistribute(run, store, decisions, stages)
+        level = "redistribution"
+        if not found.met:
+            found = _adapt(run, store, decisions, stages)
+            level = "mission_adaptation" if found.met else "infeasible"
+        shares, scales = np.asarray(found.plan.shares), np.asarray(found.plan.scales)
+        runs, lives = found.runs, found.lives
     met = all(lb >= T for lb, _ in lives)
     results = tuple(
         ChannelResult(
@@ -647,131 +640,114 @@ def _log_low_level(
                 out.append(Decision(t0 + d.t, d.tier, d.action, f"{where}: {d.reason}"))
 
 
-def _stage(
+def _adopt(
     run: _Runner,
     tier: str,
-    shares: np.ndarray,
-    scales: np.ndarray,
+    found: Search,
     decisions: list[Decision],
     stages: list[Stage],
-    t: float,
-) -> tuple[Any, list[tuple[float, float]], float]:
-    """Simulate one stage from ``t``: its runs, each channel's simulated lives, its end."""
-    stages.append(Stage(t, tier, tuple(shares), tuple(scales)))
-    runs = run.simulate(shares, scales)
-    _log_low_level(runs, run.channels, run.phases, decisions, t)
-    return runs, run.lives(runs, "reconfigured"), t + run.duration
+) -> float:
+    """The plan a tier found becomes the next stage: its start [s] on the run's clock, with
+    the low-level supervisors' decisions of its runs logged from there."""
+    t = len(stages) * run.duration
+    stages.append(Stage(t, tier, tuple(found.plan.shares), tuple(found.plan.scales)))
+    _log_low_level(found.runs, run.channels, run.phases, decisions, t)
+    return t
+
+
+def _searched(found: Search) -> str:
+    how = "bisected on simulated lives" if found.bisected else f"{found.rounds} round(s)"
+    return f"{found.simulations} channel runs, {how}"
+
+
+def _lives_text(chans: Sequence[Channel], lives: Sequence[tuple[float, float]]) -> str:
+    return ", ".join(f"{c.name} {lb:,.0f}" for c, (lb, _) in zip(chans, lives, strict=True))
+
+
+def _shares_text(chans: Sequence[Channel], shares: np.ndarray) -> str:
+    return ", ".join(f"{c.name} {x:.3f}" for c, x in zip(chans, shares, strict=True))
 
 
 def _redistribute(
-    run: _Runner,
-    runs: Any,
-    shares: np.ndarray,
-    scales: np.ndarray,
-    decisions: list[Decision],
-    stages: list[Stage],
-) -> Any:
-    """Tier 2: move the shares on the forecast, simulate, up to :data:`_CONFIRM` times."""
-    T, t = run.T, run.duration
-    lives = run.lives(runs, "reconfigured")
-    for _ in range(_CONFIRM):
-        alloc = run.allocate(run.forecasts(runs, shares, scales), scales)
-        if not alloc.feasible:
-            decisions.append(
-                Decision(
-                    t,
-                    "redistribution",
-                    "exhausted",
-                    f"no shares give every channel t_RUL(lb) >= {T:,.0f} h within the set-point "
-                    f"limits (best smallest margin {alloc.min_margin:+.1%}); the next tier is "
-                    "needed",
-                )
-            )
-            return "insufficient", shares, runs, lives, t
-        shares = alloc.shares
+    run: _Runner, store: SimulatedLives, decisions: list[Decision], stages: list[Stage]
+) -> Search:
+    """Tier 2: the shares nearest the nominal split that meet the mission on simulated
+    lives (:func:`~prolong.supervision.search.refine` over :func:`allocate`)."""
+    T, t = run.T, len(stages) * run.duration
+    scales = np.ones(len(run.phases))
+
+    def propose(lives: SimulatedLives) -> Plan:
+        alloc = run.allocate(lives, scales)
+        return Plan(alloc.shares, scales, alloc.feasible)
+
+    found = refine(store, propose, T, run.less_change)
+    if not found.met:
+        margin = min(lb for lb, _ in found.lives) / T - 1.0
         decisions.append(
             Decision(
                 t,
                 "redistribution",
-                "shares",
-                "new shares "
-                + ", ".join(
-                    f"{c.name} {s_:.3f}" for c, s_ in zip(run.channels, shares, strict=True)
-                )
-                + " (forecast t_RUL(lb) "
-                + ", ".join(f"{v:,.0f}" for v in alloc.t_rul_lb_h)
-                + " h)",
+                "exhausted",
+                f"no shares give every channel t_RUL(lb) >= {T:,.0f} h within the set-point "
+                f"limits: the best, {_shares_text(run.channels, found.plan.shares)}, leave "
+                f"t_RUL(lb) {_lives_text(run.channels, found.lives)} h (smallest margin "
+                f"{margin:+.1%}; {_searched(found)}); the next tier is needed",
             )
         )
-        runs, lives, t = _stage(run, "redistribution", shares, scales, decisions, stages, t)
-        if all(lb >= T for lb, _ in lives):
-            return "redistribution", shares, runs, lives, t
-        decisions.append(
-            Decision(
-                t,
-                "redistribution",
-                "confirm",
-                _short_text(run.channels, lives, T, "the simulated shares leave"),
-            )
+        return found
+    _adopt(run, "redistribution", found, decisions, stages)
+    decisions.append(
+        Decision(
+            t,
+            "redistribution",
+            "shares",
+            f"new shares {_shares_text(run.channels, found.plan.shares)} (simulated t_RUL(lb) "
+            f"{_lives_text(run.channels, found.lives)} h; {_searched(found)})",
         )
-    return "insufficient", shares, runs, lives, t
+    )
+    return found
 
 
 def _adapt(
-    run: _Runner,
-    runs: Any,
-    shares: np.ndarray,
-    scales: np.ndarray,
-    decisions: list[Decision],
-    stages: list[Stage],
-    t: float,
-) -> Any:
-    """Tier 3: scale the lowest-priority phases (with the redistribution under each)."""
+    run: _Runner, store: SimulatedLives, decisions: list[Decision], stages: list[Stage]
+) -> Search:
+    """Tier 3: the largest scales of the lowest-priority phases (with the redistribution
+    under each) that meet the mission on simulated lives."""
     T, phases = run.T, [p.phase for p in run.phases]
-    base_shares, base_scales = shares.copy(), scales.copy()
-    for _ in range(_CONFIRM):
-        life = run.forecasts(runs, base_shares, base_scales)
-        plan = adapt_mission(phases, functools.partial(run.allocate, life), T * (1 + PLAN_MARGIN))
-        scales, shares = plan.scales, plan.allocation.shares
-        if not plan.feasible:
-            decisions.append(
-                Decision(
-                    t,
-                    "mission_adaptation",
-                    "infeasible",
-                    f"even at every phase's min_scale the weakest channel's forecast t_RUL(lb) "
-                    f"falls {plan.shortfall_h:,.0f} h short of {T:,.0f} h",
-                )
-            )
-        else:
-            decisions.append(
-                Decision(
-                    t,
-                    "mission_adaptation",
-                    "scales",
-                    "phase scales "
-                    + ", ".join(f"{p.name} {a:.3f}" for p, a in zip(phases, scales, strict=True))
-                    + "; shares "
-                    + ", ".join(
-                        f"{c.name} {x:.3f}" for c, x in zip(run.channels, shares, strict=True)
-                    ),
-                )
-            )
-        runs, lives, t = _stage(run, "mission_adaptation", shares, scales, decisions, stages, t)
-        if not plan.feasible:
-            return "infeasible", shares, scales, runs, lives, plan.shortfall_h
-        if all(lb >= T for lb, _ in lives):
-            return "mission_adaptation", shares, scales, runs, lives, 0.0
+    t = len(stages) * run.duration
+
+    def propose(lives: SimulatedLives) -> Plan:
+        plan = adapt_mission(
+            phases, functools.partial(run.allocate, lives), T * (1.0 + PLAN_MARGIN)
+        )
+        return Plan(plan.allocation.shares, plan.scales, plan.feasible)
+
+    found = refine(store, propose, T, run.less_change)
+    _adopt(run, "mission_adaptation", found, decisions, stages)
+    scales = ", ".join(f"{p.name} {a:.3f}" for p, a in zip(phases, found.plan.scales, strict=True))
+    if found.met:
         decisions.append(
             Decision(
                 t,
                 "mission_adaptation",
-                "confirm",
-                _short_text(run.channels, lives, T, "the simulated plan leaves"),
+                "scales",
+                f"phase scales {scales}; shares {_shares_text(run.channels, found.plan.shares)} "
+                f"(simulated t_RUL(lb) {_lives_text(run.channels, found.lives)} h; "
+                f"{_searched(found)})",
             )
         )
-        base_shares, base_scales = shares, scales
-    return "infeasible", shares, scales, runs, lives, T - min(lb for lb, _ in lives)
+    else:
+        short = T - min(lb for lb, _ in found.lives)
+        decisions.append(
+            Decision(
+                t,
+                "mission_adaptation",
+                "infeasible",
+                f"even at every phase's min_scale ({scales}) the weakest channel's simulated "
+                f"t_RUL(lb) falls {short:,.0f} h short of {T:,.0f} h ({_searched(found)})",
+            )
+        )
+    return found
 
 
 def _effect_error(
