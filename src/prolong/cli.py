@@ -734,6 +734,7 @@ def feasibility(
     """Fig. 7.1 before any supervised run: RUL stabilizable? authority? enough life?"""
     from rich.markup import escape
 
+    from prolong.analysis.feasibility import round_up
     from prolong.app.feasibility import feasibility as study
     from prolong.simulation.labels import SignalLabels
 
@@ -754,6 +755,7 @@ def feasibility(
         f"(a) RUL controllable: {yes(rep.rul_controllable)}   RUL observable: "
         f"{yes(rep.rul_observable)}   RUL stabilizable (Def. 4.3): {yes(rep.rul_stabilizable)}"
     )
+    con.print(f"    observable (Def. 4.2): {escape(rep.observability)}")
     for r in rep.reach:
         unit = sc.system.unit(r.driver)
         con.print(
@@ -777,8 +779,10 @@ def feasibility(
     )
     con.print(f"{verdict}: {escape(rep.reason)}")
     if rep.du_max_needed is not None:
+        held = "at fixed rho high" if rep.law == "rho high" else f"under the {rep.law} law"
         con.print(
-            f"du_max needed: {rep.du_max_needed * sp:.4g} {sp_unit} (now {rep.du_max * sp:.4g})"
+            f"du_max needed {held}: {round_up(rep.du_max_needed * sp):.4g} {sp_unit} "
+            f"(now {rep.du_max * sp:.4g}; rounded up, a run at it meets the mission)"
         )
     for w in rep.notes:
         con.print(f"note: {escape(w)}")

@@ -1,11 +1,14 @@
 """`prolong feasibility` (Fig. 7.1): its verdicts against what the supervised runs then do."""
 
 import json
+import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from prolong.analysis.feasibility import RHO_HIGH, round_up
 from prolong.app import default_scenario, load_scenario, parse_scenario, run_scenario
 from prolong.app.feasibility import feasibility
 from tests._cli import prolong
@@ -48,17 +51,53 @@ def test_a_mission_out_of_reach_is_not_feasible_and_says_why():
     assert not supervised.prognostics.mission_met
 
 
-def test_more_authority_is_found_when_it_helps():
-    """With du_max = 1 deg the default mission is missed; the search finds the authority
-    that meets it, and that authority does meet it."""
-    s = parse_scenario({"constraints": {"du_max_deg": 1.0}})
+def _at(s, du_max, *, rho_high=False):
+    """``prolong run`` on ``s`` with ``du_max`` (and fixed rho high when asked): t_RUL(lb)."""
+    config = s.config.replace(mpc={"rho": RHO_HIGH}) if rho_high else s.config
+    run = replace(s, config=config.replace(constraints={"du_max": float(du_max)}))
+    return run_scenario(run).prognostics.t_rul_lb_reconfigured_h
+
+
+def _meets_at_it_and_not_below(s, rep, *, rho_high=False, display=1.0):
+    """#27: a run at du_max_needed (and at the figure the CLI prints, rounded up in its
+    unit) meets the mission under the scenario's law; at 0.97 of it a run misses."""
+    T = s.config.mission.t_mission_h
+    needed = rep.du_max_needed
+    assert _at(s, needed, rho_high=rho_high) >= T
+    assert _at(s, round_up(needed * display) / display, rho_high=rho_high) >= T
+    assert _at(s, 0.97 * needed, rho_high=rho_high) < T
+
+
+def test_the_authority_found_meets_the_mission_under_the_scenarios_law():
+    """The X-38 (its inflection law, the run's own grid) with du_max = 1 deg misses the
+    default mission; at rho high 2.2 deg would do, but the law the scenario runs needs
+    more: the figure is the law's, and a run at it meets."""
+    d0 = default_scenario()
+    s = replace(d0, config=d0.config.replace(constraints={"du_max": np.deg2rad(1.0)}))
     rep = feasibility(s)
-    assert not rep.feasible and rep.du_max_needed is not None
-    assert np.deg2rad(1.0) < rep.du_max_needed < np.deg2rad(5.0)
-    more = parse_scenario(
-        {"constraints": {"du_max_deg": float(np.rad2deg(rep.du_max_needed)) * 1.02}}
-    )
-    assert feasibility(more).feasible
+    assert not rep.feasible and rep.law == "inflection" and rep.du_max_needed is not None
+    assert rep.t_rul_lb_law_h < s.config.mission.t_mission_h
+    assert np.deg2rad(1.0) < rep.du_max_needed < s.config.constraints.setpoint_max
+    assert "under the inflection law" in rep.reason
+    _meets_at_it_and_not_below(s, rep, display=180 / np.pi)
+    # [supervisor] law = "off": the verdict is at fixed rho high, on prolong run's grid
+    off = replace(s, config=s.config.replace(supervisor={"law": "off"}))
+    rep_off = feasibility(off)
+    assert rep_off.law == "rho high" and rep_off.du_max_needed < rep.du_max_needed
+    _meets_at_it_and_not_below(off, rep_off, rho_high=True, display=180 / np.pi)
+
+
+def test_the_authority_found_on_a_plant_not_tuned_for_it():
+    """The DC motor example under rul_tracking with a tighter |du| and a longer mission."""
+    data = tomllib.loads((EXAMPLES / "dc_motor" / "scenario.toml").read_text())
+    data["supervisor"] = {"law": "rul_tracking"}
+    data["constraints"]["du_max"] = 2.0
+    data["mission"] = {"t_mission_h": 12_900.0}
+    data["simulation"] = {"duration_s": 16.0, "steady_from_s": 15.0}
+    s = parse_scenario(data)
+    rep = feasibility(s)
+    assert not rep.feasible and rep.law == "rul_tracking" and rep.du_max_needed > 2.0
+    _meets_at_it_and_not_below(s, rep)
 
 
 def test_a_driver_the_set_point_cannot_reach_is_not_rul_controllable():
@@ -144,3 +183,37 @@ def test_a_driver_with_no_dc_gain_is_controllable_over_the_band_and_non_sines_us
     fixed = run_scenario(parse_scenario({**data, "mpc": {"rho": 1e5}}))
     assert rep.feasible == fixed.prognostics.mission_met
     assert rep.t_rul_lb_high_h == pytest.approx(fixed.prognostics.t_rul_lb_reconfigured_h, rel=0.02)
+
+
+def test_a_driver_neither_measured_nor_observable_makes_the_rul_unobservable():
+    """#27 (Definition 4.2): d is not measured and no measured state depends on it."""
+    data = {
+        "plant": {
+            "model": "statespace",
+            "states": ["x", "d", "w"],
+            "A": [[-1.0, 0.0, 1.0], [0.0, -2.0, 0.0], [0.0, 0.0, -3.0]],
+            "B_r": [[1.0], [1.0], [1.0]],
+            "tracked": "x",
+        },
+        "reference": {"amplitude": 1.0, "frequency_hz": 0.5},
+        "constraints": {"setpoint_max": 2.0, "du_max": 0.1, "rate_max": 0.05},
+        "fault": {"model": "power_law_wear", "driver": "d", "k_per_s": 1e-6},
+        "sensors": {"measured": ["x", "w"]},
+        "mission": {"t_mission_h": 4e4},
+    }
+    rep = feasibility(parse_scenario(data))
+    assert not rep.rul_observable and not rep.rul_stabilizable and not rep.feasible
+    assert rep.reach[0].controllable and not rep.reach[0].measured
+    assert "neither measured nor observable from x, w" in rep.observability
+    assert rep.reason.startswith("not RUL observable")
+    assert rep.to_json()["rul_observable"] is False
+    assert any("not RUL observable" in w for w in run_scenario(parse_scenario(data)).warnings)
+    # w measured instead of d's neighbour: still not; d measured: observable
+    data["sensors"]["measured"] = ["x", "d"]
+    rep = feasibility(parse_scenario(data))
+    assert rep.rul_observable and "d is measured" in rep.observability
+    # a driver seen through the state it drives: observable without being measured
+    data["plant"]["A"] = [[-1.0, 1.0, 0.0], [0.0, -2.0, 0.0], [0.0, 0.0, -3.0]]
+    data["sensors"]["measured"] = ["x", "w"]
+    rep = feasibility(parse_scenario(data))
+    assert rep.rul_observable and "observable from x, w" in rep.observability

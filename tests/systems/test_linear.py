@@ -97,3 +97,38 @@ def test_stiff_system_where_plain_rank_fails():
     p = LinearPlant(A=np.diag(lam), B_r=np.ones(5), B_v=[], C=np.ones((1, 5)), D_v=0)
     assert np.linalg.matrix_rank(control.ctrb(p.A, p.B_r)) < 5
     assert p.is_controllable() and p.is_observable()
+
+
+def test_one_state_observable_from_the_measured_ones():
+    """#27 (Definition 4.2 for a driver): e_j' in the row space of the observability matrix
+    of (A, C_m). Cases worked by hand, then the Kalman decomposition of python-control's
+    obsv on well-scaled random plants, and the stiff EMA."""
+    # x' = -x + w, d' = -2 d, w' = -3 w: x and w never see d (structural)
+    A = [[-1.0, 0.0, 1.0], [0.0, -2.0, 0.0], [0.0, 0.0, -3.0]]
+    p = LinearPlant(A=A, B_r=np.ones(3), B_v=[], C=np.eye(3), D_v=0)
+    assert not p.observes(1, [0, 2]) and p.observes(2, [0]) and p.observes(1, [1])
+    # numerically: x' = -x + b - c with b' = -2 b, c' = -2 c: x sees b - c only, so neither
+    # b nor c alone, though both are connected to x
+    A = [[-1.0, 1.0, -1.0], [0.0, -2.0, 0.0], [0.0, 0.0, -2.0]]
+    p = LinearPlant(A=A, B_r=np.ones(3), B_v=[], C=np.eye(3), D_v=0)
+    assert p.observes(0, [0]) and not p.observes(1, [0]) and not p.observes(2, [0])
+    assert p.observes(1, [0, 2]) and p.observes(2, [0, 1])
+    for seed in range(5):
+        q = _plant(n=4, seed=seed)
+        for j in range(4):
+            obs = control.obsv(q.A, np.eye(4)[[0]])
+            plain = np.linalg.matrix_rank(np.vstack([obs, np.eye(4)[j]])) == np.linalg.matrix_rank(
+                obs
+            )
+            assert q.observes(j, [0]) == plain
+
+
+def test_the_ema_current_is_observable_from_any_one_state():
+    """Table D.1's plant is observable from each state alone (§D, Definition B.2), so its
+    winding current, the fault's driver, is too; spread over 2.3e5 rad/s, a plain rank
+    test would not say so."""
+    from prolong.plants.ema import EMAParameters, ema_plant
+
+    p = ema_plant(EMAParameters())
+    for m in range(p.n_x):
+        assert all(p.observes(j, [m]) for j in range(p.n_x))

@@ -14,19 +14,23 @@ file calls it through :func:`prolong.app.feasibility.feasibility`.
 (b) *Constraints and operating conditions* — the authority the limits leave: ``du_max``
     against the reference's amplitude, ``rate_max`` against its slope per sample.
 (c) *RUL feasibility* — η at ρ high (7.4) from a short fixed-ρ run, the largest Δt_RUL and
-    RLI it buys against the extension the mission needs; when it is not enough, the
-    smallest ``du_max`` that would be (bisection over short runs), or the statement that
-    none within the set-point limits is.
+    RLI it buys against the extension the mission needs. The verdict is taken on the loop
+    as it will run when the caller gives it (``supervised``: the scenario's supervisor law,
+    its duration and grid; :func:`prolong.app.feasibility.feasibility` does), else on the
+    short ρ-high run; when it misses, the smallest ``du_max`` that meets under the same
+    law (an expansion then a bisection on those runs, each candidate a 4-significant-digit
+    number, so the figure reported is one that was run and met), or the statement that
+    none within the set-point limits does.
 
-The runs are short (a few periods of a sine after the plant settles, coarse fine grid):
-seconds, not the supervised loop.
+Every run is on the fine grid the conditions give (``prolong run``'s own); the ρ-high runs
+are short (a few periods of a sine after the plant settles).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -56,11 +60,13 @@ __all__ = [
     "assess_feasibility",
     "finite_or_none",
     "rho_high_run",
+    "round_up",
 ]
 
 RHO_HIGH = 1.0e5  # "rho high" of §7.1.3: the MPC's whole authority on the fault's driver
 MAX_SHORT_S = 120.0  # longest simulated time of one short run [s]
-MIN_TOLERANCE = 1e-6  # du_max_needed's finest relative precision (a bisection of ~20 runs)
+MIN_TOLERANCE = 1e-3  # du_max_needed's finest relative precision (4 significant digits)
+_GROWTH = 1.25  # the search for du_max_needed widens the bound by this factor per run
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -82,13 +88,16 @@ class RunConditions:
     mode : {"continuous", "discrete"}
         The plant between samples.
     substeps : int
-        Fine-grid points per sample (the short runs use at most 20).
+        Fine-grid points per sample (every run of the flow uses them).
     hold : {"zoh", "foh"}, optional
         The set-point's hold (the controller's by default).
     state_limits : mapping of str to float, optional
         ``|x_name| <= limit``, checked in each run.
     initial_damage : float
         Life fraction consumed before the runs, in [0, 1).
+    measured : sequence of str, optional
+        The states the loop's sensors measure (``[sensors] measured``); all by default.
+        RUL observability (Definition 4.2) is judged from them.
 
     Examples
     --------
@@ -101,10 +110,11 @@ class RunConditions:
     steady_from_s: float = 1.0  # start of its steady window [s]
     load: Sequence[float] = ()  # constant disturbances, one per disturbance of the plant
     mode: str = "continuous"  # the plant between samples: "continuous" or "discrete"
-    substeps: int = 100  # fine-grid points per sample (the short runs use at most 20)
+    substeps: int = 100  # fine-grid points per sample (every run of the flow uses them)
     hold: str | None = None  # the set-point's hold, "zoh" or "foh" (the controller's)
     state_limits: Mapping[str, float] | None = None  # |x_name| <= limit, checked
     initial_damage: float = 0.0  # life fraction consumed before the runs
+    measured: Sequence[str] | None = None  # the states the sensors measure (None: all)
 
     def __post_init__(self) -> None:
         for name in ("t_mission_h", "duration_s"):
@@ -137,6 +147,16 @@ class RunConditions:
         d = self.initial_damage
         if not (finite_real(d) and 0.0 <= float(d) < 1.0):
             raise ConfigError(f"RunConditions.initial_damage must lie in [0, 1); got {d!r:.40}")
+        m = self.measured
+        if m is not None and (
+            isinstance(m, str)
+            or not all(isinstance(x, str) for x in m)
+            or not m
+            or len(set(m)) != len(m)
+        ):
+            raise ConfigError(
+                f"RunConditions.measured must list distinct state names; got {m!r:.60}"
+            )
 
 
 def finite_or_none(v: float) -> float | None:
@@ -153,7 +173,9 @@ class DriverReach:
     gain: float  # largest |G_driver(j 2 pi f)| over the reference's band [driver / set-point unit]
     driver_change: float  # gain * du_max: what the authority can move the driver by
     structurally_reachable: bool  # some Markov parameter c_d A^k B_r is non-zero
-    measured: bool
+    measured: bool  # a sensor reads the driver
+    observable: bool = True  # measured, or reconstructible from the measured states
+    observed_from: tuple[str, ...] = ()  # the measured states it is reconstructed from
 
     @property
     def controllable(self) -> bool:
@@ -169,6 +191,9 @@ class Feasibility:
     ----------
     rul_controllable, rul_observable, rul_stabilizable : bool
         Definitions 4.1-4.3.
+    observability : str
+        Why the RUL is observable or not (Definition 4.2): how each driver is known, the
+        fault's other inputs, and the initial damage.
     reach : tuple of DriverReach
         The set-point's reach of each fault's driver.
     du_authority, rate_authority : float or None
@@ -183,12 +208,18 @@ class Feasibility:
     rli_max : float or None
         RLI at ρ high.
     feasible : bool
-        ρ high meets the mission (or the production loop does).
+        The run under ``law`` meets the mission (or the production loop does).
     reason : str
         Why, in one sentence.
     du_max_needed : float or None
-        The smallest ``du_max`` whose ρ-high run would meet the mission (set-point unit),
-        when the given one does not and one within the set-point limit does.
+        The smallest ``du_max`` (to 4 significant digits, within the tolerance) whose run
+        under ``law`` meets the mission (set-point unit), when the given one does not and
+        one within the set-point limit does; a run at it was made and met.
+    law : str
+        What the verdict and ``du_max_needed`` hold for: the scenario's supervisor law
+        (``"inflection"``, ...), ``"rho high"`` (fixed ρ = :data:`RHO_HIGH`).
+    t_rul_lb_law_h : float
+        t_RUL(lb) of the run under ``law`` at the given ``du_max`` [h].
     du_max : float
         The given ``du_max`` (set-point unit).
     setpoint_unit : str
@@ -218,6 +249,9 @@ class Feasibility:
     du_max_needed: float | None
     du_max: float
     setpoint_unit: str
+    law: str = "rho high"
+    t_rul_lb_law_h: float = math.nan
+    observability: str = ""
     notes: tuple[str, ...] = field(default=())
 
     def to_json(self) -> dict[str, Any]:
@@ -228,6 +262,7 @@ class Feasibility:
             "rul_controllable": self.rul_controllable,
             "rul_observable": self.rul_observable,
             "rul_stabilizable": self.rul_stabilizable,
+            "observability": self.observability,
             "reach": [
                 {
                     "fault": r.fault,
@@ -236,6 +271,7 @@ class Feasibility:
                     "driver_change": r.driver_change,
                     "controllable": r.controllable,
                     "measured": r.measured,
+                    "observable": r.observable,
                 }
                 for r in self.reach
             ],
@@ -252,6 +288,8 @@ class Feasibility:
             "du_max_needed": self.du_max_needed,
             "du_max": self.du_max,
             "setpoint_unit": self.setpoint_unit,
+            "law": self.law,
+            "t_rul_lb_law_h": fin(self.t_rul_lb_law_h),
             "notes": list(self.notes),
         }
 
@@ -284,6 +322,8 @@ def assess_feasibility(
     *,
     tolerance: float = 0.02,
     notes: Sequence[str] = (),
+    supervised: Callable[[float], Reconfiguration] | None = None,
+    law: str | None = None,
 ) -> Feasibility:
     """Answer Fig. 7.1's three questions (see the module docstring) for these objects.
 
@@ -303,12 +343,19 @@ def assess_feasibility(
         Relative precision of ``du_max_needed``.
     notes : sequence of str, optional
         Notes of the caller's to keep with the answer (a scenario's warnings).
+    supervised : callable, optional
+        ``supervised(du_max) -> Reconfiguration``: the loop as it will run (its supervisor
+        law, duration and grid) with ``du_max`` in place of the controller's. When given,
+        the verdict and ``du_max_needed`` are that run's; else the short ρ-high run's.
+    law : str, optional
+        The name of what ``supervised`` runs (``"inflection"``); required with it.
 
     Returns
     -------
     Feasibility
-        The answers; ``du_max_needed`` the smallest ``du_max`` whose ρ-high run meets the
-        mission, when the given one does not and one within the set-point limits does.
+        The answers; ``du_max_needed`` the smallest ``du_max`` whose run under ``law``
+        meets the mission, when the given one does not and one within the set-point
+        limits does.
 
     Raises
     ------
@@ -329,44 +376,75 @@ def assess_feasibility(
         raise ConfigError(f"conditions must be RunConditions; got {type(conditions).__name__}")
     if isinstance(notes, str) or not all(isinstance(n, str) for n in notes):
         raise ConfigError("notes must be a sequence of texts")
+    if supervised is not None and not callable(supervised):
+        raise ConfigError(f"supervised must be callable; got {type(supervised).__name__}")
+    if (supervised is None) != (law is None) or (law is not None and not isinstance(law, str)):
+        raise ConfigError("supervised and law go together: the run and the name of its law")
     check_objects(system, controller, phm, None, conditions.t_mission_h, reference)
     mpc = controller.mpc if isinstance(controller, GuardedController) else controller
     limits = mpc.limits
     reach = _reach(system, reference, phm, mpc.model.Ts, conditions, limits.du_max)
     controllable = all(r.controllable for r in reach)
-    observable = all(r.measured for r in reach)
+    observable = all(r.observable for r in reach)
+    observability = _observability(reach, phm, conditions)
     du_auth, rate_auth = _authority(reference, mpc.model.Ts, conditions, limits)
     mission = float(conditions.t_mission_h)
     high = rho_high_run(system, reference, controller, phm, conditions)
     g = high.prognostics
     required = max(0.0, mission - g.t_rul_lb_nominal_h)
-    feasible = g.t_rul_lb_reconfigured_h >= mission
+
+    def run_at(d: float | None) -> Reconfiguration:
+        if supervised is None:
+            return (
+                high
+                if d is None
+                else rho_high_run(system, reference, controller, phm, conditions, du_max=d)
+            )
+        out = supervised(limits.du_max if d is None else d)
+        if not isinstance(out, Reconfiguration):
+            raise ConfigError(f"supervised must return a Reconfiguration; got {type(out).__name__}")
+        return out
+
+    name = "rho high" if law is None else law
+    held = "at fixed rho high" if name == "rho high" else f"under the {name} law"
     needed: float | None = None
+    t_law = math.nan
     if g.mission_met_nominal:
+        feasible = True
         reason = "the production loop alone meets the mission: no reconfiguration is needed"
         if not controllable:
             reason += " (and none could help: not RUL controllable)"
+        if not observable:
+            reason += " (though nothing measured could confirm it: not RUL observable)"
     elif not controllable:
         bad = ", ".join(r.driver for r in reach if not r.controllable)
         reason = f"not RUL controllable: the set-point cannot move {bad} (Definition 4.1)"
         feasible = False
-    elif feasible:
-        reason = (
-            f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h the mission needs"
-        )
+    elif not observable:
+        reason = f"not RUL observable: {observability}"
+        feasible = False
     else:
-        needed = _du_needed(system, reference, controller, phm, conditions, tolerance)
-        if needed is None:
-            reason = (
-                f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h needed, and no "
-                f"du_max up to setpoint_max = {limits.u_max:.4g} suffices "
-                f"(with rate_max = {limits.delta_max:.4g} per sample)"
-            )
+        t_law = run_at(None).prognostics.t_rul_lb_reconfigured_h
+        feasible = t_law >= mission
+        bought = f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h needed"
+        under = "" if name == "rho high" else f"; {held} t_RUL(lb) is {t_law:,.0f} h"
+        if feasible:
+            reason = f"{bought}{under}"
         else:
-            reason = (
-                f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h needed; "
-                f"du_max = {needed:.4g} would suffice"
+            needed = _du_needed(
+                lambda d: run_at(d).prognostics.t_rul_lb_reconfigured_h >= mission,
+                limits.du_max,
+                limits.u_max,
+                tolerance,
             )
+            if needed is None:
+                reason = (
+                    f"{bought}{under}, and no du_max up to setpoint_max = {limits.u_max:.4g} "
+                    f"suffices {held} (with rate_max = {limits.delta_max:.4g} "
+                    "per sample)"
+                )
+            else:
+                reason = f"{bought}{under}; du_max = {needed:.4g} meets it {held}"
     own = [w for w in high.warnings if "is undefined" not in w]
     return Feasibility(
         rul_controllable=controllable,
@@ -386,6 +464,9 @@ def assess_feasibility(
         du_max_needed=needed,
         du_max=limits.du_max,
         setpoint_unit=system.setpoint_unit,
+        law=name,
+        t_rul_lb_law_h=t_law,
+        observability=observability,
         notes=tuple(dict.fromkeys([*notes, *own])),
     )
 
@@ -404,7 +485,7 @@ def rho_high_run(
     """One short fixed-ρ comparison (a fresh copy of ``controller``, ``du_max`` in place of
     its own when given). A sine: a few of its periods after the plant settles (at most
     :data:`MAX_SHORT_S`, with one period when three do not fit); any other reference: the
-    run of ``conditions``. The fine grid has at most 20 points per sample.
+    run of ``conditions``, on its fine grid.
 
     Parameters
     ----------
@@ -465,7 +546,7 @@ def rho_high_run(
         rho=rho,
         load=conditions.load,
         mode=conditions.mode,
-        substeps=min(int(conditions.substeps), 20),
+        substeps=int(conditions.substeps),
         hold=conditions.hold,
         record_from_s=steady,
         state_limits=conditions.state_limits,
@@ -500,14 +581,66 @@ def _reach(
 ) -> tuple[DriverReach, ...]:
     plant = system.plant
     band = band_hz(reference, Ts, conditions.duration_s)
+    names = plant.state_names
+    given = names if conditions.measured is None else tuple(conditions.measured)
+    unknown = [m for m in given if m not in names]
+    if unknown:
+        raise ConfigError(
+            f"RunConditions.measured names {', '.join(map(repr, unknown))}, not states of the "
+            f"plant ({', '.join(names)})"
+        )
+    rows = [names.index(m) for m in given]
     out = []
     for fault in phm.modes:
         j = system.index(fault.driver)
         moved = plant.reaches(j)
         gain = float(np.abs(current_frequency_response(plant.A, plant.B_r, band, j)).max())
         gain = gain if moved else 0.0
-        out.append(DriverReach(fault.name, fault.driver, gain, gain * du_max, moved, True))
+        seen = plant.observes(j, rows)
+        out.append(
+            DriverReach(
+                fault.name,
+                fault.driver,
+                gain,
+                gain * du_max,
+                moved,
+                j in rows,
+                seen,
+                tuple(given) if seen and j not in rows else (),
+            )
+        )
     return tuple(out)
+
+
+def _observability(reach: Sequence[DriverReach], phm: FaultPHM, conditions: RunConditions) -> str:
+    """Definition 4.2 in words: how each driver is known (measured, reconstructed by the
+    observer (5.12) from the measured states, or not at all), the fault's other inputs
+    (constants of its model), and the initial damage (declared)."""
+    parts = []
+    for r in reach:
+        if r.measured:
+            parts.append(f"{r.driver} is measured")
+        elif r.observable:
+            parts.append(
+                f"{r.driver} is not measured but is observable from "
+                f"{', '.join(r.observed_from)} (the observer (5.12) reconstructs it)"
+            )
+        else:
+            measured = (
+                "every state" if conditions.measured is None else ", ".join(conditions.measured)
+            )
+            parts.append(
+                f"{r.driver} is neither measured nor observable from {measured}: it lies "
+                f"outside the observable subspace of (A, C_m), so {r.fault}'s damage rate "
+                "cannot be determined (Definition 4.2); measure it or a state it drives"
+            )
+    if all(r.observable for r in reach):
+        parts.append(
+            "the fault's other inputs are constants of its model, and the initial damage "
+            f"is declared (L0 = {float(conditions.initial_damage):g}), so t_RUL is determined "
+            "from the driver's history"
+        )
+    return "; ".join(parts)
 
 
 def _authority(
@@ -529,26 +662,33 @@ def _authority(
     return du, rate
 
 
+def round_up(x: float, digits: int = 4) -> float:
+    """``x`` rounded up to ``digits`` significant digits (a figure that prints as run)."""
+    if x <= 0.0:
+        return x
+    q = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    return float(f"{math.ceil(x / q - 1e-9) * q:.{digits + 2}g}")
+
+
 def _du_needed(
-    system: System,
-    reference: Reference,
-    controller: GuardedController | SetpointMPC,
-    phm: FaultPHM,
-    conditions: RunConditions,
-    tolerance: float,
+    meets: Callable[[float], bool], given: float, top: float, tolerance: float
 ) -> float | None:
-    """Smallest ``du_max`` in (du_max, setpoint_max] whose ρ-high run meets the mission."""
-    mpc = controller.mpc if isinstance(controller, GuardedController) else controller
-    top, mission = mpc.limits.u_max, conditions.t_mission_h
-
-    def meets(d: float) -> bool:
-        run = rho_high_run(system, reference, controller, phm, conditions, du_max=d)
-        return bool(run.prognostics.t_rul_lb_reconfigured_h >= mission)
-
+    """The smallest ``du_max`` in (given, top] that ``meets``, to ``tolerance`` (relative):
+    the bound widened by :data:`_GROWTH` per run from ``given`` (which misses) until a run
+    meets, then bisected; every candidate is a 4-significant-digit number, so the figure
+    returned is one a run was made at and met. None when even ``top`` misses."""
     if not meets(top):
         return None
-    lo, hi = mpc.limits.du_max, top
+    lo, hi = float(given), float(top)
+    d = round_up(lo * _GROWTH)
+    while d < hi:
+        if meets(d):
+            hi = d
+            break
+        lo, d = d, round_up(d * _GROWTH)
     while hi - lo > tolerance * hi:
-        mid = 0.5 * (lo + hi)
+        mid = round_up(0.5 * (lo + hi))
+        if not lo < mid < hi:
+            break
         lo, hi = (lo, mid) if meets(mid) else (mid, hi)
     return hi

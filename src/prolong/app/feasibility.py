@@ -20,11 +20,13 @@ from prolong.analysis.feasibility import (
     band_hz,
     rho_high_run,
 )
+from prolong.analysis.reconfiguration import Reconfiguration
 from prolong.app.runner import (
     build_controller,
     build_phm,
     build_reference,
     loads,
+    run_scenario,
     scenario_warnings,
 )
 from prolong.app.scenario import Scenario
@@ -55,12 +57,18 @@ def conditions(s: Scenario) -> RunConditions:
         hold=s.hold,
         state_limits=dict(c.constraints.state_max),
         initial_damage=c.prognostics.initial_damage,
+        measured=None if c.sensors.measured is None else tuple(c.sensors.measured),
     )
 
 
 def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
     """Fig. 7.1's answers for scenario ``s`` (one loop; ``tolerance``: the relative
-    precision of ``du_max_needed``)."""
+    precision of ``du_max_needed``).
+
+    The verdict and ``du_max_needed`` are those of ``prolong run`` on ``s`` with the
+    ``du_max`` tried (:func:`~prolong.app.runner.run_scenario`: the scenario's supervisor
+    law, duration and grid); with ``[supervisor] law = "off"`` the run is at fixed
+    ρ = :data:`~prolong.analysis.feasibility.RHO_HIGH` (the most a fixed ρ can buy)."""
     if s.hierarchy is not None:
         raise ConfigError(
             "feasibility answers for one loop; this scenario has [[channels]] or "
@@ -68,6 +76,13 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
         )
     reference = build_reference(s)
     guard, _, _ = build_controller(s)
+    off = s.config.supervisor.law == "off"
+    base = s.config.replace(mpc={"rho": RHO_HIGH}) if off else s.config
+
+    def supervised(du_max: float) -> Reconfiguration:
+        run = replace(s, config=base.replace(constraints={"du_max": float(du_max)}))
+        return run_scenario(run, reference=reference).comparison
+
     return assess_feasibility(
         s.system,
         reference,
@@ -76,6 +91,8 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
         conditions(s),
         tolerance=tolerance,
         notes=scenario_warnings(s, reference),
+        supervised=supervised,
+        law="rho high" if off else s.config.supervisor.law,
     )
 
 

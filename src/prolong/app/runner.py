@@ -501,6 +501,18 @@ def _reach_warnings(s: Scenario) -> list[str]:
                 f"fault {fault.name!r}: the set-point cannot move its driver {fault.driver!r} "
                 "(not RUL controllable, Definition 4.1): reconfiguration cannot extend its life"
             )
+    measured = s.config.sensors.measured
+    if measured is not None:
+        names = s.system.plant.state_names
+        rows = [names.index(m) for m in measured]
+        for fault in s.faults:
+            if not s.system.plant.observes(s.system.index(fault.driver), rows):
+                out.append(
+                    f"fault {fault.name!r}: its driver {fault.driver!r} is neither measured nor "
+                    f"observable from [sensors] measured = {list(measured)} (not RUL "
+                    "observable, Definition 4.2): this run reads the true state, a real loop "
+                    "could not"
+                )
     return out
 
 

@@ -264,6 +264,43 @@ class LinearPlant:
             row = row @ self.A
         return False
 
+    def observes(self, state: int, measured: Sequence[int]) -> bool:
+        """Whether state ``state`` can be reconstructed from the states ``measured`` (with
+        the inputs known): its row ``e_j'`` lies in the row space of the observability
+        matrix of ``(A, C_m)``, ``C_m`` the rows of the identity at ``measured``
+        (Definition B.2 for one state; Definition 4.2 for a fault's driver).
+
+        Exact: a state no measured state's derivative depends on, directly or through
+        others (no path in the graph of ``A``), is not observable whatever the numbers;
+        otherwise the rank test runs on the balanced, time-scaled realization that
+        :meth:`is_observable` uses, with the residual of ``e_j'``'s projection onto the
+        row space judged at ``1e-8``.
+        """
+        rows = sorted({int(i) for i in measured})
+        if state in rows:
+            return True
+        if not rows:
+            return False
+        # structural: the states whose value reaches a measured state's derivative
+        seen, frontier = set(rows), list(rows)
+        while frontier:
+            i = frontier.pop()
+            for j in np.flatnonzero(self.A[i] != 0.0):
+                if int(j) not in seen:
+                    seen.add(int(j))
+                    frontier.append(int(j))
+        if state not in seen:
+            return False
+        C = np.eye(self.n_x)[rows]
+        A, _, Cb = _balanced(self.A, self.B_r, C)
+        import control
+
+        obs = np.asarray(control.obsv(A, Cb), dtype=float)
+        _, sv, Vt = np.linalg.svd(obs)
+        basis = Vt[sv > max(obs.shape) * np.finfo(float).eps * sv[0]]
+        e = np.eye(self.n_x)[state]  # balancing scales coordinates: the same direction
+        return float(np.linalg.norm(e - basis.T @ (basis @ e))) < 1e-8
+
     def is_controllable(self) -> bool:
         """Kalman rank test of Definition B.1 for the pair :math:`(A_m, B_{m,r})`.
 
