@@ -1,5 +1,6 @@
 """`prolong feasibility` (Fig. 7.1): its verdicts against what the supervised runs then do."""
 
+import functools
 import json
 import tomllib
 from dataclasses import replace
@@ -16,9 +17,57 @@ from tests._cli import prolong
 EXAMPLES = Path(__file__).parents[2] / "examples"
 
 
+@functools.cache
+def _case(name):
+    """The scenarios of docs/feasibility.md's table, and their reports."""
+    d0 = default_scenario()
+    s = {
+        "X-38 default (4,700 h)": lambda: d0,
+        "X-38, `t_mission_h = 9000`": lambda: replace(
+            d0, config=d0.config.replace(mission={"t_mission_h": 9000.0})
+        ),
+        "X-38, `du_max_deg = 1`": lambda: replace(
+            d0, config=d0.config.replace(constraints={"du_max": np.deg2rad(1.0)})
+        ),
+        "DC motor example": lambda: load_scenario(EXAMPLES / "dc_motor" / "scenario.toml"),
+        "ball-screw example": lambda: load_scenario(EXAMPLES / "ball_screw" / "scenario.toml"),
+    }[name]()
+    return s, feasibility(s)
+
+
+def test_the_docs_table_is_what_feasibility_gives():
+    """Every figure of docs/feasibility.md's table, and of its (a) and (b), from the runs."""
+    docs = (Path(__file__).parents[2] / "docs" / "feasibility.md").read_text()
+    rows = [
+        [c.strip() for c in line.strip().strip("|").split("|")]
+        for line in docs.splitlines()
+        if line.startswith("| X-38") or line.startswith("| DC") or line.startswith("| ball")
+    ]
+    assert len(rows) == 5
+    for name, law, eta, lives, needed, t_law, verdict in rows:
+        s, r = _case(name)
+        deg = s.system.name == "x38_ema"
+        assert law == r.law and eta == f"{r.eta_high:.3f}", name
+        assert lives == f"{r.t_rul_lb_nominal_h:,.0f} → {r.t_rul_lb_high_h:,.0f} h", name
+        assert needed == f"{r.required_delta_t_rul_h:,.0f} h", name
+        assert t_law == f"{r.t_rul_lb_law_h:,.0f} h", name
+        assert verdict.startswith("feasible" if r.feasible else "not feasible"), name
+        if r.du_max_needed is not None:
+            figure = round_up(np.rad2deg(r.du_max_needed) if deg else r.du_max_needed)
+            assert f"= {figure:.4g}°" in verdict, name
+        elif not r.feasible:
+            top = s.config.constraints.setpoint_max
+            assert "no `du_max`" in r.reason.replace("no du_max", "no `du_max`")
+            assert f"up to {np.rad2deg(top):.0f}°" in verdict, name
+    _, r = _case("X-38 default (4,700 h)")
+    assert f"{r.reach[0].gain:.2f} A per rad" in docs
+    assert f"({r.reach[0].driver_change:.2f} A)" in docs
+    assert f"({100 * r.du_authority:.1f} % for the EMA" in docs
+    assert f"({100 * r.rate_authority:.1f} %:" in docs
+
+
 def test_x38_default_is_feasible_and_the_supervised_run_meets_the_mission():
-    s = default_scenario()
-    rep = feasibility(s)
+    s, rep = _case("X-38 default (4,700 h)")
     assert rep.rul_controllable and rep.rul_observable and rep.rul_stabilizable
     assert rep.feasible and rep.du_max_needed is None
     # eta at rho high is the README's fixed-rho figure (0.174), independent of the short run
@@ -85,6 +134,10 @@ def test_the_authority_found_meets_the_mission_under_the_scenarios_law():
     rep_off = feasibility(off)
     assert rep_off.law == "rho high" and rep_off.du_max_needed < rep.du_max_needed
     _meets_at_it_and_not_below(off, rep_off, rho_high=True, display=180 / np.pi)
+    docs = (Path(__file__).parents[2] / "docs" / "feasibility.md").read_text()
+    docs = " ".join(docs.split())
+    assert f"needs {np.rad2deg(rep_off.du_max_needed):.1f}° at ρ high" in docs
+    assert f"inflection law it needs {np.rad2deg(rep.du_max_needed):.1f}°" in docs
 
 
 def test_the_authority_found_on_a_plant_not_tuned_for_it():

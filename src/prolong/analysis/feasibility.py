@@ -444,7 +444,8 @@ def assess_feasibility(
                     "per sample)"
                 )
             else:
-                reason = f"{bought}{under}; du_max = {needed:.4g} meets it {held}"
+                unit = system.setpoint_unit
+                reason = f"{bought}{under}; du_max = {needed:.4g} {unit} meets it {held}"
     own = [w for w in high.warnings if "is undefined" not in w]
     return Feasibility(
         rul_controllable=controllable,
