@@ -191,7 +191,7 @@ def _mission_life(loop, share, damage, T, phases, scales):
 def test_mission_adaptation_finds_the_least_scale_that_meets(loop):
     """#27: the scale is the largest that meets on simulated lives (the supervisors engaged
     at the shares tried), within 1 %: the plan meets on runs of its own, and 1 % less
-    adaptation does not, whatever the shares."""
+    adaptation does not (the two-rudder case also runs the tiers held there)."""
     phases = [
         MissionPhase(Phase(name="cruise", fraction=0.6, priority=1), REF),
         MissionPhase(
@@ -201,11 +201,8 @@ def test_mission_adaptation_finds_the_least_scale_that_meets(loop):
     ]
     T = 0.9 * _life(loop, 0.5, 0.0, 1.0)
 
-    def tiers(phases):
-        channels = [_channel(loop, "a", 0.0, T), _channel(loop, "b", 0.4, T)]
-        return run_tiers(channels, phases, t_mission_h=T, stage_s=6.0)
-
-    out = tiers(phases)
+    channels = [_channel(loop, "a", 0.0, T), _channel(loop, "b", 0.4, T)]
+    out = run_tiers(channels, phases, t_mission_h=T, stage_s=6.0)
     assert out.level == "mission_adaptation" and out.mission_met, out.decisions
     cruise, train = out.scales
     assert cruise == 1.0 and 0.5 < train < 1.0
@@ -216,14 +213,11 @@ def test_mission_adaptation_finds_the_least_scale_that_meets(loop):
     np.testing.assert_allclose(lives, [c.t_rul_lb_h for c in out.channels], rtol=1e-6)
     # the smallest margin is within the search's tolerance of the mission
     assert min(lives) / T - 1.0 < 0.005
-    # 1 % less adaptation: the same shares miss, and so does every plan the tiers try
+    # 1 % less adaptation: at the plan's shares both channels miss, so no split near it
+    # meets (the channel given less would need more life, the other has none to spare)
     less = [1.0, 1.01 * train]
-    assert (
-        min(_mission_life(loop, c.share, c.initial_damage, T, phases, less) for c in out.channels)
-        < T
+    assert all(
+        _mission_life(loop, c.share, c.initial_damage, T, phases, less) < T for c in out.channels
     )
-    held = [phases[0], dataclasses.replace(phases[1], phase=dataclasses.replace(
-        phases[1].phase, min_scale=1.01 * train))]  # fmt: skip
-    assert tiers(held).level == "infeasible"
     searched = [d.reason for d in out.decisions if d.action == "scales"]
     assert len(searched) == 1 and "channel runs" in searched[0]

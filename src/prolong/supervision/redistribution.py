@@ -55,6 +55,7 @@ class Allocation:
 
 
 _TABLE = 65  # shares at which a channel's life is tabulated per allocation
+_SCALE_TOL = 1e-8  # a phase scale is bisected to this (the tiers judge plans to 0.5 %)
 
 
 class _Tabulated:
@@ -239,7 +240,7 @@ def adapt_mission(
             scales = at(floor)
             continue
         lo, hi = floor, 1.0  # lo feasible, hi not
-        for _ in range(40):
+        while hi - lo > _SCALE_TOL:
             mid = 0.5 * (lo + hi)
             if plan(at(mid)).feasible:
                 lo = mid

@@ -149,16 +149,30 @@ class SimulatedLives:
         """``life(i, s)``: channel ``i``'s t_RUL(lb) [h] at share ``s`` and phase ``scales``,
         forecast from its simulated run nearest in log demand (exact at that run)."""
 
-        def at(i: int, share: float) -> float:
-            d = self.demands(i, share, scales)
+        sigma = np.asarray(scales, dtype=float)
+        # per channel: its usable runs, and log(scales / the run's demand) per phase, so a
+        # share's distance to each run in log demand is max |log(share / e) + offset|
+        near = []
+        for i, c in enumerate(self.channels):
             usable = [a for a in self.anchors[i] if a.forecast is not None]
+            offsets = (
+                np.log(sigma)[None, :] - np.log(np.array([a.demands for a in usable]))
+                if usable and np.all(sigma > 0)
+                else None
+            )
+            near.append((usable, offsets, float(c.effectiveness)))
+
+        def at(i: int, share: float) -> float:
+            usable, offsets, e = near[i]
             if not usable:  # every run so far had a phase without demand
                 return math.inf
-            if not np.all(d > 0):  # no demand in some phase: the life without it
+            d = float(share) / e * sigma
+            if offsets is None or not np.all(d > 0):  # no demand in some phase
                 a = usable[0]
                 assert a.forecast is not None
                 return a.factor * a.forecast.life(np.zeros_like(d))[0]
-            best = min(usable, key=lambda a: float(np.max(np.abs(np.log(d / a.demands)))))
+            k = int(np.argmin(np.max(np.abs(math.log(float(share) / e) + offsets), axis=1)))
+            best = usable[k]
             assert best.forecast is not None
             return best.factor * best.forecast.life(d / best.demands)[0]
 
