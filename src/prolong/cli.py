@@ -763,7 +763,12 @@ def feasibility(
             f"{unit}/{sc.system.setpoint_unit}"
             f" at the reference's frequency; du_max moves it by {r.driver_change:.4g} {unit}"
         )
-    pct = lambda v: "n/a (constant reference)" if v is None else f"{100 * v:.1f} %"  # noqa: E731
+
+    def pct(v: float | None) -> str:
+        if v is None:
+            return "n/a (constant reference)"
+        return f"{100 * v:.1f} %" if 100 * v >= 1 else f"{100 * v:.2g} %"
+
     con.print(
         f"(b) authority: du_max = {pct(rep.du_authority)} of the reference amplitude, "
         f"rate_max = {pct(rep.rate_authority)} of its largest change per sample"
@@ -782,7 +787,7 @@ def feasibility(
         held = "at fixed rho high" if rep.law == "rho high" else f"under the {rep.law} law"
         con.print(
             f"du_max needed {held}: {round_up(rep.du_max_needed * sp):.4g} {sp_unit} "
-            f"(now {rep.du_max * sp:.4g}; rounded up, a run at it meets the mission)"
+            f"(now {rep.du_max * sp:.4g} {sp_unit}; rounded up, a run at it meets the mission)"
         )
     for w in rep.notes:
         con.print(f"note: {escape(w)}")

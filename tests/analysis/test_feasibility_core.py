@@ -2,6 +2,8 @@
 on a plant built in Python, against python-control's frequency response and against its
 own recommendation run."""
 
+import dataclasses
+
 import control
 import numpy as np
 import pytest
@@ -107,3 +109,42 @@ def test_a_tolerance_outside_the_unit_interval_is_refused(tolerance):
         assess_feasibility(
             system, Sine(0.3, 0.5), mpc, phm, RunConditions(t_mission_h=1.0), tolerance=tolerance
         )
+
+
+def test_what_assess_feasibility_refuses_of_its_run_and_its_sensors():
+    """The hostile review of #27: a run whose life is not a number, a law without a name,
+    measured states given as an array or a generator (accepted), or as a text."""
+    system = _motor()
+    mpc, phm = _loop(system)
+    ref = Sine(0.3, 0.5)
+    run = RunConditions(t_mission_h=1e6)  # the production loop alone misses it
+    real = rho_high_run(system, ref, mpc, phm, run)
+
+    def with_life(v):
+        p = dataclasses.replace(real.prognostics, t_rul_lb_reconfigured_h=v)
+        return lambda d: dataclasses.replace(real, prognostics=p)
+
+    for bad in (float("nan"), -5.0):
+        with pytest.raises(ConfigError, match="a life is a number"):
+            assess_feasibility(system, ref, mpc, phm, run, supervised=with_life(bad), law="x")
+    with pytest.raises(ConfigError, match="non-empty"):
+        assess_feasibility(system, ref, mpc, phm, run, supervised=with_life(1.0), law=" ")
+    assert RunConditions(t_mission_h=1.0, measured=np.array(["i", "theta"])).measured == (
+        "i",
+        "theta",
+    )
+    assert RunConditions(t_mission_h=1.0, measured=(x for x in ["i"])).measured == ("i",)
+    for bad in ("i", np.array([]), [], ["i", "i"], [3]):
+        with pytest.raises(ConfigError, match="measured"):
+            RunConditions(t_mission_h=1.0, measured=bad)
+    with pytest.raises(ConfigError, match="not states"):
+        assess_feasibility(
+            system, ref, mpc, phm, RunConditions(t_mission_h=1.0, measured=["current"])
+        )
+    # measured from theta alone: i is observable, not measured, and the text says a
+    # mission would need it measured
+    seen = assess_feasibility(
+        system, ref, mpc, phm, RunConditions(t_mission_h=1.0, measured=["theta"])
+    )
+    assert seen.rul_observable and not seen.reach[0].measured
+    assert "a mission needs it measured" in seen.observability

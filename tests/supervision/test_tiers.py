@@ -221,3 +221,8 @@ def test_mission_adaptation_finds_the_least_scale_that_meets(loop):
     )
     searched = [d.reason for d in out.decisions if d.action == "scales"]
     assert len(searched) == 1 and "channel runs" in searched[0]
+
+
+def test_a_channel_with_no_share_is_refused_before_anything_runs(loop):
+    with pytest.raises(ConfigError, match="share must be a finite number > 0"):
+        _channel(loop, "a", 0.0, 1.0, share=0.0)

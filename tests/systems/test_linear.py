@@ -132,3 +132,13 @@ def test_the_ema_current_is_observable_from_any_one_state():
     p = ema_plant(EMAParameters())
     for m in range(p.n_x):
         assert all(p.observes(j, [m]) for j in range(p.n_x))
+
+
+def test_observes_refuses_what_is_not_a_state_index():
+    p = _plant(n=3)
+    for state, measured in [(5, [0]), (-1, [2]), (1, [7]), (1.0, [0]), (1, [1.7]), ("d", [0])]:
+        with pytest.raises(ConfigError):
+            p.observes(state, measured)
+    with pytest.raises(ConfigError):
+        p.observes(0, "1")
+    assert p.observes(np.int64(1), [np.int64(1)])

@@ -66,7 +66,7 @@ __all__ = [
 RHO_HIGH = 1.0e5  # "rho high" of §7.1.3: the MPC's whole authority on the fault's driver
 MAX_SHORT_S = 120.0  # longest simulated time of one short run [s]
 MIN_TOLERANCE = 1e-3  # du_max_needed's finest relative precision (4 significant digits)
-_GROWTH = 1.25  # the search for du_max_needed widens the bound by this factor per run
+_GROWTH = 1.25  # du_max_needed: bisected in log du_max down to a bracket of this ratio
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -148,15 +148,21 @@ class RunConditions:
         if not (finite_real(d) and 0.0 <= float(d) < 1.0):
             raise ConfigError(f"RunConditions.initial_damage must lie in [0, 1); got {d!r:.40}")
         m = self.measured
-        if m is not None and (
-            isinstance(m, str)
-            or not all(isinstance(x, str) for x in m)
-            or not m
-            or len(set(m)) != len(m)
-        ):
-            raise ConfigError(
-                f"RunConditions.measured must list distinct state names; got {m!r:.60}"
-            )
+        if m is not None:
+            try:
+                names = tuple(m) if not isinstance(m, str | bytes) else None
+            except TypeError:
+                names = None
+            if (
+                names is None
+                or not names
+                or not all(isinstance(x, str) for x in names)
+                or len(set(names)) != len(names)
+            ):
+                raise ConfigError(
+                    f"RunConditions.measured must list distinct state names; got {m!r:.60}"
+                )
+            object.__setattr__(self, "measured", names)
 
 
 def finite_or_none(v: float) -> float | None:
@@ -378,15 +384,19 @@ def assess_feasibility(
         raise ConfigError("notes must be a sequence of texts")
     if supervised is not None and not callable(supervised):
         raise ConfigError(f"supervised must be callable; got {type(supervised).__name__}")
-    if (supervised is None) != (law is None) or (law is not None and not isinstance(law, str)):
-        raise ConfigError("supervised and law go together: the run and the name of its law")
+    if (supervised is None) != (law is None) or (
+        law is not None and not (isinstance(law, str) and law.strip())
+    ):
+        raise ConfigError(
+            "supervised and law go together: the run and the (non-empty) name of its law"
+        )
     check_objects(system, controller, phm, None, conditions.t_mission_h, reference)
     mpc = controller.mpc if isinstance(controller, GuardedController) else controller
     limits = mpc.limits
     reach = _reach(system, reference, phm, mpc.model.Ts, conditions, limits.du_max)
     controllable = all(r.controllable for r in reach)
     observable = all(r.observable for r in reach)
-    observability = _observability(reach, phm, conditions)
+    observability = _observability(reach, system, conditions)
     du_auth, rate_auth = _authority(reference, mpc.model.Ts, conditions, limits)
     mission = float(conditions.t_mission_h)
     high = rho_high_run(system, reference, controller, phm, conditions)
@@ -403,10 +413,22 @@ def assess_feasibility(
         out = supervised(limits.du_max if d is None else d)
         if not isinstance(out, Reconfiguration):
             raise ConfigError(f"supervised must return a Reconfiguration; got {type(out).__name__}")
+        life = out.prognostics.t_rul_lb_reconfigured_h
+        if not (isinstance(life, int | float) and life >= 0.0):  # NaN fails too
+            raise ConfigError(
+                f"supervised returned a run whose t_RUL(lb) is {life!r}: a life is a number >= 0"
+            )
         return out
 
     name = "rho high" if law is None else law
     held = "at fixed rho high" if name == "rho high" else f"under the {name} law"
+    from prolong.simulation.labels import SignalLabels
+
+    sp, sp_unit = SignalLabels.for_system(system).setpoint()
+
+    def shown(v: float) -> str:  # a set-point figure in the unit people read it in
+        return f"{round_up(v * sp):.4g} {sp_unit}"
+
     needed: float | None = None
     t_law = math.nan
     if g.mission_met_nominal:
@@ -427,7 +449,7 @@ def assess_feasibility(
         t_law = run_at(None).prognostics.t_rul_lb_reconfigured_h
         feasible = t_law >= mission
         bought = f"rho high buys {g.delta_t_rul_h:,.0f} h of the {required:,.0f} h needed"
-        under = "" if name == "rho high" else f"; {held} t_RUL(lb) is {t_law:,.0f} h"
+        under = "" if supervised is None else f"; the run {held} reaches {t_law:,.0f} h"
         if feasible:
             reason = f"{bought}{under}"
         else:
@@ -439,14 +461,19 @@ def assess_feasibility(
             )
             if needed is None:
                 reason = (
-                    f"{bought}{under}, and no du_max up to setpoint_max = {limits.u_max:.4g} "
-                    f"suffices {held} (with rate_max = {limits.delta_max:.4g} "
-                    "per sample)"
+                    f"{bought}{under}, and no du_max up to setpoint_max = "
+                    f"{shown(limits.u_max)} suffices {held} (with rate_max = "
+                    f"{shown(limits.delta_max)} per sample)"
                 )
             else:
-                unit = system.setpoint_unit
-                reason = f"{bought}{under}; du_max = {needed:.4g} {unit} meets it {held}"
+                reason = f"{bought}{under}; du_max = {shown(needed)} meets it {held}"
     own = [w for w in high.warnings if "is undefined" not in w]
+    if not math.isfinite(g.t_rul_lb_nominal_h):
+        own.append(
+            "the fault never progresses under this duty (t_RUL infinite without "
+            "reconfiguration, so eta and the life bought are undefined): check its driver, "
+            "its inputs and its constants"
+        )
     return Feasibility(
         rul_controllable=controllable,
         rul_observable=observable,
@@ -613,10 +640,15 @@ def _reach(
     return tuple(out)
 
 
-def _observability(reach: Sequence[DriverReach], phm: FaultPHM, conditions: RunConditions) -> str:
+def _observability(reach: Sequence[DriverReach], system: System, conditions: RunConditions) -> str:
     """Definition 4.2 in words: how each driver is known (measured, reconstructed by the
     observer (5.12) from the measured states, or not at all), the fault's other inputs
-    (constants of its model), and the initial damage (declared)."""
+    (constants of its model), the initial damage (declared), and what the loop's observer
+    and ``prolong mission`` need beyond the definition."""
+    plant = system.plant
+    names = plant.state_names
+    given = names if conditions.measured is None else tuple(conditions.measured)
+    rows = [names.index(m) for m in given]
     parts = []
     for r in reach:
         if r.measured:
@@ -624,7 +656,8 @@ def _observability(reach: Sequence[DriverReach], phm: FaultPHM, conditions: RunC
         elif r.observable:
             parts.append(
                 f"{r.driver} is not measured but is observable from "
-                f"{', '.join(r.observed_from)} (the observer (5.12) reconstructs it)"
+                f"{', '.join(r.observed_from)} (the observer (5.12) reconstructs it; "
+                "prolong mission's PHM reads the driver itself, so a mission needs it measured)"
             )
         else:
             measured = (
@@ -640,6 +673,12 @@ def _observability(reach: Sequence[DriverReach], phm: FaultPHM, conditions: RunC
             "the fault's other inputs are constants of its model, and the initial damage "
             f"is declared (L0 = {float(conditions.initial_damage):g}), so t_RUL is determined "
             "from the driver's history"
+        )
+    hidden = [names[j] for j in range(plant.n_x) if not plant.observes(j, rows)]
+    if hidden:
+        parts.append(
+            f"the states {', '.join(hidden)} are not observable from {', '.join(given)}: the "
+            "loop's observer (5.12) cannot be placed on this plant (prolong mission refuses it)"
         )
     return "; ".join(parts)
 
@@ -675,18 +714,19 @@ def _du_needed(
     meets: Callable[[float], bool], given: float, top: float, tolerance: float
 ) -> float | None:
     """The smallest ``du_max`` in (given, top] that ``meets``, to ``tolerance`` (relative):
-    the bound widened by :data:`_GROWTH` per run from ``given`` (which misses) until a run
-    meets, then bisected; every candidate is a 4-significant-digit number, so the figure
-    returned is one a run was made at and met. None when even ``top`` misses."""
+    a bisection in log ``du_max`` between ``given`` (which misses) and ``top`` until the
+    bracket is within :data:`_GROWTH`, then in ``du_max``; every candidate is a
+    4-significant-digit number, so the figure returned is one a run was made at and met
+    (a few runs whatever the ratio of ``top`` to ``given``). None when even ``top``
+    misses."""
     if not meets(top):
         return None
     lo, hi = float(given), float(top)
-    d = round_up(lo * _GROWTH)
-    while d < hi:
-        if meets(d):
-            hi = d
+    while hi > _GROWTH * lo:
+        mid = round_up(math.sqrt(lo * hi))
+        if not lo < mid < hi:
             break
-        lo, d = d, round_up(d * _GROWTH)
+        lo, hi = (lo, mid) if meets(mid) else (mid, hi)
     while hi - lo > tolerance * hi:
         mid = round_up(0.5 * (lo + hi))
         if not lo < mid < hi:

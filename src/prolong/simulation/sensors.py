@@ -103,6 +103,14 @@ class Sensors:
         from prolong.systems.discretize import discretize
 
         P = model.plant
+        hidden = [n for j, n in enumerate(P.state_names) if not P.observes(j, self.measured)]
+        if hidden:
+            seen = ", ".join(P.state_names[i] for i in self.measured)
+            raise ConfigError(
+                f"[sensors] measured = {seen}: the states {', '.join(hidden)} are not observable "
+                "from them, so the loop's observer (5.12) cannot be placed; measure one of "
+                "them or a state they drive"
+            )
         S = np.eye(P.n_x)[list(self.measured)]
         names = tuple(P.state_names[i] for i in self.measured)
         Pm = dataclasses.replace(P, C=S, D_v=np.zeros((S.shape[0], P.n_v)), output_names=names)

@@ -226,7 +226,7 @@ def refine(
     -------
     Search
         The plan with the least change among those simulated that meet the mission (or,
-        when none does, the last proposed), its runs and lives.
+        when none does, the one whose weakest channel came closest), its runs and lives.
     """
     start = lives.simulations
     T = float(t_mission_h)
@@ -253,8 +253,8 @@ def refine(
         if rounds >= 2 and not plan.feasible and not met(lv):
             break  # the planner, re-forecast from its own runs, still finds no plan
     good = [t for t in tried if met(t[2])]
-    if not good:
-        plan, runs, lv = tried[-1]
+    if not good:  # the plan simulated closest to the mission (its weakest channel's life)
+        plan, runs, lv = max(tried, key=lambda t: min(lb for lb, _ in t[2]))
         return Search(plan, runs, lv, False, lives.simulations - start, rounds, False)
     best = good[0]
     for t in good[1:]:

@@ -177,9 +177,10 @@ class Channel:
         d = self.initial_damage
         if not (finite_real(d) and 0.0 <= float(d) < 1.0):
             raise ConfigError(f"{label}: initial_damage must lie in [0, 1); got {d!r:.40}")
-        if self.share is not None and not (finite_real(self.share) and float(self.share) >= 0):
+        if self.share is not None and not (finite_real(self.share) and float(self.share) > 0):
             raise ConfigError(
-                f"{label}: share must be a finite number >= 0; got {self.share!r:.40}"
+                f"{label}: share must be a finite number > 0 (a channel the tiers may use "
+                f"carries some of the command; leave an idle one out); got {self.share!r:.40}"
             )
 
 
@@ -657,7 +658,8 @@ def _adopt(
 
 def _searched(found: Search) -> str:
     how = "bisected on simulated lives" if found.bisected else f"{found.rounds} round(s)"
-    return f"{found.simulations} channel runs, {how}"
+    runs = "no new channel runs" if found.simulations == 0 else f"{found.simulations} channel runs"
+    return f"{runs}, {how}"
 
 
 def _lives_text(chans: Sequence[Channel], lives: Sequence[tuple[float, float]]) -> str:

@@ -276,7 +276,18 @@ class LinearPlant:
         :meth:`is_observable` uses, with the residual of ``e_j'``'s projection onto the
         row space judged at ``1e-8``.
         """
-        rows = sorted({int(i) for i in measured})
+
+        def index(v: Any, what: str) -> int:
+            if isinstance(v, bool) or not isinstance(v, int | np.integer):
+                raise ConfigError(f"{what} must be a state index (an integer); got {v!r:.40}")
+            if not 0 <= int(v) < self.n_x:
+                raise ConfigError(f"{what} = {int(v)}: the plant's states are 0..{self.n_x - 1}")
+            return int(v)
+
+        state = index(state, "state")
+        if isinstance(measured, str | bytes):
+            raise ConfigError(f"measured must be a sequence of state indices; got {measured!r}")
+        rows = sorted({index(i, "a measured state") for i in measured})
         if state in rows:
             return True
         if not rows:
