@@ -270,3 +270,16 @@ def test_a_driver_neither_measured_nor_observable_makes_the_rul_unobservable():
     data["sensors"]["measured"] = ["x", "w"]
     rep = feasibility(parse_scenario(data))
     assert rep.rul_observable and "observable from x, w" in rep.observability
+
+
+def test_a_figure_from_a_supervisor_that_had_not_settled_says_so():
+    """The hostile review: a 5 s DC-motor run under rul_tracking from a tiny du_max; the
+    law is still adapting in the run at the figure, and life is not monotone in du_max
+    there, so the verdict says the figure depends on the run's length."""
+    data = tomllib.loads((EXAMPLES / "dc_motor" / "scenario.toml").read_text())
+    data["supervisor"] = {"law": "rul_tracking"}
+    data["constraints"]["du_max"] = 1e-6
+    data["mission"] = {"t_mission_h": 16_000.0}
+    rep = feasibility(parse_scenario(data))
+    assert rep.du_max_needed is not None
+    assert any("rho still changing" in n and "run's length" in n for n in rep.notes)

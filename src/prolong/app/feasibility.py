@@ -79,11 +79,16 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
     off = s.config.supervisor.law == "off"
     base = s.config.replace(mpc={"rho": RHO_HIGH}) if off else s.config
 
+    unsettled: set[float] = set()  # the du_max whose run ended with rho still changing
+
     def supervised(du_max: float) -> Reconfiguration:
         run = replace(s, config=base.replace(constraints={"du_max": float(du_max)}))
-        return run_scenario(run, reference=reference).comparison
+        out = run_scenario(run, reference=reference)
+        if any("was still changing" in w for w in out.warnings):
+            unsettled.add(float(du_max))
+        return out.comparison
 
-    return assess_feasibility(
+    rep = assess_feasibility(
         s.system,
         reference,
         guard,
@@ -94,6 +99,16 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
         supervised=supervised,
         law="rho high" if off else s.config.supervisor.law,
     )
+    where = rep.du_max_needed if rep.du_max_needed is not None else rep.du_max
+    if float(where) in unsettled:
+        note = (
+            f"the verdict's run (du_max = {where:.4g}) ended with the supervisor's rho still "
+            "changing: under a law that has not settled, life need not grow with du_max, so "
+            "the figure depends on the run's length; a longer [simulation] duration_s gives "
+            "the settled answer"
+        )
+        rep = replace(rep, notes=(*rep.notes, note))
+    return rep
 
 
 def map_centre(s: Scenario) -> tuple[float, float]:
