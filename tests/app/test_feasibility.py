@@ -280,6 +280,11 @@ def test_a_figure_from_a_supervisor_that_had_not_settled_says_so():
     data["supervisor"] = {"law": "rul_tracking"}
     data["constraints"]["du_max"] = 1e-6
     data["mission"] = {"t_mission_h": 16_000.0}
-    rep = feasibility(parse_scenario(data))
+    s = parse_scenario(data)
+    rep = feasibility(s)
     assert rep.du_max_needed is not None
     assert any("rho still changing" in n and "run's length" in n for n in rep.notes)
+    # the docs' example of a life that does not grow with du_max
+    assert _at(s, 42.92) >= 16_000.0 > _at(s, 60.0)
+    docs = " ".join((Path(__file__).parents[2] / "docs" / "feasibility.md").read_text().split())
+    assert "42.9 rad/s meets a mission that 60 rad/s misses" in docs
