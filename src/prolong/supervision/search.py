@@ -43,6 +43,7 @@ __all__ = ["REFINE_TOLERANCE", "Plan", "Search", "SimulatedLives", "refine"]
 REFINE_TOLERANCE = 0.005  # a plan that still moves by more than this (relative) is refined
 _ITERATIONS = 6  # plan -> simulate -> plan rounds before the bisection takes over
 _BISECTIONS = 8  # halvings of the segment between the best plan met and one missed
+_FAR = 0.05  # a planner that finds no plan stops once its simulated plan misses by more
 FORECAST_POINTS = 1000  # grid points of a window a forecast takes (every k-th of the grid)
 
 
@@ -250,7 +251,7 @@ def refine(
             )
         )
         tried.append((plan, runs, lv))
-        if rounds >= 2 and not plan.feasible and not met(lv):
+        if rounds >= 2 and not plan.feasible and _margin(lv, T) < -_FAR:
             break  # the planner, re-forecast from its own runs, still finds no plan
     good = [t for t in tried if met(t[2])]
     if not good:  # the plan simulated closest to the mission (its weakest channel's life)

@@ -670,6 +670,25 @@ def _shares_text(chans: Sequence[Channel], shares: np.ndarray) -> str:
     return ", ".join(f"{c.name} {x:.3f}" for c, x in zip(chans, shares, strict=True))
 
 
+def _probe(capacity: np.ndarray, nominal: np.ndarray, limits: np.ndarray) -> np.ndarray | None:
+    """When no split meets on the forecast: the channels short of their nominal share at
+    the largest share their forecast lets meet the mission, the rest of the command on the
+    others in their nominal ratio (within their limits). A forecast from runs at lower
+    shares cannot see a supervisor that engages once a channel's share rises (the life it
+    buys makes the channel meet after all); simulating this split lets it show. None when
+    the split cannot carry the command."""
+    short = capacity < nominal
+    if not np.any(short) or np.all(short) or np.any(capacity[short] <= 0):
+        return None
+    out = np.where(short, capacity, 0.0)
+    rest = 1.0 - float(out.sum())
+    donors = ~short
+    out[donors] = rest * nominal[donors] / float(nominal[donors].sum())
+    if np.any(out > limits * (1 + 1e-12)):
+        return None
+    return out / out.sum()
+
+
 def _redistribute(
     run: _Runner, store: SimulatedLives, decisions: list[Decision], stages: list[Stage]
 ) -> Search:
@@ -677,9 +696,16 @@ def _redistribute(
     lives (:func:`~prolong.supervision.search.refine` over :func:`allocate`)."""
     T, t = run.T, len(stages) * run.duration
     scales = np.ones(len(run.phases))
+    probed = False
 
     def propose(lives: SimulatedLives) -> Plan:
+        nonlocal probed
         alloc = run.allocate(lives, scales)
+        if not alloc.feasible and not probed:
+            probed = True
+            probe = _probe(alloc.capacity, run.nominal, run.limit_shares(scales))
+            if probe is not None:
+                return Plan(probe, scales, True)
         return Plan(alloc.shares, scales, alloc.feasible)
 
     found = refine(store, propose, T, run.less_change)
