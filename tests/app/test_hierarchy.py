@@ -259,3 +259,30 @@ def test_a_scenario_changed_in_python_is_refused_by_the_tiers_not_ignored():
     s2 = dataclasses.replace(s, config=s.config.replace(reference={"amplitude": 0.1}))
     with pytest.raises(ConfigError, match="changed after it was read"):
         run_hierarchy(s2)
+
+
+def test_a_supervisor_that_engages_at_a_higher_share_is_found_by_the_probe():
+    """The audit's three DC motors (#27): the healthy motors' cruise supervisors engage
+    only once their share rises, which forecasts from lower shares cannot see; a split
+    meets the mission at full training demand within the search's tolerance (without the
+    probe the tiers cut training by 0.9 %)."""
+    data = tomllib.loads(
+        (Path(__file__).parents[2] / "examples/dc_motor/scenario.toml").read_text()
+    )
+    data["constraints"].update(setpoint_max=800.0, du_max=30.0, rate_max=4.0)
+    data["mission"] = {
+        "t_mission_h": 9000.0,
+        "phases": [
+            {"name": "cruise", "fraction": 0.7, "priority": 1},
+            {"name": "training", "fraction": 0.3, "priority": 2, "amplitude": 105.0,
+             "min_scale": 0.4},
+        ],
+    }  # fmt: skip
+    data["supervisor"] = {"law": "rul_tracking"}
+    data["channels"] = [
+        {"name": "left"},
+        {"name": "mid", "initial_damage": 0.15},
+        {"name": "right", "initial_damage": 0.45},
+    ]
+    o = run_hierarchy(parse_scenario(data))
+    assert o.mission_met and o.scales[0] == 1.0 and o.scales[1] > 0.995, o.decisions

@@ -664,8 +664,9 @@ def _observability(reach: Sequence[DriverReach], system: System, conditions: Run
                 "every state" if conditions.measured is None else ", ".join(conditions.measured)
             )
             parts.append(
-                f"{r.driver} is neither measured nor observable from {measured}: it lies "
-                f"outside the observable subspace of (A, C_m), so {r.fault}'s damage rate "
+                f"{r.driver} is neither measured nor observable from {measured}: no measured "
+                "state depends on it, or only so weakly that the rank test of (A, C_m) on "
+                f"the balanced realization cannot tell it apart, so {r.fault}'s damage rate "
                 "cannot be determined (Definition 4.2); measure it or a state it drives"
             )
     if all(r.observable for r in reach):
