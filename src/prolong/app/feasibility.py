@@ -99,15 +99,21 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
         supervised=supervised,
         law="rho high" if off else s.config.supervisor.law,
     )
-    where = rep.du_max_needed if rep.du_max_needed is not None else rep.du_max
-    if float(where) in unsettled:
-        note = (
-            f"the verdict's run (du_max = {where:.4g}) ended with the supervisor's rho still "
-            "changing: under a law that has not settled, life need not grow with du_max, so "
-            "the figure depends on the run's length; a longer [simulation] duration_s gives "
-            "the settled answer"
-        )
-        rep = replace(rep, notes=(*rep.notes, note))
+    from prolong.simulation.labels import SignalLabels
+
+    sp, unit = SignalLabels.for_system(s.system).setpoint()
+    runs = [("the verdict's run", float(rep.du_max))]
+    if rep.du_max_needed is not None:
+        runs.append(("the run at du_max_needed", float(rep.du_max_needed)))
+    for what, where in runs:
+        if where in unsettled:
+            note = (
+                f"{what} (du_max = {where * sp:.4g} {unit}) ended with the supervisor's rho still "
+                "changing: under a law that has not settled, life need not grow with du_max, "
+                "so the verdict and the figure depend on the run's length; a longer "
+                "[simulation] duration_s gives the settled answer"
+            )
+            rep = replace(rep, notes=(*rep.notes, note))
     return rep
 
 
