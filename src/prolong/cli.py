@@ -61,10 +61,18 @@ def _scenario(path: str | None) -> Scenario:
     return load_scenario(path) if path else default_scenario()
 
 
+def _at_precision(G: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """``G = -A^-1 B`` with the entries below the solve's error bound (``eps cond(A)`` times
+    the column's largest) set to 0: they are round-off, not a gain (the EMA's current per
+    unit set-point came out as 6.5e-12 A where the physics says 0)."""
+    bound = np.finfo(float).eps * float(np.linalg.cond(A)) * np.max(np.abs(G), axis=0)
+    return np.where(np.abs(G) <= bound[None, :], 0.0, G)
+
+
 def _model_report(sc: Scenario) -> dict[str, Any]:
     system = sc.system
     plant = system.plant
-    per_r, per_v = plant.steady_state_gains()
+    per_r, per_v = (_at_precision(G, plant.A) for G in plant.steady_state_gains())
     lam = plant.eigenvalues()
     rep: dict[str, Any] = {
         "model": system.description or system.name,
@@ -212,7 +220,6 @@ def model(scenario: ScenarioArg = None, as_json: JsonFlag = False) -> None:
     G = np.column_stack(
         [rep["steady_state_per_setpoint"], *rep["steady_state_per_disturbance"].values()]
     )
-    G[np.abs(G) < 1e-12] = 0.0
     con.print(
         _matrix_table(
             "Steady state (7.18): x per unit input", G, states, [f"per unit of {c}" for c in inputs]
