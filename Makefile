@@ -15,7 +15,7 @@ BIN        := $(VENV)/bin
 EXTRAS     := --extra test --extra bench
 SYNC       := $(UV) sync --locked $(EXTRAS) --python $(PYTHON) --quiet
 LATEST     := .venv-latest
-PYTEST     := -q -n auto --dist loadgroup --durations=15
+PYTEST     := -q -n auto --durations=15
 
 export UV_PYTHON_DOWNLOADS := never
 export UV_PYTHON_PREFERENCE := only-system

@@ -29,25 +29,18 @@ def _with(damage=None, **sections):
     return d
 
 
-# the tests on the sweep run on one worker (make test: --dist loadgroup), so that the
-# sweep (five tier runs, ~20 s) is made once, not once per worker
-ON_THE_SWEEP = pytest.mark.xdist_group("two_rudders_sweep")
-
-
 @pytest.fixture(scope="module")
 def sweep():
     """The right rudder's damage grows; the left stays healthy."""
     return {d: run_hierarchy(parse_scenario(_with(d))) for d in (0.0, 0.25, 0.35, 0.45, 0.5)}
 
 
-@ON_THE_SWEEP
 def test_the_tier_escalates_in_order_as_the_damage_grows(sweep):
     levels = [sweep[d].level for d in sorted(sweep)]
     assert levels == list(LEVELS)  # none, reconfiguration, redistribution, mission, infeasible
     assert [LEVELS.index(x) for x in levels] == sorted(LEVELS.index(x) for x in levels)
 
 
-@ON_THE_SWEEP
 def test_every_mission_met_is_backed_by_every_channel(sweep):
     for o in sweep.values():
         T = o.t_mission_h
@@ -58,7 +51,6 @@ def test_every_mission_met_is_backed_by_every_channel(sweep):
         assert (o.infeasible_by_h > 0) == (not o.mission_met)
 
 
-@ON_THE_SWEEP
 def test_the_degraded_rudder_carries_less_and_the_effect_is_the_command(sweep):
     for o in sweep.values():
         left, right = o.channels
@@ -74,7 +66,6 @@ def test_the_degraded_rudder_carries_less_and_the_effect_is_the_command(sweep):
                 assert run.constraints.violation == 0.0
 
 
-@ON_THE_SWEEP
 def test_mission_adaptation_scales_only_the_lowest_priority_and_only_when_needed(sweep):
     o = sweep[0.45]
     cruise, training = o.scales
@@ -90,7 +81,6 @@ def test_mission_adaptation_scales_only_the_lowest_priority_and_only_when_needed
     assert run_hierarchy(parse_scenario(held)).level == "infeasible"
 
 
-@ON_THE_SWEEP
 def test_the_training_scale_is_the_least_that_meets_the_mission(sweep):
     """#27, the audit's case: the scale the tiers adopt (~0.77, where the forecast of the
     first stage's windows asked for 0.635 and the audit found 0.757 enough) meets the
@@ -123,13 +113,11 @@ def _single_phase_life(o, i, damage):
     return 1.0 / sum(rates)
 
 
-@ON_THE_SWEEP
 def test_a_channels_mission_life_is_the_weighted_damage_rate_of_its_phases(sweep):
     o = sweep[0.35]
     assert o.channels[1].t_rul_lb_h == pytest.approx(_single_phase_life(o, 1, 0.35), rel=1e-6)
 
 
-@ON_THE_SWEEP
 def test_the_json_validates_and_names_every_field(sweep):
     jsonschema = pytest.importorskip("jsonschema")
     docs = (Path(__file__).parents[2] / "docs" / "hierarchy.md").read_text()
@@ -151,7 +139,6 @@ def _row(o):
     return [f"{right.initial_damage:g}", level, shares, scale, lives]
 
 
-@ON_THE_SWEEP
 def test_the_docs_table_is_what_the_tiers_give(sweep):
     """Every figure of docs/hierarchy.md's two-rudder table comes from this sweep."""
     docs = (Path(__file__).parents[2] / "docs" / "hierarchy.md").read_text()
