@@ -113,6 +113,7 @@ def test_one_state_observable_from_the_measured_ones():
     p = LinearPlant(A=A, B_r=np.ones(3), B_v=[], C=np.eye(3), D_v=0)
     assert p.observes(0, [0]) and not p.observes(1, [0]) and not p.observes(2, [0])
     assert p.observes(1, [0, 2]) and p.observes(2, [0, 1])
+    assert p.hidden_states([0]) == tuple(p.state_names[1:]) and p.hidden_states([0, 1]) == ()
     for seed in range(5):
         q = _plant(n=4, seed=seed)
         for j in range(4):

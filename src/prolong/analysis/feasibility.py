@@ -675,7 +675,7 @@ def _observability(reach: Sequence[DriverReach], system: System, conditions: Run
             f"is declared (L0 = {float(conditions.initial_damage):g}), so t_RUL is determined "
             "from the driver's history"
         )
-    hidden = [names[j] for j in range(plant.n_x) if not plant.observes(j, rows)]
+    hidden = plant.hidden_states(rows)
     if hidden:
         parts.append(
             f"the states {', '.join(hidden)} are not observable from {', '.join(given)}: the "

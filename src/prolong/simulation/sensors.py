@@ -103,7 +103,7 @@ class Sensors:
         from prolong.systems.discretize import discretize
 
         P = model.plant
-        hidden = [n for j, n in enumerate(P.state_names) if not P.observes(j, self.measured)]
+        hidden = P.hidden_states(self.measured)
         if hidden:
             seen = ", ".join(P.state_names[i] for i in self.measured)
             raise ConfigError(

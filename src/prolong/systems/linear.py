@@ -276,22 +276,29 @@ class LinearPlant:
         :meth:`is_observable` uses, with the residual of ``e_j'``'s projection onto the
         row space judged at ``1e-8``.
         """
+        return bool(self._observed(measured)[self._index(state, "state")])
 
-        def index(v: Any, what: str) -> int:
-            if isinstance(v, bool) or not isinstance(v, int | np.integer):
-                raise ConfigError(f"{what} must be a state index (an integer); got {v!r:.40}")
-            if not 0 <= int(v) < self.n_x:
-                raise ConfigError(f"{what} = {int(v)}: the plant's states are 0..{self.n_x - 1}")
-            return int(v)
+    def hidden_states(self, measured: Sequence[int]) -> tuple[str, ...]:
+        """The names of the states that cannot be reconstructed from ``measured`` (see
+        :meth:`observes`; one rank test for all of them)."""
+        seen = self._observed(measured)
+        return tuple(n for n, ok in zip(self.state_names, seen, strict=True) if not ok)
 
-        state = index(state, "state")
+    def _index(self, v: Any, what: str) -> int:
+        if isinstance(v, bool) or not isinstance(v, int | np.integer):
+            raise ConfigError(f"{what} must be a state index (an integer); got {v!r:.40}")
+        if not 0 <= int(v) < self.n_x:
+            raise ConfigError(f"{what} = {int(v)}: the plant's states are 0..{self.n_x - 1}")
+        return int(v)
+
+    def _observed(self, measured: Sequence[int]) -> np.ndarray:
+        """Per state, whether it is observable from ``measured`` (:meth:`observes`)."""
         if isinstance(measured, str | bytes):
             raise ConfigError(f"measured must be a sequence of state indices; got {measured!r}")
-        rows = sorted({index(i, "a measured state") for i in measured})
-        if state in rows:
-            return True
+        rows = sorted({self._index(i, "a measured state") for i in measured})
+        out = np.zeros(self.n_x, dtype=bool)
         if not rows:
-            return False
+            return out
         # structural: the states whose value reaches a measured state's derivative
         seen, frontier = set(rows), list(rows)
         while frontier:
@@ -300,8 +307,6 @@ class LinearPlant:
                 if int(j) not in seen:
                     seen.add(int(j))
                     frontier.append(int(j))
-        if state not in seen:
-            return False
         C = np.eye(self.n_x)[rows]
         A, _, Cb = _balanced(self.A, self.B_r, C)
         import control
@@ -309,8 +314,12 @@ class LinearPlant:
         obs = np.asarray(control.obsv(A, Cb), dtype=float)
         _, sv, Vt = np.linalg.svd(obs)
         basis = Vt[sv > max(obs.shape) * np.finfo(float).eps * sv[0]]
-        e = np.eye(self.n_x)[state]  # balancing scales coordinates: the same direction
-        return float(np.linalg.norm(e - basis.T @ (basis @ e))) < 1e-8
+        # balancing scales coordinates: e_j keeps its direction
+        residual = np.linalg.norm(np.eye(self.n_x) - basis.T @ basis, axis=0)
+        out[:] = residual < 1e-8
+        out[sorted(set(range(self.n_x)) - seen)] = False
+        out[rows] = True
+        return out
 
     def is_controllable(self) -> bool:
         """Kalman rank test of Definition B.1 for the pair :math:`(A_m, B_{m,r})`.
