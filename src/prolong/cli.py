@@ -791,9 +791,8 @@ def feasibility(
     )
     con.print(f"{verdict}: {escape(rep.reason)}")
     if rep.du_max_needed is not None:
-        held = "at fixed rho high" if rep.law == "rho high" else f"under the {rep.law} law"
         con.print(
-            f"du_max needed {held}: {round_up(rep.du_max_needed * sp):.4g} {sp_unit} "
+            f"du_max needed {rep.held}: {round_up(rep.du_max_needed * sp):.4g} {sp_unit} "
             f"(now {rep.du_max * sp:.4g} {sp_unit}; rounded up, a run at it meets the mission)"
         )
     for w in rep.notes:

@@ -165,6 +165,10 @@ class RunConditions:
             object.__setattr__(self, "measured", names)
 
 
+def _held(law: str) -> str:
+    return "at fixed rho high" if law == "rho high" else f"under the {law} law"
+
+
 def finite_or_none(v: float) -> float | None:
     """JSON has no infinity: an infinite life is null."""
     return v if math.isfinite(v) else None
@@ -259,6 +263,11 @@ class Feasibility:
     t_rul_lb_law_h: float = math.nan
     observability: str = ""
     notes: tuple[str, ...] = field(default=())
+
+    @property
+    def held(self) -> str:
+        """What the verdict holds for, in words: "at fixed rho high", "under the X law"."""
+        return _held(self.law)
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready keys (``du_max_needed`` null when no authority suffices or none is
@@ -421,7 +430,7 @@ def assess_feasibility(
         return out
 
     name = "rho high" if law is None else law
-    held = "at fixed rho high" if name == "rho high" else f"under the {name} law"
+    held = _held(name)
     from prolong.simulation.labels import SignalLabels
 
     sp, sp_unit = SignalLabels.for_system(system).setpoint()
