@@ -419,7 +419,7 @@ def bench_hierarchy(duration_s: float = 30.0) -> dict[str, Any]:
     import json
 
     from prolong.app import parse_scenario, run_scenario
-    from prolong.app.hierarchy import _Channels, run_hierarchy
+    from prolong.app.hierarchy import run_hierarchy, tiers_of
     from prolong.supervision.redistribution import adapt_mission
     from prolong.supervision.search import Plan, SimulatedLives
     from prolong.supervision.tiers import _Runner
@@ -435,10 +435,8 @@ def bench_hierarchy(duration_s: float = 30.0) -> dict[str, Any]:
     t0 = time.perf_counter()
     run_scenario(parse_scenario(one))
     single = time.perf_counter() - t0
-    built = _Channels(s)
     run = _Runner(
-        built.channels(),
-        built.phases(),
+        *tiers_of(s),
         s.config.mission.t_mission_h,
         s.config.simulation.duration_s,
     )

@@ -286,3 +286,57 @@ def test_a_supervisor_that_engages_at_a_higher_share_is_found_by_the_probe():
     ]
     o = run_hierarchy(parse_scenario(data))
     assert o.mission_met and o.scales[0] == 1.0 and o.scales[1] > 0.995, o.decisions
+
+
+def test_each_channel_in_each_phase_is_built_once_from_typed_objects(monkeypatch):
+    """#25 item 2: the tiers compose objects (a channel's plant, limits and fault with a
+    phase's command), built when the scenario is read; running them reads no TOML."""
+    import prolong.app.scenario as scenario_module
+
+    d = _with(0.1, supervisor={"law": "off"}, simulation={"duration_s": 2.0, "steady_from_s": 1.0})
+    d["channels"][1].update(
+        plant={"parameters": {"J_l": 0.024}},
+        constraints={"u_max_deg": 50.0, "state_max": {"omega_m": 900.0}},
+        ambient_K=320.0,
+    )
+    s = parse_scenario(d)
+    h = s.hierarchy
+    assert len(h.loops) == 2 and all(len(row) == 2 for row in h.loops)
+    right_training = h.loops[1][1]
+    # the channel's own plant and limits; the scenario's current limit kept beside its own
+    assert right_training.system.plant is not h.loops[0][1].system.plant
+    lim = right_training.config.constraints
+    assert lim.setpoint_max == pytest.approx(math.radians(50.0))
+    assert set(lim.state_max) == set(s.config.constraints.state_max) | {"omega_m"}
+    assert right_training.faults[0].ambient_K == 320.0
+    assert h.loops[0][1].faults[0].ambient_K == s.faults[0].ambient_K
+    assert right_training.config.prognostics.initial_damage == 0.1
+    # the phase's command (amplitude_deg = 45 in training), the cruise's the scenario's
+    assert right_training.config.reference.amplitude == pytest.approx(math.radians(45.0))
+    assert h.loops[1][0].config.reference == s.config.reference
+
+    def refuse(*_a, **_k):
+        raise AssertionError("the tiers parsed a scenario")
+
+    monkeypatch.setattr(scenario_module, "parse_scenario", refuse)
+    monkeypatch.setattr(scenario_module, "_read_plant", refuse)
+    o = run_hierarchy(s)
+    assert o.runs[1][1].scenario is right_training
+
+
+def test_a_channel_key_wins_over_the_scenario_s_in_either_name():
+    d = _with(constraints={"u_max_deg": 60.0})
+    d["channels"][1]["constraints"] = {"setpoint_max": 0.8}
+    right = parse_scenario(d).hierarchy.loops[1][0]
+    assert right.config.constraints.setpoint_max == 0.8
+
+
+def test_an_ambient_temperature_for_a_fault_that_has_none_is_refused():
+    data = tomllib.loads(
+        (Path(__file__).parents[2] / "examples/ball_screw/scenario.toml").read_text()
+    )
+    data["channels"] = [{"name": "a"}, {"name": "b", "ambient_K": 320.0}]
+    with pytest.raises(
+        ConfigError, match=r"\[\[channels\]\] 'b'.*no ambient temperature|ambient_K"
+    ):
+        parse_scenario(data)

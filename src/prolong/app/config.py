@@ -46,6 +46,7 @@ __all__ = [
     "TINY",
     "ArrheniusFault",
     "BallScrewPlant",
+    "ChannelTable",
     "Constraints",
     "DCMotorPlant",
     "FaultConfig",
@@ -53,6 +54,7 @@ __all__ = [
     "MPCSettings",
     "Mission",
     "ParametricPlant",
+    "PhaseTable",
     "PlantConfig",
     "Population",
     "PowerLawFault",
@@ -233,13 +235,56 @@ class Constraints(Section):
     """|state| limit per state (soft)"""
 
 
+ShortName = Annotated[str, Field(min_length=1, max_length=60)]
+
+
+class PhaseTable(Section):
+    """``[[mission.phases]]``: one phase of the mission (docs/hierarchy.md); its other keys
+    are ``[reference]`` keys, the phase's own command (read against ``[reference]``)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    name: ShortName
+    """unique"""
+    fraction: Annotated[float, Field(gt=0, le=1), _MAG]
+    """of the mission time; the fractions sum to 1"""
+    priority: Annotated[int, Field(ge=1, le=1000)] = 1
+    """1 = highest; mission adaptation scales the largest numbers first"""
+    min_scale: Annotated[float, Field(gt=0, le=1), _MAG] = 1.0
+    """how far the phase's demand may be scaled"""
+
+    @property
+    def reference(self) -> dict[str, Any]:
+        """The ``[reference]`` keys the phase sets (the file's vocabulary)."""
+        return dict(self.model_extra or {})
+
+
+class ChannelTable(Section):
+    """``[[channels]]``: one actuator of the scenario's plant (docs/hierarchy.md)."""
+
+    name: ShortName
+    """unique"""
+    initial_damage: Annotated[float, Field(ge=0, lt=1), _MAG] | None = None
+    """life fraction L already consumed (default [prognostics] initial_damage)"""
+    ambient_K: Annotated[float, Field(gt=100, le=1000), _MAG] | None = None
+    """ambient temperature of this actuator [K] (default the fault's own)"""
+    effectiveness: Annotated[float, Field(gt=0, le=1e6), _MAG] = 1.0
+    """e_i, effect per unit set-point (normalized to sum 1)"""
+    share: Annotated[float, Field(gt=0, le=1), _MAG] | None = None
+    """nominal share of the command (all or none; they sum to 1; default e_i)"""
+    plant: dict[str, Any] = {}
+    """merged into [plant]: this actuator's own parameters (not model, mode, substeps)"""
+    constraints: dict[str, Any] = {}
+    """merged into [constraints]: this actuator's own limits"""
+
+
 class Mission(Section):
     """``[mission]``: what the RUL must cover."""
 
     t_mission_h: Positive = 4700.0
     """mission time the RUL must cover [h]"""
-    phases: list[Any] | None = None
-    """[[mission.phases]]: name, fraction, priority, ... (read by the tiers)"""
+    phases: list[PhaseTable] | None = None
+    """[[mission.phases]]: name, fraction, priority, min_scale and [reference] keys"""
 
 
 class Prognostics(Section):
@@ -1034,8 +1079,7 @@ def scenario_json_schema() -> dict[str, Any]:
     """The JSON Schema of a scenario file (Draft 2020-12), generated from the models.
 
     Sub-tables keyed by the plant's signals accept any name here; the reader checks the
-    names against the plant. ``[[channels]]`` and ``[[mission.phases]]`` are described by
-    their own readers.
+    names against the plant, and a phase's ``[reference]`` keys against ``[reference]``.
     """
     schema = ScenarioConfig.model_json_schema(mode="validation")
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
@@ -1050,9 +1094,13 @@ def scenario_json_schema() -> dict[str, Any]:
         "description": "[fault] (one mode) or [[fault]] (several modes)",
         "anyOf": [fault, {"type": "array", "items": fault, "minItems": 1}],
     }
+    channel = TypeAdapter(ChannelTable).json_schema(ref_template="#/$defs/{model}")
+    channel.pop("title", None)
+    schema["$defs"]["ChannelTable"] = channel
     props["channels"] = {
         "description": "[[channels]]: the redundant actuators of the tiers",
         "type": "array",
-        "items": {"type": "object"},
+        "items": {"$ref": "#/$defs/ChannelTable"},
+        "minItems": 1,
     }
     return schema

@@ -19,7 +19,8 @@ is used (the X-38 EMA: the winding insulation of ``[prognostics] preset``).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import dataclasses
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -49,7 +50,7 @@ if TYPE_CHECKING:
     from prolong.app.config import ScenarioConfig
     from prolong.app.systems import SystemSpec
 
-__all__ = ["FAULT_KEYS", "build_faults"]
+__all__ = ["FAULT_KEYS", "build_faults", "with_ambient"]
 
 #: the keys of each fault model, described (the generated reference, the corpus)
 FAULT_KEYS: dict[str, Mapping[str, Spec]] = {name: describe(m) for name, m in FAULT_MODELS.items()}
@@ -291,3 +292,22 @@ def build_faults(
             raise ConfigError(f"{where(label, 'name', mode.name)}: two fault modes have this name")
         modes.append(mode)
     return tuple(modes)
+
+
+def with_ambient(modes: Sequence[FaultModel], ambient_K: float) -> tuple[FaultModel, ...]:
+    """The fault modes at another ambient temperature [K] (a channel's own).
+
+    Raises
+    ------
+    ConfigError
+        A mode that has no ambient temperature (only an Arrhenius-thermal one has).
+    """
+    out = []
+    for m in modes:
+        if not isinstance(m, ArrheniusThermal):
+            raise ConfigError(
+                f"scenario key ambient_K = {ambient_K:g}: the fault mode {m.name!r} "
+                f"({type(m).__name__}) has no ambient temperature"
+            )
+        out.append(dataclasses.replace(m, ambient_K=float(ambient_K)))
+    return tuple(out)

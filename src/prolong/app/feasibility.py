@@ -21,14 +21,15 @@ from prolong.analysis.feasibility import (
     rho_high_run,
 )
 from prolong.analysis.reconfiguration import Reconfiguration
-from prolong.app.runner import (
+from prolong.app.build import (
+    build,
     build_controller,
     build_phm,
     build_reference,
     loads,
-    run_scenario,
     scenario_warnings,
 )
+from prolong.app.runner import run_scenario
 from prolong.app.scenario import Scenario
 from prolong.errors import ConfigError
 from prolong.simulation.references import Sine
@@ -74,8 +75,8 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
             "feasibility answers for one loop; this scenario has [[channels]] or "
             "[[mission.phases]] (prolong run escalates through the tiers, docs/hierarchy.md)"
         )
-    reference = build_reference(s)
-    guard, _, _ = build_controller(s)
+    b = build(s)
+    reference = b.reference
     off = s.config.supervisor.law == "off"
     base = s.config.replace(mpc={"rho": RHO_HIGH}) if off else s.config
 
@@ -91,8 +92,8 @@ def feasibility(s: Scenario, *, tolerance: float = 0.02) -> Feasibility:
     rep = assess_feasibility(
         s.system,
         reference,
-        guard,
-        build_phm(s),
+        b.controller,
+        b.phm,
         conditions(s),
         tolerance=tolerance,
         notes=scenario_warnings(s, reference),

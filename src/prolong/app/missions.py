@@ -32,7 +32,6 @@ from prolong.simulation.missions import (
     ParticleFilterPHM,
     run_missions,
 )
-from prolong.simulation.sensors import Sensors
 from prolong.simulation.two_scale import MissionTrace, Spacing
 
 __all__ = [
@@ -40,42 +39,8 @@ __all__ = [
     "mission_setup",
     "mission_study",
     "run_mission_study",
-    "sensors_of",
     "write_records",
 ]
-
-
-def sensors_of(s: Scenario) -> Sensors:
-    """``[sensors]`` as :class:`~prolong.simulation.sensors.Sensors` (the states by index)."""
-    c = s.config.sensors
-    names = s.system.plant.state_names
-    noise = np.zeros(len(names))
-    for name, v in (c.state_noise or {}).items():
-        noise[s.system.index(name)] = float(v)
-    given = c.measured
-    if given is None:
-        measured = tuple(range(len(names)))
-    else:
-        bad = [m for m in given if not isinstance(m, str) or m not in names]
-        if bad or not given or len(set(given)) != len(given):
-            raise ConfigError(
-                f"[sensors] measured must list distinct states of the plant; got {given!r} "
-                f"(states: {', '.join(names)})"
-            )
-        if s.driver not in given:
-            raise ConfigError(
-                f"[sensors] measured: the PHM reads the fault's driver {s.driver!r}; measure it"
-            )
-        measured = tuple(names.index(m) for m in given)
-    try:
-        return Sensors(
-            state_noise=noise, measured=measured, driver_noise=float(c.driver_noise),
-            temperature=bool(c.temperature), temperature_noise_K=float(c.temperature_noise_K),
-            dropout_probability=float(c.dropout_probability),
-            nan_probability=float(c.nan_probability), observer_speedup=float(c.observer_speedup),
-        )  # fmt: skip
-    except ConfigError as exc:
-        raise ConfigError(f"[sensors] {exc}") from None
 
 
 def _phm(s: Scenario, indicator_loss: float) -> tuple[ModelPredictor | ParticleFilterPHM,
@@ -83,7 +48,7 @@ def _phm(s: Scenario, indicator_loss: float) -> tuple[ModelPredictor | ParticleF
     """The PHM ``[prognostics] estimator`` names (default: the particle filter where it has
     a measurement that depends on the damage, else the model-based predictor), and the
     warnings it earns."""
-    from prolong.app.runner import build_phm
+    from prolong.app.build import build_phm
     from prolong.prognostics.faults import ArrheniusThermal
     from prolong.prognostics.particle import ParticleFilterConfig
 
@@ -139,7 +104,7 @@ def mission_study(s: Scenario) -> tuple[MissionSetup, list[str]]:
         bands or drift naming no parameter, a drift that makes the plant unstable, the
         particle filter on a fault it cannot estimate, the sensors, the observer's poles.
     """
-    from prolong.app.runner import build_controller, build_law, build_reference, loads
+    from prolong.app.build import build, build_law
 
     if s.hierarchy is not None:
         raise ConfigError(
@@ -158,15 +123,16 @@ def mission_study(s: Scenario) -> tuple[MissionSetup, list[str]]:
     T = float(s.config.mission.t_mission_h)
     c = s.config.population
     phm, warnings = _phm(s, params.indicator_loss)
+    b = build(s)
     setup = MissionSetup(
-        system=s.system, reference=build_reference(s), controller=build_controller(s)[0],
+        system=s.system, reference=b.reference, controller=b.controller,
         population=population, t_mission_h=T,
         law=build_law(s.config.supervisor, law="rul_tracking"),  # type: ignore[arg-type]
-        phm=phm, sensors=sensors_of(s),
+        phm=phm, sensors=b.sensors,
         beta=float(s.config.prognostics.beta),
         damage0=float(s.config.prognostics.initial_damage), window_periods=c.window_periods,
         spacing=Spacing(fraction=c.jump_fraction, min_step_h=0.002 * T, max_step_h=0.05 * T),
-    horizon_factor=c.horizon_factor, load=loads(s),
+    horizon_factor=c.horizon_factor, load=b.load,
     )  # fmt: skip
     if setup.the_sensors.partial:
         setup.the_sensors.observer(setup.controller.mpc.model)  # its poles can be placed

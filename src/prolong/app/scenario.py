@@ -22,27 +22,32 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from prolong.app import config as cfg
 from prolong.app.config import (
     DEFAULT_WINDOW_S,
+    PlantConfig,
     ScenarioConfig,
     describe,
     read_load,
     read_section,
     window_samples,
 )
-from prolong.app.schema import Key, Table, read_toml, shown, where
+from prolong.app.schema import Key, Table, read_toml, shown, unknown_key, where
 from prolong.errors import ConfigError
 from prolong.prognostics.faults import FaultModel
 from prolong.systems.roles import System
+
+if TYPE_CHECKING:
+    from prolong.app.systems import SystemSpec
 
 __all__ = [
     "DEFAULT_WINDOW_S",
     "SCHEMA",
     "Scenario",
     "default_scenario",
+    "derive",
     "load_scenario",
     "parse_scenario",
     "window_samples",
@@ -143,23 +148,13 @@ def parse_scenario(
         Naming the key and its value, for anything that is not a valid scenario.
     """
     from prolong.app.faults import build_faults
-    from prolong.app.systems import check_hurwitz, plant_spec
 
     if not isinstance(data, Mapping):
         raise ConfigError("a scenario is a table of [sections]")
     _check_sections(data)
     base = base_dir or Path.cwd()
-    plant_given = dict(data.get("plant", {}))
-    model = plant_given.setdefault("model", "x38_ema")
-    if not isinstance(model, str):
-        raise ConfigError(f"{where('plant', 'model', model)}: expected a str")
-    spec = plant_spec(model)
-    plant = read_section(
-        "plant", spec.plant_model, plant_given, unknown_context=f" for model {spec.name!r}"
-    )
-    system = spec.build(plant, base)
-    check_hurwitz(system.plant.A, f"scenario key [plant] model = {spec.name!r}: the plant is")
-    names = {"states": system.plant.state_names, "disturbances": system.plant.disturbance_names}
+    spec, plant, system = _read_plant(data.get("plant", {}), base)
+    names = _signals(system)
 
     raw = {name: dict(data.get(name, {})) for name in SCHEMA}
     for alias in spec.aliases:
@@ -197,6 +192,132 @@ def parse_scenario(
 
         out = dataclasses.replace(out, hierarchy=parse_hierarchy(data, out))  # a new object
     return out
+
+
+def _read_plant(given: Mapping[str, Any], base: Path) -> tuple[SystemSpec, PlantConfig, System]:
+    """``[plant]`` read and its system built (a stable production loop)."""
+    from prolong.app.systems import check_hurwitz, plant_spec
+
+    plant_given = dict(given)
+    model = plant_given.setdefault("model", "x38_ema")
+    if not isinstance(model, str):
+        raise ConfigError(f"{where('plant', 'model', model)}: expected a str")
+    spec = plant_spec(model)
+    plant = read_section(
+        "plant", spec.plant_model, plant_given, unknown_context=f" for model {spec.name!r}"
+    )
+    system = spec.build(plant, base)
+    check_hurwitz(system.plant.A, f"scenario key [plant] model = {spec.name!r}: the plant is")
+    return spec, plant, system
+
+
+def _signals(system: System) -> dict[str, tuple[str, ...]]:
+    return {"states": system.plant.state_names, "disturbances": system.plant.disturbance_names}
+
+
+def _merged(base: Mapping[str, Any], changes: Mapping[str, Any]) -> dict[str, Any]:
+    """``changes`` over ``base``, a sub-table (``parameters``, ``state_max``) entry by entry."""
+    out = dict(base)
+    for key, value in changes.items():
+        both = isinstance(value, Mapping) and isinstance(out.get(key), Mapping)
+        out[key] = {**out[key], **value} if both else value
+    return out
+
+
+def derive(
+    s: Scenario,
+    *,
+    plant: Mapping[str, Any] | None = None,
+    ambient_K: float | None = None,
+    **sections: Mapping[str, Any],
+) -> Scenario:
+    """The single-loop scenario ``s`` with some of its keys changed, in the file's own
+    vocabulary (the plant's names such as ``u_max_deg`` included), checked as a file's are:
+    a channel of the tiers (its plant's parameters, its limits, its damage) in a phase (its
+    ``[reference]`` keys).
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario read from its file.
+    plant : mapping, optional
+        ``[plant]`` keys merged into the file's (``parameters`` entry by entry); the model,
+        mode and grid stay. The system is rebuilt from them.
+    ambient_K : float, optional
+        The fault modes' ambient temperature [K] (an Arrhenius-thermal mode's, or the
+        plant's built-in fault's ``[prognostics] ambient_K``).
+    **sections : mapping
+        Keys of other sections merged into the configuration (sub-tables entry by entry).
+
+    Returns
+    -------
+    Scenario
+        Its own configuration, system and fault modes; no channels or phases.
+
+    Raises
+    ------
+    ConfigError
+        A key or value the reader would refuse, or a plant whose signals differ from the
+        scenario's.
+    """
+    from prolong.app.faults import with_ambient
+    from prolong.app.systems import plant_spec
+
+    spec = plant_spec(s.model)
+    system, config = s.system, s.config
+    if plant:
+        shared = sorted(set(plant) & {"model", "mode", "substeps"})
+        if shared:
+            raise ConfigError(
+                f"{where('plant', shared[0], plant[shared[0]])}: the channels share the "
+                "scenario's plant model, mode and grid (a channel may change its parameters)"
+            )
+        _, plant_cfg, system = _read_plant(_merged(s.given.get("plant", {}), plant), s.base_dir)
+        if _signals(system) != dict(config.signals):
+            raise ConfigError(
+                "scenario key plant: a channel's plant has the scenario's signals; these "
+                "change its states or disturbances"
+            )
+        fields = {name: getattr(config, name) for name in type(config).model_fields}
+        config = ScenarioConfig.of(config.signals, **(fields | {"plant": plant_cfg}))
+    builtin = "fault" not in s.given
+    if ambient_K is not None and builtin:
+        sections = {**sections, "prognostics": {**sections.get("prognostics", {}),
+                                                "ambient_K": ambient_K}}  # fmt: skip
+    changes: dict[str, Any] = {}
+    for name, table in sections.items():
+        if name not in SCHEMA:
+            raise ConfigError(f"no section [{name}] to change")
+        generic = _generic(spec, name, table)
+        current = getattr(config, name)
+        base = current if name == "load" else current.model_dump()
+        changes[name] = {k: v for k, v in _merged(base, generic).items() if k in generic}
+    if changes:
+        config = config.replace(**changes)
+    if builtin:
+        faults = spec.builtin_faults(config, system) if spec.builtin_faults else s.faults
+    else:
+        faults = s.faults if ambient_K is None else with_ambient(s.faults, ambient_K)
+    return Scenario(config=config, system=system, faults=faults, source=s.source,
+                    base_dir=s.base_dir, given=s.given)  # fmt: skip
+
+
+def _generic(spec: SystemSpec, section: str, table: Mapping[str, Any]) -> dict[str, Any]:
+    """``table``, keys of ``[section]`` in the file's vocabulary, in the generic keys (the
+    plant's own names read through its aliases)."""
+    if not isinstance(table, Mapping):
+        raise ConfigError(f"scenario key {section} = {shown(table)}: expected a table")
+    own = [a.key for a in spec.aliases if a.section == section]
+    fields = [*spec.sections.get(section, cfg.SECTIONS.get(section, cfg.Section)).model_fields]
+    for key, value in table.items():
+        if section != "load" and key not in fields and key not in own:
+            raise unknown_key(section, key, value, [*fields, *own])
+    raw: dict[str, dict[str, Any]] = {name: {} for name in SCHEMA}
+    raw[section] = dict(table)
+    for alias in spec.aliases:
+        if alias.section == section:
+            alias.apply(raw)
+    return raw[section]
 
 
 # sub-tables whose defaults stay unless the file names the same entry (the EMA's current limit)

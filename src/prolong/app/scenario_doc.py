@@ -20,7 +20,8 @@ from typing import Any
 
 from pydantic import TypeAdapter
 
-from prolong.app.config import scenario_json_schema
+from prolong.app import config as cfg
+from prolong.app.config import describe, scenario_json_schema
 from prolong.app.faults import FAULT_KEYS
 from prolong.app.scenario import PLANT_COMMON, SCHEMA
 from prolong.app.schema import Key, Names, Table
@@ -78,6 +79,15 @@ def reference() -> str:
             lines += ["One key per disturbance of the plant (a constant value, default 0).", ""]
             continue
         lines += [*_table(section, keys), ""]
+    lists = (
+        ("population.drift", cfg.DriftEntry, "how the true plant drifts (prolong mission)"),
+        ("mission.phases", cfg.PhaseTable, "the mission's phases (docs/hierarchy.md); any "
+         "`[reference]` key besides, the phase's own command"),
+        ("channels", cfg.ChannelTable, "the redundant actuators of the tiers (docs/hierarchy.md)"),
+    )  # fmt: skip
+    for name, model, what in lists:
+        lines += [f"### `[[{name}]]`", "", f"Each table: {what}.", ""]
+        lines += [*_table(name, describe(model)), ""]
     lines += ["### `[plant]`", "", "Every model:", "", *_table("plant", PLANT_COMMON), ""]
     for name, spec in SYSTEMS.items():
         lines += [f"`model = {name!r}`: {spec.description}.", ""]
@@ -93,8 +103,8 @@ def reference() -> str:
                 lines.append(f"| `[{a.section}] {a.key}` | `{target}` | {a.scale:.6g} |")
             lines.append("")
     lines += ["### `[fault]` / `[[fault]]`", ""]
-    for model, fault_keys in FAULT_KEYS.items():
-        lines += [f"`model = {model!r}`:", "", *_table("fault", fault_keys), ""]
+    for fault, fault_keys in FAULT_KEYS.items():
+        lines += [f"`model = {fault!r}`:", "", *_table("fault", fault_keys), ""]
     lines.append(END)
     return "\n".join(lines) + "\n"
 
