@@ -1,6 +1,7 @@
 """The ``prolong`` command, run as a user would (a subprocess of the installed entry point)."""
 
 import json
+import math
 
 import numpy as np
 
@@ -52,8 +53,8 @@ def test_help_and_unknown_command_exit_non_zero_without_traceback():
     assert "Traceback" not in bad.stderr and "No such command" in bad.stderr
 
 
-KEYS = """eta rms_current_nominal_A rms_current_reconfigured_A max_abs_delta_u_deg
-max_abs_delta_u_step_deg max_abs_u_deg tracking_error_max_deg status_counts t_rul_lb_nominal_h
+KEYS = """schema_version eta rms_driver_nominal rms_driver_reconfigured max_abs_delta_u
+max_abs_delta_u_step max_abs_u tracking_error_max status_counts t_rul_lb_nominal_h
 t_rul_lb_reconfigured_h t_rul_ub_nominal_h t_rul_ub_reconfigured_h delta_t_rul_h rli pui
 rho_final mission_met""".split()
 
@@ -68,10 +69,12 @@ def test_run_default_json_and_files(tmp_path):
     assert rep["t_rul_lb_nominal_h"] < rep["t_mission_h"] <= rep["t_rul_lb_reconfigured_h"]
     assert rep["rli"] > 0 and 1.0 < rep["rho_final"] < 1e5
     assert rep["eta"] > 0.1
-    assert rep["max_abs_delta_u_deg"] <= 5.0 + 1e-9
-    assert rep["max_abs_delta_u_step_deg"] <= 2.5 + 1e-9
-    assert rep["max_abs_u_deg"] <= 60.0 + 1e-9
-    assert rep["rms_current_reconfigured_A"] < rep["rms_current_nominal_A"]
+    deg = math.pi / 180.0  # the X-38's set-point is in rad (units.setpoint), its limits in deg
+    assert rep["units"] == {"setpoint": "rad", "driver": "A"}
+    assert rep["max_abs_delta_u"] <= 5.0 * deg + 1e-12
+    assert rep["max_abs_delta_u_step"] <= 2.5 * deg + 1e-12
+    assert rep["max_abs_u"] <= 60.0 * deg + 1e-12
+    assert rep["rms_driver_reconfigured"] < rep["rms_driver_nominal"]
     for name in ("reconfiguration.png", "life_consumed.png", "adaptation.png"):
         assert (tmp_path / "o" / name).stat().st_size > 10_000
     assert json.loads((tmp_path / "o" / "results.json").read_text())["eta"] == rep["eta"]

@@ -60,7 +60,7 @@ def test_same_scenario_and_seed_give_identical_results():
     other = run_scenario(
         parse_scenario({**SHORT, "reference": {"kind": "aperiodic", "seed": 6}})
     ).to_json()
-    assert other["rms_current_nominal_A"] != a["rms_current_nominal_A"]
+    assert other["rms_driver_nominal"] != a["rms_driver_nominal"]
 
 
 def test_fault_campaign_is_deterministic():

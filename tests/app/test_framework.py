@@ -128,7 +128,7 @@ def test_cli_json_for_any_plant_has_the_generic_keys(tmp_path):
         assert key in rep, key
     assert rep["pui"] is None and "PUI is undefined" in res.stderr  # eps_RUL = 0: no division
     assert rep["driver"] == "i" and rep["tracked"] == "x" and rep["units"]["setpoint"] == "m"
-    assert "rms_current_nominal_A" not in rep  # the EMA's own keys only for the EMA
+    assert "rms_current_nominal_A" not in rep  # one key set for every plant (schema 2)
     for name in ("reconfiguration.png", "life_consumed.png"):
         assert (tmp_path / "o" / name).stat().st_size > 10_000
     model = prolong("model", str(path), "--json")
@@ -208,7 +208,7 @@ def test_ema_unit_keys_and_generic_keys_are_the_same_scenario():
         "simulation": {"duration_s": 1.0, "steady_from_s": 0.5},
     }
     a, b = (run_scenario(parse_scenario(d)).to_json() for d in (legacy, generic))
-    for key in ("eta", "rms_driver_reconfigured", "t_rul_lb_reconfigured_h", "max_abs_delta_u_deg"):
+    for key in ("eta", "rms_driver_reconfigured", "t_rul_lb_reconfigured_h", "max_abs_delta_u"):
         assert a[key] == b[key]
 
 

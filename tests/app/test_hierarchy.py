@@ -121,8 +121,11 @@ def test_a_channels_mission_life_is_the_weighted_damage_rate_of_its_phases(sweep
 def test_the_json_validates_and_names_every_field(sweep):
     jsonschema = pytest.importorskip("jsonschema")
     docs = (Path(__file__).parents[2] / "docs" / "hierarchy.md").read_text()
+    from prolong.app.records import HierarchyRecord
+
     for o in sweep.values():
         jsonschema.validate(o.to_json(), SCHEMA)
+        HierarchyRecord.model_validate(o.to_json())
     for key in SCHEMA["properties"]:
         assert f"`{key}`" in docs, key
 

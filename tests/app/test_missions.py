@@ -52,6 +52,9 @@ def test_missions_are_paired_and_counted(report):
         resources.files("prolong").joinpath("schemas/mission.schema.json").read_text()
     )
     jsonschema.validate(j, schema)  # every key, its type, nothing undocumented
+    from prolong.app.records import MissionRecord
+
+    MissionRecord.model_validate(j)
     docs = (Path(__file__).parents[2] / "docs" / "missions.md").read_text()
     assert all(f"`{k}`" in docs for k in schema["required"])
 

@@ -15,7 +15,20 @@ DOCS = (Path(__file__).parents[2] / "docs" / "results.md").read_text()
 
 
 def _check(results):
+    from prolong.app.records import RunRecord
+
     jsonschema.validate(results, SCHEMA)  # additionalProperties: false - no undocumented key
+    RunRecord.model_validate(results)  # and the model the schema is generated from
+
+
+def test_the_shipped_schemas_are_generated_from_the_records():
+    from prolong.app import records
+
+    for name in records.FILES:
+        shipped = resources.files("prolong").joinpath(f"schemas/{name}").read_text()
+        assert shipped == records.text(name), (
+            f"prolong/schemas/{name} is stale: python -m prolong.app.records --write"
+        )
 
 
 def test_the_x38_default_and_another_plant_validate():

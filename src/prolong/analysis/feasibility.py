@@ -272,8 +272,11 @@ class Feasibility:
     def to_json(self) -> dict[str, Any]:
         """JSON-ready keys (``du_max_needed`` null when no authority suffices or none is
         needed)."""
+        from prolong._version import SCHEMA_VERSION
+
         fin = finite_or_none
         return {
+            "schema_version": SCHEMA_VERSION,
             "rul_controllable": self.rul_controllable,
             "rul_observable": self.rul_observable,
             "rul_stabilizable": self.rul_stabilizable,

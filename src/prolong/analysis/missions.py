@@ -111,9 +111,11 @@ class MissionReport:
     def to_json(self) -> dict[str, Any]:
         """The keys of ``prolong mission --json`` (docs/missions.md)."""
         T = self.t_mission_h
+        from prolong._version import SCHEMA_VERSION
+
         out: dict[str, Any] = {
-            "missions": self.missions, "t_mission_h": T, "beta": self.beta,
-            "estimator": self.estimator,
+            "schema_version": SCHEMA_VERSION, "missions": self.missions, "t_mission_h": T,
+            "beta": self.beta, "estimator": self.estimator,
         }  # fmt: skip
         both = {"nominal": self.nominal, "reconfigured": self.reconfigured}
         for name, traces in both.items():

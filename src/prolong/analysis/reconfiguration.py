@@ -224,7 +224,9 @@ class Reconfiguration:
         >>> sorted(k for k in Reconfiguration.__dataclass_fields__)[:3]
         ['constraints', 'metrics', 'modes']
         """
-        return json_safe({**self.figures(), **self.records()})
+        from prolong._version import SCHEMA_VERSION
+
+        return json_safe({"schema_version": SCHEMA_VERSION, **self.figures(), **self.records()})
 
     def figures(self) -> dict[str, Any]:
         """The metrics and the RUL metrics as one flat mapping of plain numbers (JSON order)."""

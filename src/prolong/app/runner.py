@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from prolong._version import SCHEMA_VERSION
 from prolong.analysis.efficiency import ConstraintReport
 from prolong.analysis.reconfiguration import (
     ModeMetrics,
@@ -46,21 +47,6 @@ __all__ = [
     "run_scenario",
 ]
 
-DEG = math.pi / 180.0
-
-# The X-38 EMA's JSON keys of earlier versions: (key, generic key, divisor).
-_EMA_JSON = (
-    ("rms_current_nominal_A", "rms_driver_nominal", 1.0),
-    ("rms_current_reconfigured_A", "rms_driver_reconfigured", 1.0),
-    ("max_abs_current_nominal_A", "max_abs_driver_nominal", 1.0),
-    ("max_abs_current_reconfigured_A", "max_abs_driver_reconfigured", 1.0),
-    ("max_abs_delta_u_deg", "max_abs_delta_u", DEG),
-    ("max_abs_delta_u_step_deg", "max_abs_delta_u_step", DEG),
-    ("max_abs_u_deg", "max_abs_u", DEG),
-    ("tracking_error_max_deg", "tracking_error_max", DEG),
-    ("tracking_error_max_nominal_deg", "tracking_error_max_nominal", DEG),
-    ("current_error_bound", "driver_error_bound", 1.0),
-)
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,13 +117,9 @@ class ScenarioOutcome:
 
     def to_json(self) -> dict[str, Any]:
         """The comparison's JSON (:meth:`Reconfiguration.to_json`) with the plant's names and
-        units, every warning and the scenario (the X-38 EMA also keeps its keys in degrees
-        and amperes)."""
-        out = self.comparison.figures()
-        if self.scenario.model == "x38_ema":
-            for legacy, key, divisor in _EMA_JSON:
-                v = out[key]
-                out[legacy] = v / divisor if divisor != 1.0 and v is not None else v
+        units, every warning and the scenario: the same keys for every plant
+        (:class:`~prolong.app.records.RunRecord`)."""
+        out = {"schema_version": SCHEMA_VERSION, **self.comparison.figures()}
         system = self.scenario.system
         out |= {
             "plant": system.name,

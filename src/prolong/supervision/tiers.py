@@ -308,7 +308,10 @@ class TiersOutcome:
         """The figures as JSON-ready keys (every plant the same)."""
         from dataclasses import asdict
 
+        from prolong._version import SCHEMA_VERSION
+
         return {
+            "schema_version": SCHEMA_VERSION,
             "level": self.level,
             "mission_met": self.mission_met,
             "t_mission_h": self.t_mission_h,
