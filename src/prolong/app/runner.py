@@ -48,7 +48,6 @@ __all__ = [
 ]
 
 
-
 @dataclass(frozen=True, eq=False)
 class ScenarioOutcome:
     """A scenario's comparison (:class:`~prolong.analysis.reconfiguration.Reconfiguration`)
