@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from prolong.app.build import build_reference
+from prolong.app.builder import build_reference
 from prolong.app.runner import run_scenario
 from prolong.app.scenario import default_scenario, load_scenario, parse_scenario
 from prolong.errors import ConfigError
@@ -109,7 +109,7 @@ def test_nyquist_warning():
 def test_prognostics_uncertainty_choices():
     """[prognostics] uncertainty: the dissertation's σ = 0.2014 (|e_m| <= 0.395 î) or Table D.1's
     Monte Carlo (about a third of it); current_sigma overrides both."""
-    from prolong.app.build import build_phm
+    from prolong.app.builder import build_phm
 
     base = {"prognostics": {"beta": 0.025}}
     assert build_phm(parse_scenario(base)).error == pytest.approx(0.395, abs=1e-3)

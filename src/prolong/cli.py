@@ -274,7 +274,7 @@ def _print_run(outcome: ScenarioOutcome, files: list[str]) -> None:
     table.add_column("nominal (Δu = 0)", justify="right")
     table.add_column("reconfigured", justify="right")
     table.add_column("limit", justify="right")
-    from prolong.app.build import build_limits
+    from prolong.app.builder import build_limits
 
     lim = build_limits(s)  # the set-point's limits (Table 7.1)
     u = f" \\[{sp_unit}]" if sp_unit else ""
@@ -543,7 +543,7 @@ def _write_plots(outcome: ScenarioOutcome, outdir: Path) -> list[str]:
     )
 
     sc = outcome.scenario
-    from prolong.app.build import build_limits
+    from prolong.app.builder import build_limits
 
     lim = build_limits(sc)
     files = []

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from prolong.app.build import sensors_of
+from prolong.app.builder import sensors_of
 from prolong.app.missions import mission_setup, run_mission_study
 from prolong.app.scenario import default_scenario, parse_scenario
 from prolong.plants.ema import KT_LOSS

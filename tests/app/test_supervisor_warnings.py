@@ -88,7 +88,7 @@ def test_the_window_in_seconds():
 
 
 def test_the_window_advice_is_a_whole_number():
-    from prolong.app.build import _whole_periods
+    from prolong.app.builder import _whole_periods
 
     assert _whole_periods(100 / 3, 0.02) == "use 100 samples (window_s = 2, 3 period(s))"
     assert _whole_periods(25.0, 0.02) == "use 25 samples (window_s = 0.5, 1 period(s))"

@@ -16,7 +16,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from prolong.app.build import build_controller
+from prolong.app.builder import build_controller
 from prolong.app.scenario import default_scenario
 from prolong.control.guard import GuardConfig, GuardedController
 from prolong.control.guard_batch import GuardedBatch

@@ -181,7 +181,7 @@ def test_supervised_stretches_equal_the_plain_steps():
     """With a supervisor the compiled stretches stop at each evaluation; the run equals the
     plain one (every step in Python, forced by a sensor that changes nothing): the same ρ
     decisions, statuses and trajectories."""
-    from prolong.app import build as runner
+    from prolong.app import builder as runner
     from prolong.app.scenario import default_scenario
     from prolong.supervision.supervisor import LowLevelSupervisor
 
@@ -245,7 +245,7 @@ def test_a_long_run_in_blocks_equals_the_whole_run_where_it_is_kept(monkeypatch,
     sample, every status and ρ are identical, and the extremes of the dropped start are the
     whole run's."""
     import prolong.simulation.closed_loop as cl
-    from prolong.app.build import build_controller, build_phm, build_reference
+    from prolong.app.builder import build_controller, build_phm, build_reference
     from prolong.app.scenario import parse_scenario
     from prolong.supervision.adaptation import InflectionSearch
     from prolong.supervision.supervisor import LowLevelSupervisor

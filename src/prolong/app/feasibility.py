@@ -21,7 +21,7 @@ from prolong.analysis.feasibility import (
     rho_high_run,
 )
 from prolong.analysis.reconfiguration import Reconfiguration
-from prolong.app.build import (
+from prolong.app.builder import (
     build,
     build_controller,
     build_phm,

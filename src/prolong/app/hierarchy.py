@@ -221,7 +221,7 @@ class HierarchyOutcome:
 
 def _channels_of(h: Hierarchy) -> list[Channel]:
     """The tiers' channels: each runs its own loop of each phase at a demand."""
-    from prolong.app.build import build_limits, build_phm, build_reference
+    from prolong.app.builder import build_limits, build_phm, build_reference
     from prolong.app.runner import run_scenario
 
     out = []
@@ -250,7 +250,7 @@ def tiers_of(s: Scenario) -> tuple[list[Channel], list[MissionPhase]]:
     """The tiers' :class:`~prolong.supervision.tiers.Channel` and
     :class:`~prolong.supervision.tiers.MissionPhase` objects of scenario ``s`` (each channel
     runs its own loop of each phase, built when ``s`` was read, at a demand)."""
-    from prolong.app.build import build_reference
+    from prolong.app.builder import build_reference
 
     h = s.hierarchy
     if h is None:

@@ -48,7 +48,7 @@ def _phm(s: Scenario, indicator_loss: float) -> tuple[ModelPredictor | ParticleF
     """The PHM ``[prognostics] estimator`` names (default: the particle filter where it has
     a measurement that depends on the damage, else the model-based predictor), and the
     warnings it earns."""
-    from prolong.app.build import build_phm
+    from prolong.app.builder import build_phm
     from prolong.prognostics.faults import ArrheniusThermal
     from prolong.prognostics.particle import ParticleFilterConfig
 
@@ -104,7 +104,7 @@ def mission_study(s: Scenario) -> tuple[MissionSetup, list[str]]:
         bands or drift naming no parameter, a drift that makes the plant unstable, the
         particle filter on a fault it cannot estimate, the sensors, the observer's poles.
     """
-    from prolong.app.build import build, build_law
+    from prolong.app.builder import build, build_law
 
     if s.hierarchy is not None:
         raise ConfigError(

@@ -25,7 +25,7 @@ from prolong.analysis.reconfiguration import (
     json_safe,
     predict_rul,
 )
-from prolong.app.build import build
+from prolong.app.builder import build
 from prolong.app.config import SupervisorSettings
 from prolong.app.scenario import Scenario
 from prolong.prognostics.phm import RULPrediction
@@ -233,7 +233,7 @@ def _sample_grid_warning(history: Sequence[SupervisorRecord], t_lb_fine_h: float
 
 def run_scenario(s: Scenario, *, reference: Reference | None = None) -> ScenarioOutcome:
     """Run the nominal loop (Δu ≡ 0) and the reconfigured loop of scenario ``s``: build its
-    objects (:func:`~prolong.app.build.build`), then
+    objects (:func:`~prolong.app.builder.build`), then
     :func:`~prolong.analysis.reconfiguration.compare_reconfiguration`. ``reference``
     replaces the scenario's own (the tiers pass a phase's command scaled by a channel's
     share, without making a scenario of each)."""
