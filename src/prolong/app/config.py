@@ -934,6 +934,11 @@ def _message(
         text = "must be one of " + str(ctx.get("expected", "")).replace(" or ", ", ")
     elif kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
         text = "must be finite"  # an integer beyond any float
+    elif kind in ("too_short", "too_long"):
+        n = ctx.get("min_length" if kind == "too_short" else "max_length")
+        text = "must not be empty" if kind == "too_short" and n == 1 else f"expected {n} entries"
+        if kind == "too_long" and n != ctx.get("min_length"):
+            text = f"at most {n} entries"
     elif kind == "dict_type":
         text = f"expected a table [{section}.{key}]"
     elif text is None:
@@ -963,6 +968,7 @@ _TEXTS = {
     "missing": "required",
     "string_too_short": "must not be empty",
     "string_too_long": "at most 60 characters",
+    "model_type": "expected a table",
 }
 _BOUNDS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
 

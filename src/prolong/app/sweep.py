@@ -45,19 +45,24 @@ import tomllib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import Field, PlainValidator, WithJsonSchema
+from pydantic_core import PydanticCustomError
 
 from prolong._environ import environment
 from prolong._io import atomic_write, write_json
 from prolong._version import __version__
+from prolong.app.config import Count, Number, Section, read_section
 from prolong.app.schema import read_toml
 from prolong.errors import ConfigError, Interrupted
 
 __all__ = [
     "METRICS",
+    "MonteCarlo",
     "Sweep",
+    "SweepFile",
     "SweepPoint",
     "SweepRun",
     "compute_points",
@@ -91,9 +96,76 @@ METRICS: dict[str, tuple[str, str]] = {
 }
 # "<driver>", "<setpoint>": the plant's own units, from the points' results
 
-_SWEEP_KEYS = {"scenario", "set", "grid", "monte_carlo"}
 MAX_POINTS = 100_000  # every point is validated (a few ms each) before anything runs
-_MC_KEYS = {"draws", "seed", "normal", "uniform"}
+
+
+def _scalar(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        raise PydanticCustomError("scalar", "is not a finite number")
+    if not isinstance(value, bool | int | float | str):
+        raise PydanticCustomError("scalar", "values must be numbers, strings or booleans")
+    return value
+
+
+# a scenario value a sweep sets (TOML's scalars)
+Scalar = Annotated[
+    Any,
+    PlainValidator(_scalar),
+    WithJsonSchema({"type": ["boolean", "integer", "number", "string"]}),
+]
+Pair = Annotated[list[Number], Field(min_length=2, max_length=2)]
+
+
+class MonteCarlo(Section):
+    """``[monte_carlo]``: random draws, the same at every grid point."""
+
+    draws: Annotated[int, Field(ge=1, le=100_000)]
+    """how many"""
+    seed: Count = 0
+    """of numpy's default generator"""
+    normal: dict[str, Pair] = Field(default_factory=dict)
+    """"section.key" = [mean, standard deviation]"""
+    uniform: dict[str, Pair] = Field(default_factory=dict)
+    """"section.key" = [low, high]"""
+
+
+class SweepFile(Section):
+    """A sweep file: a scenario and how to vary it (module docstring)."""
+
+    scenario: str | None = None
+    """the scenario file, relative to the sweep file (default: the X-38 of §7.2.3.2)"""
+    set: dict[str, Scalar] = Field(default_factory=dict)
+    """"section.key" = value: fixed overrides"""
+    grid: dict[str, Annotated[list[Scalar], Field(min_length=1)]] = Field(default_factory=dict)
+    """"section.key" = [values]: every combination"""
+    monte_carlo: MonteCarlo | None = None
+    """random draws"""
+
+
+def _read(spec: Mapping[str, Any]) -> SweepFile:
+    """``spec`` read as a :class:`SweepFile`; errors name the sweep key."""
+    for key, values in (
+        (spec.get("grid") or {}).items() if isinstance(spec.get("grid"), dict) else ()
+    ):
+        if isinstance(values, dict):  # grid.reference.frequency_hz = [...] without quotes
+            dotted = f"{key}.{next(iter(values), 'key')}"
+            raise ConfigError(
+                f'[grid] {key!r} is a table: write a dotted key in quotes, "{dotted}" = [...], '
+                f"not {dotted} = [...]"
+            )
+    try:
+        mc = spec.get("monte_carlo")
+        if isinstance(mc, dict):  # its own keys named as [monte_carlo] key
+            read_section("monte_carlo", MonteCarlo, mc)
+        return read_section("sweep", SweepFile, spec)
+    except ConfigError as exc:
+        text = str(exc).replace("scenario has an unknown key [sweep]", "sweep file has no key")
+        text = text.replace("scenario has an unknown key", "sweep file has an unknown key")
+        text = text.replace("scenario key [sweep.", "sweep key [")
+        text = text.replace("scenario key [sweep] ", "sweep key ").replace(
+            "scenario key ", "sweep key "
+        )
+        raise ConfigError(text) from None
 
 
 @dataclass(frozen=True)
@@ -138,14 +210,6 @@ def _set_key(data: dict[str, Any], dotted: str, value: Any, origin: str) -> None
     table[parts[-1]] = value
 
 
-def _scalar(value: Any, origin: str) -> Any:
-    if isinstance(value, bool | int | float | str):
-        if isinstance(value, float) and not math.isfinite(value):
-            raise ConfigError(f"{origin}: {value!r} is not a finite number")
-        return value
-    raise ConfigError(f"{origin}: values must be numbers, strings or booleans; got {value!r}")
-
-
 def _short(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
@@ -161,15 +225,12 @@ def _hash(data: Mapping[str, Any], base_dir: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def _base_scenario(spec: Mapping[str, Any], sweep_dir: Path) -> tuple[dict[str, Any], Path, str]:
+def _base_scenario(name: str | None, sweep_dir: Path) -> tuple[dict[str, Any], Path, str]:
     from importlib import resources
 
-    name = spec.get("scenario")
     if name is None:
         text = resources.files("prolong").joinpath("scenarios/default.toml").read_text("utf-8")
         return tomllib.loads(text), Path.cwd(), "<default: X-38 EMA>"
-    if not isinstance(name, str):
-        raise ConfigError(f"sweep key scenario = {name!r}: must be the path of a scenario file")
     path = (sweep_dir / name).resolve()
     try:
         data, folder = read_toml(path, "scenario file")
@@ -178,44 +239,22 @@ def _base_scenario(spec: Mapping[str, Any], sweep_dir: Path) -> tuple[dict[str, 
     return data, folder, str(path)
 
 
-def _draws(mc: Mapping[str, Any]) -> dict[str, np.ndarray]:
-    for key in mc:
-        if key not in _MC_KEYS:
-            raise ConfigError(
-                f"[monte_carlo] has no key {key!r}; expected one of {', '.join(sorted(_MC_KEYS))}"
-            )
-    n = mc.get("draws")
-    if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= 100_000:
-        raise ConfigError(f"[monte_carlo] draws = {n!r}: must be an integer in [1, 100000]")
-    seed = mc.get("seed", 0)
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise ConfigError(f"[monte_carlo] seed = {seed!r}: must be a non-negative integer")
-    rng = np.random.default_rng(seed)
+def _draws(mc: MonteCarlo) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(mc.seed)
     out: dict[str, np.ndarray] = {}
-    for kind in ("normal", "uniform"):
-        table = mc.get(kind, {})
-        if not isinstance(table, dict):
-            raise ConfigError(f"[monte_carlo.{kind}] must be a table of key = [a, b]")
-        for key, ab in table.items():
+    for kind, table in (("normal", mc.normal), ("uniform", mc.uniform)):
+        for key, (a, b) in table.items():
             origin = f"[monte_carlo.{kind}] {key!r}"
-            if (
-                not isinstance(ab, list)
-                or len(ab) != 2
-                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in ab)
-                or not all(math.isfinite(v) for v in ab)
-            ):
-                raise ConfigError(f"{origin} = {ab!r}: must be two finite numbers")
-            a, b = float(ab[0]), float(ab[1])
             if key in out:
                 raise ConfigError(f"{origin}: drawn twice")
             if kind == "normal":
                 if b < 0:
                     raise ConfigError(f"{origin}: the standard deviation {b} is negative")
-                out[key] = rng.normal(a, b, n)
+                out[key] = rng.normal(a, b, mc.draws)
             else:
                 if not a <= b:
                     raise ConfigError(f"{origin}: low {a} is above high {b}")
-                out[key] = rng.uniform(a, b, n)
+                out[key] = rng.uniform(a, b, mc.draws)
     if not out:
         raise ConfigError("[monte_carlo] draws nothing: add [monte_carlo.normal] or .uniform keys")
     return out
@@ -231,38 +270,19 @@ def parse_sweep(spec: Mapping[str, Any], *, source: str = "<dict>", base_dir: Pa
     """
     from prolong.app.scenario import parse_scenario
 
-    for key in spec:
-        if key not in _SWEEP_KEYS:
-            raise ConfigError(
-                f"sweep file has no key {key!r}; expected one of {', '.join(sorted(_SWEEP_KEYS))}"
-            )
-    data0, scen_dir, _ = _base_scenario(spec, base_dir)
-    fixed = spec.get("set", {})
-    grid = spec.get("grid", {})
-    if not isinstance(fixed, dict) or not isinstance(grid, dict):
-        raise ConfigError('[set] and [grid] must be tables of "section.key" = value(s)')
-    for key, value in fixed.items():
-        _set_key(data0, key, _scalar(value, f"[set] {key!r}"), "[set]")
+    sweep = _read(spec)
+    data0, scen_dir, _ = _base_scenario(sweep.scenario, base_dir)
+    for key, value in sweep.set.items():
+        _set_key(data0, key, value, "[set]")
     coords: dict[str, list[Any]] = {}
-    for key, values in grid.items():
+    for key, values in sweep.grid.items():
         origin = f"[grid] {key!r}"
-        if isinstance(values, dict):
-            dotted = f"{key}.{next(iter(values), 'key')}"
-            raise ConfigError(
-                f'{origin} is a table: write a dotted key in quotes, "{dotted}" = [...], '
-                f"not {dotted} = [...]"
-            )
-        if not isinstance(values, list) or not values:
-            raise ConfigError(f"{origin} = {_short(values)}: must be a non-empty list of values")
-        coords[key] = [_scalar(v, origin) for v in values]
+        coords[key] = list(values)
         if len({type(_same(v)) for v in coords[key]}) > 1:
             raise ConfigError(f"{origin} = {_short(values)}: the values mix types")
         if len({_same(v) for v in coords[key]}) != len(coords[key]):
             raise ConfigError(f"{origin} = {_short(values)}: a value is listed twice")
-    mc = spec.get("monte_carlo")
-    if not isinstance(mc, dict | None):
-        raise ConfigError(f"monte_carlo = {_short(mc)}: must be a table ([monte_carlo])")
-    draws = _draws(mc) if mc is not None else {}
+    draws = _draws(sweep.monte_carlo) if sweep.monte_carlo is not None else {}
     both = set(draws) & set(coords)
     if both:
         raise ConfigError(f"{sorted(both)[0]!r} is both on the grid and drawn")
