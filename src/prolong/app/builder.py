@@ -16,6 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
+from prolong.analysis.reconfiguration import Reconfiguration, compare_reconfiguration
 from prolong.app.config import SupervisorSettings
 from prolong.app.scenario import Scenario, window_samples
 from prolong.app.schema import where
@@ -109,6 +110,42 @@ class Built:
     def sensors(self) -> Sensors:
         """``[sensors]`` (:func:`sensors_of`)."""
         return sensors_of(self.scenario)
+
+    def compare(self) -> Reconfiguration:
+        """The nominal and the reconfigured loop as the scenario runs them:
+        :func:`~prolong.analysis.reconfiguration.compare_reconfiguration` with every run
+        condition the scenario sets (``[mpc] rho``, the duration, the steady window from
+        :attr:`steady_from_s`, the fine grid kept from ``[simulation] steady_from_s``, the
+        plant's mode and substeps, the hold, the state limits, the initial damage, the
+        load) and a fresh :meth:`supervisor`.
+
+        Returns
+        -------
+        Reconfiguration
+            What :func:`~prolong.app.runner.run_scenario` reports, without the scenario's
+            warnings.
+        """
+        s = self.scenario
+        c = s.config
+        return compare_reconfiguration(
+            self.system,
+            self.reference,
+            self.controller,
+            self.phm,
+            t_mission_h=c.mission.t_mission_h,
+            duration_s=c.simulation.duration_s,
+            steady_from_s=self.steady_from_s,
+            rho=c.mpc.rho,
+            supervisor=self.supervisor(),
+            load=self.load,  # constant, one per disturbance
+            mode=c.plant.mode,
+            substeps=c.plant.substeps,
+            hold=s.hold,
+            # a long run keeps the fine grid of its steady part only (the figures use it)
+            record_from_s=c.simulation.steady_from_s,
+            state_limits=dict(c.constraints.state_max),
+            initial_damage=c.prognostics.initial_damage,
+        )
 
     def supervisor(self) -> LowLevelSupervisor | None:
         """A new supervisor of Fig. 4.5 (it keeps a history: one per run), or None with

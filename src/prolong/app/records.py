@@ -206,6 +206,8 @@ class ChannelRecord(Record):
     t_rul_ub_h: float | None
     mission_met: bool
     rho_final: list[float]
+    """Per phase, the final stage's rho at its last MPC step: 0 where that phase's
+    supervisor never engaged (the production loop alone)."""
 
 
 class PhaseRecord(Record):

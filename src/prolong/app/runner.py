@@ -21,7 +21,6 @@ from prolong.analysis.reconfiguration import (
     PrognosticMetrics,
     Reconfiguration,
     ReconfigurationMetrics,
-    compare_reconfiguration,
     json_safe,
     predict_rul,
 )
@@ -238,30 +237,11 @@ def run_scenario(s: Scenario, *, reference: Reference | None = None) -> Scenario
     replaces the scenario's own (the tiers pass a phase's command scaled by a channel's
     share, without making a scenario of each)."""
     b = build(s, reference=reference)
-    sim_cfg, sup_cfg = s.config.simulation, s.config.supervisor
+    sup_cfg = s.config.supervisor
     t_mission = s.config.mission.t_mission_h
-    supervisor = b.supervisor()
-    comparison = compare_reconfiguration(
-        b.system,
-        b.reference,
-        b.controller,
-        b.phm,
-        t_mission_h=t_mission,
-        duration_s=sim_cfg.duration_s,
-        steady_from_s=b.steady_from_s,
-        rho=s.config.mpc.rho,
-        supervisor=supervisor,
-        load=b.load,  # constant, one per disturbance
-        mode=s.config.plant.mode,
-        substeps=s.config.plant.substeps,
-        hold=s.hold,
-        # a long run keeps the fine grid of its steady part only (the figures use it)
-        record_from_s=sim_cfg.steady_from_s,
-        state_limits=dict(s.config.constraints.state_max),
-        initial_damage=s.config.prognostics.initial_damage,
-    )
+    comparison = b.compare()
     warnings = list(b.warnings)
-    if supervisor is not None:
+    if b.period is not None:  # supervised
         after = comparison.rul_reconfigured
         warnings += _supervisor_warnings(
             comparison.supervisor_history,
