@@ -343,3 +343,39 @@ def test_an_ambient_temperature_for_a_fault_that_has_none_is_refused():
         ConfigError, match=r"\[\[channels\]\] 'b'.*no ambient temperature|ambient_K"
     ):
         parse_scenario(data)
+
+
+def test_the_hostile_review_of_the_composed_loops():
+    """#25's hostile review: a channel may not track another state or rename its units; the
+    API refuses what the file reader refuses; a phase's table is read when the file is."""
+    from prolong.app import build
+    from prolong.app.hierarchy import tiers_of
+    from prolong.app.scenario import derive
+
+    screw = tomllib.loads(
+        (Path(__file__).parents[2] / "examples/ball_screw/scenario.toml").read_text()
+    )
+    for change in ({"tracked": "v_l"}, {"units": {"x_l": "mm"}}):
+        d = json.loads(json.dumps(screw))
+        d["channels"] = [{"name": "a"}, {"name": "b", "plant": change}]
+        with pytest.raises(ConfigError, match=r"\[\[channels\]\] 'b'.*plant (tracked|units)"):
+            parse_scenario(d)
+    d = json.loads(json.dumps(screw))
+    d["channels"] = [{"name": "a"}, {"initial_damage": 0.1}]
+    with pytest.raises(ConfigError) as exc:
+        parse_scenario(d)
+    assert str(exc.value) == "[[channels]] 2: scenario key [channels] name: required"
+    single = parse_scenario(
+        {k: v for k, v in _with().items() if k != "channels"} | {"mission": {"t_mission_h": 1.0}}
+    )
+    for bad in (True, "300", 1e6, 50.0):
+        with pytest.raises(ConfigError, match="ambient_K"):
+            derive(single, ambient_K=bad)
+    h = parse_scenario(_with(0.2))
+    for call in (lambda: build(h), lambda: derive(h), lambda: build(None), lambda: tiers_of(None)):
+        with pytest.raises(ConfigError):
+            call()
+    d = _with()
+    d["mission"]["phases"][1].update(kind="csv", path="nope.csv")
+    with pytest.raises(ConfigError, match=r"\[\[mission.phases\]\] 'training'.*nope.csv"):
+        parse_scenario(d)

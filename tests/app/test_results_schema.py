@@ -56,3 +56,18 @@ def test_an_undocumented_key_fails_and_every_field_has_its_docs_row():
     for key, spec in SCHEMA["properties"].items():
         assert f"| `{key}` |" in DOCS, key
         assert spec.get("description"), key
+
+
+def test_the_records_are_as_strict_as_the_schemas():
+    """The hostile review: a text for a number, a NaN or an integer for a bool passed the
+    model though the schema refuses them."""
+    from prolong.app.records import RunRecord
+
+    good = run_scenario(
+        parse_scenario({"simulation": {"duration_s": 1.0, "steady_from_s": 0.5}})
+    ).to_json()
+    RunRecord.model_validate(good)
+    for key, bad in (("eta", "0.5"), ("mission_met", "yes"), ("mission_met", 1),
+                     ("eta", float("nan")), ("schema_version", 1)):  # fmt: skip
+        with pytest.raises(ValueError):
+            RunRecord.model_validate({**good, key: bad})

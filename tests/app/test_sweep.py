@@ -175,6 +175,11 @@ def test_monte_carlo_draws_are_a_dimension_with_their_values(tmp_path, cluster):
         ({"grid": {"load.torque_inlbf": [1, "2"]}}, "mix types"),
         ({"grid": {"reference": {"frequency_hz": [1.0]}}}, "in quotes"),
         ({"grid": {f"reference.k{i}": list(range(10)) for i in range(8)}}, "at most"),
+        (
+            {"set": {"load.torque_inlbf": 0.2}, "grid": {"load.torque_inlbf": [0.1, 0.3]}},
+            "also on the",
+        ),
+        ({"monte_carlo": {"normal": {"load.torque_inlbf": [1, 1]}}}, r"draws: required$"),
     ],
 )
 def test_bad_sweeps_are_named_errors(tmp_path, spec, message):

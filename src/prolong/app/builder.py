@@ -191,6 +191,20 @@ def build(s: Scenario, *, reference: Reference | None = None) -> Built:
         Its reference, guarded controller, limits, PHM, load, supervisor settings and
         warnings (the system and the fault modes are the scenario's).
     """
+    if not isinstance(s, Scenario):
+        raise ConfigError(
+            f"build takes a Scenario (prolong.app.load_scenario); got {type(s).__name__}"
+        )
+    if s.hierarchy is not None:
+        raise ConfigError(
+            "this scenario has [[channels]] or [[mission.phases]]: build one of its loops "
+            "(scenario.hierarchy.loops[i][k]) or run the tiers (prolong.app.hierarchy)"
+        )
+    if reference is not None and not callable(reference):
+        raise ConfigError(
+            f"build(reference=...) takes a prolong.simulation.references.Reference; got "
+            f"{type(reference).__name__}"
+        )
     reference = build_reference(s) if reference is None else reference
     warnings = scenario_warnings(s, reference)
     controller, limits, unscaled = build_controller(s)

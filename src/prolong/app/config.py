@@ -236,6 +236,7 @@ class Constraints(Section):
 
 
 ShortName = Annotated[str, Field(min_length=1, max_length=60)]
+AmbientK = Annotated[float, Field(gt=100, le=1000), _MAG]  # a plausible ambient [K]
 
 
 class PhaseTable(Section):
@@ -266,7 +267,7 @@ class ChannelTable(Section):
     """unique"""
     initial_damage: Annotated[float, Field(ge=0, lt=1), _MAG] | None = None
     """life fraction L already consumed (default [prognostics] initial_damage)"""
-    ambient_K: Annotated[float, Field(gt=100, le=1000), _MAG] | None = None
+    ambient_K: AmbientK | None = None
     """ambient temperature of this actuator [K] (default the fault's own)"""
     effectiveness: Annotated[float, Field(gt=0, le=1e6), _MAG] = 1.0
     """e_i, effect per unit set-point (normalized to sum 1)"""
@@ -912,6 +913,8 @@ def _message(
         inner: ErrorDetails = {**err, "loc": loc[2:]}
         return _message(label, sub, inner,
                         entry if isinstance(entry, dict) else {}, (), "")  # fmt: skip
+    if kind == "missing":
+        return f"{where(section, key, with_value=False)}: required"
     if kind == "extra_forbidden":
         names = [*model.model_fields, *(k for k in known if k not in model.model_fields)]
         return str(unknown_key(section, key, value, names, unknown_context))

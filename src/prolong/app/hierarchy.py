@@ -179,10 +179,13 @@ def parse_hierarchy(data: Mapping[str, Any], s: Scenario) -> Hierarchy:
     """
     channels = _channels(data.get("channels"), s)
     phases = _phases(s.config.mission.phases)
+    from prolong.app.builder import build_reference
+
     commands = []
     for p in phases:
         try:
             commands.append(_loop(s, None, p))
+            build_reference(commands[-1])  # its table read (a csv path that exists)
         except ConfigError as exc:
             raise ConfigError(f"[[mission.phases]] {p.phase.name!r}: {exc}") from None
     loops = []
@@ -252,6 +255,8 @@ def tiers_of(s: Scenario) -> tuple[list[Channel], list[MissionPhase]]:
     runs its own loop of each phase, built when ``s`` was read, at a demand)."""
     from prolong.app.builder import build_reference
 
+    if not isinstance(s, Scenario):
+        raise ConfigError(f"tiers_of takes a Scenario; got {type(s).__name__}")
     h = s.hierarchy
     if h is None:
         raise ConfigError("this scenario has no [[channels]] or [[mission.phases]]")

@@ -38,7 +38,9 @@ __all__ = [
 class Record(BaseModel):
     """A JSON object of a results file: no key beyond those described."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, use_attribute_docstrings=True)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, strict=True, allow_inf_nan=False, use_attribute_docstrings=True
+    )
 
 
 # ------------------------------------------------------------------------ results

@@ -32,6 +32,7 @@ from prolong.app.config import (
     describe,
     read_load,
     read_section,
+    read_value,
     window_samples,
 )
 from prolong.app.schema import Key, Table, read_toml, shown, unknown_key, where
@@ -263,6 +264,18 @@ def derive(
     from prolong.app.faults import with_ambient
     from prolong.app.systems import plant_spec
 
+    if not isinstance(s, Scenario):
+        raise ConfigError(f"derive takes a Scenario; got {type(s).__name__}")
+    if s.hierarchy is not None:
+        raise ConfigError(
+            "derive makes one loop of a single-loop scenario; this one has [[channels]] or "
+            "[[mission.phases]] (its loops are scenario.hierarchy.loops)"
+        )
+    for name, table in (("plant", plant), *sections.items()):
+        if table is not None and not isinstance(table, Mapping):
+            raise ConfigError(f"scenario key {name} = {shown(table)}: expected a table")
+    if ambient_K is not None:
+        ambient_K = read_value("channels", "ambient_K", cfg.AmbientK, ambient_K)
     spec = plant_spec(s.model)
     system, config = s.system, s.config
     if plant:
@@ -278,6 +291,13 @@ def derive(
                 "scenario key plant: a channel's plant has the scenario's signals; these "
                 "change its states or disturbances"
             )
+        ours, theirs = s.system.roles, system.roles
+        for role in ("tracked", "units", "long_names"):
+            if getattr(ours, role) != getattr(theirs, role):
+                raise ConfigError(
+                    f"scenario key plant {role}: a channel's plant tracks the scenario's state "
+                    "with the scenario's names and units (it may change its parameters)"
+                )
         fields = {name: getattr(config, name) for name in type(config).model_fields}
         config = ScenarioConfig.of(config.signals, **(fields | {"plant": plant_cfg}))
     builtin = "fault" not in s.given

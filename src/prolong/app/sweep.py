@@ -273,6 +273,8 @@ def parse_sweep(spec: Mapping[str, Any], *, source: str = "<dict>", base_dir: Pa
     sweep = _read(spec)
     data0, scen_dir, _ = _base_scenario(sweep.scenario, base_dir)
     for key, value in sweep.set.items():
+        if key in sweep.grid:
+            raise ConfigError(f"[set] {key!r} is also on the [grid]: give it in one of them")
         _set_key(data0, key, value, "[set]")
     coords: dict[str, list[Any]] = {}
     for key, values in sweep.grid.items():
