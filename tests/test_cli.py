@@ -22,8 +22,8 @@ def test_model_json_has_the_documented_keys_and_values():
         "B_r",
         "B_v",
         "eigenvalues",
-        "steady_state_per_rad",
-        "steady_state_per_inlbf",
+        "steady_state_per_setpoint",
+        "steady_state_per_disturbance",
         "controllable",
         "observable",
     ):
@@ -32,10 +32,12 @@ def test_model_json_has_the_documented_keys_and_values():
     np.testing.assert_allclose(rep["A"], plant.A)
     lam = np.array(rep["eigenvalues"])
     assert lam.shape == (5, 2) and np.all(lam[:, 0] < 0)
-    np.testing.assert_allclose(rep["steady_state_per_rad"], [0, 8, 0, 1, 0], atol=1e-9)
+    assert rep["schema_version"] == 2 and "steady_state_per_rad" not in rep  # one key set
+    np.testing.assert_allclose(rep["steady_state_per_setpoint"], [0, 8, 0, 1, 0], atol=1e-9)
     # round-off is printed as what it is: the current per unit set-point is exactly 0 (no
     # load, no friction: the motor holds its angle without current), not 6.5e-12 A
-    assert rep["steady_state_per_rad"][0] == 0.0 and rep["steady_state_per_inlbf"][0] > 0.1
+    per_load = rep["steady_state_per_disturbance"]["T_load"]
+    assert rep["steady_state_per_setpoint"][0] == 0.0 and per_load[0] > 0.1
     assert rep["controllable"] is True and rep["observable"] is True
 
 

@@ -15,7 +15,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from prolong._version import __version__
+from prolong._version import SCHEMA_VERSION, __version__
 from prolong.errors import ConfigError, ProlongError
 
 if TYPE_CHECKING:  # the command imports its libraries where a command uses them
@@ -75,6 +75,7 @@ def _model_report(sc: Scenario) -> dict[str, Any]:
     per_r, per_v = (_at_precision(G, plant.A) for G in plant.steady_state_gains())
     lam = plant.eigenvalues()
     rep: dict[str, Any] = {
+        "schema_version": SCHEMA_VERSION,
         "model": system.description or system.name,
         "plant": system.name,
         "states": list(plant.state_names),
@@ -101,10 +102,6 @@ def _model_report(sc: Scenario) -> dict[str, Any]:
             {"name": f.name, "model": type(f).__name__, "driver": f.driver} for f in sc.faults
         ],
     }
-    if system.name == "x38_ema":  # the keys of earlier versions
-        rep["model"] = "X-38 rudder EMA (Appendix D, Table D.1)"
-        rep["steady_state_per_rad"] = rep["steady_state_per_setpoint"]
-        rep["steady_state_per_inlbf"] = per_v[:, 0].tolist()
     return rep
 
 
@@ -454,10 +451,9 @@ def _run_hierarchy(sc: Scenario, folder: OutputFolder, *, as_json: bool, plots: 
         written: list[Any] = [write_json(outdir / "results.json", outcome.to_json())]
         if plots:
             from prolong.plotting import save_figure
-            from prolong.plotting.hierarchy import plot_allocation, plot_channels
 
-            written.append(str(save_figure(plot_channels(outcome), outdir / "channels.png")))
-            written.append(str(save_figure(plot_allocation(outcome), outdir / "allocation.png")))
+            for kind in ("channels", "allocation"):
+                written.append(str(save_figure(outcome.plot(kind), outdir / f"{kind}.png")))
         folder.seal(written, scenario=sc.as_dict(), seeds={"supervisor": sc.config.supervisor.seed})
     files = folder.final(written)
     if as_json:
@@ -642,13 +638,11 @@ def _progress(total: int) -> Any:
 
 def _mission_plots(report: Any, outdir: Any) -> list[Any]:
     from prolong.plotting import save_figure
-    from prolong.plotting.missions import plot_health, plot_rul_cone, plot_survival
 
-    files = []
-    for name, fn in (("survival", plot_survival), ("rul_cone", plot_rul_cone),
-                     ("health", plot_health)):  # fmt: skip
-        files.append(save_figure(fn(report), outdir / f"{name}.png"))
-    return files
+    return [
+        save_figure(report.plot(name), outdir / f"{name}.png")
+        for name in ("survival", "rul_cone", "health")
+    ]
 
 
 def _print_missions(rep: dict[str, Any], source: str, files: list[str]) -> None:

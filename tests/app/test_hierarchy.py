@@ -142,6 +142,14 @@ def _row(o):
     return [f"{right.initial_damage:g}", level, shares, scale, lives]
 
 
+def test_the_outcome_plots_itself(sweep):
+    o = sweep[0.45]
+    for kind in ("channels", "allocation"):
+        assert o.plot(kind).axes
+    with pytest.raises(ConfigError, match="channels"):
+        o.plot("nope")
+
+
 def test_the_docs_table_is_what_the_tiers_give(sweep):
     """Every figure of docs/hierarchy.md's two-rudder table comes from this sweep."""
     docs = (Path(__file__).parents[2] / "docs" / "hierarchy.md").read_text()

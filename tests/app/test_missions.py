@@ -213,3 +213,15 @@ def test_the_phm_loses_the_current_readings_the_loop_sensor_lost():
         assert (k in sensor.driver_lost) is gone
         seen[gone] += 1
     assert min(seen.values()) > 50 and sensor.lost >= seen[True]
+
+
+def test_the_report_plots_itself_and_is_a_table(report):
+    """#25 item 3: a result holds its figures (plot()) and its series (to_pandas())."""
+    from prolong.errors import ConfigError
+
+    df = report.to_pandas()
+    assert len(df) == report.missions
+    for kind in ("survival", "rul_cone", "health"):
+        assert report.plot(kind).axes
+    with pytest.raises(ConfigError, match="survival"):
+        report.plot("nope")

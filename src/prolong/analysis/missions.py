@@ -26,6 +26,7 @@ from prolong.analysis.survival import (
     relative_accuracy,
     survival_at,
 )
+from prolong.errors import ConfigError
 from prolong.simulation.missions import MissionPair
 from prolong.simulation.two_scale import MissionTrace
 
@@ -156,6 +157,24 @@ class MissionReport:
         out["verdict"] = pr.verdict
         out["warnings"] = list(self.warnings)
         return out
+
+    def plot(self, kind: str = "survival", ax: Any = None) -> Any:
+        """One of the study's figures: ``"survival"`` (Kaplan-Meier of both arms),
+        ``"rul_cone"`` (one mission's predicted remaining life against the truth) or
+        ``"health"`` (its damage estimate against the true damage); returns the figure."""
+        from prolong.plotting import missions as plots
+
+        draw = {"survival": plots.plot_survival, "rul_cone": plots.plot_rul_cone,
+                "health": plots.plot_health}  # fmt: skip
+        if kind not in draw:
+            raise ConfigError(f"plot(kind={kind!r}): one of {', '.join(draw)}")
+        return draw[kind](self, ax)
+
+    def to_pandas(self) -> Any:
+        """One row per mission (what was drawn, both arms' failure times and censoring, the
+        largest ρ): the per-mission part of :meth:`to_xarray` as a ``pandas.DataFrame``."""
+        ds = self.to_xarray()
+        return ds[[n for n, v in ds.data_vars.items() if v.dims == ("mission",)]].to_dataframe()
 
     def to_xarray(self) -> Any:
         """Every mission's record as an ``xarray.Dataset`` (``missions.nc``): along

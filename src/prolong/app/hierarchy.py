@@ -215,6 +215,17 @@ class HierarchyOutcome:
             raise AttributeError(name)
         return getattr(self.tiers, name)
 
+    def plot(self, kind: str = "channels") -> Any:
+        """``"channels"`` (each channel's driver over the final stage and its life consumed
+        over the mission) or ``"allocation"`` (the shares over the stages, each phase's
+        scale against its ``min_scale``); returns the figure."""
+        from prolong.plotting.hierarchy import plot_allocation, plot_channels
+
+        draw = {"channels": plot_channels, "allocation": plot_allocation}
+        if kind not in draw:
+            raise ConfigError(f"plot(kind={kind!r}): one of {', '.join(draw)}")
+        return draw[kind](self)
+
     def to_json(self) -> dict[str, Any]:
         """The JSON object of ``prolong run --json`` for a scenario with channels/phases."""
         from prolong.analysis.reconfiguration import json_safe
