@@ -302,7 +302,7 @@ def test_a_supervisor_that_engages_at_a_higher_share_is_found_by_the_probe():
 def test_each_channel_in_each_phase_is_built_once_from_typed_objects(monkeypatch):
     """#25 item 2: the tiers compose objects (a channel's plant, limits and fault with a
     phase's command), built when the scenario is read; running them reads no TOML."""
-    import prolong.app.scenario as scenario_module
+    import prolong.app.loop as scenario_module
 
     d = _with(0.1, supervisor={"law": "off"}, simulation={"duration_s": 2.0, "steady_from_s": 1.0})
     d["channels"][1].update(
@@ -329,7 +329,10 @@ def test_each_channel_in_each_phase_is_built_once_from_typed_objects(monkeypatch
     def refuse(*_a, **_k):
         raise AssertionError("the tiers parsed a scenario")
 
-    monkeypatch.setattr(scenario_module, "parse_scenario", refuse)
+    import prolong.app.scenario as reader
+
+    monkeypatch.setattr(reader, "parse_scenario", refuse)
+    monkeypatch.setattr(scenario_module, "read_loop", refuse)
     monkeypatch.setattr(scenario_module, "_read_plant", refuse)
     o = run_hierarchy(s)
     assert o.runs[1][1].scenario is right_training

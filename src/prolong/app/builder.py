@@ -18,7 +18,7 @@ import numpy as np
 
 from prolong.analysis.reconfiguration import Reconfiguration, compare_reconfiguration
 from prolong.app.config import SupervisorSettings
-from prolong.app.scenario import Scenario, window_samples
+from prolong.app.loop import Scenario, window_samples
 from prolong.app.schema import where
 from prolong.app.systems import plant_spec
 from prolong.control.builder import setpoint_mpc

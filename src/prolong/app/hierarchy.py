@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from prolong.app.config import ChannelTable, PhaseTable, ScenarioConfig, Section, read_section
-from prolong.app.scenario import Scenario, derive
+from prolong.app.loop import Scenario, derive
 from prolong.errors import ConfigError
 from prolong.supervision.phases import Phase, check_phases
 from prolong.supervision.tiers import (

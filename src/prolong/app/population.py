@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from prolong.app.scenario import Scenario
+from prolong.app.loop import Scenario
 from prolong.errors import ConfigError
 from prolong.prognostics.faults import ArrheniusThermal
 from prolong.simulation.population import ActuatorPopulation, ParameterDrift

@@ -26,7 +26,7 @@ from prolong.analysis.reconfiguration import (
 )
 from prolong.app.builder import build
 from prolong.app.config import SupervisorSettings
-from prolong.app.scenario import Scenario
+from prolong.app.loop import Scenario
 from prolong.prognostics.phm import RULPrediction
 from prolong.simulation.closed_loop import ClosedLoopResult
 from prolong.simulation.references import (
