@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from prolong.errors import ConfigError, ShapeError
+from prolong.plants.ema import ema_phm
 from prolong.prognostics import (
     IEC_60085_CLASSES,
     ArrheniusThermal,
@@ -15,7 +16,6 @@ from prolong.prognostics import (
     PowerLawWear,
     PrognosticInput,
     WindingInsulationModel,
-    WindingPHM,
     arrhenius_preset,
     insulation_class,
     life_from_rate,
@@ -168,7 +168,7 @@ def test_fault_phm_checks_its_modes():
 
 def test_winding_phm_is_a_fault_phm_with_the_winding_preset():
     p = prognostic_preset("dissertation_table_7_3")
-    old = WindingPHM(WindingInsulationModel(p.params), p.zone, 300.0, error=0.395)
+    old = ema_phm(WindingInsulationModel(p.params), p.zone, 300.0, error=0.395)
     new = FaultPHM(
         modes=(arrhenius_preset("dissertation_table_7_3", driver="x0"),),
         state_names=tuple(f"x{i}" for i in range(5)),

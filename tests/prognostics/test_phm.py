@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
+from prolong.plants.ema import ema_phm
 from prolong.prognostics import (
     HOUR,
     PrognosticInput,
     WindingInsulationModel,
-    WindingPHM,
     error_bound,
     prognostic_preset,
     pui,
@@ -39,7 +39,7 @@ def test_section_7_7_1_numbers():
     Δt_RUL 637 h (+3%), ε* 4990 h (-0.3%), RLI 0.117 (+0.7%). PUI comes out -0.075; the
     printed -0.080 does not follow from the printed widths either ((5003-5393)/5393 = -0.072).
     """
-    phm = WindingPHM(WindingInsulationModel(PRESET.params), PRESET.zone, 300.0, error=0.395)
+    phm = ema_phm(WindingInsulationModel(PRESET.params), PRESET.zone, 300.0, error=0.395)
     i, dt = section_7_7_1_current()
     before = phm.predict(_u_f(i, dt))
     after = phm.predict(_u_f(np.sqrt(1 - 0.19) * i, dt))  # (1 - η) i² (7.17)
@@ -52,7 +52,7 @@ def test_section_7_7_1_numbers():
 
 def test_table_7_3_rli_column_is_reproduced():
     """Table 7.3 RLI for 0.1 ... 100 in*lbf with the load current 0.151 A/in*lbf known."""
-    phm = WindingPHM(WindingInsulationModel(PRESET.params), PRESET.zone, 300.0, error=0.395)
+    phm = ema_phm(WindingInsulationModel(PRESET.params), PRESET.zone, 300.0, error=0.395)
     table = {0.1: 0.112, 5.18: 0.112, 22.3: 0.110, 61.1: 0.105, 100.0: 0.096}
     for load, printed in table.items():
         i, dt = section_7_7_1_current()
@@ -66,7 +66,7 @@ def test_periodic_prediction_equals_brute_force_integration():
     """Damage after 2 h of the repeated duty: periodic shortcut vs step-by-step integration."""
     model = WindingInsulationModel(PRESET.params)
     i, dt = section_7_7_1_current(samples=100)
-    phm = WindingPHM(model, PRESET.zone, 300.0, error=0.0)
+    phm = ema_phm(model, PRESET.zone, 300.0, error=0.0)
     pred = phm.predict(_u_f(i, dt))
     reps = int(2 * HOUR / (i.size * dt))
     i2 = np.concatenate([np.tile(i**2, reps), i[:1] ** 2])
@@ -84,8 +84,8 @@ def test_envelope_rule_as_printed_does_not_give_table_7_3_under_load():
     load, but at 100 in*lbf the load current falls inside the error band and t_RUL(lb) drops
     far below Table 7.3's 453 h. The gain rule (default) gives 452 h."""
     model = WindingInsulationModel(PRESET.params)
-    gain = WindingPHM(model, PRESET.zone, 300.0, error=0.395)
-    env = WindingPHM(model, PRESET.zone, 300.0, error=0.395, rule="envelope")
+    gain = ema_phm(model, PRESET.zone, 300.0, error=0.395)
+    env = ema_phm(model, PRESET.zone, 300.0, error=0.395, rule="envelope")
     i, dt = section_7_7_1_current()
     assert env.predict(_u_f(i, dt)).t_lb_h == pytest.approx(gain.predict(_u_f(i, dt)).t_lb_h)
     off = 0.151 * 100.0

@@ -8,7 +8,8 @@ import pytest
 from scipy.optimize import minimize
 
 from prolong.errors import ConfigError
-from prolong.prognostics import WindingInsulationModel, WindingPHM, prognostic_preset
+from prolong.plants.ema import ema_phm
+from prolong.prognostics import WindingInsulationModel, prognostic_preset
 from prolong.supervision.phases import (
     ChannelForecast,
     DutyWindow,
@@ -129,7 +130,7 @@ def test_phases_are_checked():
 @pytest.fixture(scope="module")
 def phm():
     p = prognostic_preset("dissertation_table_7_3")
-    return WindingPHM(WindingInsulationModel(p.params), p.zone, 300.0)
+    return ema_phm(WindingInsulationModel(p.params), p.zone, 300.0)
 
 
 def _window(amp):

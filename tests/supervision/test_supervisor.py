@@ -7,7 +7,8 @@ import pytest
 
 from prolong.control import SetpointMPC
 from prolong.errors import ConfigError
-from prolong.prognostics import WindingInsulationModel, WindingPHM, prognostic_preset
+from prolong.plants.ema import ema_phm
+from prolong.prognostics import WindingInsulationModel, prognostic_preset
 from prolong.simulation import Sine, run_closed_loop
 from prolong.supervision import InflectionSearch, LowLevelSupervisor, RULTracking, inflection_rho
 from prolong.systems import discretize
@@ -49,7 +50,7 @@ def test_inflection_rho_7_9():
 @pytest.fixture(scope="module")
 def phm():
     p = prognostic_preset("dissertation_table_7_3")
-    return WindingPHM(WindingInsulationModel(p.params), p.zone, 300.0)
+    return ema_phm(WindingInsulationModel(p.params), p.zone, 300.0)
 
 
 def _run(plant, weights, limits, phm, law, mission, duration=20.0):

@@ -11,8 +11,8 @@ from prolong.analysis.efficiency import efficiency
 from prolong.control.builder import setpoint_mpc
 from prolong.control.constraints import SetpointLimits
 from prolong.control.mpc import SetpointMPC, SolverFactory
-from prolong.plants.ema import ema_system
-from prolong.prognostics.phm import FaultPHM, WindingPHM
+from prolong.plants.ema import ema_phm, ema_system
+from prolong.prognostics.phm import FaultPHM
 from prolong.prognostics.presets import prognostic_preset
 from prolong.prognostics.winding import WindingInsulationModel
 from prolong.simulation.closed_loop import ClosedLoopResult, ConstantLoad, run_closed_loop
@@ -89,9 +89,7 @@ def sine(frequency_hz: float = 2.0, amplitude_deg: float = 60.0, phase: float = 
 def phm(error: float = 0.395) -> FaultPHM:
     """The PHM module with the dissertation_table_7_3 preset at T_a = 300 K (§7.7.1)."""
     p = prognostic_preset("dissertation_table_7_3")
-    return WindingPHM(
-        WindingInsulationModel(p.params), p.zone, 300.0, error=error, state_names=PLANT.state_names
-    )
+    return ema_phm(WindingInsulationModel(p.params), p.zone, 300.0, error=error)
 
 
 def window(result: ClosedLoopResult, t_from: float) -> slice:

@@ -23,6 +23,10 @@ import numpy as np
 
 from prolong._validation import FloatArray, check_positive
 from prolong.errors import ConfigError
+from prolong.prognostics.faults import ArrheniusThermal
+from prolong.prognostics.hazard import HazardZone
+from prolong.prognostics.phm import DISSERTATION_CURRENT_SIGMA, FaultPHM
+from prolong.prognostics.winding import WindingInsulationModel
 from prolong.systems.linear import LinearPlant, PlantStack
 from prolong.systems.roles import DisplayUnit, PlantRoles, System
 
@@ -36,6 +40,7 @@ __all__ = [
     "ema_drift",
     "ema_from_parameters",
     "ema_matrices",
+    "ema_phm",
     "ema_plant",
     "ema_system",
     "sample_parameters",
@@ -457,3 +462,49 @@ def ema_drift() -> tuple[Any, ...]:
         ParameterDrift(parameter="k_t", per_damage=-KT_LOSS),
         ParameterDrift(parameter="k_e", per_damage=-KT_LOSS),
     )
+
+
+def ema_phm(
+    model: WindingInsulationModel,
+    zone: HazardZone,
+    ambient_K: float = 300.0,
+    *,
+    error: float = 1.96 * DISSERTATION_CURRENT_SIGMA,
+    rule: str = "gain",
+) -> FaultPHM:
+    """The PHM module of the EMA's winding-insulation fault (Appendix E) on its five states:
+    one :class:`~prolong.prognostics.faults.ArrheniusThermal` mode driven by the motor
+    current ``i_m``.
+
+    Parameters
+    ----------
+    model : WindingInsulationModel
+        Table E.1's constants.
+    zone : HazardZone
+        Failure when the consumed life enters ``[H_lb, H_ub]``.
+    ambient_K : float
+        Ambient temperature ``T_a`` [K].
+    error : float
+        Relative modeling-error bound of the current, ``e`` of (7.12) (default from §7.5's
+        current σ).
+    rule : {"gain", "envelope"}
+        See :class:`~prolong.prognostics.phm.FaultPHM`.
+
+    Returns
+    -------
+    FaultPHM
+        Its state names are :data:`EMA_STATE_NAMES`.
+
+    Examples
+    --------
+    >>> from prolong.prognostics import HazardZone, WindingInsulationModel, preset
+    >>> model = WindingInsulationModel(preset("dissertation_table_7_3"))
+    >>> phm = ema_phm(model, HazardZone(1.0, 1.2))
+    >>> phm.modes[0].driver, round(phm.error, 4)
+    ('i_m', 0.3947)
+    """
+    check_positive("ambient_K", ambient_K)
+    fault = ArrheniusThermal.from_winding(
+        model.params, driver="i_m", ambient_K=ambient_K, zone=zone
+    )
+    return FaultPHM(modes=(fault,), state_names=EMA_STATE_NAMES, error=error, rule=rule)

@@ -37,7 +37,6 @@ from prolong.prognostics.phm import (
     PHMModule,
     PrognosticInput,
     RULPrediction,
-    WindingPHM,
     error_bound,
 )
 from prolong.prognostics.presets import PROGNOSTIC_PRESETS, PrognosticPreset, prognostic_preset
@@ -73,7 +72,6 @@ __all__ = [
     "RULStatus",
     "RateModel",
     "WindingInsulationModel",
-    "WindingPHM",
     "WindingParameters",
     "WindingState",
     "arrhenius_preset",

@@ -17,8 +17,8 @@ prediction and ``β`` the type-II error, so the worst case is ``(1 + e) x̂`` an
 ``(1 - e) x̂`` (5.31)-(5.34). The worst case reaching ``H_lb`` gives ``t_RUL(lb)``, the best
 case reaching ``H_ub`` gives ``t_RUL(ub)`` (5.35)-(5.36).
 
-:class:`PHMModule` is the protocol a PHM implements; :func:`WindingPHM` builds the
-winding-insulation PHM of Appendix E.
+:class:`PHMModule` is the protocol a PHM implements (the X-38 EMA's winding PHM of
+Appendix E is :func:`prolong.plants.ema.ema_phm`).
 """
 
 from __future__ import annotations
@@ -32,10 +32,9 @@ import numpy as np
 
 from prolong._validation import FloatArray, check_positive
 from prolong.errors import ConfigError, ShapeError
-from prolong.prognostics.faults import ArrheniusThermal, FaultModel, LifeCurve
+from prolong.prognostics.faults import FaultModel, LifeCurve
 from prolong.prognostics.hazard import HazardZone, RULEstimate, RULStatus
 from prolong.prognostics.state_bounds import adjustment_bounds, boundary_states
-from prolong.prognostics.winding import WindingInsulationModel
 
 __all__ = [
     "DISSERTATION_CURRENT_SIGMA",
@@ -44,7 +43,6 @@ __all__ = [
     "PHMModule",
     "PrognosticInput",
     "RULPrediction",
-    "WindingPHM",
     "error_bound",
 ]
 
@@ -452,62 +450,3 @@ def _life(mode: FaultModel, driver: FloatArray, dt: float, L0: float) -> LifeCur
             "in time and damage (a negative or NaN rate?)"
         )
     return curve
-
-
-def WindingPHM(  # the name it had as a class; it builds a FaultPHM now
-    model: WindingInsulationModel,
-    zone: HazardZone,
-    ambient_K: float = 300.0,
-    *,
-    error: float = 1.96 * DISSERTATION_CURRENT_SIGMA,
-    current_index: int = 0,
-    rule: str = "gain",
-    state_names: Sequence[str] | None = None,
-) -> FaultPHM:
-    """The PHM module of the winding-insulation fault (Appendix E).
-
-    Parameters
-    ----------
-    model : WindingInsulationModel
-        Table E.1's constants.
-    zone : HazardZone
-        Failure when the consumed life enters ``[H_lb, H_ub]``.
-    ambient_K : float
-        Ambient temperature ``T_a`` [K].
-    error : float
-        Relative modeling-error bound of the current, ``e`` of (7.12).
-    current_index : int
-        Column of the motor current in ``x_m``.
-    rule : {"gain", "envelope"}
-        See :class:`FaultPHM`.
-    state_names : sequence of str, optional
-        Names of the columns of ``x_m`` (default: five, ``x0 ... x4``, as the EMA has).
-
-    Returns
-    -------
-    FaultPHM
-        A PHM module with one :class:`~prolong.prognostics.faults.ArrheniusThermal` mode,
-        driven by the motor current.
-
-    Raises
-    ------
-    ConfigError
-        If ``ambient_K`` is not positive, ``current_index`` is not a column, or ``error``
-        or ``rule`` is invalid.
-
-    Examples
-    --------
-    >>> from prolong.prognostics.winding import preset
-    >>> model = WindingInsulationModel(preset("dissertation_table_7_3"))
-    >>> phm = WindingPHM(model, HazardZone(1.0, 1.2))
-    >>> phm.modes[0].driver, round(phm.error, 4)
-    ('x0', 0.3947)
-    """
-    check_positive("ambient_K", ambient_K)
-    names = tuple(state_names) if state_names is not None else tuple(f"x{i}" for i in range(5))
-    if not 0 <= int(current_index) < len(names):
-        raise ConfigError(f"current_index {current_index} is not a column of {len(names)} states")
-    fault = ArrheniusThermal.from_winding(
-        model.params, driver=names[int(current_index)], ambient_K=ambient_K, zone=zone
-    )
-    return FaultPHM(modes=(fault,), state_names=names, error=error, rule=rule)
