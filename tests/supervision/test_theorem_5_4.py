@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from prolong.control import SetpointMPC
-from prolong.plants.ema import EMAParameters, ema_plant
-from prolong.prognostics import WindingInsulationModel, WindingPHM, prognostic_preset
+from prolong.plants.ema import EMAParameters, ema_phm, ema_plant
+from prolong.prognostics import WindingInsulationModel, prognostic_preset
 from prolong.simulation import Sine, run_closed_loop
 from prolong.supervision import InflectionSearch, LowLevelSupervisor
 from prolong.systems import discretize
@@ -17,7 +17,7 @@ DEG = np.pi / 180
 @pytest.fixture(scope="module")
 def phm():
     p = prognostic_preset("dissertation_table_7_3")
-    return WindingPHM(WindingInsulationModel(p.params), p.zone, 300.0)
+    return ema_phm(WindingInsulationModel(p.params), p.zone, 300.0)
 
 
 def _run(truth, model, weights, limits, phm, phm_input="measured"):
