@@ -257,7 +257,7 @@ def test_ema_unit_keys_and_generic_keys_are_the_same_scenario():
         (
             "A = [[-1.0, 0.0], [0.0, -2.0]]",
             "ambient_K = -1.0",
-            r"\[fault\] ambient_K = -1.0: must be > 0",
+            r"\[fault\] ambient_K = -1.0: must lie in \(100, 1000\]",
         ),
         (
             "A = [[-1.0, 0.0], [0.0, -2.0]]",

@@ -135,17 +135,27 @@ def test_the_causes_of_a_traceback_are_one_line_errors(tmp_path, scenario, files
     assert "root:x" not in err  # a line of the file is never printed
 
 
-def test_an_ambient_of_a_millikelvin_is_an_infinite_life_not_a_division_by_zero(tmp_path):
-    """It raised ZeroDivisionError in phm.py; the Arrhenius life at 1e-3 K is infinite, said
-    as such (null in JSON, RLI undefined with its reason)."""
+def test_an_ambient_of_a_millikelvin_is_refused_and_its_life_is_infinite_not_a_division(
+    tmp_path,
+):
+    """It raised ZeroDivisionError in phm.py. A scenario's ambient is now refused outside
+    (100, 1000] K (#31: plausibility, not only finiteness); the core still says that the
+    Arrhenius life at 1e-3 K is infinite rather than dividing by zero."""
+    import math
+
+    import numpy as np
+
+    from prolong.prognostics import ArrheniusThermal
+
     short = {"simulation": {"duration_s": 1.0, "steady_from_s": 0.5}}
     (tmp_path / "s.toml").write_text(to_toml({**short, "prognostics": {"ambient_K": 1e-3}}))
     code, out, err = _invoke(
         ["run", str(tmp_path / "s.toml"), "--json", "--no-plots", "--out", str(tmp_path / "o")], {}
     )
-    assert code == 0 and "Traceback" not in err, err
-    rep = json.loads(out)
-    assert rep["t_rul_lb_nominal_h"] is None and "rli" in rep["undefined"]
+    assert code == 2 and "Traceback" not in err and "(100, 1000]" in err, err
+    cold = ArrheniusThermal(driver="i", tau_s=7.5, gain_K_per_unit2=0.1, activation_K=9000.0,
+                            c0_s=1e-6, ambient_K=1e-3)  # fmt: skip
+    assert math.isinf(cold.life(np.ones(8), 0.1, 0.0).time_to(1.0))
 
 
 @pytest.mark.parametrize(

@@ -563,7 +563,7 @@ class ArrheniusFault(FaultConfig):
     """activation temperature E_a/k_B [K]"""
     c0_s: Positive | None = None
     """Arrhenius life constant [s]"""
-    ambient_K: Positive = 300.0
+    ambient_K: AmbientK = 300.0
     """ambient temperature [K]"""
 
 

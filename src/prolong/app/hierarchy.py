@@ -40,6 +40,9 @@ __all__ = [
 ]
 
 
+MAX_LOOPS = 64  # channels x phases: the loops each stage of the tiers simulates
+
+
 @dataclass(frozen=True)
 class ChannelSpec:
     """One actuator: name, life fraction already consumed, ambient temperature override
@@ -102,6 +105,11 @@ def _channels(raw: Any, s: Scenario) -> tuple[ChannelSpec, ...]:
         return (ChannelSpec("channel", d, None, 1.0, 1.0),)
     if not isinstance(raw, list) or not raw or not all(isinstance(c, Mapping) for c in raw):
         raise ConfigError("scenario key [[channels]]: expected one or more [[channels]] tables")
+    if len(raw) > MAX_LOOPS:
+        raise ConfigError(
+            f"scenario key [[channels]]: {len(raw)} channels; at most {MAX_LOOPS} (each runs "
+            "every phase at every stage of the tiers)"
+        )
     tables: list[ChannelTable] = []
     for n, c in enumerate(raw, 1):
         name = c.get("name")
@@ -179,6 +187,12 @@ def parse_hierarchy(data: Mapping[str, Any], s: Scenario) -> Hierarchy:
     """
     channels = _channels(data.get("channels"), s)
     phases = _phases(s.config.mission.phases)
+    if len(channels) * len(phases) > MAX_LOOPS:
+        raise ConfigError(
+            f"scenario keys [[channels]] x [[mission.phases]]: {len(channels)} channels in "
+            f"{len(phases)} phases are {len(channels) * len(phases)} loops to simulate at each "
+            f"stage of the tiers; at most {MAX_LOOPS}"
+        )
     from prolong.app.builder import build_reference
 
     commands = []

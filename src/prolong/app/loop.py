@@ -151,13 +151,16 @@ def read_loop(
         alias.apply(raw)
     sections: dict[str, Any] = {}
     for name, section_model in cfg.SECTIONS.items():
-        sections[name] = read_section(
-            name,
-            spec.sections.get(name, section_model),
-            _with_defaults(name, raw[name], spec.defaults),
-            context=names,
-            known=[a.key for a in spec.aliases if a.section == name],
-        )
+        try:
+            sections[name] = read_section(
+                name,
+                spec.sections.get(name, section_model),
+                _with_defaults(name, raw[name], spec.defaults),
+                context=names,
+                known=[a.key for a in spec.aliases if a.section == name],
+            )
+        except ConfigError as exc:
+            raise _as_given(exc, spec, data) from None
     load_defaults = {k: v for (sec, k), v in spec.defaults.items() if sec == "load"}
     load = read_load(
         raw["load"],
@@ -165,10 +168,14 @@ def read_loop(
         load_defaults,
         [a.key for a in spec.aliases if a.section == "load"],
     )
-    config = ScenarioConfig.of(names, plant=plant, load=load, **sections)
+    try:
+        config = ScenarioConfig.of(names, plant=plant, load=load, **sections)
+    except ConfigError as exc:
+        raise _as_given(exc, spec, data) from None
     faults = build_faults(
         data.get("fault"), config, system, spec, base, frozenset(data.get("prognostics", {}))
     )
+    _below_the_zones(config.prognostics.initial_damage, faults)
     return Scenario(
         config=config,
         system=system,
@@ -177,6 +184,20 @@ def read_loop(
         base_dir=base,
         given={k: v for k, v in data.items()},
     )
+
+
+def _as_given(exc: ConfigError, spec: SystemSpec, data: Mapping[str, Any]) -> ConfigError:
+    """``exc`` about a generic key the file gave under the plant's own name: that name and
+    value added (``current_sigma = 7`` is read as ``driver_sigma``)."""
+    text = str(exc)
+    for a in spec.aliases:
+        given = data.get(a.section)
+        if not isinstance(given, Mapping) or a.key not in given:
+            continue
+        target = f"[{'.'.join(a.target[:-1])}] {a.target[-1]}"
+        if f"key {target} " in text or f"key {target}:" in text:
+            return ConfigError(f"{text} (given as [{a.section}] {a.key} = {shown(given[a.key])})")
+    return exc
 
 
 def _read_plant(given: Mapping[str, Any], base: Path) -> tuple[SystemSpec, PlantConfig, System]:
@@ -194,6 +215,18 @@ def _read_plant(given: Mapping[str, Any], base: Path) -> tuple[SystemSpec, Plant
     system = spec.build(plant, base)
     check_hurwitz(system.plant.A, f"scenario key [plant] model = {spec.name!r}: the plant is")
     return spec, plant, system
+
+
+def _below_the_zones(damage: float, faults: tuple[FaultModel, ...]) -> None:
+    """The damage already consumed lies below every mode's hazard zone (at ``H_lb`` the
+    actuator has failed: nothing is left to predict)."""
+    for m in faults:
+        if damage >= m.zone.lower:
+            raise ConfigError(
+                f"scenario key [prognostics] initial_damage = {damage:g}: at or beyond the "
+                f"hazard zone of fault {m.name!r} (H_lb = {m.zone.lower:g}): the actuator has "
+                "failed already"
+            )
 
 
 def _signals(system: System) -> dict[str, tuple[str, ...]]:

@@ -366,6 +366,7 @@ _KINDS: dict[str, Any] = {
     "positive": Positive,
     "bool": bool,
     "count": Count,
+    "kelvin": cfg.AmbientK,
 }
 
 

@@ -109,7 +109,7 @@ PROGNOSTICS_KEYS: dict[str, tuple[str, Any, str, tuple[str, ...]]] = {
         "winding-insulation preset",
         ("dissertation_table_7_3", "as_printed", "as_printed_seconds"),
     ),
-    "ambient_K": ("positive", 300.0, "ambient temperature T_a [K]", ()),
+    "ambient_K": ("kelvin", 300.0, "ambient temperature T_a [K], in (100, 1000]", ()),
     "uncertainty": (
         "choice",
         "dissertation",

@@ -348,6 +348,10 @@ class Tabulated:
                 raise ConfigError(f"{label} line {lineno}: a value that is not a finite number")
             if max(abs(t_i), abs(v_i)) >= HUGE:
                 raise ConfigError(f"{label} line {lineno}: a magnitude of {HUGE:g} or more")
+            if any(0.0 < abs(x) < 1.0 / HUGE for x in (t_i, v_i)):
+                raise ConfigError(
+                    f"{label} line {lineno}: a magnitude below {1.0 / HUGE:g} (other than 0)"
+                )
             rows.append((t_i, v_i * scale))
         if len(rows) < 2:
             raise ConfigError(f"{label} holds {len(rows)} (t, value) row(s); a table needs two")
