@@ -4,7 +4,6 @@ found, each by name."""
 
 from __future__ import annotations
 
-import json
 import resource
 import shutil
 import subprocess
