@@ -392,6 +392,13 @@ def _derived_cases() -> Iterator[Case]:
         ),
         ("ambient 1e-3 K", {"prognostics": {"ambient_K": 1e-3}}, ("[prognostics] ambient_K",)),
         ("ambient 1e6 K", {"prognostics": {"ambient_K": 1e6}}, ("[prognostics] ambient_K",)),
+        ("ambient 1 K", {"prognostics": {"ambient_K": 1.0}}, ("[prognostics] ambient_K",)),
+        ("ambient 7 K", {"prognostics": {"ambient_K": 7.0}}, ("[prognostics] ambient_K",)),
+        (
+            "current_sigma beyond the bound",
+            {"prognostics": {"current_sigma": 7.0}},
+            ("[prognostics] current_sigma",),
+        ),
         ("beta tiny", {"prognostics": {"beta": 1e-300}}, ("[prognostics] beta",)),
         (
             "sigma with tiny beta",
