@@ -475,6 +475,10 @@ def test_factory_systems_must_be_stable_and_unreachable_drivers_are_warned(tmp_p
         parse_scenario(huge)
     huge["plant"] = {**huge["plant"], "A": [[-1.0]], "B_r": [[1e99]]}  # in range, together not
     huge["reference"] = {**huge.get("reference", {}), "amplitude": 1e99}
+    with pytest.raises(ConfigError, match=r"\[reference\]: the command reaches 1e\+99, more"):
+        run_scenario(parse_scenario(huge))  # #31: beyond 10x the set-point limit
+    huge["constraints"] = {**huge.get("constraints", {}), "setpoint_max": 9e99}  # plausible
+    huge["constraints"]["du_max"] = min(huge["constraints"].get("du_max", 1.0), 9e99)
     with pytest.raises(
         ConfigError,
         match=r"the run's .*overflow \(not finite\): check the scale of the plant \(\[plant\]",

@@ -65,3 +65,29 @@ def test_the_tiers_work_is_bounded_before_it_starts():
     wide = json.loads(json.dumps(data))
     wide["channels"] = [{"name": f"c{i}"} for i in range(MAX_LOOPS // 2 + 1)]
     _one_line(wide, r"\[\[channels\]\] x \[\[mission.phases\]\]: .* loops")
+
+
+def test_a_command_no_actuator_follows_is_refused_before_anything_runs():
+    """offset_deg = 9e99 made prolong mission's particle filter fail ('Probabilities contain
+    NaN') and prolong run report a 1e100 A nominal current."""
+    from prolong.app import build
+    from prolong.app.builder import PLAUSIBLE_EXCESS
+
+    for ref in ({"offset_deg": 9e99}, {"amplitude_deg": 60.0 * PLAUSIBLE_EXCESS * 1.01}):
+        s = parse_scenario({"reference": ref})
+        with pytest.raises(ConfigError, match=r"\[reference\]: the command reaches .* 60 deg"):
+            build(s)
+    build(parse_scenario({"reference": {"amplitude_deg": 60.0 * PLAUSIBLE_EXCESS * 0.99}}))
+
+
+def test_a_sensor_noisier_than_its_state_s_range_is_refused_by_the_name_given():
+    from prolong.app import build
+
+    b = build(parse_scenario({"sensors": {"current_noise": 9e99}}))
+    with pytest.raises(
+        ConfigError, match=r"driver_noise = 9e\+99: .*given as \[sensors\] current_"
+    ):
+        _ = b.sensors
+    b = build(parse_scenario({"sensors": {"state_noise": {"theta_l": 11.0}}}))
+    with pytest.raises(ConfigError, match=r"state_noise.theta_l = 11.0: .*\[-5, 5\]"):
+        _ = b.sensors

@@ -18,7 +18,7 @@ import numpy as np
 
 from prolong.analysis.reconfiguration import Reconfiguration, compare_reconfiguration
 from prolong.app.config import SupervisorSettings
-from prolong.app.loop import Scenario, window_samples
+from prolong.app.loop import Scenario, as_given, window_samples
 from prolong.app.schema import where
 from prolong.app.systems import plant_spec
 from prolong.control.builder import setpoint_mpc
@@ -206,6 +206,7 @@ def build(s: Scenario, *, reference: Reference | None = None) -> Built:
             f"{type(reference).__name__}"
         )
     reference = build_reference(s) if reference is None else reference
+    _check_command(s, reference)
     warnings = scenario_warnings(s, reference)
     controller, limits, unscaled = build_controller(s)
     if unscaled:
@@ -360,13 +361,47 @@ def loads(s: Scenario) -> tuple[float, ...]:
     return tuple(float(s.config.load[n]) for n in s.system.plant.disturbance_names)
 
 
+PLAUSIBLE_EXCESS = 10.0  # a command may exceed the set-point limit this many times, no more
+
+
+def _check_command(s: Scenario, reference: Reference) -> None:
+    """A command the actuator could be asked to follow: its peak over the run within
+    :data:`PLAUSIBLE_EXCESS` times the set-point limit (beyond it the nominal loop's figures,
+    and a mission's sensors and filter, are numbers of no actuator: 1e100 A)."""
+    t = np.linspace(0.0, s.config.simulation.duration_s, 2001)
+    with np.errstate(all="ignore"):
+        peak = float(np.max(np.abs(reference(t))))
+    u_max = build_limits(s).u_max
+    if not math.isfinite(peak) or peak > PLAUSIBLE_EXCESS * u_max:
+        raise ConfigError(
+            f"scenario key [reference]: the command reaches {_setpoint_text(s, peak, '.4g')}, "
+            f"more than {PLAUSIBLE_EXCESS:g} times the set-point limit "
+            f"{_setpoint_text(s, u_max, '.4g')} ([constraints]): no actuator follows it; "
+            "check its amplitude, offset, slope and scale"
+        )
+
+
+def _noise_check(s: Scenario, key: str, state: str, sigma: float) -> None:
+    """A sensor's σ within the width of its state's plausible range (where one is known)."""
+    span = s.system.roles.plausible_range.get(state)
+    if span is None or sigma <= span[1] - span[0]:
+        return
+    exc = ConfigError(
+        f"{where('sensors', key, sigma)}: wider than {state}'s whole plausible range "
+        f"[{span[0]:g}, {span[1]:g}] {s.system.unit(state)}: not a sensor"
+    )
+    raise as_given(exc, plant_spec(s.model), s.given)
+
+
 def sensors_of(s: Scenario) -> Sensors:
     """``[sensors]`` as :class:`~prolong.simulation.sensors.Sensors` (the states by index)."""
     c = s.config.sensors
     names = s.system.plant.state_names
     noise = np.zeros(len(names))
     for name, v in (c.state_noise or {}).items():
+        _noise_check(s, f"state_noise.{name}", name, float(v))
         noise[s.system.index(name)] = float(v)
+    _noise_check(s, "driver_noise", s.driver, float(c.driver_noise))
     given = c.measured
     if given is None:
         measured = tuple(range(len(names)))

@@ -160,7 +160,7 @@ def read_loop(
                 known=[a.key for a in spec.aliases if a.section == name],
             )
         except ConfigError as exc:
-            raise _as_given(exc, spec, data) from None
+            raise as_given(exc, spec, data) from None
     load_defaults = {k: v for (sec, k), v in spec.defaults.items() if sec == "load"}
     load = read_load(
         raw["load"],
@@ -171,7 +171,7 @@ def read_loop(
     try:
         config = ScenarioConfig.of(names, plant=plant, load=load, **sections)
     except ConfigError as exc:
-        raise _as_given(exc, spec, data) from None
+        raise as_given(exc, spec, data) from None
     faults = build_faults(
         data.get("fault"), config, system, spec, base, frozenset(data.get("prognostics", {}))
     )
@@ -186,7 +186,7 @@ def read_loop(
     )
 
 
-def _as_given(exc: ConfigError, spec: SystemSpec, data: Mapping[str, Any]) -> ConfigError:
+def as_given(exc: ConfigError, spec: SystemSpec, data: Mapping[str, Any]) -> ConfigError:
     """``exc`` about a generic key the file gave under the plant's own name: that name and
     value added (``current_sigma = 7`` is read as ``driver_sigma``)."""
     text = str(exc)
