@@ -91,3 +91,13 @@ def test_a_sensor_noisier_than_its_state_s_range_is_refused_by_the_name_given():
     b = build(parse_scenario({"sensors": {"state_noise": {"theta_l": 11.0}}}))
     with pytest.raises(ConfigError, match=r"state_noise.theta_l = 11.0: .*\[-5, 5\]"):
         _ = b.sensors
+
+
+@pytest.mark.parametrize("f", [9.9e99, 9223372036854775807.0])
+def test_a_sine_whose_phase_has_lost_its_digits_is_refused_by_its_key(f):
+    """feasibility spoke of steady_from_s, mission of the duration, for these frequencies."""
+    from prolong.app import build
+
+    s = parse_scenario({"reference": {"frequency_hz": f}})
+    with pytest.raises(ConfigError, match=r"\[reference\] frequency_hz = .* loses its digits"):
+        build(s)

@@ -362,13 +362,22 @@ def loads(s: Scenario) -> tuple[float, ...]:
 
 
 PLAUSIBLE_EXCESS = 10.0  # a command may exceed the set-point limit this many times, no more
+DIGITS_CYCLES = 1e12  # periods in a run beyond which 2 pi f t keeps < 4 significant digits
 
 
 def _check_command(s: Scenario, reference: Reference) -> None:
     """A command the actuator could be asked to follow: its peak over the run within
     :data:`PLAUSIBLE_EXCESS` times the set-point limit (beyond it the nominal loop's figures,
     and a mission's sensors and filter, are numbers of no actuator: 1e100 A)."""
-    t = np.linspace(0.0, s.config.simulation.duration_s, 2001)
+    T = s.config.simulation.duration_s
+    if isinstance(reference, Sine) and reference.frequency_hz * T > DIGITS_CYCLES:
+        raise ConfigError(
+            f"{where('reference', 'frequency_hz', s.config.reference.frequency_hz)}: "
+            f"{reference.frequency_hz * T:.3g} periods in the {T:g} s run; beyond "
+            f"{DIGITS_CYCLES:.0e} the phase 2 pi f t loses its digits and the sine is not "
+            "the one written"
+        )
+    t = np.linspace(0.0, T, 2001)
     with np.errstate(all="ignore"):
         peak = float(np.max(np.abs(reference(t))))
     u_max = build_limits(s).u_max
