@@ -83,14 +83,12 @@ def test_a_command_no_actuator_follows_is_refused_before_anything_runs():
 def test_a_sensor_noisier_than_its_state_s_range_is_refused_by_the_name_given():
     from prolong.app import build
 
-    b = build(parse_scenario({"sensors": {"current_noise": 9e99}}))
-    with pytest.raises(
-        ConfigError, match=r"driver_noise = 9e\+99: .*given as \[sensors\] current_"
-    ):
-        _ = b.sensors
-    b = build(parse_scenario({"sensors": {"state_noise": {"theta_l": 11.0}}}))
+    s = parse_scenario({"sensors": {"current_noise": 9e99}})  # refused by every command
+    with pytest.raises(ConfigError, match=r"driver_noise = 9e\+99: .*as \[sensors\] current_"):
+        build(s)
+    s = parse_scenario({"sensors": {"state_noise": {"theta_l": 11.0}}})
     with pytest.raises(ConfigError, match=r"state_noise.theta_l = 11.0: .*\[-5, 5\]"):
-        _ = b.sensors
+        build(s)
 
 
 @pytest.mark.parametrize("f", [9.9e99, 9223372036854775807.0])

@@ -207,6 +207,7 @@ def build(s: Scenario, *, reference: Reference | None = None) -> Built:
         )
     reference = build_reference(s) if reference is None else reference
     _check_command(s, reference)
+    _check_noise(s)  # by every command, not only those that build the sensors
     warnings = scenario_warnings(s, reference)
     controller, limits, unscaled = build_controller(s)
     if unscaled:
@@ -402,15 +403,21 @@ def _noise_check(s: Scenario, key: str, state: str, sigma: float) -> None:
     raise as_given(exc, plant_spec(s.model), s.given)
 
 
+def _check_noise(s: Scenario) -> None:
+    c = s.config.sensors
+    for name, v in (c.state_noise or {}).items():
+        _noise_check(s, f"state_noise.{name}", name, float(v))
+    _noise_check(s, "driver_noise", s.driver, float(c.driver_noise))
+
+
 def sensors_of(s: Scenario) -> Sensors:
     """``[sensors]`` as :class:`~prolong.simulation.sensors.Sensors` (the states by index)."""
     c = s.config.sensors
     names = s.system.plant.state_names
     noise = np.zeros(len(names))
+    _check_noise(s)
     for name, v in (c.state_noise or {}).items():
-        _noise_check(s, f"state_noise.{name}", name, float(v))
         noise[s.system.index(name)] = float(v)
-    _noise_check(s, "driver_noise", s.driver, float(c.driver_noise))
     given = c.measured
     if given is None:
         measured = tuple(range(len(names)))

@@ -393,6 +393,13 @@ def _derived_cases() -> Iterator[Case]:
         ("ambient 1e-3 K", {"prognostics": {"ambient_K": 1e-3}}, ("[prognostics] ambient_K",)),
         ("ambient 1e6 K", {"prognostics": {"ambient_K": 1e6}}, ("[prognostics] ambient_K",)),
         ("ambient 1 K", {"prognostics": {"ambient_K": 1.0}}, ("[prognostics] ambient_K",)),
+        ("offset 9e99 deg", {"reference": {"offset_deg": 9e99}}, ("[reference]",)),
+        ("current noise 9e99 A", {"sensors": {"current_noise": 9e99}}, ("current_noise",)),
+        (
+            "frequency 9.9e99 Hz",
+            {"reference": {"frequency_hz": 9.9e99}},
+            ("[reference] frequency_hz",),
+        ),
         ("ambient 7 K", {"prognostics": {"ambient_K": 7.0}}, ("[prognostics] ambient_K",)),
         (
             "current_sigma beyond the bound",
