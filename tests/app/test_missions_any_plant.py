@@ -170,15 +170,15 @@ def test_a_filter_with_nothing_to_weigh_is_warned_of():
         ),
         (
             {"population": {"drift": [{"parameter": "A[v,i]", "per_damag": -0.1}]}},
-            "unknown key \\[population.drift\\[0\\]\\] per_damag",
+            "unknown key \\[population.drift #1\\] per_damag",
         ),
         (
             {"population": {"drift": [{"parameter": "A[v,i]", "per_damage": 1e300}]}},
-            "\\[population.drift\\[0\\]\\] per_damage = 1e\\+300: must lie in \\[-10, 10\\]",
+            "\\[population.drift #1\\] per_damage = 1e\\+300: must lie in \\[-10, 10\\]",
         ),
         (
             {"population": {"drift": [{"per_damage": -0.1}]}},
-            "\\[population.drift\\[0\\]\\] parameter: required",
+            "\\[population.drift #1\\] parameter: required",
         ),
     ],
 )

@@ -907,7 +907,7 @@ def _message(
     if len(loc) > 2 and isinstance(loc[1], int) and sub is not None:  # a table of a list
         entries = data.get(key)
         entry = entries[loc[1]] if isinstance(entries, list) and loc[1] < len(entries) else {}
-        label = f"{section}.{key}[{loc[1]}]"
+        label = f"{section}.{key} #{loc[1] + 1}"  # counted from 1, as [[channels]] are
         if kind == "missing":
             return f"scenario key [{label}] {loc[2]}: required"
         inner: ErrorDetails = {**err, "loc": loc[2:]}
