@@ -104,6 +104,10 @@ def _readme_quotes(rep: dict) -> None:
     assert f"{rep['rli']:.{len(rli) - 2}f}" == rli
     assert f"{-rep['pui']:.{len(pui) - 2}f}" == pui
     assert rep["mission_met"] and not rep["mission_met_nominal"]
+    m = re.search(r"`rms_driver_nominal` = ([\d.]+) A", text)
+    assert m, "the README no longer quotes the nominal RMS current"
+    assert f"{rep['rms_driver_nominal']:.{len(m.group(1)) - 2}f}" == m.group(1)
+    assert rep["schema_version"] == 2 and "rms_current_nominal_A" not in rep
 
 
 def test_run_readable_table_names_the_plot(tmp_path):

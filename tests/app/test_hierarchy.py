@@ -7,6 +7,7 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from prolong.app import parse_scenario, run_scenario
@@ -144,8 +145,11 @@ def _row(o):
 
 def test_the_outcome_plots_itself(sweep):
     o = sweep[0.45]
-    for kind in ("channels", "allocation"):
-        assert o.plot(kind).axes
+    assert o.plot("channels").axes
+    bars = [r.get_height() for ax in o.plot("allocation").axes for c in ax.containers for r in c]
+    assert any(
+        np.allclose(bars[i : i + len(o.scales)], o.scales) for i in range(len(bars))
+    )  # the phases' scales the tiers ended with, not another figure's
     with pytest.raises(ConfigError, match="channels"):
         o.plot("nope")
 

@@ -49,6 +49,7 @@ __all__ = [
     "build_limits",
     "build_phm",
     "build_reference",
+    "command_of",
     "loads",
     "phm_error",
     "scenario_warnings",
@@ -206,9 +207,9 @@ def build(s: Scenario, *, reference: Reference | None = None) -> Built:
             f"{type(reference).__name__}"
         )
     reference = build_reference(s) if reference is None else reference
-    _check_command(s, reference)
+    values = _check_command(s, reference)
     _check_noise(s)  # by every command, not only those that build the sensors
-    warnings = scenario_warnings(s, reference)
+    warnings = scenario_warnings(s, reference, values)
     controller, limits, unscaled = build_controller(s)
     if unscaled:
         warnings.append(
@@ -236,10 +237,20 @@ def build(s: Scenario, *, reference: Reference | None = None) -> Built:
     )
 
 
-def build_reference(s: Scenario, demand: float = 1.0) -> Reference:
+def build_reference(
+    s: Scenario, demand: float = 1.0, *, command: Reference | None = None
+) -> Reference:
     """The reference of ``[reference]`` in the plant's units, times ``[reference] scale``
-    and ``demand`` (a channel's share of a phase's command, say)."""
-    return scaled(_reference(s), float(demand) * float(s.config.reference.scale))
+    and ``demand`` (a channel's share of a phase's command, say); ``command`` is
+    :func:`command_of` ``(s)`` when it was built already (a table read once)."""
+    base = command_of(s) if command is None else command
+    return scaled(base, float(demand) * float(s.config.reference.scale))
+
+
+def command_of(s: Scenario) -> Reference:
+    """``[reference]`` as a reference in the plant's units, before its ``scale`` (a CSV
+    table is read here)."""
+    return _reference(s)
 
 
 def _reference(s: Scenario) -> Reference:
@@ -366,10 +377,17 @@ PLAUSIBLE_EXCESS = 10.0  # a command may exceed the set-point limit this many ti
 DIGITS_CYCLES = 1e12  # periods in a run beyond which 2 pi f t keeps < 4 significant digits
 
 
-def _check_command(s: Scenario, reference: Reference) -> None:
+def _samples(s: Scenario, reference: Reference) -> np.ndarray:
+    """The command at 2001 points of the run (what the checks and warnings look at)."""
+    with np.errstate(all="ignore"):
+        return np.asarray(reference(np.linspace(0.0, s.config.simulation.duration_s, 2001)))
+
+
+def _check_command(s: Scenario, reference: Reference) -> np.ndarray:
     """A command the actuator could be asked to follow: its peak over the run within
     :data:`PLAUSIBLE_EXCESS` times the set-point limit (beyond it the nominal loop's figures,
-    and a mission's sensors and filter, are numbers of no actuator: 1e100 A)."""
+    and a mission's sensors and filter, are numbers of no actuator: 1e100 A); returns its
+    samples (:func:`_samples`)."""
     T = s.config.simulation.duration_s
     if isinstance(reference, Sine) and reference.frequency_hz * T > DIGITS_CYCLES:
         raise ConfigError(
@@ -378,9 +396,8 @@ def _check_command(s: Scenario, reference: Reference) -> None:
             f"{DIGITS_CYCLES:.0e} the phase 2 pi f t loses its digits and the sine is not "
             "the one written"
         )
-    t = np.linspace(0.0, T, 2001)
-    with np.errstate(all="ignore"):
-        peak = float(np.max(np.abs(reference(t))))
+    values = _samples(s, reference)
+    peak = float(np.max(np.abs(values)))
     u_max = build_limits(s).u_max
     if not math.isfinite(peak) or peak > PLAUSIBLE_EXCESS * u_max:
         raise ConfigError(
@@ -389,6 +406,7 @@ def _check_command(s: Scenario, reference: Reference) -> None:
             f"{_setpoint_text(s, u_max, '.4g')} ([constraints]): no actuator follows it; "
             "check its amplitude, offset, slope and scale"
         )
+    return values
 
 
 def _noise_check(s: Scenario, key: str, state: str, sigma: float) -> None:
@@ -444,10 +462,12 @@ def sensors_of(s: Scenario) -> Sensors:
         raise ConfigError(f"[sensors] {exc}") from None
 
 
-def scenario_warnings(s: Scenario, reference: Reference) -> list[str]:
+def scenario_warnings(
+    s: Scenario, reference: Reference, values: np.ndarray | None = None
+) -> list[str]:
     """What is odd about how the scenario is set, before anything runs: keys that are not
     used, a reference beyond the aliasing bound, the set-point limits or its table, a
-    degenerate reference."""
+    degenerate reference (``values``: its samples, if already taken)."""
     out: list[str] = []
     given = s.given.get("supervisor", {})
     idle = sorted(k for k in (given if isinstance(given, Mapping) else {}) if k != "law")
@@ -468,8 +488,7 @@ def scenario_warnings(s: Scenario, reference: Reference) -> list[str]:
         out.append(
             f"reference table starts at {reference.t[0]:g} s; its first value is held before"
         )
-    t = np.linspace(0.0, s.config.simulation.duration_s, 2001)
-    values = reference(t)
+    values = _samples(s, reference) if values is None else values
     out += _degenerate_reference(s, reference, values)
     peak = float(np.max(np.abs(values)))
     u_max = build_limits(s).u_max

@@ -18,6 +18,7 @@ from typing import Any
 from prolong.app.config import ChannelTable, PhaseTable, ScenarioConfig, Section, read_section
 from prolong.app.loop import Scenario, derive
 from prolong.errors import ConfigError
+from prolong.simulation.references import Reference
 from prolong.supervision.phases import Phase, check_phases
 from prolong.supervision.tiers import (
     LEVELS,
@@ -81,6 +82,8 @@ class Hierarchy:
         fault state, and the phase's command at demand 1).
     commands : tuple of Scenario
         Phase ``k``'s command on the scenario's own plant (the reference of the tiers).
+    references : tuple of Reference
+        Each phase's ``[reference]`` built (before its ``scale``; a table read once).
     config : ScenarioConfig
         The configuration they were built from.
     """
@@ -89,6 +92,7 @@ class Hierarchy:
     phases: tuple[PhaseSpec, ...]
     loops: tuple[tuple[Scenario, ...], ...]
     commands: tuple[Scenario, ...]
+    references: tuple[Reference, ...]
     config: ScenarioConfig
 
 
@@ -193,13 +197,13 @@ def parse_hierarchy(data: Mapping[str, Any], s: Scenario) -> Hierarchy:
             f"{len(phases)} phases are {len(channels) * len(phases)} loops to simulate at each "
             f"stage of the tiers; at most {MAX_LOOPS}"
         )
-    from prolong.app.builder import build_reference
+    from prolong.app.builder import command_of
 
-    commands = []
+    commands, references = [], []
     for p in phases:
         try:
             commands.append(_loop(s, None, p))
-            build_reference(commands[-1])  # its table read (a csv path that exists)
+            references.append(command_of(commands[-1]))  # a table read here, once
         except ConfigError as exc:
             raise ConfigError(f"[[mission.phases]] {p.phase.name!r}: {exc}") from None
     loops = []
@@ -208,7 +212,7 @@ def parse_hierarchy(data: Mapping[str, Any], s: Scenario) -> Hierarchy:
             loops.append(tuple(_loop(s, c, p) for p in phases))
         except ConfigError as exc:
             raise ConfigError(f"[[channels]] {c.name!r}: {exc}") from None
-    return Hierarchy(channels, phases, tuple(loops), tuple(commands), s.config)
+    return Hierarchy(channels, phases, tuple(loops), tuple(commands), tuple(references), s.config)
 
 
 @dataclass(frozen=True, eq=False)
@@ -258,7 +262,8 @@ def _channels_of(h: Hierarchy) -> list[Channel]:
 
         def run(k: int, demand: float, _ref: Any, i: int = i) -> Any:
             loop = h.loops[i][k]
-            return run_scenario(loop, reference=build_reference(loop, demand))
+            command = build_reference(loop, demand, command=h.references[k])
+            return run_scenario(loop, reference=command)
 
         out.append(
             Channel(
@@ -292,7 +297,8 @@ def tiers_of(s: Scenario) -> tuple[list[Channel], list[MissionPhase]]:
             "dict) instead, or run prolong.supervision.run_tiers with Channel objects"
         )
     phases = [
-        MissionPhase(p.phase, build_reference(c)) for p, c in zip(h.phases, h.commands, strict=True)
+        MissionPhase(p.phase, build_reference(c, command=r))
+        for p, c, r in zip(h.phases, h.commands, h.references, strict=True)
     ]
     return _channels_of(h), phases
 
