@@ -148,18 +148,26 @@ class Built:
             initial_damage=c.prognostics.initial_damage,
         )
 
-    def supervisor(self) -> LowLevelSupervisor | None:
+    def supervisor(
+        self, *, law: str | None = None, t_mission_h: float | None = None
+    ) -> LowLevelSupervisor | None:
         """A new supervisor of Fig. 4.5 (it keeps a history: one per run), or None with
-        ``[supervisor] law = "off"``."""
+        ``[supervisor] law = "off"``; ``law`` and ``t_mission_h``, when given, replace the
+        scenario's (``prolong compare`` runs both laws over a range of missions)."""
         s, sup = self.scenario, self.scenario.config.supervisor
-        if self.period is None or self.horizon is None:
+        law = law or sup.law
+        if law == "off":
             return None
+        period, horizon = self.period, self.horizon
+        if period is None or horizon is None:  # the scenario's own law is off
+            period = _supervisor_period(s, self.reference, [])
+            horizon = _supervisor_horizon(s, self.reference, period)
         return LowLevelSupervisor(
-            law=build_law(sup),
+            law=build_law(sup, law),
             phm=self.phm,
-            t_mission_h=s.config.mission.t_mission_h,
-            period=self.period,
-            horizon=self.horizon,
+            t_mission_h=s.config.mission.t_mission_h if t_mission_h is None else t_mission_h,
+            period=period,
+            horizon=horizon,
             rho0=sup.rho0,
             cost_state=s.system.index(s.driver),
             rng=np.random.default_rng(sup.seed),

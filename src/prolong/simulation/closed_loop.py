@@ -228,11 +228,23 @@ class ClosedLoopResult:
         Continuous mode: the trapezoidal integral over the fine grid divided by the time
         span; discrete mode: the mean over the samples (the sampled cost of (7.2)).
         """
+        j = self.index(state) if isinstance(state, str) else state
+        return self._time_mean(self.x[:, j] ** 2, t_from)
+
+    def tracking_mean_square(self, t_from: float = 0.0) -> float:
+        """Time average of ``(x_tracked - r)²`` from ``t_from`` on, as :meth:`mean_square`
+        takes it: the tracking loss against the reference of the run."""
+        if self.tracked is None:
+            raise ConfigError("the run has no tracked state (it was not given a System)")
+        return self._time_mean((self.state(self.tracked) - self.r) ** 2, t_from)
+
+    def _time_mean(self, values: FloatArray, t_from: float) -> float:
+        """The time average of ``values`` on the grid from ``t_from`` on (trapezoids on the
+        fine grid; the mean of the samples in discrete mode)."""
         keep = self.t >= t_from - 1e-12
         if np.count_nonzero(keep) < 2:
             raise ConfigError(f"no samples after t = {t_from} s; run longer")
-        j = self.index(state) if isinstance(state, str) else state
-        sq = self.x[keep, j] ** 2
+        sq = values[keep]
         if self.mode is PlantMode.DISCRETE:
             return float(np.mean(sq))
         tt = self.t[keep]

@@ -1,0 +1,98 @@
+"""``prolong compare``: a scenario's methods side by side
+(:func:`~prolong.analysis.comparison.compare_methods` on what :func:`~prolong.app.build`
+makes of it), here or on Dask through the sweep's client."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from prolong.analysis.comparison import Comparison, Knobs, compare_methods, default_knobs
+from prolong.app.builder import Built, build
+from prolong.app.loop import Scenario
+from prolong.errors import ConfigError
+from prolong.supervision.supervisor import LowLevelSupervisor
+
+__all__ = ["SupervisorFactory", "compare_scenario"]
+
+LAWS = ("rul_tracking", "inflection")
+
+
+@dataclass(frozen=True, eq=False)
+class SupervisorFactory:
+    """A new supervisor of ``law`` for a mission of ``t_mission_h`` hours (picklable: the
+    points may run on Dask workers)."""
+
+    built: Built
+    law: str
+
+    def __call__(self, t_mission_h: float) -> LowLevelSupervisor:
+        sup = self.built.supervisor(law=self.law, t_mission_h=t_mission_h)
+        if sup is None:  # pragma: no cover - law is never "off" here
+            raise ConfigError(f"no supervisor for law {self.law!r}")
+        return sup
+
+
+def compare_scenario(
+    s: Scenario,
+    *,
+    knobs: Knobs | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+) -> Comparison:
+    """Every method of :mod:`prolong.analysis.comparison` on scenario ``s``.
+
+    ``supervised`` is the scenario's ``[supervisor] law`` (``rul_tracking`` when it is
+    ``"off"``), ``supervised_<law>`` the other law; ``fixed_rho`` spans ``[supervisor]
+    rho_min`` to ``rho_max`` at half decades. The points run here (``workers = 1``), on a
+    ``LocalCluster`` of ``workers`` processes, or on the Dask scheduler at ``scheduler``.
+    """
+    if s.hierarchy is not None:
+        raise ConfigError(
+            "prolong compare runs one loop: this scenario has [[channels]] or "
+            "[[mission.phases]] (compare one channel's scenario)"
+        )
+    b = build(s)
+    c = s.config
+    own = c.supervisor.law if c.supervisor.law != "off" else "rul_tracking"
+    other = next(law for law in LAWS if law != own)
+    supervisors = {"supervised": SupervisorFactory(b, own),
+                   f"supervised_{other}": SupervisorFactory(b, other)}  # fmt: skip
+    if knobs is None:
+        knobs = default_knobs(b.reference, (c.supervisor.rho_min, c.supervisor.rho_max))
+    run = lambda mapper: compare_methods(  # noqa: E731
+        b.system, b.reference, b.controller, b.phm,
+        t_mission_h=c.mission.t_mission_h, duration_s=c.simulation.duration_s,
+        steady_from_s=b.steady_from_s, supervisors=supervisors, knobs=knobs, load=b.load,
+        mode=c.plant.mode, substeps=c.plant.substeps, hold=s.hold,
+        record_from_s=c.simulation.steady_from_s, state_limits=dict(c.constraints.state_max),
+        initial_damage=c.prognostics.initial_damage, map_points=mapper,
+    )  # fmt: skip
+    if workers <= 1 and scheduler is None:
+        out = run(None)
+    else:
+        from prolong.app.sweep import dask_client
+
+        client, cluster = dask_client(scheduler, workers)
+        try:
+            out = run(_dask_map(client))
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    return _with_warnings(out, b.warnings)
+
+
+def _dask_map(client: Any) -> Callable[[Callable[..., Any], Iterable[Any]], list[Any]]:
+    def mapper(fn: Callable[..., Any], args: Iterable[Any]) -> list[Any]:
+        items = list(args)
+        return list(client.gather(client.map(fn, items, pure=False))) if items else []
+
+    return mapper
+
+
+def _with_warnings(out: Comparison, before: tuple[str, ...]) -> Comparison:
+    import dataclasses
+
+    return dataclasses.replace(out, warnings=(*before, *out.warnings))
