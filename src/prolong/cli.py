@@ -723,6 +723,102 @@ def _print_missions(rep: dict[str, Any], source: str, files: list[str]) -> None:
 
 
 @app.command()
+def compare(
+    scenario: ScenarioArg = None,
+    as_json: JsonFlag = False,
+    out: Annotated[
+        str, typer.Option("--out", help="Folder for compare.json and front.png.")
+    ] = "prolong-compare",
+    workers: Annotated[
+        int,
+        typer.Option(
+            "--workers",
+            callback=_between(1, os.cpu_count() or 1),
+            help="Local Dask worker processes for the points (at most the CPUs here).",
+        ),
+    ] = 1,
+    scheduler: Annotated[
+        str | None,
+        typer.Option("--scheduler", help="Address of a running Dask scheduler (tcp://...)."),
+    ] = None,
+    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figure.")] = True,
+) -> None:
+    """Is reconfiguration worth it? prolong against derating, a pre-filter, a fixed rho,
+    and the limit any set-point policy within the limits can reach (docs/compare.md)."""
+    from prolong._io import OutputFolder, write_json
+    from prolong.app.compare import compare_scenario
+
+    sc = _scenario(scenario)
+    folder = OutputFolder(out)
+    with folder as outdir:
+        result = compare_scenario(sc, workers=workers, scheduler=scheduler)
+        rep = result.to_json()
+        written: list[Any] = [write_json(outdir / "compare.json", rep)]
+        if plots:
+            from prolong.plotting import save_figure
+
+            written.append(str(save_figure(result.plot(), outdir / "front.png")))
+        folder.seal(written, scenario=sc.as_dict(), seeds={"supervisor": sc.config.supervisor.seed})
+    files = folder.final(written)
+    if as_json:
+        typer.echo(json.dumps({**rep, "files": files}, indent=2))
+        return
+    _print_compare(rep, sc.source, files)
+
+
+def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
+    from rich.markup import escape
+
+    con = _console()
+    say = lambda text: con.print(text, soft_wrap=True)  # noqa: E731 - a pipe gets whole lines
+    unit, P = rep["units"]["tracked"], rep["prolong"]
+    own = "the supervisor" if P["method"] == "supervised" else f"fixed rho = {P['knob']:g}"
+    say(
+        f"[bold]Compare[/bold] {escape(source)}: mission {rep['t_mission_h']:,.0f} h; tracking "
+        f"loss = RMS error of {rep['tracked']} against the command \\[{unit}], life = "
+        "t_RUL(lb)"
+    )
+    say(
+        f"  prolong ({own}): tracking {P['tracking_rms']:.4g} {unit}, t_RUL(lb) "
+        f"{_hours(P['t_rul_lb_h'])}, t_RUL(ub) {_hours(P['t_rul_ub_h'])}"
+    )
+    tab = Table(show_edge=False)
+    for col in ("method", "knob", "points", "in limits", "life ratio", "tracking ratio"):
+        tab.add_column(col, justify="left" if col in ("method", "knob") else "right",
+                       no_wrap=True)  # fmt: skip
+    summary = {s["name"]: s for s in rep["summary"]}
+    ratio = lambda v: "-" if v is None else f"{v:.1%}"  # noqa: E731
+    for m in rep["methods"]:
+        knobs = [p["knob"] for p in m["points"] if p["knob"] is not None]
+        span = "" if len(knobs) < 2 else f" {min(knobs):.4g}-{max(knobs):.4g}"
+        s = summary.get(m["name"])
+        tab.add_row(
+            m["name"], "-" if m["knob"] == "-" else m["knob"].replace("rms_driver_budget",
+            "driver RMS") + span, str(len(m["points"])),
+            f"{sum(p['limits_held'] for p in m['points'])}/{len(m['points'])}",
+            "(prolong)" if s is None else ratio(s["life_ratio"]),
+            "(prolong)" if s is None else ratio(s["tracking_ratio"]),
+        )  # fmt: skip
+    con.print(tab)
+    say(
+        "  life ratio: its t_RUL(lb) at prolong's tracking loss over prolong's; tracking "
+        "ratio: its tracking loss at prolong's t_RUL(lb) over prolong's (- : out of its range)"
+    )
+    k = rep["derate_needed"]
+    if k is not None:
+        say(f"  the mildest derating that meets the mission: k = {k:.4f}")
+    say(f"  {escape(rep['verdict'])}")
+    for w in rep["warnings"]:
+        say(f"  [yellow]warning:[/yellow] {escape(w)}")
+    for f in files:
+        say(f"  wrote {escape(f)}")
+
+
+def _hours(v: float | None) -> str:
+    return "inf" if v is None else f"{v:,.0f} h"
+
+
+@app.command()
 def feasibility(
     scenario: ScenarioArg = None,
     as_json: JsonFlag = False,

@@ -72,7 +72,8 @@ class ComparisonPoint:
     Attributes
     ----------
     knob : float
-        The method's knob (``k``, ``f_c`` [Hz], ``rho``, the mission [h], ``lambda``).
+        The method's knob (``k``, ``f_c`` [Hz], ``rho``, the mission [h], the limit's budget
+        on the driver's RMS [its unit]).
     tracking_rms : float
         RMS of the tracked state's error against the original command [its unit].
     pui : float or None
@@ -85,6 +86,8 @@ class ComparisonPoint:
         Largest adjustment of the set-point from the original command [set-point unit].
     limits_held : bool
         Table 7.1's limits and the state limits held over the whole run.
+    limit_broken : str
+        The limit broken most (``du_max``, ``rate_max``, ``|i|``, ...; "" when held).
     rho : float or None
         The MPC's weight at the end (None without an MPC).
     """
@@ -97,6 +100,7 @@ class ComparisonPoint:
     rms_driver: float
     max_abs_delta_u: float
     limits_held: bool
+    limit_broken: str = ""
     rho: float | None = None
 
 
@@ -110,7 +114,8 @@ class MethodCurve:
         ``production``, ``derate``, ``prefilter``, ``fixed_rho``, ``supervised``,
         ``supervised_<law>``, ``limit``.
     knob : str
-        What the knob is (``k``, ``cutoff_hz``, ``rho``, ``t_mission_h``, ``lambda``).
+        What the knob is (``k``, ``cutoff_hz``, ``rho``, ``t_mission_h``,
+        ``rms_driver_budget``).
     points : tuple of ComparisonPoint
     marked : int or None
         The point the method is known by: the mildest derating that meets the mission,
@@ -297,6 +302,7 @@ class _Bench:
                 rms_driver=math.sqrt(res.mean_square(j, self.t0)),
                 max_abs_delta_u=report.max_abs_delta_u,
                 limits_held=report.violation <= 0,
+                limit_broken="" if report.violation <= 0 else report.worst_limit,
                 rho=float(res.rho_k[-1]) if mpc else None,
             ),
             pred,
@@ -345,7 +351,10 @@ class Comparison:
     ----------
     methods : tuple of MethodCurve
     prolong : ComparisonPoint
-        The supervised point at the scenario's mission.
+        prolong as configured: the supervised point at the mission (or the MPC at its fixed
+        rho, :attr:`prolong_method` ``"fixed_rho"``).
+    prolong_method : str
+        The method prolong's point belongs to.
     t_mission_h : float
     summary : tuple of MethodSummary
         Each method against prolong's point.
@@ -366,6 +375,7 @@ class Comparison:
 
     methods: tuple[MethodCurve, ...]
     prolong: ComparisonPoint
+    prolong_method: str
     t_mission_h: float
     summary: tuple[MethodSummary, ...]
     below_limit: tuple[str, ...]
@@ -407,7 +417,7 @@ class Comparison:
                     }
                     for m in self.methods
                 ],
-                "prolong": dataclasses.asdict(self.prolong),
+                "prolong": {"method": self.prolong_method, **dataclasses.asdict(self.prolong)},
                 "summary": [dataclasses.asdict(s) for s in self.summary],
                 "derate_needed": self.derate_needed,
                 "below_limit": list(self.below_limit),
@@ -448,6 +458,7 @@ def compare_methods(
     steady_from_s: float,
     supervisors: Mapping[str, Callable[[float], LowLevelSupervisor]],
     knobs: Knobs | None = None,
+    rho: float | None = None,
     load: Sequence[float] = (),
     mode: str = "continuous",
     substeps: int = 100,
@@ -466,8 +477,11 @@ def compare_methods(
     t_mission_h, duration_s, steady_from_s, load, mode, substeps, hold, record_from_s
         Likewise: every run is the one ``prolong run`` makes.
     supervisors : mapping of str to callable
-        Method name -> ``make(t_mission_h) -> LowLevelSupervisor``; the first is prolong's
-        (``"supervised"``: the scenario's own law).
+        Method name -> ``make(t_mission_h) -> LowLevelSupervisor`` (``"supervised"`` and
+        the other law's).
+    rho : float or None
+        prolong's own configuration: None, the ``supervised`` point at ``t_mission_h``;
+        a number, the MPC at that fixed ``rho`` (a scenario without a supervisor).
     knobs : Knobs, optional
         The values each method runs at (:func:`default_knobs` without).
     state_limits : mapping of str to float, optional
@@ -509,7 +523,7 @@ def compare_methods(
     prod, base = bench.point("production", 1.0, None)
     first = [("derate", k) for k in knobs.derate]
     first += [("prefilter", f) for f in knobs.prefilter_hz]
-    first += [("fixed_rho", r) for r in knobs.rho]
+    first += [("fixed_rho", r) for r in sorted({*knobs.rho, *(() if rho is None else (rho,))})]
     got = list(mapper(_run_point, [(bench, m, k, base) for m, k in first]))
     by: dict[str, list[ComparisonPoint]] = {}
     for (m, _), p in zip(first, got, strict=True):
@@ -530,7 +544,8 @@ def compare_methods(
     if by.get("prefilter"):
         curves.append(_curve("prefilter", "cutoff_hz", by["prefilter"],
                              "the command through a first-order low-pass"))  # fmt: skip
-    curves.append(_curve("fixed_rho", "rho", by["fixed_rho"], "the set-point MPC at a fixed rho"))
+    curves.append(_curve("fixed_rho", "rho", by["fixed_rho"], "the set-point MPC at a fixed rho",
+                         mark=rho))  # fmt: skip
     for name in supervisors:
         curves.append(_curve(name, "t_mission_h", by[name],
                              "prolong's supervisor (Fig. 4.5) for a range of missions",
@@ -538,23 +553,22 @@ def compare_methods(
     curves.append(
         MethodCurve(
             "limit",
-            "lambda",
+            "rms_driver_budget",
             tuple(limit_pts),
             causal=False,
             note="the best any adjustment within the limits can do, knowing the "
             "command and the plant",
         )  # fmt: skip
     )
-    mine = curves[[c.name for c in curves].index("supervised")]
-    assert mine.marked is not None
-    prolong = mine.points[mine.marked]
-    summary = tuple(
-        _summary(c, prolong, bench, front, base) for c in curves if c.name != "supervised"
-    )
+    own = "supervised" if rho is None else "fixed_rho"
+    mine = curves[[c.name for c in curves].index(own)]
+    prolong = mine.points[mine.marked or 0]
+    summary = tuple(_summary(c, prolong, bench, front, base) for c in curves if c.name != own)
     below = _below_limit(curves, front)
     return Comparison(
         methods=tuple(curves),
         prolong=prolong,
+        prolong_method=own,
         t_mission_h=float(t_mission_h),
         summary=summary,
         below_limit=below,
@@ -654,7 +668,7 @@ def _limit_point(
 ) -> ComparisonPoint:
     pred = _limit_prediction(bench, front, p)
     return ComparisonPoint(
-        knob=p.lam,
+        knob=p.driver_rms,  # the budget on the driver's RMS it is the least tracking loss of
         tracking_rms=p.tracking_rms,
         pui=_pui(base, pred),
         t_rul_lb_h=pred.t_lb_h,
@@ -746,12 +760,13 @@ def _verdict(summary: Sequence[MethodSummary], P: ComparisonPoint, unit: str) ->
 def _warnings(curves: Sequence[MethodCurve], below: Sequence[str]) -> tuple[str, ...]:
     out = []
     for c in curves:
-        broke = [p.knob for p in c.points if not p.limits_held]
+        broke = [p for p in c.points if not p.limits_held]
         if broke and c.causal:
+            which = sorted({p.limit_broken for p in broke})
             out.append(
-                f"{c.name}: {len(broke)} of {len(c.points)} points break Table 7.1's or a "
-                f"state's limit (e.g. {c.knob} = {broke[0]:.4g}); the limit front does not "
-                "bound them"
+                f"{c.name}: {len(broke)} of {len(c.points)} points break a limit "
+                f"({', '.join(which)}; first at {c.knob} = {broke[0].knob:.4g}): the limit "
+                "front, which holds every limit, does not bound them"
             )
     out += [f"below the limit front: {b}" for b in below]
     return tuple(out)

@@ -45,7 +45,9 @@ def compare_scenario(
 
     ``supervised`` is the scenario's ``[supervisor] law`` (``rul_tracking`` when it is
     ``"off"``), ``supervised_<law>`` the other law; ``fixed_rho`` spans ``[supervisor]
-    rho_min`` to ``rho_max`` at half decades. The points run here (``workers = 1``), on a
+    rho_min`` to ``rho_max`` at half decades. prolong's point is the scenario as ``prolong
+    run`` runs it: the supervised point at ``[mission] t_mission_h``, or with ``law =
+    "off"`` the MPC at ``[mpc] rho``. The points run here (``workers = 1``), on a
     ``LocalCluster`` of ``workers`` processes, or on the Dask scheduler at ``scheduler``.
     """
     if s.hierarchy is not None:
@@ -68,6 +70,7 @@ def compare_scenario(
         mode=c.plant.mode, substeps=c.plant.substeps, hold=s.hold,
         record_from_s=c.simulation.steady_from_s, state_limits=dict(c.constraints.state_max),
         initial_damage=c.prognostics.initial_damage, map_points=mapper,
+        rho=None if c.supervisor.law != "off" else c.mpc.rho,
     )  # fmt: skip
     if workers <= 1 and scheduler is None:
         out = run(None)
