@@ -29,16 +29,18 @@ t_RUL(lb) and t_RUL(ub) if the steady window repeats until failure).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray
 from prolong.analysis.efficiency import check_constraints
-from prolong.analysis.limit import LimitFront, LimitPoint, duty_period, limit_front
+from prolong.analysis.limit import LimitFront, LimitPoint, limit_front
 from prolong.analysis.reconfiguration import check_objects, json_safe, predict_rul
 from prolong.control.constraints import SetpointLimits
 from prolong.control.guard import GuardedController
@@ -207,7 +209,7 @@ class Prefiltered:
     _y: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        n = int(math.ceil(self.t_end / self.dt)) + 2
+        n = math.ceil(self.t_end / self.dt) + 2
         t = np.arange(n) * self.dt
         r = np.asarray(self.reference(t), dtype=float)
         a = math.exp(-2.0 * math.pi * self.cutoff_hz * self.dt)
@@ -227,7 +229,7 @@ class Prefiltered:
         """The command's (the filter adds none)."""
         return float(self.reference.max_frequency_hz)
 
-    def __call__(self, t: Sequence[float] | FloatArray | float) -> FloatArray:
+    def __call__(self, t: ArrayLike) -> FloatArray:
         """Evaluate at ``t``."""
         return np.interp(np.asarray(t, dtype=float), self._t, self._y)
 
@@ -256,6 +258,7 @@ class _Bench:
         s = self.common()
         if method in ("production", "derate", "prefilter"):
             hold = s.pop("hold")
+            command: Reference
             if method == "production":
                 command = self.reference
             elif method == "derate":
@@ -332,7 +335,7 @@ def _interp(points: Sequence[ComparisonPoint], x: str, y: str, at: float) -> flo
     """``y`` at ``x = at`` along a method's points (linear between the two neighbours that
     bracket it, in the order of ``x``); None where no pair brackets it."""
     pts = sorted(((getattr(p, x), getattr(p, y)) for p in points), key=lambda q: q[0])
-    for (x0, y0), (x1, y1) in zip(pts, pts[1:], strict=False):
+    for (x0, y0), (x1, y1) in itertools.pairwise(pts):
         if x0 <= at <= x1 and all(map(math.isfinite, (x0, y0, x1, y1))):
             if x1 == x0:
                 return float(max(y0, y1))
@@ -508,14 +511,14 @@ def compare_methods(
         raise ConfigError("compare_methods needs supervisors with a 'supervised' one")
     mpc = controller.mpc if isinstance(controller, GuardedController) else controller
     knobs = knobs or default_knobs(reference)
-    settings = dict(
-        duration=float(duration_s), Ts=mpc.model.Ts, mode=mode,
-        load=tuple(load) or (0.0,) * system.plant.n_v, substeps=int(substeps),
-        record_from=record_from_s, hold=hold,
+    loads = tuple(float(v) for v in load) or (0.0,) * system.plant.n_v
+    settings: dict[str, Any] = dict(
+        duration=float(duration_s), Ts=mpc.model.Ts, mode=mode, load=loads,
+        substeps=int(substeps), record_from=record_from_s, hold=hold,
     )  # fmt: skip
     bench = _Bench(
         system=system, reference=reference, controller=controller, phm=phm, limits=mpc.limits,
-        settings=settings, t0=float(steady_from_s), load=settings["load"],
+        settings=settings, t0=float(steady_from_s), load=loads,
         state_limits=dict(state_limits or {}), initial_damage=float(initial_damage),
         supervisors=supervisors,
     )  # fmt: skip
@@ -558,7 +561,7 @@ def compare_methods(
             causal=False,
             note="the best any adjustment within the limits can do, knowing the "
             "command and the plant",
-        )  # fmt: skip
+        )
     )
     own = "supervised" if rho is None else "fixed_rho"
     mine = curves[[c.name for c in curves].index(own)]
@@ -686,7 +689,7 @@ def _summary(
     P = prolong
     if c.name == "limit":
         at = front.at_tracking_rms(P.tracking_rms)
-        life = _limit_point(bench, front, at, base).t_rul_lb_h
+        life: float | None = _limit_point(bench, front, at, base).t_rul_lb_h
         track = _limit_tracking_at_life(bench, front, P.t_rul_lb_h, base)
     else:
         life = _interp(c.points, "tracking_rms", "t_rul_lb_h", P.tracking_rms)
@@ -717,7 +720,7 @@ def _limit_tracking_at_life(
             lo, best = mid, p
         else:
             hi = mid
-        if hi - lo <= 1e-7 * hi:
+        if hi - lo <= 1e-5 * hi:
             break
     return best.tracking_rms
 

@@ -25,6 +25,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from prolong._validation import FloatArray
 from prolong.control.constraints import SetpointLimits
@@ -37,9 +38,11 @@ from prolong.systems.roles import System
 __all__ = ["AdjustedCommand", "LimitFront", "LimitPoint", "duty_period", "limit_front"]
 
 MAX_KNOTS = 2000  # decision variables of one QP (a dense Hessian of 32 MB)
+CLASS_KNOTS = 256  # knots between samples are added while the window holds fewer than this
 MAX_GRID = 400_000  # grid points over the window (the rows kept per weighted state)
 BISECTION_STEPS = 80  # on log(lambda), at most
-PRECISION = 1e-6  # relative: a point of the front at a budget is found to this
+PRECISION = 1e-5  # relative: a point of the front at a budget is found to this
+GENERATION_ROUNDS = 30  # of constraint generation, at most (then the point is FAILED)
 
 
 def duty_period(reference: Reference) -> float | None:
@@ -106,7 +109,7 @@ class AdjustedCommand:
         step = float(self.knot_t[1] - self.knot_t[0]) if self.knot_t.size > 1 else self.period
         return max(float(self.reference.max_frequency_hz), 0.5 / step)
 
-    def __call__(self, t: Sequence[float] | FloatArray | float) -> FloatArray:
+    def __call__(self, t: ArrayLike) -> FloatArray:
         """Evaluate at ``t``."""
         tt = np.asarray(t, dtype=float)
         phase = np.mod(tt - self.t0, self.period)
@@ -173,7 +176,10 @@ class LimitFront:
     window: _Window = field(repr=False)
     _forms: tuple[tuple[FloatArray, FloatArray, float], ...] = field(init=False, repr=False)
     _checks: tuple[tuple[FloatArray, FloatArray, FloatArray], ...] = field(init=False, repr=False)
+    _bounds: tuple[FloatArray, FloatArray] = field(init=False, repr=False)
+    _rows: tuple[FloatArray, FloatArray, FloatArray] = field(init=False, repr=False)
     _cache: dict[float, LimitPoint] = field(init=False, repr=False, default_factory=dict)
+    _solver: dict[int, DaqpSolver] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         win = self.window
@@ -181,13 +187,30 @@ class LimitFront:
         # what the constraint generation checks, as (a, alpha, cap): the set-point at both
         # ends of every step, u_min <= a y + alpha <= u_max (cap NaN), and each limited
         # state, |a y + alpha| <= cap
-        checks = [(C @ win.knot_of_y, self.r_sat, np.full(self.r.size, np.nan))
-                  for C in (win.CL, win.CR)]  # fmt: skip
+        checks: list[tuple[FloatArray, FloatArray, FloatArray]] = [
+            (C @ win.knot_of_y, self.r_sat, np.full(self.r.size, np.nan)) for C in (win.CL, win.CR)
+        ]
         for j, cap in self.state_limits.items():
             a, alpha = self._affine(j)
             checks.append((a, alpha, np.full(alpha.size, cap)))
         object.__setattr__(self, "_forms", forms)
         object.__setattr__(self, "_checks", tuple(checks))
+        # the knots' range (a free first state unbounded) and their rate, per knot interval
+        # (a change linear over a sample spreads evenly over its knots)
+        lim, K = self.limits, win.knot_of_y
+        ny, M = K.shape[1], K.shape[0]
+        lb, ub = np.full(ny, -1e30), np.full(ny, 1e30)
+        cols = np.flatnonzero(K.any(axis=0))
+        lb[cols], ub[cols] = lim.du_min, lim.du_max
+        D = np.zeros((M if self.periodic else M - 1, M))
+        for i in range(D.shape[0]):
+            D[i, (i + 1) % M] += 1.0
+            D[i, i] -= 1.0
+        share = 1.0 / self.knots_per_sample
+        rows = (D @ K, np.full(D.shape[0], lim.delta_min * share),
+                np.full(D.shape[0], lim.delta_max * share))  # fmt: skip
+        object.__setattr__(self, "_bounds", (lb, ub))
+        object.__setattr__(self, "_rows", rows)
 
     def _affine(self, state: int) -> tuple[FloatArray, FloatArray]:
         """State ``state`` on the grid as ``a y + alpha``."""
@@ -222,40 +245,37 @@ class LimitFront:
         return point
 
     def _qp(self, H: FloatArray, f: FloatArray, lam: float) -> LimitPoint:
-        win, lim = self.window, self.limits
         ny = H.shape[0]
         H = H + H.T  # 2 x the symmetric part: the QP is 0.5 y'Hy + f'y
         H = H + np.eye(ny) * (1e-12 * float(np.abs(np.diag(H)).max(initial=0.0)) + 1e-300)
-        big = 1e30
-        lb, ub = np.full(ny, -big), np.full(ny, big)
-        knot_cols = np.flatnonzero(win.knot_of_y.any(axis=0))
-        lb[knot_cols], ub[knot_cols] = lim.du_min, lim.du_max
-        K = win.knot_of_y
-        M = K.shape[0]
-        D = np.zeros((M if self.periodic else M - 1, M))
-        for i in range(D.shape[0]):
-            D[i, (i + 1) % M] += 1.0
-            D[i, i] -= 1.0
-        share = 1.0 / self.knots_per_sample  # a linear change spreads over the knots
-        A, lo, hi = (
-            D @ K,
-            np.full(D.shape[0], lim.delta_min * share),
-            np.full(D.shape[0], lim.delta_max * share),
-        )
-        status, y = QPStatus.FAILED, np.zeros(ny)
-        for _ in range(20):  # constraint generation: add the grid points a plan breaks
-            sol = DaqpSolver(H, A).solve(2.0 * f, lb, ub, lo, hi)
+        lb, ub = self._bounds
+        status, y = QPStatus.FAILED, np.zeros(ny, dtype=float)
+        broken: tuple[FloatArray, FloatArray, FloatArray] | None = None
+        for _ in range(GENERATION_ROUNDS):  # constraint generation
+            A, lo, hi = self._rows
+            solver = self._solver.get(A.shape[0])
+            if solver is None:  # new rows: a new workspace (else warm, from the last plan)
+                self._solver.clear()
+                solver = self._solver[A.shape[0]] = DaqpSolver(H, A)
+            else:
+                solver.set_hessian(H)
+            sol = solver.solve(2.0 * f, lb, ub, lo, hi)
             status, y = sol.status, sol.z
             if status not in (QPStatus.OPTIMAL, QPStatus.SOFT_OPTIMAL):
                 break
-            new = self._broken(y)
-            if new is None:
+            broken = self._broken(y)
+            if broken is None:
                 break
-            A, lo, hi = (
-                np.vstack([A, new[0]]),
-                np.concatenate([lo, new[1]]),
-                np.concatenate([hi, new[2]]),
+            # the grid points this plan broke join the QP for every later solve too (they
+            # are the problem's own constraints: a plan at another lambda breaks the same)
+            nA, nlo, nhi = broken
+            object.__setattr__(
+                self,
+                "_rows",
+                (np.vstack([A, nA]), np.concatenate([lo, nlo]), np.concatenate([hi, nhi])),
             )
+        if broken is not None:  # not settled within the rounds: say so, never a bad plan
+            status = QPStatus.FAILED
         return self._point(lam, y, status)
 
     def _broken(self, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray] | None:
@@ -423,8 +443,10 @@ def limit_front(
     state_limits : mapping of str to float, optional
         ``|x_name| <= limit`` at every grid point.
     knots_per_sample : int
-        Knots of a ``foh`` adjustment per sample (a divisor of ``substeps``): the class
-        holds every adjustment linear between samples, and approaches a continuous one.
+        Knots of a ``foh`` adjustment per sample, at most (a divisor of ``substeps``, and
+        fewer when the window would hold more than :data:`CLASS_KNOTS`): the class holds
+        every adjustment linear between samples (the MPC's), and approaches a continuous
+        one (a derated or filtered command) as it grows.
 
     Returns
     -------
@@ -455,7 +477,8 @@ def limit_front(
             )
         samples = max(1, int(span / Ts))
         span = samples * Ts
-    m = 1 if h is Hold.ZOH or not continuous else _knots(ns, int(knots_per_sample))
+    per = max(1, min(int(knots_per_sample), CLASS_KNOTS // max(samples, 1)))
+    m = 1 if h is Hold.ZOH or not continuous else _knots(ns, per)
     q = ns // m  # grid steps per knot interval
     M = samples * m
     J = samples * ns

@@ -2,8 +2,9 @@
 source of their JSON Schemas.
 
 ``results.json`` of ``prolong run`` (:class:`RunRecord`; a scenario with channels or phases
-writes :class:`HierarchyRecord`) and ``mission.json`` of ``prolong mission``
-(:class:`MissionRecord`). The schemas shipped in ``prolong/schemas/`` are generated from
+writes :class:`HierarchyRecord`), ``mission.json`` of ``prolong mission``
+(:class:`MissionRecord`) and ``compare.json`` of ``prolong compare``
+(:class:`CompareRecord`). The schemas shipped in ``prolong/schemas/`` are generated from
 these models (``python -m prolong.app.records --write``; a test regenerates them and
 fails when one is not current), and the tests validate every output against its model,
 so a key added to a result and not here, or described here and not written, fails them.
@@ -26,6 +27,7 @@ from prolong._version import SCHEMA_VERSION
 __all__ = [
     "FILES",
     "SCHEMA_VERSION",
+    "CompareRecord",
     "HierarchyRecord",
     "MissionRecord",
     "Record",
@@ -430,6 +432,108 @@ class MissionRecord(Record):
     the damage)"""
 
 
+# ------------------------------------------------------------------------ compare
+class ComparePoint(Record):
+    """One run of one method at one knob value (the figures as ``prolong run`` takes them)."""
+
+    knob: float | None
+    """the method's knob (k, cutoff [Hz], rho, mission [h], the limit's driver RMS budget)"""
+    tracking_rms: float
+    """RMS error of the tracked state against the original command over the steady window"""
+    pui: float | None
+    """RUL interval width relative to the production loop's, minus 1 (5.40); null if undefined"""
+    t_rul_lb_h: float | None
+    """t_RUL(lb) if the steady window repeats until failure [h] (null: infinite)"""
+    t_rul_ub_h: float | None
+    """t_RUL(ub) [h] (null: infinite)"""
+    rms_driver: float
+    """RMS of the fault's driver [its unit]"""
+    max_abs_delta_u: float
+    """largest adjustment of the set-point from the original command [set-point unit]"""
+    limits_held: bool
+    """Table 7.1's and the state limits held over the whole run"""
+    limit_broken: str
+    """the limit broken most ("" when held)"""
+    rho: float | None
+    """the MPC's rho at the end (null without an MPC)"""
+
+
+class CompareMethod(Record):
+    """One method's curve."""
+
+    name: str
+    """production, derate, prefilter, fixed_rho, supervised, supervised_<law>, limit"""
+    knob: Literal["-", "k", "cutoff_hz", "rho", "t_mission_h", "rms_driver_budget"]
+    """what the points' knob is"""
+    causal: bool
+    """false for the limit (it knows the whole command)"""
+    marked: Annotated[int, Field(ge=0)] | None
+    """index of the point the method is known by (the mildest derating that meets; prolong's
+    mission or rho)"""
+    note: str
+    """what the method is"""
+    points: Annotated[list[ComparePoint], Field(min_length=1)]
+    """its points in the order of the knob"""
+
+
+class ProlongPoint(ComparePoint):
+    """prolong as the scenario configures it."""
+
+    method: Literal["supervised", "fixed_rho"]
+    """the method the point belongs to"""
+
+
+class MethodSummaryRecord(Record):
+    """Where one method stands against prolong's point."""
+
+    name: str
+    life_ratio: float | None
+    """its t_RUL(lb) at prolong's tracking loss over prolong's (null: out of its range)"""
+    tracking_ratio: float | None
+    """its tracking loss at prolong's t_RUL(lb) over prolong's (null: out of its range)"""
+
+
+class CompareUnits(Record):
+    """Units of the tracked state, the driver and the set-point."""
+
+    tracked: str
+    driver: str
+    setpoint: str
+
+
+class CompareRecord(Record):
+    """prolong compare --json (compare.json)"""
+
+    schema_version: Literal[2]
+    """The format of this file (CHANGELOG.md says what each version changed)."""
+    t_mission_h: float
+    """the mission [h]"""
+    tracked: str
+    """the tracked state"""
+    driver: str
+    """the fault's driver"""
+    units: CompareUnits
+    methods: Annotated[list[CompareMethod], Field(min_length=6)]
+    """every method's points"""
+    prolong: ProlongPoint
+    """prolong's point"""
+    summary: list[MethodSummaryRecord]
+    """each other method against prolong's point"""
+    derate_needed: float | None
+    """the mildest derating k that meets the mission (null: none in (0, 1])"""
+    below_limit: list[str]
+    """causal points within the limits below the limit front beyond its tolerance (empty if the
+    front is right)"""
+    limit_tolerance: float
+    """relative tolerance of that check"""
+    verdict: str
+    """one line: prolong against derating and against the limit"""
+    warnings: list[str]
+    """points that break a limit, what the scenario's settings earn"""
+    files: list[str] | None = None
+    """The files written (--json only)."""
+
+
 # file name in prolong/schemas -> (model, title)
 FILES: dict[str, tuple[type[Record], str]] = {
     "results.schema.json": (RunRecord, "prolong run: results.json"),
@@ -438,6 +542,7 @@ FILES: dict[str, tuple[type[Record], str]] = {
         "prolong run --json for a scenario with [[channels]] or [[mission.phases]]",
     ),
     "mission.schema.json": (MissionRecord, "prolong mission --json (mission.json)"),
+    "compare.schema.json": (CompareRecord, "prolong compare --json (compare.json)"),
 }
 
 
