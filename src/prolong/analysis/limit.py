@@ -274,8 +274,8 @@ class LimitFront:
                 "_rows",
                 (np.vstack([A, nA]), np.concatenate([lo, nlo]), np.concatenate([hi, nhi])),
             )
-        if broken is not None:  # not settled within the rounds: say so, never a bad plan
-            status = QPStatus.FAILED
+        if status in (QPStatus.OPTIMAL, QPStatus.SOFT_OPTIMAL) and broken is not None:
+            status = QPStatus.FAILED  # not settled within the rounds: say so, never a bad plan
         return self._point(lam, y, status)
 
     def _broken(self, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray] | None:
@@ -545,13 +545,14 @@ def limit_front(
         z0 = np.concatenate([np.linalg.solve(I_Phi, p), np.zeros(M)])
         knot_of_y = np.eye(M)
         # a period's mean on the run's grid: trapezoids of a periodic signal (continuous),
-        # the mean of the samples with both ends (discrete)
+        # the mean of the window's samples with both ends (discrete)
         if continuous:
             w = np.full(J + 1, 1.0 / J)
             w[J] = 0.0
-        else:
-            w = np.full(J + 1, 1.0 / (J + 1))
-            w[0], w[J] = 2.0 / (J + 1), 0.0
+        else:  # the mean of a window of whole periods counts its first sample once more
+            k = max(1, round((t_to - t_from) / span))
+            w = np.full(J + 1, k / (k * J + 1))
+            w[0], w[J] = (k + 1) / (k * J + 1), 0.0
     else:
         T, z0 = np.eye(nz), np.zeros(nz)
         knot_of_y = np.hstack([np.zeros((M, n)), np.eye(M)])
