@@ -539,8 +539,11 @@ def compare_methods(
     got = list(mapper(_run_point, [(bench, m, T, base) for m, T in second]))
     for (m, _), p in zip(second, got, strict=True):
         by.setdefault(m, []).append(p)
-    front = _front(bench, reference)
-    limit_pts = [_limit_point(bench, front, p, base) for p in front.sweep(knobs.limit_points)]
+    front, why = _front(bench, reference)
+    limit_pts = [] if front is None else [
+        _limit_point(bench, front, p, base) for p in front.sweep(knobs.limit_points)
+        if p.status.value == "optimal"
+    ]  # fmt: skip
     curves = [MethodCurve("production", "-", (prod,), note="the production loop alone")]
     curves.append(_curve("derate", "k", by["derate"], "the command scaled by k",
                          mark=k_needed))  # fmt: skip
@@ -553,21 +556,22 @@ def compare_methods(
         curves.append(_curve(name, "t_mission_h", by[name],
                              "prolong's supervisor (Fig. 4.5) for a range of missions",
                              mark=t_mission_h))  # fmt: skip
-    curves.append(
-        MethodCurve(
-            "limit",
-            "rms_driver_budget",
-            tuple(limit_pts),
-            causal=False,
-            note="the best any adjustment within the limits can do, knowing the "
-            "command and the plant",
+    if limit_pts:
+        curves.append(
+            MethodCurve(
+                "limit",
+                "rms_driver_budget",
+                tuple(limit_pts),
+                causal=False,
+                note="the best any adjustment within the limits can do, knowing the "
+                "command and the plant",
+            )
         )
-    )
     own = "supervised" if rho is None else "fixed_rho"
     mine = curves[[c.name for c in curves].index(own)]
     prolong = mine.points[mine.marked or 0]
     summary = tuple(_summary(c, prolong, bench, front, base) for c in curves if c.name != own)
-    below = _below_limit(curves, front)
+    below = () if front is None else _below_limit(curves, front)
     return Comparison(
         methods=tuple(curves),
         prolong=prolong,
@@ -585,7 +589,7 @@ def compare_methods(
         },
         derate_needed=k_needed,
         verdict=_verdict(summary, prolong, system.unit(system.roles.tracked)),
-        warnings=_warnings(curves, below),
+        warnings=_warnings(curves, below) + ((why,) if why else ()),
     )
 
 
@@ -637,7 +641,24 @@ def _missions(
     return tuple(sorted({*given, float(T)}))
 
 
-def _front(bench: _Bench, reference: Reference) -> LimitFront:
+def _front(bench: _Bench, reference: Reference) -> tuple[LimitFront | None, str]:
+    """The limit front, or None and why it is left out (a window one QP cannot take, limits
+    no adjustment holds)."""
+    try:
+        front = _limit_front(bench, reference)
+    except ConfigError as exc:
+        return None, f"the limit front is left out: {exc}"
+    for lam in (0.0, math.inf):
+        status = front.solve(lam).status
+        if status.value != "optimal":
+            return None, (
+                f"the limit front is left out: its QP is {status.value} (no adjustment within "
+                "[constraints] holds every limit over the period, the state limits included)"
+            )
+    return front, ""
+
+
+def _limit_front(bench: _Bench, reference: Reference) -> LimitFront:
     s = bench.settings
     mpc = (
         bench.controller.mpc
@@ -683,11 +704,11 @@ def _limit_point(
 
 
 def _summary(
-    c: MethodCurve, prolong: ComparisonPoint, bench: _Bench, front: LimitFront,
+    c: MethodCurve, prolong: ComparisonPoint, bench: _Bench, front: LimitFront | None,
     base: RULPrediction,
 ) -> MethodSummary:  # fmt: skip
     P = prolong
-    if c.name == "limit":
+    if c.name == "limit" and front is not None:
         at = front.at_tracking_rms(P.tracking_rms)
         life: float | None = _limit_point(bench, front, at, base).t_rul_lb_h
         track = _limit_tracking_at_life(bench, front, P.t_rul_lb_h, base)

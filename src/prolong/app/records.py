@@ -513,7 +513,7 @@ class CompareRecord(Record):
     driver: str
     """the fault's driver"""
     units: CompareUnits
-    methods: Annotated[list[CompareMethod], Field(min_length=6)]
+    methods: Annotated[list[CompareMethod], Field(min_length=5)]
     """every method's points"""
     prolong: ProlongPoint
     """prolong's point"""

@@ -1,0 +1,127 @@
+"""prolong compare (#28): each method on the same duty and limits, every point the figure of
+a separate ``prolong run`` with the same knob, no causal point beyond the limit front, the
+summary ratios and the verdict printed."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+from pathlib import Path
+
+import jsonschema
+import pytest
+
+from prolong.app.compare import compare_scenario
+from prolong.app.records import CompareRecord, schema
+from prolong.app.runner import run_scenario
+from prolong.app.scenario import default_scenario, load_scenario, parse_scenario
+from prolong.errors import ConfigError
+from tests._cli import prolong
+
+ROOT = Path(__file__).resolve().parents[2]
+CASES = {
+    "x38": lambda: default_scenario(),
+    "dc_motor": lambda: load_scenario(ROOT / "examples" / "dc_motor" / "scenario.toml"),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def case(request):
+    s = CASES[request.param]()
+    return request.param, s, compare_scenario(s)
+
+
+def _variant(s, **sections):
+    """The scenario with some keys replaced, read again (what a user would write)."""
+    data = copy.deepcopy(s.as_dict())
+    for section, keys in sections.items():
+        data.setdefault(section, {}).update(keys)
+    return parse_scenario(data, source="<variant>", base_dir=s.base_dir)
+
+
+def _close(a, b, rel=5e-3):
+    return math.isclose(a, b, rel_tol=rel)
+
+
+def test_every_method_gives_enough_points_and_the_record_holds(case):
+    name, s, out = case
+    names = [m.name for m in out.methods]
+    assert names[:4] == ["production", "derate", "prefilter", "fixed_rho"]
+    assert "supervised" in names and names[-1] == "limit"
+    for m in out.methods:
+        if m.name != "production":
+            assert len(m.points) >= 5, m.name
+    rep = out.to_json()
+    CompareRecord.model_validate(json.loads(json.dumps(rep)))
+    jsonschema.validate(json.loads(json.dumps(rep)), schema("compare.schema.json"))
+    # the summary places every other method against prolong's point, with numbers
+    by = {x.name: x for x in out.summary}
+    assert by["limit"].life_ratio is not None and by["limit"].tracking_ratio is not None
+    assert by["derate"].tracking_ratio is not None
+    assert "%" in out.verdict
+
+
+def test_points_are_the_figures_of_separate_runs(case):
+    """fixed_rho at rho, the supervisor at another mission, the derated command at k: each is
+    `prolong run` of the scenario with that key, within 0.5 % (the same runs: to rounding)."""
+    name, s, out = case
+    rho = out.method("fixed_rho").points[5]
+    run = run_scenario(_variant(s, supervisor={"law": "off"}, mpc={"rho": rho.knob}))
+    p = run.prognostics
+    assert _close(rho.t_rul_lb_h, p.t_rul_lb_reconfigured_h)
+    assert _close(rho.rms_driver, run.metrics.rms_driver_reconfigured)
+    sup = out.method("supervised").points[-1]
+    law = s.config.supervisor.law if s.config.supervisor.law != "off" else "rul_tracking"
+    run = run_scenario(_variant(s, supervisor={"law": law}, mission={"t_mission_h": sup.knob}))
+    assert _close(sup.t_rul_lb_h, run.prognostics.t_rul_lb_reconfigured_h)
+    assert _close(sup.rho, run.metrics.rho_final)
+    k = out.method("derate").points[3]
+    scale = s.config.reference.scale * k.knob
+    run = run_scenario(_variant(s, reference={"scale": scale}))
+    assert _close(k.t_rul_lb_h, run.prognostics.t_rul_lb_nominal_h)
+    assert _close(k.rms_driver, run.metrics.rms_driver_nominal)
+    prod = out.method("production").points[0]
+    assert _close(prod.t_rul_lb_h, run_scenario(s).prognostics.t_rul_lb_nominal_h)
+
+
+def test_the_mildest_derating_meets_and_a_milder_one_does_not(case):
+    """prolong recommends k: a run of the command scaled by k meets the mission, by k + 1e-3
+    (milder) it does not."""
+    name, s, out = case
+    k = out.derate_needed
+    assert k is not None and 0 < k < 1
+    T = s.config.mission.t_mission_h
+    for scale, meets in ((k, True), (min(1.0, k + 1e-3), False)):
+        run = run_scenario(_variant(s, reference={"scale": s.config.reference.scale * scale}))
+        assert (run.prognostics.t_rul_lb_nominal_h >= T) is meets
+
+
+def test_no_causal_point_within_the_limits_beats_the_limit(case):
+    """Every point of every causal method that holds the limits lies on or above the limit
+    front at its driver RMS (within the stated tolerance); the limit itself holds them."""
+    name, s, out = case
+    assert out.below_limit == ()
+    assert all(p.limits_held for p in out.method("limit").points)
+    held = [p for m in out.methods if m.causal for p in m.points if p.limits_held]
+    assert len(held) >= 15
+    lim = out.method("limit").points
+    least = min(p.tracking_rms for p in lim)
+    assert all(p.tracking_rms >= least * (1 - out.limit_tolerance) for p in held)
+
+
+def test_the_cli_prints_the_table_and_the_verdict(tmp_path):
+    res = prolong("compare", str(ROOT / "examples" / "ball_screw" / "scenario.toml"),
+                  "--out", str(tmp_path / "c"))  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert "life ratio" in res.stdout and "tracking ratio" in res.stdout
+    assert "at equal life, prolong tracks with" in res.stdout
+    assert (tmp_path / "c" / "front.png").stat().st_size > 10_000
+    rep = json.loads((tmp_path / "c" / "compare.json").read_text())
+    jsonschema.validate(rep, schema("compare.schema.json"))
+
+
+def test_a_scenario_of_several_loops_is_refused():
+    s = load_scenario(ROOT / "examples" / "two_rudders" / "reconfiguration.toml")
+    with pytest.raises(ConfigError, match="compare runs one loop"):
+        compare_scenario(s)
