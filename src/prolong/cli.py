@@ -783,26 +783,32 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
         f"{_hours(P['t_rul_lb_h'])}, t_RUL(ub) {_hours(P['t_rul_ub_h'])}"
     )
     tab = Table(show_edge=False)
-    for col in ("method", "knob", "points", "in limits", "life ratio", "tracking ratio"):
+    at = f"cost \\[{unit}]"
+    for col in ("method", "knob", "points", "in limits", "life", "tracking", at):
         tab.add_column(col, justify="left" if col in ("method", "knob") else "right",
                        no_wrap=True)  # fmt: skip
     summary = {s["name"]: s for s in rep["summary"]}
     ratio = lambda v: "-" if v is None else f"{v:.1%}"  # noqa: E731
     for m in rep["methods"]:
         knobs = [p["knob"] for p in m["points"] if p["knob"] is not None]
-        span = "" if len(knobs) < 2 else f" {min(knobs):.4g}-{max(knobs):.4g}"
-        s = summary.get(m["name"])
+        fmt = ",.0f" if m["knob"] == "t_mission_h" else ".4g"
+        span = "" if len(knobs) < 2 else f" {min(knobs):{fmt}}-{max(knobs):{fmt}}"
+        s = summary[m["name"]]
+        mine = m["name"] == P["method"]
+        cost = s["tracking_at_mission"]
         tab.add_row(
             m["name"], "-" if m["knob"] == "-" else m["knob"].replace("rms_driver_budget",
             "driver RMS") + span, str(len(m["points"])),
             f"{sum(p['limits_held'] for p in m['points'])}/{len(m['points'])}",
-            "(prolong)" if s is None else ratio(s["life_ratio"]),
-            "(prolong)" if s is None else ratio(s["tracking_ratio"]),
+            "(prolong)" if mine else ratio(s["life_ratio"]),
+            "(prolong)" if mine else ratio(s["tracking_ratio"]),
+            "-" if cost is None else f"{cost:.4g}",
         )  # fmt: skip
     con.print(tab)
     say(
-        "  life ratio: its t_RUL(lb) at prolong's tracking loss over prolong's; tracking "
-        "ratio: its tracking loss at prolong's t_RUL(lb) over prolong's (- : out of its range)"
+        "  life: its t_RUL(lb) at prolong's tracking loss, over prolong's; tracking: its "
+        "tracking loss at prolong's t_RUL(lb), over prolong's; cost: its tracking loss where "
+        "its t_RUL(lb) reaches the mission (-: beyond its points)"
     )
     k = rep["derate_needed"]
     if k is not None:

@@ -114,7 +114,7 @@ def test_the_cli_prints_the_table_and_the_verdict(tmp_path):
     res = prolong("compare", str(ROOT / "examples" / "ball_screw" / "scenario.toml"),
                   "--out", str(tmp_path / "c"))  # fmt: skip
     assert res.returncode == 0, res.stderr
-    assert "life ratio" in res.stdout and "tracking ratio" in res.stdout
+    assert "cost [m]" in res.stdout and "the mildest derating that meets" in res.stdout
     assert "at equal life, prolong tracks with" in res.stdout
     assert (tmp_path / "c" / "front.png").stat().st_size > 10_000
     rep = json.loads((tmp_path / "c" / "compare.json").read_text())

@@ -92,6 +92,9 @@ class ComparisonPoint:
         The limit broken most (``du_max``, ``rate_max``, ``|i|``, ...; "" when held).
     rho : float or None
         The MPC's weight at the end (None without an MPC).
+    settled : bool or None
+        A supervised run: whether its supervisor had stopped moving rho by the end (None
+        without a supervisor).
     """
 
     knob: float
@@ -104,6 +107,7 @@ class ComparisonPoint:
     limits_held: bool
     limit_broken: str = ""
     rho: float | None = None
+    settled: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -149,11 +153,15 @@ class MethodSummary:
     tracking_ratio : float or None
         Its tracking loss at prolong's t_RUL(lb), over prolong's (None: it does not reach
         that life).
+    tracking_at_mission : float or None
+        Its tracking loss where its t_RUL(lb) reaches the mission: what meeting the mission
+        costs with this method [the tracked state's unit] (None: it does not reach it).
     """
 
     name: str
     life_ratio: float | None
     tracking_ratio: float | None
+    tracking_at_mission: float | None = None
 
 
 @dataclass(frozen=True)
@@ -253,8 +261,9 @@ class _Bench:
     def common(self) -> dict[str, Any]:
         return dict(self.settings)
 
-    def run(self, method: str, knob: float) -> ClosedLoopResult:
-        """The run of ``method`` at ``knob``, its adjustment taken from the original command."""
+    def run(self, method: str, knob: float) -> tuple[ClosedLoopResult, LowLevelSupervisor | None]:
+        """The run of ``method`` at ``knob``, its adjustment taken from the original command,
+        and its supervisor (None without one)."""
         s = self.common()
         if method in ("production", "derate", "prefilter"):
             hold = s.pop("hold")
@@ -267,14 +276,16 @@ class _Bench:
                 dt = s["Ts"] / (s["substeps"] if s["mode"] == "continuous" else 1)
                 command = Prefiltered(self.reference, knob, s["duration"] + 2 * s["Ts"], dt)
             res = run_closed_loop(self.system, command, hold=hold, **s)
-            return _from_original(res, self.reference)
+            return _from_original(res, self.reference), None
         s.pop("hold")
         if method == "fixed_rho":
-            return run_closed_loop(self.system, self.reference, controller=self.controller.fresh(),
-                                   rho=knob, **s)  # fmt: skip
+            res = run_closed_loop(self.system, self.reference, controller=self.controller.fresh(),
+                                  rho=knob, **s)  # fmt: skip
+            return res, None
         sup = self.supervisors[method](knob)
-        return run_closed_loop(self.system, self.reference, controller=self.controller.fresh(),
-                               rho=1.0, supervisor=sup, **s)  # fmt: skip
+        res = run_closed_loop(self.system, self.reference, controller=self.controller.fresh(),
+                              rho=1.0, supervisor=sup, **s)  # fmt: skip
+        return res, sup
 
     def prediction(self, res: ClosedLoopResult) -> RULPrediction:
         return predict_rul(self.phm, self.system.plant, res, self.t0, self.load,
@@ -284,9 +295,12 @@ class _Bench:
         self, method: str, knob: float, baseline: RULPrediction | None
     ) -> tuple[ComparisonPoint, RULPrediction]:
         """Run ``method`` at ``knob`` and take its figures (PUI against ``baseline``)."""
-        res = self.run(method, knob)
-        return self.figures(res, knob, baseline, mpc=method not in ("production", "derate",
-                                                                    "prefilter"))  # fmt: skip
+        res, sup = self.run(method, knob)
+        p, pred = self.figures(res, knob, baseline, mpc=method not in ("production", "derate",
+                                                                       "prefilter"))  # fmt: skip
+        if sup is not None:
+            p = dataclasses.replace(p, settled=_settled(sup))
+        return p, pred
 
     def figures(
         self, res: ClosedLoopResult, knob: float, baseline: RULPrediction | None, *, mpc: bool
@@ -310,6 +324,17 @@ class _Bench:
             ),
             pred,
         )
+
+
+def _settled(sup: LowLevelSupervisor) -> bool:
+    """False when the supervisor's last evaluation still moved rho (by more than 1 % or three
+    standard deviations of the random step of (7.10)): the run's figures are then those of
+    a loop still adapting."""
+    rhos = [h.rho for h in sup.history]
+    if len(rhos) < 2 or not sup.history[-1].active:
+        return True
+    dither = 3.0 * math.sqrt(float(getattr(sup.law, "variance", 0.0)))
+    return abs(rhos[-1] - rhos[-2]) <= max(0.01 * abs(rhos[-1]), dither)
 
 
 def _pui(baseline: RULPrediction | None, pred: RULPrediction) -> float | None:
@@ -360,7 +385,8 @@ class Comparison:
         The method prolong's point belongs to.
     t_mission_h : float
     summary : tuple of MethodSummary
-        Each method against prolong's point.
+        Each method against prolong's point (its own method's ratios are 1), and what
+        meeting the mission costs with it.
     below_limit : tuple of str
         Causal points within the limits that sit below the limit front by more than
         :attr:`limit_tolerance` (none, if the front is right).
@@ -570,7 +596,7 @@ def compare_methods(
     own = "supervised" if rho is None else "fixed_rho"
     mine = curves[[c.name for c in curves].index(own)]
     prolong = mine.points[mine.marked or 0]
-    summary = tuple(_summary(c, prolong, bench, front, base) for c in curves if c.name != own)
+    summary = tuple(_summary(c, prolong, bench, front, base, t_mission_h) for c in curves)
     below = () if front is None else _below_limit(curves, front)
     return Comparison(
         methods=tuple(curves),
@@ -705,20 +731,25 @@ def _limit_point(
 
 def _summary(
     c: MethodCurve, prolong: ComparisonPoint, bench: _Bench, front: LimitFront | None,
-    base: RULPrediction,
+    base: RULPrediction, T: float,
 ) -> MethodSummary:  # fmt: skip
     P = prolong
     if c.name == "limit" and front is not None:
         at = front.at_tracking_rms(P.tracking_rms)
         life: float | None = _limit_point(bench, front, at, base).t_rul_lb_h
         track = _limit_tracking_at_life(bench, front, P.t_rul_lb_h, base)
+        mission = _limit_tracking_at_life(bench, front, T, base)
     else:
         life = _interp(c.points, "tracking_rms", "t_rul_lb_h", P.tracking_rms)
         track = _interp(c.points, "t_rul_lb_h", "tracking_rms", P.t_rul_lb_h)
+        mission = _interp(c.points, "t_rul_lb_h", "tracking_rms", T)
+        if P in c.points:  # prolong's own method: the ratios are 1 by definition
+            life, track = P.t_rul_lb_h, P.tracking_rms
     return MethodSummary(
         name=c.name,
         life_ratio=None if life is None else life / P.t_rul_lb_h,
         tracking_ratio=None if track is None or P.tracking_rms == 0 else track / P.tracking_rms,
+        tracking_at_mission=mission,
     )
 
 
@@ -778,6 +809,11 @@ def _verdict(summary: Sequence[MethodSummary], P: ComparisonPoint, unit: str) ->
     if lim is not None and lim.life_ratio is not None:
         parts.append(f"it reaches {1 / lim.life_ratio:.0%} of the life the limit allows at its "
                      f"tracking loss ({P.tracking_rms:.3g} {unit})".replace(" )", ")"))  # fmt: skip
+    costs = [f"{s.name.replace('_', ' ')} {s.tracking_at_mission:.3g} {unit}".rstrip()
+             for s in summary if s.name in ("derate", "fixed_rho", "supervised", "limit")
+             and s.tracking_at_mission is not None]  # fmt: skip
+    if costs:
+        parts.append("the least tracking loss that meets the mission: " + ", ".join(costs))
     return "; ".join(parts) if parts else "no method reaches prolong's point to compare with"
 
 
@@ -791,6 +827,13 @@ def _warnings(curves: Sequence[MethodCurve], below: Sequence[str]) -> tuple[str,
                 f"{c.name}: {len(broke)} of {len(c.points)} points break a limit "
                 f"({', '.join(which)}; first at {c.knob} = {broke[0].knob:.4g}): the limit "
                 "front, which holds every limit, does not bound them"
+            )
+        moving = [p for p in c.points if p.settled is False]
+        if moving:
+            out.append(
+                f"{c.name}: {len(moving)} of {len(c.points)} runs end with rho still changing "
+                f"(first at {c.knob} = {moving[0].knob:.6g}): their figures are those of a "
+                "loop still adapting; run longer ([simulation] duration_s)"
             )
     out += [f"below the limit front: {b}" for b in below]
     return tuple(out)

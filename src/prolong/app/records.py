@@ -456,6 +456,8 @@ class ComparePoint(Record):
     """the limit broken most ("" when held)"""
     rho: float | None
     """the MPC's rho at the end (null without an MPC)"""
+    settled: bool | None
+    """a supervised run: its supervisor had stopped moving rho by the end (null without one)"""
 
 
 class CompareMethod(Record):
@@ -490,7 +492,11 @@ class MethodSummaryRecord(Record):
     life_ratio: float | None
     """its t_RUL(lb) at prolong's tracking loss over prolong's (null: out of its range)"""
     tracking_ratio: float | None
-    """its tracking loss at prolong's t_RUL(lb) over prolong's (null: out of its range)"""
+    """its tracking loss at prolong's t_RUL(lb) over prolong's (null: out of its range); 1 for
+    prolong's own method"""
+    tracking_at_mission: float | None
+    """its tracking loss where its t_RUL(lb) reaches the mission: what meeting the mission costs
+    with it [the tracked state's unit] (null: it does not reach the mission)"""
 
 
 class CompareUnits(Record):
@@ -518,7 +524,7 @@ class CompareRecord(Record):
     prolong: ProlongPoint
     """prolong's point"""
     summary: list[MethodSummaryRecord]
-    """each other method against prolong's point"""
+    """every method against prolong's point"""
     derate_needed: float | None
     """the mildest derating k that meets the mission (null: none in (0, 1])"""
     below_limit: list[str]
