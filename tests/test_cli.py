@@ -255,8 +255,8 @@ def test_every_command_has_one_shape():
         for name, cmd in group.commands.items()
         if not cmd.hidden
     }
-    writes = {"run", "mission", "sweep", "reproduce", "feasibility"}
-    progress = {"mission", "sweep", "reproduce", "feasibility", "inject", "bench"}
+    writes = {"run", "mission", "sweep", "reproduce", "feasibility", "compare"}
+    progress = {"mission", "sweep", "reproduce", "feasibility", "inject", "bench", "compare"}
     for name, opts in options.items():
         assert "--json" in opts, name
         assert ("--out" in opts) == (name in writes), name

@@ -627,6 +627,15 @@ def mission(
     _print_missions(rep, sc.source, files)
 
 
+def _count(what: str) -> Any:
+    """A one-line count on stderr (``what`` done of the total)."""
+
+    def show(done: int, n: int) -> None:
+        typer.echo(f"\rprolong: {done}/{n} {what}", err=True, nl=done == n)
+
+    return show
+
+
 def _progress(total: int) -> Any:
     """A one-line progress count on stderr (missions done of the total)."""
 
@@ -742,6 +751,7 @@ def compare(
         typer.Option("--scheduler", help="Address of a running Dask scheduler (tcp://...)."),
     ] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figure.")] = True,
+    quiet: QuietFlag = False,
 ) -> None:
     """Is reconfiguration worth it? prolong against derating, a pre-filter, a fixed rho,
     and the limit any set-point policy within the limits can reach (docs/compare.md)."""
@@ -751,7 +761,8 @@ def compare(
     sc = _scenario(scenario)
     folder = OutputFolder(out)
     with folder as outdir:
-        result = compare_scenario(sc, workers=workers, scheduler=scheduler)
+        show = None if as_json or quiet or not sys.stderr.isatty() else _count("runs")
+        result = compare_scenario(sc, workers=workers, scheduler=scheduler, progress=show)
         rep = result.to_json()
         written: list[Any] = [write_json(outdir / "compare.json", rep)]
         if plots:

@@ -7,6 +7,7 @@ several fixed rho."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -53,7 +54,11 @@ def _front(system, ref, *, mode="continuous", hold="foh", substeps=10, **kw):
 def _figures(res, ref, t0=T0):
     """Tracking and driver RMS of a run against the original command (the run's grid)."""
     keep = res.t >= t0 - 1e-12
-    e2, i2, tt = (res.state("theta") - ref(res.t))[keep] ** 2, res.state("i")[keep] ** 2, res.t[keep]
+    e2, i2, tt = (
+        (res.state("theta") - ref(res.t))[keep] ** 2,
+        res.state("i")[keep] ** 2,
+        res.t[keep],
+    )
     if res.mode.value == "discrete":
         return math.sqrt(e2.mean()), math.sqrt(i2.mean())
     span = tt[-1] - tt[0]
@@ -93,8 +98,8 @@ def test_the_front_is_monotone_and_its_budgets_are_met():
     front = _front(_motor(), Sine(0.3, 2.0))
     pts = front.sweep(6)
     drv, trk = [p.driver_rms for p in pts], [p.tracking_rms for p in pts]
-    assert all(a >= b - 1e-12 for a, b in zip(drv, drv[1:], strict=False))
-    assert all(a <= b + 1e-12 for a, b in zip(trk, trk[1:], strict=False))
+    assert all(a >= b - 1e-12 for a, b in itertools.pairwise(drv))
+    assert all(a <= b + 1e-12 for a, b in itertools.pairwise(trk))
     mid = 0.5 * (drv[0] + drv[-1])
     p = front.at_driver_rms(mid)
     assert p.driver_rms <= mid and p.driver_rms == pytest.approx(mid, rel=2e-5)

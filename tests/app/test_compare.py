@@ -125,3 +125,39 @@ def test_a_scenario_of_several_loops_is_refused():
     s = load_scenario(ROOT / "examples" / "two_rudders" / "reconfiguration.toml")
     with pytest.raises(ConfigError, match="compare runs one loop"):
         compare_scenario(s)
+
+
+def _flat(path: Path) -> str:
+    return " ".join(path.read_text(encoding="utf-8").split())
+
+
+def test_the_docs_and_the_readme_quote_todays_figures(case):
+    """docs/compare.md's verdict lines are those of today's code, and every figure its prose
+    and the README's paragraph give is recomputed here, to the digits they print."""
+    name, s, out = case
+    docs, readme = _flat(ROOT / "docs" / "compare.md"), _flat(ROOT / "README.md")
+    assert out.verdict in docs
+    by = {x.name: x for x in out.summary}
+    P = out.prolong
+    if name == "x38":
+        cost = f"{by['derate'].tracking_at_mission:.3f}"
+        assert cost == f"{by['fixed_rho'].tracking_at_mission:.3f}"  # "either way"
+        lim = by["limit"].tracking_at_mission
+        share = round(100 * lim / by["derate"].tracking_at_mission)
+        k = f"{out.derate_needed:.3f}"
+        for text in (docs, readme):
+            assert f"k = {k}" in text
+        assert f"{P.t_rul_lb_h:,.0f} h at a loss of {P.tracking_rms:.3f} rad" in docs
+        assert f"costs {lim:.3f} rad, {share} % of what" in docs
+        assert f"costs {cost} rad of tracking loss either way" in readme
+        assert f"settles past it at {P.tracking_rms:.3f} rad" in readme
+        assert f"shows that {lim:.3f} rad would do" in readme
+    else:
+        assert out.prolong_method == "fixed_rho" and P.knob == 1e4
+        assert f"buys {P.t_rul_lb_h:,.0f} h for a {out.t_mission_h:,.0f} h mission" in docs
+        assert f"costs {by['fixed_rho'].tracking_at_mission:.2f} rad/s, the limit " \
+               f"{by['limit'].tracking_at_mission:.2f}" in docs  # fmt: skip
+        tracks = f"{1 / by['derate'].tracking_ratio:.0%}".replace("%", " %")
+        reach = f"{1 / by['limit'].life_ratio:.0%}".replace("%", " %")
+        assert f"prolong tracks with {tracks} of derating's loss and reaches {reach} of the " \
+               "life the limit allows" in readme  # fmt: skip

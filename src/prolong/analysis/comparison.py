@@ -496,6 +496,7 @@ def compare_methods(
     state_limits: Mapping[str, float] | None = None,
     initial_damage: float = 0.0,
     map_points: Callable[[Callable[..., Any], Iterable[Any]], Iterable[Any]] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Comparison:
     """Run every method on the same duty and limits and place prolong among them.
 
@@ -521,6 +522,9 @@ def compare_methods(
         ``map``-like: runs the points (``map_points(fn, args)``); the builtin ``map``
         without (a Dask client's ``map`` and ``gather`` in ``prolong compare
         --workers``).
+    progress : callable, optional
+        ``progress(done, total)`` as the methods' runs finish (the limit's solves are not
+        counted).
 
     Returns
     -------
@@ -553,7 +557,19 @@ def compare_methods(
     first = [("derate", k) for k in knobs.derate]
     first += [("prefilter", f) for f in knobs.prefilter_hz]
     first += [("fixed_rho", r) for r in sorted({*knobs.rho, *(() if rho is None else (rho,))})]
-    got = list(mapper(_run_point, [(bench, m, k, base) for m, k in first]))
+    total = len(first) + len(supervisors) * (len(knobs.missions_h) or 5) + 1
+    done = [0]
+
+    def counted(points: Iterable[ComparisonPoint]) -> list[ComparisonPoint]:
+        out = []
+        for p in points:
+            out.append(p)
+            done[0] += 1
+            if progress is not None:
+                progress(min(done[0], total), total)
+        return out
+
+    got = counted(mapper(_run_point, [(bench, m, k, base) for m, k in first]))
     by: dict[str, list[ComparisonPoint]] = {}
     for (m, _), p in zip(first, got, strict=True):
         by.setdefault(m, []).append(p)
@@ -562,7 +578,7 @@ def compare_methods(
         by["derate"].append(bench.point("derate", k_needed, base)[0])
     missions = _missions(knobs, t_mission_h, prod, by.get("fixed_rho", []))
     second = [(name, T) for name in supervisors for T in missions]
-    got = list(mapper(_run_point, [(bench, m, T, base) for m, T in second]))
+    got = counted(mapper(_run_point, [(bench, m, T, base) for m, T in second]))
     for (m, _), p in zip(second, got, strict=True):
         by.setdefault(m, []).append(p)
     front, why = _front(bench, reference)

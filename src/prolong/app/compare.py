@@ -40,6 +40,7 @@ def compare_scenario(
     knobs: Knobs | None = None,
     workers: int = 1,
     scheduler: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Comparison:
     """Every method of :mod:`prolong.analysis.comparison` on scenario ``s``.
 
@@ -48,7 +49,8 @@ def compare_scenario(
     rho_min`` to ``rho_max`` at half decades. prolong's point is the scenario as ``prolong
     run`` runs it: the supervised point at ``[mission] t_mission_h``, or with ``law =
     "off"`` the MPC at ``[mpc] rho``. The points run here (``workers = 1``), on a
-    ``LocalCluster`` of ``workers`` processes, or on the Dask scheduler at ``scheduler``.
+    ``LocalCluster`` of ``workers`` processes, or on the Dask scheduler at ``scheduler``;
+    ``progress(done, total)`` is called as runs finish.
     """
     if s.hierarchy is not None:
         raise ConfigError(
@@ -69,7 +71,7 @@ def compare_scenario(
         steady_from_s=b.steady_from_s, supervisors=supervisors, knobs=knobs, load=b.load,
         mode=c.plant.mode, substeps=c.plant.substeps, hold=s.hold,
         record_from_s=c.simulation.steady_from_s, state_limits=dict(c.constraints.state_max),
-        initial_damage=c.prognostics.initial_damage, map_points=mapper,
+        initial_damage=c.prognostics.initial_damage, map_points=mapper, progress=progress,
         rho=None if c.supervisor.law != "off" else c.mpc.rho,
     )  # fmt: skip
     if workers <= 1 and scheduler is None:
