@@ -783,18 +783,20 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
     con = _console()
     say = lambda text: con.print(text, soft_wrap=True)  # noqa: E731 - a pipe gets whole lines
     unit, P = rep["units"]["tracked"], rep["prolong"]
+    in_unit = f" \\[{unit}]" if unit else ""
     own = "the supervisor" if P["method"] == "supervised" else f"fixed rho = {P['knob']:g}"
     say(
         f"[bold]Compare[/bold] {escape(source)}: mission {rep['t_mission_h']:,.0f} h; tracking "
-        f"loss = RMS error of {rep['tracked']} against the command \\[{unit}], life = "
+        f"loss = RMS error of {rep['tracked']} against the command{in_unit}, life = "
         "t_RUL(lb)"
     )
     say(
-        f"  prolong ({own}): tracking {P['tracking_rms']:.4g} {unit}, t_RUL(lb) "
+        f"  prolong ({own}): tracking {P['tracking_rms']:.4g}{' ' + unit if unit else ''}, "
+        "t_RUL(lb) "
         f"{_hours(P['t_rul_lb_h'])}, t_RUL(ub) {_hours(P['t_rul_ub_h'])}"
     )
     tab = Table(show_edge=False)
-    at = f"cost \\[{unit}]"
+    at = f"cost{in_unit}"
     for col in ("method", "knob", "points", "in limits", "life", "tracking", at):
         tab.add_column(col, justify="left" if col in ("method", "knob") else "right",
                        no_wrap=True)  # fmt: skip
@@ -822,8 +824,12 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
         "its t_RUL(lb) reaches the mission (-: beyond its points)"
     )
     k = rep["derate_needed"]
-    if k is not None:
+    if k == 1.0:
+        say("  the production loop alone meets the mission (no derating needed)")
+    elif k is not None:
         say(f"  the mildest derating that meets the mission: k = {k:.4f}")
+    else:
+        say("  no derating k in (0, 1] meets the mission")
     say(f"  {escape(rep['verdict'])}")
     for w in rep["warnings"]:
         say(f"  [yellow]warning:[/yellow] {escape(w)}")

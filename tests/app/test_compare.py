@@ -17,7 +17,6 @@ from prolong.app.records import CompareRecord, schema
 from prolong.app.runner import run_scenario
 from prolong.app.scenario import default_scenario, load_scenario, parse_scenario
 from prolong.errors import ConfigError
-from tests._cli import prolong
 
 ROOT = Path(__file__).resolve().parents[2]
 CASES = {
@@ -63,8 +62,10 @@ def test_every_method_gives_enough_points_and_the_record_holds(case):
 
 
 def test_points_are_the_figures_of_separate_runs(case):
-    """fixed_rho at rho, the supervisor at another mission, the derated command at k: each is
-    `prolong run` of the scenario with that key, within 0.5 % (the same runs: to rounding)."""
+    """fixed_rho at rho, the supervisor at another mission, the derated command at k, the
+    pre-filtered one at f_c: each is `prolong run` of the scenario with that key
+    ([mpc] rho, [mission] t_mission_h, [reference] scale, [reference] prefilter_hz), within
+    0.5 % (the same runs: to rounding)."""
     name, s, out = case
     rho = out.method("fixed_rho").points[5]
     run = run_scenario(_variant(s, supervisor={"law": "off"}, mpc={"rho": rho.knob}))
@@ -81,6 +82,10 @@ def test_points_are_the_figures_of_separate_runs(case):
     run = run_scenario(_variant(s, reference={"scale": scale}))
     assert _close(k.t_rul_lb_h, run.prognostics.t_rul_lb_nominal_h)
     assert _close(k.rms_driver, run.metrics.rms_driver_nominal)
+    f = out.method("prefilter").points[3]
+    run = run_scenario(_variant(s, reference={"prefilter_hz": f.knob}))
+    assert _close(f.t_rul_lb_h, run.prognostics.t_rul_lb_nominal_h)
+    assert _close(f.rms_driver, run.metrics.rms_driver_nominal)
     prod = out.method("production").points[0]
     assert _close(prod.t_rul_lb_h, run_scenario(s).prognostics.t_rul_lb_nominal_h)
 
@@ -110,15 +115,79 @@ def test_no_causal_point_within_the_limits_beats_the_limit(case):
     assert all(p.tracking_rms >= least * (1 - out.limit_tolerance) for p in held)
 
 
-def test_the_cli_prints_the_table_and_the_verdict(tmp_path):
-    res = prolong("compare", str(ROOT / "examples" / "ball_screw" / "scenario.toml"),
-                  "--out", str(tmp_path / "c"))  # fmt: skip
-    assert res.returncode == 0, res.stderr
-    assert "cost [m]" in res.stdout and "the mildest derating that meets" in res.stdout
-    assert "at equal life, prolong tracks with" in res.stdout
+# a voice-coil positioner's closed loop nobody else in the tests uses, its coil insulation an
+# Arrhenius fault; a short run on a coarse grid (the CLI's shape is what is tested here)
+COIL = """
+[plant]
+model = "statespace"
+states = ["x", "v", "i"]
+A = [[0, 1, 0], [0, -5.0, 10.0], [-1.0e6, -5.0e4, -500.0]]
+B_r = [[0], [0], [1.0e6]]
+B_v = [[0], [-2.0], [0]]
+disturbances = ["F_load"]
+setpoint = "r"
+tracked = "x"
+units = { x = "m", v = "m/s", i = "A", r = "m", F_load = "N" }
+mode = "continuous"
+substeps = 10
+
+[reference]
+kind = "sine"
+frequency_hz = 4.0
+amplitude = 0.02
+
+[load]
+F_load = 0.5
+
+[mpc]
+Ts = 0.005
+horizon = 20
+rho = 100.0
+
+[mpc.weights]
+i = 1.0
+
+[constraints]
+setpoint_max = 0.05
+du_max = 0.002
+rate_max = 0.0004
+
+[fault]
+model = "arrhenius_thermal"
+driver = "i"
+tau_s = 30.0
+gain_K_per_unit2 = 40.0
+activation_K = 11000.0
+c0_s = 2e-9
+ambient_K = 330.0
+
+[constraints.state_max]
+i = 2.0
+
+[mission]
+t_mission_h = 70.0
+
+[simulation]
+duration_s = 2.0
+steady_from_s = 1.5
+"""
+
+
+def test_the_cli_prints_the_table_and_the_verdict(tmp_path, capsys):
+    """In-process (the subprocess path is every other command's test): the table, the
+    verdict, compare.json valid against its schema, front.png."""
+    from prolong.cli import app
+
+    path = tmp_path / "coil.toml"
+    path.write_text(COIL)
+    app(args=["compare", str(path), "--out", str(tmp_path / "c")], standalone_mode=False)
+    out = capsys.readouterr().out
+    assert "cost [m]" in out and "the mildest derating that meets" in out
+    assert "at equal life, prolong tracks with" in out
     assert (tmp_path / "c" / "front.png").stat().st_size > 10_000
     rep = json.loads((tmp_path / "c" / "compare.json").read_text())
     jsonschema.validate(rep, schema("compare.schema.json"))
+    assert rep["prolong"]["method"] == "fixed_rho" and rep["below_limit"] == []
 
 
 def test_a_scenario_of_several_loops_is_refused():

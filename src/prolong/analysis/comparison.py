@@ -32,13 +32,11 @@ import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from prolong._validation import FloatArray
 from prolong.analysis.efficiency import check_constraints
 from prolong.analysis.limit import LimitFront, LimitPoint, limit_front
 from prolong.analysis.reconfiguration import check_objects, json_safe, predict_rul
@@ -49,7 +47,7 @@ from prolong.errors import ConfigError
 from prolong.prognostics.hazard import pui
 from prolong.prognostics.phm import FaultPHM, PrognosticInput, RULPrediction
 from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
-from prolong.simulation.references import Reference, scaled
+from prolong.simulation.references import Prefiltered, Reference, scaled
 from prolong.supervision.supervisor import LowLevelSupervisor
 from prolong.systems.roles import System
 
@@ -59,7 +57,6 @@ __all__ = [
     "Knobs",
     "MethodCurve",
     "MethodSummary",
-    "Prefiltered",
     "compare_methods",
 ]
 
@@ -201,45 +198,6 @@ class Knobs:
                 raise ConfigError(f"Knobs.{name} holds values out of range: {bad}")
         if not (isinstance(self.limit_points, int) and 2 <= self.limit_points <= 100):
             raise ConfigError(f"Knobs.limit_points must be 2..100; got {self.limit_points!r}")
-
-
-@dataclass(frozen=True, eq=False)
-class Prefiltered:
-    """``reference`` through a first-order low-pass of cutoff ``cutoff_hz``, started at rest
-    on its first value: computed once on ``[0, t_end]`` at step ``dt`` (exact for a command
-    linear between those points) and linear in between."""
-
-    reference: Reference
-    cutoff_hz: float
-    t_end: float
-    dt: float
-    _t: FloatArray = field(init=False, repr=False)
-    _y: FloatArray = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        n = math.ceil(self.t_end / self.dt) + 2
-        t = np.arange(n) * self.dt
-        r = np.asarray(self.reference(t), dtype=float)
-        a = math.exp(-2.0 * math.pi * self.cutoff_hz * self.dt)
-        # y' = w (r - y) with r linear over each step: exact recursion
-        wdt = 2.0 * math.pi * self.cutoff_hz * self.dt
-        b1 = 1.0 - (1.0 - a) / wdt  # weight of r at the step's end
-        b0 = (1.0 - a) - b1  # of r at its start
-        y = np.empty(n)
-        y[0] = r[0]
-        for i in range(n - 1):
-            y[i + 1] = a * y[i] + b0 * r[i] + b1 * r[i + 1]
-        object.__setattr__(self, "_t", t)
-        object.__setattr__(self, "_y", y)
-
-    @property
-    def max_frequency_hz(self) -> float:
-        """The command's (the filter adds none)."""
-        return float(self.reference.max_frequency_hz)
-
-    def __call__(self, t: ArrayLike) -> FloatArray:
-        """Evaluate at ``t``."""
-        return np.interp(np.asarray(t, dtype=float), self._t, self._y)
 
 
 @dataclass(frozen=True, eq=False)
@@ -758,7 +716,7 @@ def _summary(
     else:
         life = _interp(c.points, "tracking_rms", "t_rul_lb_h", P.tracking_rms)
         track = _interp(c.points, "t_rul_lb_h", "tracking_rms", P.t_rul_lb_h)
-        mission = _interp(c.points, "t_rul_lb_h", "tracking_rms", T)
+        mission = _cost(c.points, T)
         if P in c.points:  # prolong's own method: the ratios are 1 by definition
             life, track = P.t_rul_lb_h, P.tracking_rms
     return MethodSummary(
@@ -767,6 +725,17 @@ def _summary(
         tracking_ratio=None if track is None or P.tracking_rms == 0 else track / P.tracking_rms,
         tracking_at_mission=mission,
     )
+
+
+def _cost(points: Sequence[ComparisonPoint], T: float) -> float | None:
+    """The least tracking loss at which a method's t_RUL(lb) reaches ``T``: where its curve
+    crosses ``T`` (linear between the two points that bracket it), else its least tracking
+    loss among points that meet; None when none does."""
+    meets = [p.tracking_rms for p in points if p.t_rul_lb_h >= T]
+    at = _interp(points, "t_rul_lb_h", "tracking_rms", T)
+    if at is not None:
+        meets.append(at)
+    return min(meets) if meets else None
 
 
 def _limit_tracking_at_life(

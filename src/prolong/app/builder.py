@@ -29,6 +29,7 @@ from prolong.prognostics.faults import FaultModel
 from prolong.prognostics.phm import FaultPHM, error_bound
 from prolong.simulation.references import (
     Aperiodic,
+    Prefiltered,
     Ramp,
     Reference,
     Sine,
@@ -249,10 +250,17 @@ def build_reference(
     s: Scenario, demand: float = 1.0, *, command: Reference | None = None
 ) -> Reference:
     """The reference of ``[reference]`` in the plant's units, times ``[reference] scale``
-    and ``demand`` (a channel's share of a phase's command, say); ``command`` is
-    :func:`command_of` ``(s)`` when it was built already (a table read once)."""
+    and ``demand`` (a channel's share of a phase's command, say), through ``[reference]
+    prefilter_hz`` when given; ``command`` is :func:`command_of` ``(s)`` when it was built
+    already (a table read once)."""
     base = command_of(s) if command is None else command
-    return scaled(base, float(demand) * float(s.config.reference.scale))
+    out = scaled(base, float(demand) * float(s.config.reference.scale))
+    f = s.config.reference.prefilter_hz
+    if f is None:
+        return out
+    c = s.config
+    dt = c.mpc.Ts / (c.plant.substeps if c.plant.mode == "continuous" else 1)
+    return Prefiltered(out, f, c.simulation.duration_s + (c.mpc.horizon + 2) * c.mpc.Ts, dt)
 
 
 def command_of(s: Scenario) -> Reference:

@@ -198,6 +198,9 @@ class ReferenceConfig(Section):
     """aperiodic: amplitudes fall as f^-rolloff"""
     path: str | None = None
     """csv: file of (t [s], value) rows, relative to the scenario"""
+    prefilter_hz: Positive | None = None
+    """the command through a first-order low-pass of this cutoff [Hz], started at rest on its
+    first value (a smoother duty: prolong compare's prefilter)"""
 
 
 class MPCSettings(Section):

@@ -23,6 +23,7 @@ from prolong.errors import ConfigError
 __all__ = [
     "MAX_CSV_BYTES",
     "Aperiodic",
+    "Prefiltered",
     "Ramp",
     "Reference",
     "Sine",
@@ -386,6 +387,62 @@ def _content_bandwidth(t: FloatArray, v: FloatArray, energy: float = 0.99) -> fl
     return float(min(freq[min(k, freq.size - 1)], nyquist))
 
 
+@dataclass(frozen=True, eq=False)
+class Prefiltered:
+    """``reference`` through a first-order low-pass of cutoff ``cutoff_hz``, started at rest
+    on its first value: computed once on ``[0, t_end]`` at step ``dt`` (exact for a command
+    linear between those points), linear in between, held after ``t_end``.
+
+    What an engineer would do to make an actuator last without a retrofit: smooth the duty
+    (``[reference] prefilter_hz``; ``prolong compare``'s ``prefilter`` method).
+
+    Examples
+    --------
+    A sine at the cutoff comes out 3 dB down, 45 degrees late (``1 / sqrt(2)`` at a quarter
+    period past its peak's time plus an eighth):
+
+    >>> f = Prefiltered(Sine(1.0, 1.0), 1.0, 6.0, 1e-3)
+    >>> t = np.linspace(4.0, 5.0, 1001)
+    >>> round(float(f(t).max()), 4), round(float(t[np.argmax(f(t))]), 3)
+    (0.7071, 4.375)
+    """
+
+    reference: Reference
+    cutoff_hz: float
+    t_end: float
+    dt: float
+    _t: FloatArray = field(init=False, repr=False)
+    _y: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        check_positive("prefilter cutoff_hz", self.cutoff_hz)
+        check_positive("prefilter t_end", self.t_end)
+        check_positive("prefilter dt", self.dt)
+        n = math.ceil(self.t_end / self.dt) + 2
+        t = np.arange(n) * self.dt
+        r = np.asarray(self.reference(t), dtype=float)
+        a = math.exp(-2.0 * math.pi * self.cutoff_hz * self.dt)
+        # y' = w (r - y) with r linear over each step: exact recursion
+        wdt = 2.0 * math.pi * self.cutoff_hz * self.dt
+        b1 = 1.0 - (1.0 - a) / wdt  # weight of r at the step's end
+        b0 = (1.0 - a) - b1  # of r at its start
+        y = np.empty(n)
+        y[0] = r[0]
+        for i in range(n - 1):
+            y[i + 1] = a * y[i] + b0 * r[i] + b1 * r[i + 1]
+        object.__setattr__(self, "_t", t)
+        object.__setattr__(self, "_y", y)
+
+    @property
+    def max_frequency_hz(self) -> float:
+        """The command's (the filter adds none)."""
+        return float(self.reference.max_frequency_hz)
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        """Evaluate at ``t``."""
+        return np.interp(np.asarray(t, dtype=float), self._t, self._y)
+
+
 def scaled(reference: Reference, scale: float) -> Reference:
     """``reference`` with its demand multiplied by ``scale`` (>= 0): the amplitude and offset
     of a sine, the amplitude of an aperiodic profile, the slope and offset of a ramp, the
@@ -406,4 +463,7 @@ def scaled(reference: Reference, scale: float) -> Reference:
         )
     if isinstance(reference, Tabulated):
         return Tabulated(reference.t, a * reference.values)
+    if isinstance(reference, Prefiltered):  # the filter is linear: scale what it filters
+        return Prefiltered(scaled(reference.reference, a), reference.cutoff_hz,
+                           reference.t_end, reference.dt)  # fmt: skip
     raise ConfigError(f"cannot scale a reference of type {type(reference).__name__}")
