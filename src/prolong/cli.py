@@ -752,6 +752,18 @@ def compare(
     ] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figure.")] = True,
     quiet: QuietFlag = False,
+    missions: Annotated[
+        int,
+        typer.Option(
+            "--missions",
+            callback=_between(0, 100_000),
+            help="Also count each point's survival over this many drawn actuators' whole "
+            "missions (0: not counted).",
+        ),
+    ] = 0,
+    seed: Annotated[
+        int, typer.Option("--seed", callback=_between(0), help="Seed of the drawn actuators.")
+    ] = 0,
 ) -> None:
     """Is reconfiguration worth it? prolong against derating, a pre-filter, a fixed rho,
     and the limit any set-point policy within the limits can reach (docs/compare.md)."""
@@ -762,14 +774,16 @@ def compare(
     folder = OutputFolder(out)
     with folder as outdir:
         show = None if as_json or quiet or not sys.stderr.isatty() else _count("runs")
-        result = compare_scenario(sc, workers=workers, scheduler=scheduler, progress=show)
+        result = compare_scenario(sc, workers=workers, scheduler=scheduler, progress=show,
+                                  missions=missions, seed=seed)  # fmt: skip
         rep = result.to_json()
         written: list[Any] = [write_json(outdir / "compare.json", rep)]
         if plots:
             from prolong.plotting import save_figure
 
             written.append(str(save_figure(result.plot(), outdir / "front.png")))
-        folder.seal(written, scenario=sc.as_dict(), seeds={"supervisor": sc.config.supervisor.seed})
+        seeds = {"supervisor": sc.config.supervisor.seed, "missions": seed}
+        folder.seal(written, scenario=sc.as_dict(), seeds=seeds)
     files = folder.final(written)
     if as_json:
         typer.echo(json.dumps({**rep, "files": files}, indent=2))
@@ -797,7 +811,10 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
     )
     tab = Table(show_edge=False)
     at = f"cost{in_unit}"
-    for col in ("method", "knob", "points", "in limits", "life", "tracking", at):
+    cols = ["method", "knob", "points", "in limits", "life", "tracking", at]
+    if rep["missions"]:
+        cols.append("alive")
+    for col in cols:
         tab.add_column(col, justify="left" if col in ("method", "knob") else "right",
                        no_wrap=True)  # fmt: skip
     summary = {s["name"]: s for s in rep["summary"]}
@@ -816,12 +833,18 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
             "(prolong)" if mine else ratio(s["life_ratio"]),
             "(prolong)" if mine else ratio(s["tracking_ratio"]),
             "-" if cost is None else f"{cost:.4g}",
+            *([_alive(m)] if rep["missions"] else []),
         )  # fmt: skip
     con.print(tab)
     say(
         "  life: its t_RUL(lb) at prolong's tracking loss, over prolong's; tracking: its "
         "tracking loss at prolong's t_RUL(lb), over prolong's; cost: its tracking loss where "
         "its t_RUL(lb) reaches the mission (-: beyond its points)"
+        + (
+            "; alive: the marked point's drawn actuators alive at the mission's end"
+            if rep["missions"]
+            else ""
+        )
     )
     k = rep["derate_needed"]
     if k == 1.0:
@@ -835,6 +858,13 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
         say(f"  [yellow]warning:[/yellow] {escape(w)}")
     for f in files:
         say(f"  wrote {escape(f)}")
+
+
+def _alive(m: dict[str, Any]) -> str:
+    """The survival of a method's marked point (its only one, for the production loop)."""
+    i = m["marked"] if m["marked"] is not None else (0 if len(m["points"]) == 1 else None)
+    v = None if i is None else m["points"][i]["survival"]
+    return "-" if v is None else f"{v:.0%}"
 
 
 def _hours(v: float | None) -> str:

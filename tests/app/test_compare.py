@@ -230,3 +230,29 @@ def test_the_docs_and_the_readme_quote_todays_figures(case):
         reach = f"{1 / by['limit'].life_ratio:.0%}".replace("%", " %")
         assert f"prolong tracks with {tracks} of derating's loss and reaches {reach} of the " \
                "life the limit allows" in readme  # fmt: skip
+
+
+def test_survival_is_counted_over_the_same_drawn_actuators():
+    """--missions: each causal point's policy through whole missions of the same actuators.
+    The production loop's count equals `prolong mission`'s nominal arm with the same seed
+    (the same draws, another code path), derating at k = 1 is the production loop again,
+    and the limit (a plan, not a policy) has none."""
+    from prolong.analysis.comparison import Knobs
+    from prolong.app.missions import run_mission_study
+
+    s = default_scenario()
+    T = s.config.mission.t_mission_h
+    knobs = Knobs(derate=(1.0, 0.9), prefilter_hz=(8.0,), rho=(1e3,), missions_h=(T,),
+                  limit_points=2)  # fmt: skip
+    out = compare_scenario(s, knobs=knobs, missions=2, seed=5)
+    assert out.missions == 2
+    by = {m.name: m for m in out.methods}
+    for name in ("production", "derate", "prefilter", "fixed_rho", "supervised_rul_tracking"):
+        assert all(p.survival is not None and 0 <= p.survival <= 1 for p in by[name].points)
+    assert all(p.survival is None for p in by["limit"].points + by["supervised"].points)
+    prod = by["production"].points[0].survival
+    assert [p.survival for p in by["derate"].points if p.knob == 1.0] == [prod]
+    study = run_mission_study(s, 2, 5)
+    assert prod == pytest.approx(study.to_json()["survival_nominal"])
+    assert "counted over 2 drawn actuators" in out.verdict
+    CompareRecord.model_validate(json.loads(json.dumps(out.to_json())))

@@ -47,6 +47,7 @@ from prolong.errors import ConfigError
 from prolong.prognostics.hazard import pui
 from prolong.prognostics.phm import FaultPHM, PrognosticInput, RULPrediction
 from prolong.simulation.closed_loop import ClosedLoopResult, run_closed_loop
+from prolong.simulation.missions import MissionSetup, one_mission
 from prolong.simulation.references import Prefiltered, Reference, scaled
 from prolong.supervision.supervisor import LowLevelSupervisor
 from prolong.systems.roles import System
@@ -57,6 +58,7 @@ __all__ = [
     "Knobs",
     "MethodCurve",
     "MethodSummary",
+    "MissionCount",
     "compare_methods",
 ]
 
@@ -92,6 +94,9 @@ class ComparisonPoint:
     settled : bool or None
         A supervised run: whether its supervisor had stopped moving rho by the end (None
         without a supervisor).
+    survival : float or None
+        With :class:`MissionCount`: the fraction of the drawn actuators alive at the
+        mission's end under this point's policy (None without, and for the limit).
     """
 
     knob: float
@@ -105,6 +110,7 @@ class ComparisonPoint:
     limit_broken: str = ""
     rho: float | None = None
     settled: bool | None = None
+    survival: float | None = None
 
 
 @dataclass(frozen=True)
@@ -225,14 +231,7 @@ class _Bench:
         s = self.common()
         if method in ("production", "derate", "prefilter"):
             hold = s.pop("hold")
-            command: Reference
-            if method == "production":
-                command = self.reference
-            elif method == "derate":
-                command = scaled(self.reference, knob)
-            else:
-                dt = s["Ts"] / (s["substeps"] if s["mode"] == "continuous" else 1)
-                command = Prefiltered(self.reference, knob, s["duration"] + 2 * s["Ts"], dt)
+            command = self.command(method, knob, t_end=s["duration"])
             res = run_closed_loop(self.system, command, hold=hold, **s)
             return _from_original(res, self.reference), None
         s.pop("hold")
@@ -244,6 +243,17 @@ class _Bench:
         res = run_closed_loop(self.system, self.reference, controller=self.controller.fresh(),
                               rho=1.0, supervisor=sup, **s)  # fmt: skip
         return res, sup
+
+    def command(self, method: str, knob: float, *, t_end: float) -> Reference:
+        """The command the production loop follows under ``method`` (the original, derated
+        by ``knob``, or pre-filtered at ``knob`` Hz over ``[0, t_end]``)."""
+        if method == "derate":
+            return scaled(self.reference, knob)
+        if method == "prefilter":
+            s = self.settings
+            dt = s["Ts"] / (s["substeps"] if s["mode"] == "continuous" else 1)
+            return Prefiltered(self.reference, knob, t_end + 2 * s["Ts"], dt)
+        return self.reference
 
     def prediction(self, res: ClosedLoopResult) -> RULPrediction:
         return predict_rul(self.phm, self.system.plant, res, self.t0, self.load,
@@ -356,8 +366,11 @@ class Comparison:
     derate_needed : float or None
         The mildest derating ``k`` that meets the mission (None: none does within (0, 1]).
     verdict : str
-        One line: where prolong stands against derating and the limit.
+        One line: where prolong stands against derating and the limit (and, counted over
+        missions, how many of the drawn actuators each marked point keeps alive).
     warnings : tuple of str
+    missions : int
+        Drawn actuators each causal point's survival is counted over (0: not counted).
     """
 
     methods: tuple[MethodCurve, ...]
@@ -373,6 +386,7 @@ class Comparison:
     derate_needed: float | None
     verdict: str
     warnings: tuple[str, ...] = ()
+    missions: int = 0
 
     def method(self, name: str) -> MethodCurve:
         """The curve of method ``name``."""
@@ -411,6 +425,7 @@ class Comparison:
                 "limit_tolerance": self.limit_tolerance,
                 "verdict": self.verdict,
                 "warnings": list(self.warnings),
+                "missions": self.missions,
             }
         )
 
@@ -434,6 +449,84 @@ def default_knobs(reference: Reference, rho_range: tuple[float, float] = (1.0, 1
                  rho=rhos)  # fmt: skip
 
 
+@dataclass(frozen=True, eq=False)
+class MissionCount:
+    """Counted survival for ``prolong compare --missions``: each causal point's policy run
+    through ``missions`` whole missions of the same drawn actuators (the ``index``-th from
+    the ``seed``'s ``index``-th child generator, for every point alike), the fraction
+    alive at the mission's end.
+
+    Attributes
+    ----------
+    setup : MissionSetup
+        The mission study (:func:`prolong.app.missions.mission_setup`).
+    missions : int
+        Drawn actuators.
+    seed : int
+        Their generator's seed.
+    law : str
+        The law the mission's supervisor follows (``rul_tracking``: prolong mission's);
+        the supervised method of another law gets no survival.
+    """
+
+    setup: MissionSetup
+    missions: int
+    seed: int = 0
+    law: str = "rul_tracking"
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.missions, int) and 1 <= self.missions <= 100_000):
+            raise ConfigError(
+                f"missions must be a whole number in [1, 100000]; got {self.missions!r}"
+            )
+
+
+def _mission_of(args: tuple[MissionCount, _Bench, str, float, int]) -> bool:
+    """Whether actuator ``i`` survives the mission under ``method`` at ``knob``."""
+    count, bench, method, knob, i = args
+    setup = count.setup
+    T = setup.t_mission_h
+    rng = np.random.default_rng(np.random.SeedSequence(count.seed).spawn(i + 1)[i])
+    truth = setup.population.draw(rng)
+    end = setup.horizon_factor * T
+    if method in ("production", "derate", "prefilter"):
+        window = setup.window_periods / (getattr(setup.reference, "frequency_hz", None) or 1.0)
+        command = bench.command(method, knob, t_end=max(window, bench.settings["duration"]))
+        trace = one_mission(dataclasses.replace(setup, reference=command), truth, False, rng,
+                            t_end_h=end)  # fmt: skip
+    elif method == "fixed_rho":
+        trace = one_mission(setup, truth, False, rng, rho=knob, t_end_h=end)
+    else:  # the mission's supervisor, for a mission of knob hours, counted at T
+        trace = one_mission(dataclasses.replace(setup, t_mission_h=knob), truth, True, rng,
+                            t_end_h=max(end, setup.horizon_factor * knob))  # fmt: skip
+    return not (trace.failed and trace.t_failure_h <= T)
+
+
+def _survival(
+    curves: list[MethodCurve], count: MissionCount, bench: _Bench, mapper: Any,
+    supervisors: Mapping[str, Any],
+) -> list[MethodCurve]:  # fmt: skip
+    """Each causal point's counted survival at the mission's end (the limit's plan is not a
+    policy a mission can run; a supervised method of another law than the mission's gets
+    none)."""
+    counted = {"production", "derate", "prefilter", "fixed_rho"}
+    counted |= {n for n, f in supervisors.items() if getattr(f, "law", None) == count.law}
+    tasks = [(count, bench, c.name, p.knob, i) for c in curves if c.name in counted
+             for p in c.points for i in range(count.missions)]  # fmt: skip
+    alive = iter(list(mapper(_mission_of, tasks)))
+    out = []
+    for c in curves:
+        if c.name not in counted:
+            out.append(c)
+            continue
+        pts = []
+        for p in c.points:
+            n = sum(next(alive) for _ in range(count.missions))
+            pts.append(dataclasses.replace(p, survival=n / count.missions))
+        out.append(dataclasses.replace(c, points=tuple(pts)))
+    return out
+
+
 def compare_methods(
     system: System,
     reference: Reference,
@@ -455,6 +548,7 @@ def compare_methods(
     initial_damage: float = 0.0,
     map_points: Callable[[Callable[..., Any], Iterable[Any]], Iterable[Any]] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    missions: MissionCount | None = None,
 ) -> Comparison:
     """Run every method on the same duty and limits and place prolong among them.
 
@@ -483,6 +577,9 @@ def compare_methods(
     progress : callable, optional
         ``progress(done, total)`` as the methods' runs finish (the limit's solves are not
         counted).
+    missions : MissionCount, optional
+        Also count each causal point's survival over whole missions of the same drawn
+        actuators (``survival`` of every point; None without).
 
     Returns
     -------
@@ -534,8 +631,8 @@ def compare_methods(
     k_needed = _derate_needed(bench, base, t_mission_h, prod)
     if k_needed is not None and all(abs(p.knob - k_needed) > 1e-12 for p in by["derate"]):
         by["derate"].append(bench.point("derate", k_needed, base)[0])
-    missions = _missions(knobs, t_mission_h, prod, by.get("fixed_rho", []))
-    second = [(name, T) for name in supervisors for T in missions]
+    times = _missions(knobs, t_mission_h, prod, by.get("fixed_rho", []))
+    second = [(name, T) for name in supervisors for T in times]
     got = counted(mapper(_run_point, [(bench, m, T, base) for m, T in second]))
     for (m, _), p in zip(second, got, strict=True):
         by.setdefault(m, []).append(p)
@@ -567,6 +664,8 @@ def compare_methods(
                 "command and the plant",
             )
         )
+    if missions is not None:
+        curves = _survival(curves, missions, bench, mapper, supervisors)
     own = "supervised" if rho is None else "fixed_rho"
     mine = curves[[c.name for c in curves].index(own)]
     prolong = mine.points[mine.marked or 0]
@@ -588,7 +687,9 @@ def compare_methods(
             "setpoint": system.setpoint_unit,
         },
         derate_needed=k_needed,
-        verdict=_verdict(summary, prolong, system.unit(system.roles.tracked)),
+        verdict=_verdict(summary, prolong, system.unit(system.roles.tracked))
+        + _survival_verdict(curves, prolong, missions),
+        missions=0 if missions is None else missions.missions,
         warnings=_warnings(curves, below) + ((why,) if why else ()),
     )
 
@@ -800,6 +901,36 @@ def _verdict(summary: Sequence[MethodSummary], P: ComparisonPoint, unit: str) ->
     if costs:
         parts.append("the least tracking loss that meets the mission: " + ", ".join(costs))
     return "; ".join(parts) if parts else "no method reaches prolong's point to compare with"
+
+
+def _survival_verdict(
+    curves: Sequence[MethodCurve], P: ComparisonPoint, count: MissionCount | None
+) -> str:
+    """ "; counted over N drawn actuators, alive at the mission's end: ..." (the production
+    loop, the mildest derating that meets, prolong's point)."""
+    if count is None:
+        return ""
+    parts = []
+    for c in curves:
+        if c.name == "production" or (c.name == "derate" and c.marked is not None):
+            p = c.points[0 if c.marked is None else c.marked]
+            if p.survival is not None:
+                label = "production" if c.name == "production" else f"derate k = {p.knob:.3f}"
+                parts.append(f"{label} {p.survival:.0%}")
+    if P.survival is not None:
+        parts.append(f"prolong {P.survival:.0%}")
+    else:  # prolong's law is not the mission's: the mission's supervisor at the mission
+        for c in curves:
+            if c.name.startswith("supervised") and c.marked is not None:
+                p = c.points[c.marked]
+                if p.survival is not None:
+                    parts.append(f"prolong's mission supervisor ({count.law}) {p.survival:.0%}")
+                    break
+    if not parts:
+        return ""
+    return f"; counted over {count.missions} drawn actuators, alive at the mission's end: " + (
+        ", ".join(parts)
+    )
 
 
 def _warnings(curves: Sequence[MethodCurve], below: Sequence[str]) -> tuple[str, ...]:

@@ -41,6 +41,8 @@ def compare_scenario(
     workers: int = 1,
     scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    missions: int = 0,
+    seed: int = 0,
 ) -> Comparison:
     """Every method of :mod:`prolong.analysis.comparison` on scenario ``s``.
 
@@ -50,7 +52,9 @@ def compare_scenario(
     run`` runs it: the supervised point at ``[mission] t_mission_h``, or with ``law =
     "off"`` the MPC at ``[mpc] rho``. The points run here (``workers = 1``), on a
     ``LocalCluster`` of ``workers`` processes, or on the Dask scheduler at ``scheduler``;
-    ``progress(done, total)`` is called as runs finish.
+    ``progress(done, total)`` is called as runs finish. ``missions > 0`` also counts each
+    causal point's survival over that many whole missions of the same actuators drawn from
+    ``seed`` (the scenario's ``prolong mission`` study: its population, PHM and sensors).
     """
     if s.hierarchy is not None:
         raise ConfigError(
@@ -65,6 +69,12 @@ def compare_scenario(
                    f"supervised_{other}": SupervisorFactory(b, other)}  # fmt: skip
     if knobs is None:
         knobs = default_knobs(b.reference, (c.supervisor.rho_min, c.supervisor.rho_max))
+    count = None
+    if missions:
+        from prolong.analysis.comparison import MissionCount
+        from prolong.app.missions import mission_setup
+
+        count = MissionCount(mission_setup(s), int(missions), int(seed))
     run = lambda mapper: compare_methods(  # noqa: E731
         b.system, b.reference, b.controller, b.phm,
         t_mission_h=c.mission.t_mission_h, duration_s=c.simulation.duration_s,
@@ -72,7 +82,7 @@ def compare_scenario(
         mode=c.plant.mode, substeps=c.plant.substeps, hold=s.hold,
         record_from_s=c.simulation.steady_from_s, state_limits=dict(c.constraints.state_max),
         initial_damage=c.prognostics.initial_damage, map_points=mapper, progress=progress,
-        rho=None if c.supervisor.law != "off" else c.mpc.rho,
+        rho=None if c.supervisor.law != "off" else c.mpc.rho, missions=count,
     )  # fmt: skip
     if workers <= 1 and scheduler is None:
         out = run(None)

@@ -458,6 +458,9 @@ class ComparePoint(Record):
     """the MPC's rho at the end (null without an MPC)"""
     settled: bool | None
     """a supervised run: its supervisor had stopped moving rho by the end (null without one)"""
+    survival: Annotated[float, Field(ge=0, le=1)] | None
+    """with --missions: the fraction of the drawn actuators alive at the mission's end under this
+    point's policy (null without, and for the limit)"""
 
 
 class CompareMethod(Record):
@@ -536,6 +539,8 @@ class CompareRecord(Record):
     """one line: prolong against derating and against the limit"""
     warnings: list[str]
     """points that break a limit, what the scenario's settings earn"""
+    missions: Annotated[int, Field(ge=0)]
+    """drawn actuators each causal point's survival is counted over (0: not counted)"""
     files: list[str] | None = None
     """The files written (--json only)."""
 

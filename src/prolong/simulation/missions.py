@@ -223,13 +223,16 @@ class MissionWindows:
     truth : TrueActuator
         The drawn actuator.
     reconfigure : bool
-        Whether the supervisor adapts ρ (else ρ = 0: the production loop alone).
+        Whether the supervisor adapts ρ (else ρ stays at ``rho``).
     rng : numpy.random.Generator
         The mission's sensors' and filter's draws.
+    rho : float
+        ρ without reconfiguration: 0, the production loop alone; > 0, the set-point MPC at
+        that fixed weight (``prolong compare``'s ``fixed_rho`` counted over missions).
     """
 
     def __init__(self, setup: MissionSetup, truth: TrueActuator, reconfigure: bool,
-                 rng: np.random.Generator) -> None:  # fmt: skip
+                 rng: np.random.Generator, rho: float = 0.0) -> None:  # fmt: skip
         from prolong.systems.discretize import discretize
 
         self.setup, self.truth, self.reconfigure, self.rng = setup, truth, reconfigure, rng
@@ -245,7 +248,9 @@ class MissionWindows:
         self.sensors = setup.the_sensors
         self.observer = self.sensors.observer(self.model) if self.sensors.partial else None
         self.j = setup.driver
-        self.rho, self.t_last, self.rate_hat = 0.0, 0.0, 0.0
+        if reconfigure and rho:
+            raise ConfigError("a mission either adapts rho (reconfigure) or holds it (rho)")
+        self.rho, self.t_last, self.rate_hat = float(rho), 0.0, 0.0
         self.L_hat = float(setup.damage0)  # the model's dead reckoning
         self.moves = [0.0]
         self.rise = float(setup.start_rise_K)  # the last window's mean temperature rise [K]
@@ -426,10 +431,11 @@ def _filter(setup: MissionSetup, rng: np.random.Generator) -> Any:
 
 def one_mission(
     setup: MissionSetup, truth: TrueActuator, reconfigure: bool, rng: np.random.Generator, *,
-    spacing: Spacing | None = None, t_end_h: float | None = None,
+    spacing: Spacing | None = None, t_end_h: float | None = None, rho: float = 0.0,
 ) -> MissionTrace:  # fmt: skip
     """One drawn actuator ``truth`` through the mission, until it fails or ``t_end_h``
-    (default ``horizon_factor`` × the mission).
+    (default ``horizon_factor`` × the mission); without ``reconfigure``, at the fixed
+    ``rho`` (0: the production loop alone).
 
     Examples
     --------
@@ -437,7 +443,7 @@ def one_mission(
     """
     end = setup.horizon_factor * setup.t_mission_h if t_end_h is None else t_end_h
     return simulate_mission(
-        MissionWindows(setup, truth, reconfigure, rng), threshold=truth.threshold,
+        MissionWindows(setup, truth, reconfigure, rng, rho), threshold=truth.threshold,
         t_end_h=end, spacing=spacing or setup.the_spacing, damage0=float(setup.damage0),
     )  # fmt: skip
 

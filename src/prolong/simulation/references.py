@@ -438,6 +438,13 @@ class Prefiltered:
         """The command's (the filter adds none)."""
         return float(self.reference.max_frequency_hz)
 
+    @property
+    def frequency_hz(self) -> float | None:
+        """A filtered sine's frequency (it repeats with the sine's period once the filter's
+        start has died out); None for any other command."""
+        f = getattr(self.reference, "frequency_hz", None)
+        return None if f is None else float(f)
+
     def __call__(self, t: ArrayLike) -> FloatArray:
         """Evaluate at ``t``."""
         return np.interp(np.asarray(t, dtype=float), self._t, self._y)
