@@ -341,62 +341,13 @@ def compare_methods(
         supervisors=supervisors,
     )  # fmt: skip
     mapper = map_points or map
-    prod, base = bench.point("production", 1.0, None)
-    first = [("derate", k) for k in knobs.derate]
-    first += [("prefilter", f) for f in knobs.prefilter_hz]
-    first += [("fixed_rho", r) for r in sorted({*knobs.rho, *(() if rho is None else (rho,))})]
-    total = len(first) + len(supervisors) * (len(knobs.missions_h) or 5) + 1
-    done = [0]
-
-    def counted(points: Iterable[ComparisonPoint]) -> list[ComparisonPoint]:
-        out = []
-        for p in points:
-            out.append(p)
-            done[0] += 1
-            if progress is not None:
-                progress(min(done[0], total), total)
-        return out
-
-    got = counted(mapper(run_point, [(bench, m, k, base) for m, k in first]))
-    by: dict[str, list[ComparisonPoint]] = {}
-    for (m, _), p in zip(first, got, strict=True):
-        by.setdefault(m, []).append(p)
-    k_needed = derate_needed(bench, base, t_mission_h, prod)
-    if k_needed is not None and all(abs(p.knob - k_needed) > 1e-12 for p in by["derate"]):
-        by["derate"].append(bench.point("derate", k_needed, base)[0])
-    times = _missions(knobs, t_mission_h, prod, by.get("fixed_rho", []))
-    second = [(name, T) for name in supervisors for T in times]
-    got = counted(mapper(run_point, [(bench, m, T, base) for m, T in second]))
-    for (m, _), p in zip(second, got, strict=True):
-        by.setdefault(m, []).append(p)
+    by, base, k_needed = _causal_points(bench, knobs, rho, t_mission_h, mapper, progress)
     front, why = front_or_why(bench, reference)
     limit_pts = [] if front is None else [
         limit_point(bench, front, p, base) for p in front.sweep(knobs.limit_points)
         if p.status.value == "optimal"
     ]  # fmt: skip
-    curves = [MethodCurve("production", "-", (prod,), note="the production loop alone")]
-    curves.append(_curve("derate", "k", by["derate"], "the command scaled by k",
-                         mark=k_needed))  # fmt: skip
-    if by.get("prefilter"):
-        curves.append(_curve("prefilter", "cutoff_hz", by["prefilter"],
-                             "the command through a first-order low-pass"))  # fmt: skip
-    curves.append(_curve("fixed_rho", "rho", by["fixed_rho"], "the set-point MPC at a fixed rho",
-                         mark=rho))  # fmt: skip
-    for name in supervisors:
-        curves.append(_curve(name, "t_mission_h", by[name],
-                             "prolong's supervisor (Fig. 4.5) for a range of missions",
-                             mark=t_mission_h))  # fmt: skip
-    if limit_pts:
-        curves.append(
-            MethodCurve(
-                "limit",
-                "rms_driver_budget",
-                tuple(limit_pts),
-                causal=False,
-                note="the best any adjustment within the limits can do, knowing the "
-                "command and the plant",
-            )
-        )
+    curves = _curves(by, limit_pts, k_needed, rho, t_mission_h)
     if missions is not None:
         curves = count_survival(curves, missions, bench, mapper, supervisors)
     own = "supervised" if rho is None else "fixed_rho"
@@ -425,6 +376,67 @@ def compare_methods(
         missions=0 if missions is None else missions.missions,
         warnings=_warnings(curves, below) + ((why,) if why else ()),
     )
+
+
+def _causal_points(
+    bench: MethodBench, knobs: Knobs, rho: float | None, T: float, mapper: Any,
+    progress: Callable[[int, int], None] | None,
+) -> tuple[dict[str, list[ComparisonPoint]], RULPrediction, float | None]:  # fmt: skip
+    """Every causal method's points by method (the production loop's first), the production
+    loop's prediction (the PUI's baseline), the mildest derating that meets ``T``."""
+    prod, base = bench.point("production", 1.0, None)
+    first = [("derate", k) for k in knobs.derate]
+    first += [("prefilter", f) for f in knobs.prefilter_hz]
+    first += [("fixed_rho", r) for r in sorted({*knobs.rho, *(() if rho is None else (rho,))})]
+    total = len(first) + len(bench.supervisors) * (len(knobs.missions_h) or 5) + 1
+    by: dict[str, list[ComparisonPoint]] = {"production": [prod]}
+
+    def run(tasks: list[tuple[str, float]]) -> None:
+        for (m, _), p in zip(tasks, mapper(run_point, [(bench, m, k, base) for m, k in tasks]),
+                             strict=True):  # fmt: skip
+            by.setdefault(m, []).append(p)
+            if progress is not None:
+                progress(min(sum(map(len, by.values())), total), total)
+
+    run(first)
+    k_needed = derate_needed(bench, base, T, prod)
+    if k_needed is not None and all(abs(p.knob - k_needed) > 1e-12 for p in by["derate"]):
+        by["derate"].append(bench.point("derate", k_needed, base)[0])
+    times = _missions(knobs, T, prod, by.get("fixed_rho", []))
+    run([(name, t) for name in bench.supervisors for t in times])
+    return by, base, k_needed
+
+
+def _curves(
+    by: Mapping[str, list[ComparisonPoint]], limit_pts: list[ComparisonPoint],
+    k_needed: float | None, rho: float | None, T: float,
+) -> list[MethodCurve]:  # fmt: skip
+    """The methods' curves in the order of docs/compare.md, each with its marked point."""
+    curves = [MethodCurve("production", "-", tuple(by["production"]),
+                          note="the production loop alone")]  # fmt: skip
+    curves.append(_curve("derate", "k", by["derate"], "the command scaled by k", mark=k_needed))
+    if by.get("prefilter"):
+        curves.append(_curve("prefilter", "cutoff_hz", by["prefilter"],
+                             "the command through a first-order low-pass"))  # fmt: skip
+    curves.append(_curve("fixed_rho", "rho", by["fixed_rho"], "the set-point MPC at a fixed rho",
+                         mark=rho))  # fmt: skip
+    for name in by:
+        if name.startswith("supervised"):
+            curves.append(_curve(name, "t_mission_h", by[name],
+                                 "prolong's supervisor (Fig. 4.5) for a range of missions",
+                                 mark=T))  # fmt: skip
+    if limit_pts:
+        curves.append(
+            MethodCurve(
+                "limit",
+                "rms_driver_budget",
+                tuple(limit_pts),
+                causal=False,
+                note="the best any adjustment within the limits can do, knowing the "
+                "command and the plant",
+            )
+        )
+    return curves
 
 
 def _curve(
