@@ -818,7 +818,7 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
         tab.add_column(col, justify="left" if col in ("method", "knob") else "right",
                        no_wrap=True)  # fmt: skip
     summary = {s["name"]: s for s in rep["summary"]}
-    ratio = lambda v: "-" if v is None else f"{v:.1%}"  # noqa: E731
+    ratio = lambda v, held: "-" if v is None else f"{v:.1%}" + ("" if held else "*")  # noqa: E731
     for m in rep["methods"]:
         knobs = [p["knob"] for p in m["points"] if p["knob"] is not None]
         fmt = ",.0f" if m["knob"] == "t_mission_h" else ".4g"
@@ -830,16 +830,17 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
             m["name"], "-" if m["knob"] == "-" else m["knob"].replace("rms_driver_budget",
             "driver RMS") + span, str(len(m["points"])),
             f"{sum(p['limits_held'] for p in m['points'])}/{len(m['points'])}",
-            "(prolong)" if mine else ratio(s["life_ratio"]),
-            "(prolong)" if mine else ratio(s["tracking_ratio"]),
-            "-" if cost is None else f"{cost:.4g}",
+            "(prolong)" if mine else ratio(s["life_ratio"], s["within_limits"]),
+            "(prolong)" if mine else ratio(s["tracking_ratio"], s["within_limits"]),
+            "-" if cost is None else f"{cost:.4g}" + ("" if s["within_limits"] else "*"),
             *([_alive(m)] if rep["missions"] else []),
         )  # fmt: skip
     con.print(tab)
     say(
         "  life: its t_RUL(lb) at prolong's tracking loss, over prolong's; tracking: its "
         "tracking loss at prolong's t_RUL(lb), over prolong's; cost: its tracking loss where "
-        "its t_RUL(lb) reaches the mission (-: beyond its points)"
+        "its t_RUL(lb) reaches the mission (-: beyond its points; *: read off points that "
+        "break a limit)"
         + (
             "; alive: the marked point's drawn actuators alive at the mission's end"
             if rep["missions"]
@@ -850,7 +851,12 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
     if k == 1.0:
         say("  the production loop alone meets the mission (no derating needed)")
     elif k is not None:
-        say(f"  the mildest derating that meets the mission: k = {k:.4f}")
+        derate = next(m for m in rep["methods"] if m["name"] == "derate")
+        hit = [p for p in derate["points"] if p["knob"] == k]
+        broke = ""
+        if hit and not hit[0]["limits_held"]:
+            broke = escape(f" (breaks [constraints] {hit[0]['limit_broken']})")
+        say(f"  the mildest derating that meets the mission: k = {k:.4f}{broke}")
     else:
         say("  no derating k in (0, 1] meets the mission")
     say(f"  {escape(rep['verdict'])}")

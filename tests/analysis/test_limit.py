@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from prolong.analysis.limit import AdjustedCommand, duty_period, limit_front
+from prolong.analysis.limit import AdjustedCommand, limit_front
 from prolong.control import SetpointLimits
 from prolong.control.builder import setpoint_mpc
 from prolong.errors import ConfigError
@@ -77,7 +77,7 @@ def test_its_figures_are_those_of_a_run_of_its_plan(mode, hold):
     for lam in (0.0, 3e-3, math.inf):
         p = front.solve(lam)
         assert p.status.value == "optimal"
-        cmd = AdjustedCommand(ref, T0, duty_period(ref), front.knot_t, p.knots, front.hold)
+        cmd = front.command(p, ref)
         res = run_closed_loop(system, cmd, mode=mode, substeps=10, hold=hold, **RUN)
         track, drv = _figures(res, ref)
         # a held plan jumps at the samples; the run of it as a command smears each jump over
@@ -131,7 +131,7 @@ def test_no_feasible_change_of_its_plan_does_better():
         rate = np.diff(np.append(knots, knots[0]))
         if np.any(np.abs(knots) > wide.du_max) or np.any(np.abs(rate) > wide.delta_max / per):
             continue
-        cmd = AdjustedCommand(ref, T0, duty_period(ref), front.knot_t, knots, front.hold)
+        cmd = AdjustedCommand(ref, T0, front.span, front.knot_t, knots, front.hold)
         res = run_closed_loop(system, cmd, substeps=10, **RUN)
         if np.any(np.abs(res.u) > wide.u_max):
             continue
@@ -189,8 +189,9 @@ def test_an_aperiodic_duty_is_bounded_over_its_window():
 
 def test_windows_it_cannot_take_are_refused():
     system = _motor()
-    with pytest.raises(ConfigError, match="whole number of samples per period"):
-        _front(system, Sine(0.3, 3.0))  # 33.3 samples
+    assert _front(system, Sine(0.3, 3.0)).knot_t.size >= 100  # 33.3 samples: three periods
+    with pytest.raises(ConfigError, match="orbit in whole samples"):
+        _front(system, Sine(0.3, 1 / 0.01234567))  # 1.2345... samples: never whole
     with pytest.raises(ConfigError, match="knots and"):
         limit_front(system, Aperiodic(amplitude=0.2, bandwidth_hz=1.0), LIMITS, driver="i",
                     Ts=TS, t_from=0.0, t_to=200.0)  # fmt: skip

@@ -69,7 +69,8 @@ class ComparisonPoint:
     limits_held : bool
         Table 7.1's limits and the state limits held over the whole run.
     limit_broken : str
-        The limit broken most (``du_max``, ``rate_max``, ``|i|``, ...; "" when held).
+        The ``[constraints]`` key of the limit broken most (``du_max``, ``rate_max``,
+        ``setpoint_max``, ``state_max i``, ...; "" when held).
     rho : float or None
         The MPC's weight at the end (None without an MPC).
     settled : bool or None
@@ -206,11 +207,21 @@ class MethodBench:
                 rms_driver=math.sqrt(res.mean_square(j, self.t0)),
                 max_abs_delta_u=report.max_abs_delta_u,
                 limits_held=report.violation <= 0,
-                limit_broken="" if report.violation <= 0 else report.worst_limit,
+                limit_broken="" if report.violation <= 0 else _key(report.worst_limit),
                 rho=float(res.rho_k[-1]) if mpc else None,
             ),
             pred,
         )
+
+
+_KEYS = {"u_max": "setpoint_max", "u_min": "setpoint_max", "du_max": "du_max",
+         "du_min": "du_max", "rate_max": "rate_max", "rate_min": "rate_max"}  # fmt: skip
+
+
+def _key(limit: str) -> str:
+    """A limit of :func:`check_constraints` by the scenario key that sets it (``|i|``:
+    ``state_max i``)."""
+    return _KEYS.get(limit, f"state_max {limit.strip('|')}")
 
 
 def settled(sup: LowLevelSupervisor) -> bool:
@@ -327,15 +338,27 @@ def run_point(args: tuple[MethodBench, str, float, RULPrediction]) -> Comparison
 
 
 def derate_needed(
-    bench: MethodBench, base: RULPrediction, T: float, prod: ComparisonPoint
-) -> float | None:
-    """The largest ``k`` (the mildest derating) whose t_RUL(lb) meets ``T`` (bisection);
-    1 when the production loop meets it, None when even ``k`` near 0 does not."""
+    bench: MethodBench, base: RULPrediction, T: float, prod: ComparisonPoint,
+    tried: list[ComparisonPoint] | None = None,
+) -> float | None:  # fmt: skip
+    """The largest ``k`` (the mildest derating) whose t_RUL(lb) meets ``T``: 1 when the
+    production loop meets it; else bisection from the largest ``k`` that meets among those
+    ``tried`` (then 1/2, 1/4, ..., 1/1024), to the next larger one, which misses (life need
+    not grow steadily as ``k`` falls: a load or a spring makes the driver least at some
+    ``k`` inside (0, 1)); None when none meets."""
     if prod.t_rul_lb_h >= T:
         return 1.0
-    lo, hi = 1e-3, 1.0  # lo meets, hi misses
-    if bench.point("derate", lo, base)[0].t_rul_lb_h < T:
+    seen = {1.0: False, **{p.knob: p.t_rul_lb_h >= T for p in tried or ()}}
+    lo = max((k for k, ok in seen.items() if ok), default=None)
+    k = 0.5
+    while lo is None and k >= 1e-3:
+        if bench.point("derate", k, base)[0].t_rul_lb_h >= T:
+            lo = k
+        seen[k] = lo is not None
+        k /= 2
+    if lo is None:
         return None
+    hi = min(k for k, ok in seen.items() if not ok and k > lo)  # lo meets, hi misses
     while hi - lo > DERATE_PRECISION:
         mid = 0.5 * (lo + hi)
         if bench.point("derate", mid, base)[0].t_rul_lb_h >= T:
@@ -348,6 +371,12 @@ def derate_needed(
 def front_or_why(bench: MethodBench, reference: Reference) -> tuple[LimitFront | None, str]:
     """The limit front, or None and why it is left out (a window one QP cannot take, limits
     no adjustment holds)."""
+    modes = bench.phm.modes
+    if len(modes) > 1:
+        return None, (
+            f"the limit front is left out: it weighs one driver, and the PHM has {len(modes)} "
+            f"fault modes ({', '.join(m.driver for m in modes)}: the life is the first to fail)"
+        )
     try:
         front = limit_front_of(bench, reference)
     except ConfigError as exc:
@@ -356,7 +385,7 @@ def front_or_why(bench: MethodBench, reference: Reference) -> tuple[LimitFront |
         status = front.solve(lam).status
         if status.value != "optimal":
             return None, (
-                f"the limit front is left out: its QP is {status.value} (no adjustment within "
+                f"the limit front is left out: its QP ended {status.value} (no adjustment within "
                 "[constraints] holds every limit over the period, the state limits included)"
             )
     return front, ""

@@ -50,7 +50,7 @@ from prolong.analysis.baselines import (
     run_point,
 )
 from prolong.analysis.limit import LimitFront
-from prolong.analysis.reconfiguration import check_objects, json_safe
+from prolong.analysis.reconfiguration import check_objects, check_run, json_safe
 from prolong.control.guard import GuardedController
 from prolong.control.mpc import SetpointMPC
 from prolong.errors import ConfigError
@@ -88,12 +88,16 @@ class MethodSummary:
     tracking_at_mission : float or None
         Its tracking loss where its t_RUL(lb) reaches the mission: what meeting the mission
         costs with this method [the tracked state's unit] (None: it does not reach it).
+    within_limits : bool
+        The three figures come from points that hold Table 7.1's and the state limits
+        (False: they read a stretch of the curve that breaks one).
     """
 
     name: str
     life_ratio: float | None
     tracking_ratio: float | None
     tracking_at_mission: float | None = None
+    within_limits: bool = True
 
 
 @dataclass(frozen=True)
@@ -122,16 +126,28 @@ class Knobs:
     limit_points: int = 9
 
     def __post_init__(self) -> None:
-        for name, values, ok in (
-            ("derate", self.derate, lambda v: 0 < v <= 1),
-            ("prefilter_hz", self.prefilter_hz, lambda v: 0 < v < math.inf),
-            ("rho", self.rho, lambda v: 0 < v < math.inf),
-            ("missions_h", self.missions_h, lambda v: 0 < v < math.inf),
+        for name, ok, needed in (
+            ("derate", lambda v: 0 < v <= 1, True),
+            ("prefilter_hz", lambda v: 0 < v < math.inf, False),
+            ("rho", lambda v: 0 < v < math.inf, True),
+            ("missions_h", lambda v: 0 < v < math.inf, False),
         ):
-            bad = [v for v in values if not (isinstance(v, int | float) and ok(float(v)))]
+            values = getattr(self, name)
+            if isinstance(values, str | bytes) or not isinstance(values, Sequence):
+                raise ConfigError(f"Knobs.{name} must be a sequence of numbers; got {values!r}")
+            real = [isinstance(v, int | float | np.integer | np.floating)
+                    and not isinstance(v, bool) for v in values]  # fmt: skip
+            if not all(real):
+                raise ConfigError(f"Knobs.{name} must hold numbers; got {list(values)!r}")
+            bad = [float(v) for v in values if not ok(float(v))]
             if bad:
                 raise ConfigError(f"Knobs.{name} holds values out of range: {bad}")
-        if not (isinstance(self.limit_points, int) and 2 <= self.limit_points <= 100):
+            if needed and not values:
+                raise ConfigError(f"Knobs.{name} needs at least one value")
+            object.__setattr__(self, name, tuple(float(v) for v in values))
+        if isinstance(self.limit_points, bool) or not (
+            isinstance(self.limit_points, int) and 2 <= self.limit_points <= 100
+        ):
             raise ConfigError(f"Knobs.limit_points must be 2..100; got {self.limit_points!r}")
 
 
@@ -325,20 +341,40 @@ def compare_methods(
         set up (a window too long for one QP).
     """
     check_objects(system, controller, phm, None, t_mission_h, reference)
-    if not supervisors or "supervised" not in supervisors:
-        raise ConfigError("compare_methods needs supervisors with a 'supervised' one")
+    if not isinstance(supervisors, Mapping) or "supervised" not in supervisors:
+        raise ConfigError(
+            "compare_methods needs supervisors: a mapping of method name to a factory "
+            "make(t_mission_h) -> LowLevelSupervisor, with a 'supervised' one"
+        )
+    for name, make in supervisors.items():
+        if not callable(make):
+            raise ConfigError(f"supervisors[{name!r}] must be callable; got {type(make).__name__}")
+        check_objects(system, controller, phm, make(float(t_mission_h)), t_mission_h)
+    if rho is not None and not (
+        isinstance(rho, int | float | np.floating) and not isinstance(rho, bool)
+        and math.isfinite(rho) and rho > 0
+    ):  # fmt: skip
+        raise ConfigError(f"rho (prolong's fixed weight) must be a finite number > 0; got {rho!r}")
+    if missions is not None and not isinstance(missions, MissionCount):
+        raise ConfigError(f"missions must be a MissionCount; got {type(missions).__name__}")
+    if knobs is not None and not isinstance(knobs, Knobs):
+        raise ConfigError(f"knobs must be a Knobs; got {type(knobs).__name__}")
     mpc = controller.mpc if isinstance(controller, GuardedController) else controller
     knobs = knobs or default_knobs(reference)
-    loads = tuple(float(v) for v in load) or (0.0,) * system.plant.n_v
+    duration, t0, _, _, damage, record_from, hold_, loads = check_run(
+        system.plant, duration_s=duration_s, steady_from_s=steady_from_s,
+        t_mission_h=t_mission_h, rho=1.0, initial_damage=initial_damage,
+        record_from_s=record_from_s, state_limits=state_limits, hold=hold,
+        substeps=substeps, load=load,
+    )  # fmt: skip
     settings: dict[str, Any] = dict(
-        duration=float(duration_s), Ts=mpc.model.Ts, mode=mode, load=loads,
-        substeps=int(substeps), record_from=record_from_s, hold=hold,
+        duration=duration, Ts=mpc.model.Ts, mode=mode, load=loads,
+        substeps=int(substeps), record_from=record_from, hold=hold_,
     )  # fmt: skip
     bench = MethodBench(
         system=system, reference=reference, controller=controller, phm=phm, limits=mpc.limits,
-        settings=settings, t0=float(steady_from_s), load=loads,
-        state_limits=dict(state_limits or {}), initial_damage=float(initial_damage),
-        supervisors=supervisors,
+        settings=settings, t0=t0, load=loads, state_limits=dict(state_limits or {}),
+        initial_damage=damage, supervisors=supervisors,
     )  # fmt: skip
     mapper = map_points or map
     by, base, k_needed = _causal_points(bench, knobs, rho, t_mission_h, mapper, progress)
@@ -371,7 +407,9 @@ def compare_methods(
             "setpoint": system.setpoint_unit,
         },
         derate_needed=k_needed,
-        verdict=_verdict(summary, prolong, system.unit(system.roles.tracked))
+        verdict=_verdict(
+            summary, curves, prolong, system.unit(system.roles.tracked), float(t_mission_h), below
+        )
         + _survival_verdict(curves, prolong, missions),
         missions=0 if missions is None else missions.missions,
         warnings=_warnings(curves, below) + ((why,) if why else ()),
@@ -399,7 +437,7 @@ def _causal_points(
                 progress(min(sum(map(len, by.values())), total), total)
 
     run(first)
-    k_needed = derate_needed(bench, base, T, prod)
+    k_needed = derate_needed(bench, base, T, prod, by["derate"])
     if k_needed is not None and all(abs(p.knob - k_needed) > 1e-12 for p in by["derate"]):
         by["derate"].append(bench.point("derate", k_needed, base)[0])
     times = _missions(knobs, T, prod, by.get("fixed_rho", []))
@@ -473,10 +511,12 @@ def _summary(
         life: float | None = limit_point(bench, front, at, base).t_rul_lb_h
         track = limit_tracking_at_life(bench, front, P.t_rul_lb_h, base)
         mission = limit_tracking_at_life(bench, front, T, base)
+        held = True
     else:
-        life = _interp(c.points, "tracking_rms", "t_rul_lb_h", P.tracking_rms)
-        track = _interp(c.points, "t_rul_lb_h", "tracking_rms", P.t_rul_lb_h)
-        mission = _cost(c.points, T)
+        life, track, mission = _figures_at(c.points, P, T)
+        # the same from the points within the limits only: equal when the figures come
+        # from such points (else they read a curve that breaks Table 7.1's limits)
+        held = (life, track, mission) == _figures_at([p for p in c.points if p.limits_held], P, T)
         if P in c.points:  # prolong's own method: the ratios are 1 by definition
             life, track = P.t_rul_lb_h, P.tracking_rms
     return MethodSummary(
@@ -484,6 +524,19 @@ def _summary(
         life_ratio=None if life is None else life / P.t_rul_lb_h,
         tracking_ratio=None if track is None or P.tracking_rms == 0 else track / P.tracking_rms,
         tracking_at_mission=mission,
+        within_limits=held,
+    )
+
+
+def _figures_at(
+    points: Sequence[ComparisonPoint], P: ComparisonPoint, T: float
+) -> tuple[float | None, float | None, float | None]:
+    """A method's life at prolong's tracking loss, tracking loss at prolong's life, and its
+    cost at the mission ``T``."""
+    return (
+        _interp(points, "tracking_rms", "t_rul_lb_h", P.tracking_rms),
+        _interp(points, "t_rul_lb_h", "tracking_rms", P.t_rul_lb_h),
+        _cost(points, T),
     )
 
 
@@ -499,8 +552,11 @@ def _cost(points: Sequence[ComparisonPoint], T: float) -> float | None:
 
 
 def _below_limit(curves: Sequence[MethodCurve], front: LimitFront) -> tuple[str, ...]:
-    """Causal points within the limits whose tracking loss is below the front's at their
-    driver RMS by more than :data:`LIMIT_TOLERANCE` (relative)."""
+    """Causal points within the limits beyond the front: a tracking loss below the front's
+    at their driver RMS by more than :data:`LIMIT_TOLERANCE` (relative), or a driver RMS
+    below the least any periodic adjustment within the limits gives (the run has not
+    settled into the duty's orbit: a drift, a transient)."""
+    least = front.solve(math.inf).driver_rms
     out = []
     for c in curves:
         if not c.causal:
@@ -508,33 +564,53 @@ def _below_limit(curves: Sequence[MethodCurve], front: LimitFront) -> tuple[str,
         for p in c.points:
             if not p.limits_held:
                 continue
+            where = f"{c.name}" + ("" if c.knob == "-" else f" at {c.knob} = {p.knob:.6g}")
+            if p.rms_driver < least * (1 - LIMIT_TOLERANCE):
+                out.append(
+                    f"{where}: driver RMS {p.rms_driver:.6g} below the least the limits allow "
+                    f"on the duty's orbit ({least:.6g}): the run has not settled into it"
+                )
+                continue
             best = front.at_driver_rms(p.rms_driver).tracking_rms
             if p.tracking_rms < best * (1 - LIMIT_TOLERANCE) - 1e-15:
                 out.append(
-                    f"{c.name} at {c.knob} = {p.knob:.6g}: tracking {p.tracking_rms:.6g} below "
-                    f"the limit's {best:.6g} at driver RMS {p.rms_driver:.6g}"
+                    f"{where}: tracking {p.tracking_rms:.6g} below the limit's {best:.6g} at "
+                    f"driver RMS {p.rms_driver:.6g}"
                 )
     return tuple(out)
 
 
-def _verdict(summary: Sequence[MethodSummary], P: ComparisonPoint, unit: str) -> str:
+def _verdict(
+    summary: Sequence[MethodSummary], curves: Sequence[MethodCurve], P: ComparisonPoint,
+    unit: str, T: float, below: Sequence[str],
+) -> str:  # fmt: skip
+    """The verdict line (docs/compare.md "What it says")."""
     by = {s.name: s for s in summary}
+    derate = {c.name: c for c in curves}.get("derate")
+    u = f" {unit}" if unit else ""
     parts = []
+    if P.t_rul_lb_h < T:
+        parts.append(f"prolong's point misses the mission ({P.t_rul_lb_h:,.0f} h of {T:,.0f} h)")
     d = by.get("derate")
     if d is not None and d.tracking_ratio is not None:
         parts.append(f"at equal life, prolong tracks with {1 / d.tracking_ratio:.0%} of "
                      "derating's loss")  # fmt: skip
-    elif d is not None:
+    elif derate is not None and all(p.t_rul_lb_h > P.t_rul_lb_h for p in derate.points):
+        parts.append("derating keeps more life than prolong's point at every k tried (k = 1 "
+                     "is the production loop alone)")  # fmt: skip
+    elif derate is not None:
         parts.append("derating does not reach prolong's life within the k tried")
     lim = by.get("limit")
     if lim is not None and lim.life_ratio is not None:
         parts.append(f"it reaches {1 / lim.life_ratio:.0%} of the life the limit allows at its "
-                     f"tracking loss ({P.tracking_rms:.3g} {unit})".replace(" )", ")"))  # fmt: skip
-    costs = [f"{s.name.replace('_', ' ')} {s.tracking_at_mission:.3g} {unit}".rstrip()
-             for s in summary if s.name in ("derate", "fixed_rho", "supervised", "limit")
+                     f"tracking loss ({P.tracking_rms:.3g}{u})")  # fmt: skip
+    costs = [f"{s.name.replace('_', ' ')} {s.tracking_at_mission:.3g}{u}"
+             for s in summary if s.name != "production" and s.name != "prefilter"
              and s.tracking_at_mission is not None]  # fmt: skip
     if costs:
         parts.append("the least tracking loss that meets the mission: " + ", ".join(costs))
+    if below:
+        parts.append(f"{len(below)} causal point(s) lie beyond the limit front (below_limit)")
     return "; ".join(parts) if parts else "no method reaches prolong's point to compare with"
 
 
@@ -574,10 +650,11 @@ def _warnings(curves: Sequence[MethodCurve], below: Sequence[str]) -> tuple[str,
         broke = [p for p in c.points if not p.limits_held]
         if broke and c.causal:
             which = sorted({p.limit_broken for p in broke})
+            first = "" if c.knob == "-" else f"; first at {c.knob} = {broke[0].knob:.4g}"
             out.append(
                 f"{c.name}: {len(broke)} of {len(c.points)} points break a limit "
-                f"({', '.join(which)}; first at {c.knob} = {broke[0].knob:.4g}): the limit "
-                "front, which holds every limit, does not bound them"
+                f"([constraints] {', '.join(which)}{first}): the limit front, which holds "
+                "every limit, does not bound them"
             )
         moving = [p for p in c.points if p.settled is False]
         if moving:
@@ -586,5 +663,8 @@ def _warnings(curves: Sequence[MethodCurve], below: Sequence[str]) -> tuple[str,
                 f"(first at {c.knob} = {moving[0].knob:.6g}): their figures are those of a "
                 "loop still adapting; run longer ([simulation] duration_s)"
             )
+    if "prefilter" not in {c.name for c in curves}:
+        out.append("prefilter: not run (the command has no frequency to set cutoffs from; "
+                   "Knobs.prefilter_hz gives them)")  # fmt: skip
     out += [f"below the limit front: {b}" for b in below]
     return tuple(out)

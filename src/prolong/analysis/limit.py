@@ -31,7 +31,7 @@ from prolong._validation import FloatArray
 from prolong.control.constraints import SetpointLimits
 from prolong.control.qp import DaqpSolver, QPStatus
 from prolong.errors import ConfigError
-from prolong.simulation.references import Reference, Sine
+from prolong.simulation.references import Prefiltered, Reference, Sine
 from prolong.systems.discretize import Hold, hold_matrices
 from prolong.systems.roles import System
 
@@ -40,15 +40,29 @@ __all__ = ["AdjustedCommand", "LimitFront", "LimitPoint", "duty_period", "limit_
 MAX_KNOTS = 2000  # decision variables of one QP (a dense Hessian of 32 MB)
 CLASS_KNOTS = 256  # knots between samples are added while the window holds fewer than this
 MAX_GRID = 400_000  # grid points over the window (the rows kept per weighted state)
+MAX_PERIODS = 20  # a period of the command in whole samples, over at most this many periods
 BISECTION_STEPS = 80  # on log(lambda), at most
 PRECISION = 1e-5  # relative: a point of the front at a budget is found to this
 GENERATION_ROUNDS = 30  # of constraint generation, at most (then the point is FAILED)
 
 
 def duty_period(reference: Reference) -> float | None:
-    """The period of a periodic duty [s] (a sine's), None for any other command."""
-    if isinstance(reference, Sine) and reference.amplitude > 0:
+    """The period of a periodic duty [s]: a sine's (a constant one's too), a pre-filtered
+    sine's (its orbit, once the filter's start has died out); None for any other command."""
+    if isinstance(reference, Sine):
         return 1.0 / float(reference.frequency_hz)
+    if isinstance(reference, Prefiltered):
+        return duty_period(reference.reference)
+    return None
+
+
+def _whole_periods(period: float, Ts: float) -> int | None:
+    """The fewest periods that hold a whole number of samples (the sampled loop's orbit
+    repeats after them), up to :data:`MAX_PERIODS`; None beyond."""
+    for n in range(1, MAX_PERIODS + 1):
+        samples = n * period / Ts
+        if abs(samples - round(samples)) <= 1e-6 * samples and round(samples) >= 1:
+            return n
     return None
 
 
@@ -323,6 +337,17 @@ class LimitFront:
             status=status,
         )
 
+    @property
+    def span(self) -> float:
+        """The window's length [s] (whole periods of a periodic duty)."""
+        return float(self.t[-1] - self.t[0])
+
+    def command(self, point: LimitPoint, reference: Reference) -> AdjustedCommand:
+        """``point``'s set-point as a command for the production loop alone (``reference``
+        the command the front was set up on), repeating with the window from its start."""
+        return AdjustedCommand(reference, float(self.t[0]), self.span, self.knot_t,
+                               point.knots, self.hold)  # fmt: skip
+
     def states(self, point: LimitPoint) -> FloatArray:
         """The plant's states on the window's grid under ``point``'s plan, (J+1, n)."""
         Ad, b0, b1, gv = self.window.steps
@@ -467,14 +492,18 @@ def limit_front(
     ns = int(substeps) if continuous else 1
     period = duty_period(reference)
     periodic = period is not None
-    span = float(period) if period is not None else float(t_to - t_from)
-    samples = round(span / Ts)
-    if samples < 1 or abs(samples * Ts - span) > 1e-6 * span:
-        if periodic:
+    span = float(t_to - t_from)
+    if period is not None:
+        n = _whole_periods(period, Ts)
+        if n is None:
             raise ConfigError(
-                f"the limit front needs a whole number of samples per period: the period "
-                f"{span:g} s is {span / Ts:.4g} samples of Ts = {Ts:g} s"
+                f"the limit front needs the loop's orbit in whole samples: the command's "
+                f"period {period:g} s is {period / Ts:.6g} samples of Ts = {Ts:g} s, and no "
+                f"{MAX_PERIODS} periods or fewer hold a whole number"
             )
+        span = n * period
+    samples = round(span / Ts)
+    if not periodic and (samples < 1 or abs(samples * Ts - span) > 1e-6 * span):
         samples = max(1, int(span / Ts))
         span = samples * Ts
     per = max(1, min(int(knots_per_sample), CLASS_KNOTS // max(samples, 1)))

@@ -49,6 +49,7 @@ __all__ = [
     "PrognosticMetrics",
     "Reconfiguration",
     "ReconfigurationMetrics",
+    "check_run",
     "compare_reconfiguration",
     "json_safe",
     "predict_rul",
@@ -405,64 +406,12 @@ def compare_reconfiguration(
     limits = mpc.limits
     driver = phm.modes[0].driver
     j = system.index(driver)
-    duration_s, steady_from_s, t_mission_h, rho, initial_damage = (
-        _number(name, v)
-        for name, v in (
-            ("duration_s", duration_s),
-            ("steady_from_s", steady_from_s),
-            ("t_mission_h", t_mission_h),
-            ("rho", rho),
-            ("initial_damage", initial_damage),
-        )
-    )
-    if not (rho >= 0 and math.isfinite(rho)):
-        raise ConfigError(f"rho must be a finite number >= 0; got {rho!r}")
-    if not (0.0 <= initial_damage < 1.0):
-        raise ConfigError(
-            f"initial_damage (the life fraction already consumed) must lie in [0, 1); got "
-            f"{initial_damage!r}"
-        )
-    if record_from_s is not None:
-        record_from_s = _number("record_from_s", record_from_s)
-        if not (0.0 <= record_from_s <= steady_from_s):
-            raise ConfigError(
-                f"record_from_s must lie in [0, steady_from_s = {steady_from_s:g}] (the figures "
-                f"are taken from steady_from_s on); got {record_from_s!r}"
-            )
-    for name, value in (state_limits or {}).items():
-        limit = _number(f"state_limits[{name!r}]", value)
-        if not (limit > 0 and math.isfinite(limit)):
-            raise ConfigError(f"state_limits[{name!r}] must be a finite number > 0; got {value!r}")
-    if hold is not None:
-        try:
-            hold = Hold(hold)
-        except ValueError:
-            raise ConfigError(f"hold must be 'zoh' or 'foh'; got {hold!r}") from None
-    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer):
-        raise ConfigError(f"substeps must be a whole number >= 1; got {substeps!r}")
-    try:
-        loads = tuple(float(v) for v in load) or (0.0,) * plant.n_v
-    except (TypeError, ValueError):
-        raise ConfigError(
-            f"load must be a sequence of numbers, one per disturbance; got {load!r}"
-        ) from None
-    if len(loads) != plant.n_v:
-        names = ", ".join(plant.disturbance_names) or "none"
-        raise ConfigError(
-            f"load has {len(loads)} value(s); the plant has {plant.n_v} disturbance(s) ({names})"
-        )
-    if not all(math.isfinite(v) for v in loads):
-        raise ConfigError(f"load must be finite; got {loads}")
-    if not (math.isfinite(duration_s) and duration_s > 0):
-        raise ConfigError(f"duration_s must be a positive number of seconds; got {duration_s!r}")
-    if not (math.isfinite(steady_from_s) and 0.0 <= steady_from_s < duration_s):
-        raise ConfigError(
-            f"steady_from_s must lie in [0, duration_s = {duration_s:g}); got {steady_from_s!r}"
-        )
-    if not (t_mission_h >= 0 and math.isfinite(t_mission_h)):
-        raise ConfigError(
-            f"t_mission_h must be a non-negative number of hours; got {t_mission_h!r}"
-        )
+    duration_s, steady_from_s, t_mission_h, rho, initial_damage, record_from_s, hold, loads = (
+        check_run(plant, duration_s=duration_s, steady_from_s=steady_from_s,
+                  t_mission_h=t_mission_h, rho=rho, initial_damage=initial_damage,
+                  record_from_s=record_from_s, state_limits=state_limits, hold=hold,
+                  substeps=substeps, load=load)
+    )  # fmt: skip
     common: dict[str, Any] = dict(
         duration=duration_s,
         Ts=mpc.model.Ts,
@@ -676,6 +625,85 @@ def stage_runner(
         "initial_damage": initial_damage,
     }
     return StageRunner(system, controller, phm, settings, supervisor)
+
+
+def check_run(
+    plant: LinearPlant,
+    *,
+    duration_s: float,
+    steady_from_s: float,
+    t_mission_h: float,
+    rho: float,
+    initial_damage: float,
+    record_from_s: float | None,
+    state_limits: Mapping[str, float] | None,
+    hold: str | Hold | None,
+    substeps: int,
+    load: Sequence[float],
+) -> tuple[float, float, float, float, float, float | None, Hold | None, tuple[float, ...]]:
+    """The run conditions of a comparison, checked (a ConfigError naming the one that is
+    not a number or is out of range) and as floats: ``duration_s, steady_from_s,
+    t_mission_h, rho, initial_damage, record_from_s, hold, loads`` (the loads one per
+    disturbance of ``plant``, zeros when ``load`` is empty)."""
+    duration_s, steady_from_s, t_mission_h, rho, initial_damage = (
+        _number(name, v)
+        for name, v in (
+            ("duration_s", duration_s),
+            ("steady_from_s", steady_from_s),
+            ("t_mission_h", t_mission_h),
+            ("rho", rho),
+            ("initial_damage", initial_damage),
+        )
+    )
+    if not (rho >= 0 and math.isfinite(rho)):
+        raise ConfigError(f"rho must be a finite number >= 0; got {rho!r}")
+    if not (0.0 <= initial_damage < 1.0):
+        raise ConfigError(
+            f"initial_damage (the life fraction already consumed) must lie in [0, 1); got "
+            f"{initial_damage!r}"
+        )
+    if record_from_s is not None:
+        record_from_s = _number("record_from_s", record_from_s)
+        if not (0.0 <= record_from_s <= steady_from_s):
+            raise ConfigError(
+                f"record_from_s must lie in [0, steady_from_s = {steady_from_s:g}] (the figures "
+                f"are taken from steady_from_s on); got {record_from_s!r}"
+            )
+    for name, value in (state_limits or {}).items():
+        limit = _number(f"state_limits[{name!r}]", value)
+        if not (limit > 0 and math.isfinite(limit)):
+            raise ConfigError(f"state_limits[{name!r}] must be a finite number > 0; got {value!r}")
+    if hold is not None:
+        try:
+            hold = Hold(hold)
+        except ValueError:
+            raise ConfigError(f"hold must be 'zoh' or 'foh'; got {hold!r}") from None
+    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer):
+        raise ConfigError(f"substeps must be a whole number >= 1; got {substeps!r}")
+    try:
+        loads = tuple(float(v) for v in load) or (0.0,) * plant.n_v
+    except (TypeError, ValueError):
+        raise ConfigError(
+            f"load must be a sequence of numbers, one per disturbance; got {load!r}"
+        ) from None
+    if len(loads) != plant.n_v:
+        names = ", ".join(plant.disturbance_names) or "none"
+        raise ConfigError(
+            f"load has {len(loads)} value(s); the plant has {plant.n_v} disturbance(s) ({names})"
+        )
+    if not all(math.isfinite(v) for v in loads):
+        raise ConfigError(f"load must be finite; got {loads}")
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise ConfigError(f"duration_s must be a positive number of seconds; got {duration_s!r}")
+    if not (math.isfinite(steady_from_s) and 0.0 <= steady_from_s < duration_s):
+        raise ConfigError(
+            f"steady_from_s must lie in [0, duration_s = {duration_s:g}); got {steady_from_s!r}"
+        )
+    if not (t_mission_h >= 0 and math.isfinite(t_mission_h)):
+        raise ConfigError(
+            f"t_mission_h must be a non-negative number of hours; got {t_mission_h!r}"
+        )
+    return duration_s, steady_from_s, t_mission_h, rho, initial_damage, record_from_s, hold, loads
 
 
 def _number(name: str, value: object) -> float:

@@ -56,6 +56,13 @@ def compare_scenario(
     causal point's survival over that many whole missions of the same actuators drawn from
     ``seed`` (the scenario's ``prolong mission`` study: its population, PHM and sensors).
     """
+    if not isinstance(s, Scenario):
+        raise ConfigError(
+            f"compare_scenario takes a Scenario (prolong.app.load_scenario); got {type(s).__name__}"
+        )
+    for name, v, low in (("missions", missions, 0), ("seed", seed, 0), ("workers", workers, 1)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < low:
+            raise ConfigError(f"{name} must be a whole number >= {low}; got {v!r}")
     if s.hierarchy is not None:
         raise ConfigError(
             "prolong compare runs one loop: this scenario has [[channels]] or "
