@@ -256,3 +256,74 @@ def test_survival_is_counted_over_the_same_drawn_actuators():
     assert prod == pytest.approx(study.to_json()["survival_nominal"])
     assert "counted over 2 drawn actuators" in out.verdict
     CompareRecord.model_validate(json.loads(json.dumps(out.to_json())))
+
+
+def test_the_mildest_derating_is_found_when_life_does_not_grow_steadily_with_k():
+    """A spring and an aiding load make the driver least inside (0, 1): the bisection starts
+    from the k tried, and what it recommends meets while k + 1e-3 misses."""
+    from prolong.analysis.comparison import Knobs
+
+    s = load_scenario(ROOT / "tests" / "data" / "compare_spring.toml")
+    knobs = Knobs(derate=(1.0, 0.98, 0.96, 0.94, 0.9), prefilter_hz=(), rho=(1e3,),
+                  missions_h=(s.config.mission.t_mission_h,), limit_points=2)  # fmt: skip
+    out = compare_scenario(s, knobs=knobs)
+    k = out.derate_needed
+    assert k is not None and 0.9 < k < 1
+    T = s.config.mission.t_mission_h
+    for scale, meets in ((k, True), (k + 1e-3, False)):
+        run = run_scenario(_variant(s, reference={"scale": scale}))
+        assert (run.prognostics.t_rul_lb_nominal_h >= T) is meets
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: compare_scenario("file.toml"), "takes a Scenario"),
+        (lambda: compare_scenario(default_scenario(), missions=1.5), "missions must be"),
+    ],
+)
+def test_what_compare_is_given_is_checked(call, message):
+    with pytest.raises(ConfigError, match=message):
+        call()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (dict(derate=()), "needs at least one value"),
+        (dict(derate=0.5), "must be a sequence"),
+        (dict(derate="abc"), "must be a sequence"),
+        (dict(derate=(True,)), "must hold numbers"),
+        (dict(rho=(-1.0,)), "out of range"),
+        (dict(limit_points=1), "limit_points"),
+    ],
+)
+def test_bad_knobs_are_refused(kwargs, message):
+    from prolong.analysis.comparison import Knobs
+
+    base = dict(derate=(1.0,), prefilter_hz=(), rho=(1.0,))
+    with pytest.raises(ConfigError, match=message):
+        Knobs(**{**base, **kwargs})
+
+
+def test_bad_run_conditions_are_refused():
+    """compare_methods checks what compare_reconfiguration checks, and prolong's own rho."""
+    from prolong.analysis.comparison import compare_methods
+    from prolong.app import build
+    from prolong.app.compare import SupervisorFactory
+
+    b = build(default_scenario())
+    sup = {"supervised": SupervisorFactory(b, "rul_tracking")}
+    args = (b.system, b.reference, b.controller, b.phm)
+    ok = dict(t_mission_h=4700.0, duration_s=2.0, steady_from_s=1.0, supervisors=sup)
+    for bad, message in (
+        (dict(rho=float("nan")), "rho"),
+        (dict(rho=-1.0), "rho"),
+        (dict(load=(1.0, 2.0)), "load has 2"),
+        (dict(hold="xoh"), "hold"),
+        (dict(initial_damage=2.0), "initial_damage"),
+        (dict(steady_from_s=5.0), "steady_from_s"),
+        (dict(supervisors={"other": sup["supervised"]}), "'supervised'"),
+    ):
+        with pytest.raises(ConfigError, match=message):
+            compare_methods(*args, **{**ok, **bad})
