@@ -99,19 +99,53 @@ def compare_scenario(
         client, cluster = dask_client(scheduler, workers)
         try:
             out = run(_dask_map(client))
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        finally:  # a Ctrl-C while it stops stops it as well, without the cluster's tracebacks
+            with _quiet_dask():
+                try:
+                    client.close()
+                    if cluster is not None:
+                        cluster.close()
+                except KeyboardInterrupt:
+                    pass
     return _with_warnings(out, b.warnings)
 
 
 def _dask_map(client: Any) -> Callable[[Callable[..., Any], Iterable[Any]], list[Any]]:
+    """``map`` on the cluster, in order; a Ctrl-C cancels what is left (no task's exception
+    is then left unread for the event loop to print)."""
+    from distributed import wait
+
     def mapper(fn: Callable[..., Any], args: Iterable[Any]) -> list[Any]:
         items = list(args)
-        return list(client.gather(client.map(fn, items, pure=False))) if items else []
+        if not items:
+            return []
+        futures = client.map(fn, items, pure=False)
+        try:
+            wait(futures)
+            return list(client.gather(futures))
+        except KeyboardInterrupt:
+            with _quiet_dask():
+                client.cancel(futures)
+            raise
 
     return mapper
+
+
+class _quiet_dask:
+    """distributed's and asyncio's loggers silenced while a cluster is cancelled or stopped."""
+
+    def __enter__(self) -> None:
+        import logging
+
+        self.saved = {n: logging.getLogger(n).level for n in ("distributed", "asyncio")}
+        for n in self.saved:
+            logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+
+    def __exit__(self, *exc: object) -> None:
+        import logging
+
+        for n, level in self.saved.items():
+            logging.getLogger(n).setLevel(level)
 
 
 def _with_warnings(out: Comparison, before: tuple[str, ...]) -> Comparison:
