@@ -830,9 +830,9 @@ def _print_compare(rep: dict[str, Any], source: str, files: list[str]) -> None:
             m["name"], "-" if m["knob"] == "-" else m["knob"].replace("rms_driver_budget",
             "driver RMS") + span, str(len(m["points"])),
             f"{sum(p['limits_held'] for p in m['points'])}/{len(m['points'])}",
-            "(prolong)" if mine else ratio(s["life_ratio"], s["within_limits"]),
-            "(prolong)" if mine else ratio(s["tracking_ratio"], s["within_limits"]),
-            "-" if cost is None else f"{cost:.4g}" + ("" if s["within_limits"] else "*"),
+            "(prolong)" if mine else ratio(s["life_ratio"], s["within_limits"][0]),
+            "(prolong)" if mine else ratio(s["tracking_ratio"], s["within_limits"][1]),
+            "-" if cost is None else f"{cost:.4g}" + ("" if s["within_limits"][2] else "*"),
             *([_alive(m)] if rep["missions"] else []),
         )  # fmt: skip
     con.print(tab)

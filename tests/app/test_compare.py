@@ -244,17 +244,17 @@ def test_survival_is_counted_over_the_same_drawn_actuators():
     T = s.config.mission.t_mission_h
     knobs = Knobs(derate=(1.0, 0.9), prefilter_hz=(8.0,), rho=(1e3,), missions_h=(T,),
                   limit_points=2)  # fmt: skip
-    out = compare_scenario(s, knobs=knobs, missions=2, seed=5)
-    assert out.missions == 2
+    out = compare_scenario(s, knobs=knobs, missions=1, seed=5)
+    assert out.missions == 1
     by = {m.name: m for m in out.methods}
     for name in ("production", "derate", "prefilter", "fixed_rho", "supervised_rul_tracking"):
         assert all(p.survival is not None and 0 <= p.survival <= 1 for p in by[name].points)
     assert all(p.survival is None for p in by["limit"].points + by["supervised"].points)
     prod = by["production"].points[0].survival
     assert [p.survival for p in by["derate"].points if p.knob == 1.0] == [prod]
-    study = run_mission_study(s, 2, 5)
+    study = run_mission_study(s, 1, 5)
     assert prod == pytest.approx(study.to_json()["survival_nominal"])
-    assert "counted over 2 drawn actuators" in out.verdict
+    assert "counted over 1 drawn actuator, alive" in out.verdict
     CompareRecord.model_validate(json.loads(json.dumps(out.to_json())))
 
 

@@ -88,16 +88,17 @@ class MethodSummary:
     tracking_at_mission : float or None
         Its tracking loss where its t_RUL(lb) reaches the mission: what meeting the mission
         costs with this method [the tracked state's unit] (None: it does not reach it).
-    within_limits : bool
-        The three figures come from points that hold Table 7.1's and the state limits
-        (False: they read a stretch of the curve that breaks one).
+    within_limits : tuple of bool
+        For each of the three figures (life, tracking, cost), whether it comes from points
+        that hold Table 7.1's and the state limits (False: it reads a stretch of the curve
+        that breaks one).
     """
 
     name: str
     life_ratio: float | None
     tracking_ratio: float | None
     tracking_at_mission: float | None = None
-    within_limits: bool = True
+    within_limits: tuple[bool, bool, bool] = (True, True, True)
 
 
 @dataclass(frozen=True)
@@ -246,7 +247,10 @@ class Comparison:
                     for m in self.methods
                 ],
                 "prolong": {"method": self.prolong_method, **dataclasses.asdict(self.prolong)},
-                "summary": [dataclasses.asdict(s) for s in self.summary],
+                "summary": [
+                    {**dataclasses.asdict(s), "within_limits": list(s.within_limits)}
+                    for s in self.summary
+                ],
                 "derate_needed": self.derate_needed,
                 "below_limit": list(self.below_limit),
                 "limit_tolerance": self.limit_tolerance,
@@ -511,12 +515,13 @@ def _summary(
         life: float | None = limit_point(bench, front, at, base).t_rul_lb_h
         track = limit_tracking_at_life(bench, front, P.t_rul_lb_h, base)
         mission = limit_tracking_at_life(bench, front, T, base)
-        held = True
+        held = (True, True, True)
     else:
         life, track, mission = _figures_at(c.points, P, T)
-        # the same from the points within the limits only: equal when the figures come
-        # from such points (else they read a curve that breaks Table 7.1's limits)
-        held = (life, track, mission) == _figures_at([p for p in c.points if p.limits_held], P, T)
+        # each the same from the points within the limits only: equal when it comes from
+        # such points (else it reads a stretch of the curve that breaks a limit)
+        only = _figures_at([p for p in c.points if p.limits_held], P, T)
+        held = (life == only[0], track == only[1], mission == only[2])
         if P in c.points:  # prolong's own method: the ratios are 1 by definition
             life, track = P.t_rul_lb_h, P.tracking_rms
     return MethodSummary(
@@ -639,7 +644,8 @@ def _survival_verdict(
                     break
     if not parts:
         return ""
-    return f"; counted over {count.missions} drawn actuators, alive at the mission's end: " + (
+    n = count.missions
+    return f"; counted over {n} drawn actuator{'s' * (n != 1)}, alive at the mission's end: " + (
         ", ".join(parts)
     )
 

@@ -500,8 +500,9 @@ class MethodSummaryRecord(Record):
     tracking_at_mission: float | None
     """its tracking loss where its t_RUL(lb) reaches the mission: what meeting the mission costs
     with it [the tracked state's unit] (null: it does not reach the mission)"""
-    within_limits: bool
-    """the three figures come from points that hold Table 7.1's and the state limits"""
+    within_limits: Annotated[list[bool], Field(min_length=3, max_length=3)]
+    """for life_ratio, tracking_ratio and tracking_at_mission: whether it comes from points that
+    hold Table 7.1's and the state limits"""
 
 
 class CompareUnits(Record):
