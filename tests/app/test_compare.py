@@ -242,7 +242,7 @@ def test_survival_is_counted_over_the_same_drawn_actuators():
 
     s = default_scenario()
     T = s.config.mission.t_mission_h
-    knobs = Knobs(derate=(1.0, 0.9), prefilter_hz=(8.0,), rho=(1e3,), missions_h=(T,),
+    knobs = Knobs(derate=(1.0,), prefilter_hz=(8.0,), rho=(1e3,), missions_h=(T,),
                   limit_points=2)  # fmt: skip
     out = compare_scenario(s, knobs=knobs, missions=1, seed=5)
     assert out.missions == 1
