@@ -529,67 +529,18 @@ def limit_front(
     t = t_from + np.arange(J + 1) * dt
     r = np.asarray(reference(t), dtype=float)
     r_sat = np.clip(r, limits.u_min, limits.u_max)
-    # the adjustment at the grid points as each step's start (CL) and end (CR) see it
-    CL = np.zeros((J + 1, M))
-    CR = np.zeros((J + 1, M))
-    for g in range(J + 1):
-        i, j = divmod(g, q)
-        if h is Hold.ZOH:
-            CL[g, min(i, M - 1) if not periodic else i % M] = 1.0
-            CR[g, min(i, M - 1) if not periodic else i % M] = 1.0  # held to the step's end
-            continue
-        for jj, frac_of in ((g, CL), (g + 1, CR)):
-            ii, rem = divmod(jj, q)
-            a = rem / q
-            lo_i = ii % M if periodic else min(ii, M - 1)
-            hi_i = (ii + 1) % M if periodic else min(ii + 1, M - 1)
-            frac_of[g, lo_i] += 1.0 - a
-            frac_of[g, hi_i] += a
+    CL, CR = _adjustment_maps(J, M, q, h, periodic)
     n = plant.n_x
-    nz = n + M
     weighted = sorted({system.tracked_index, plant.state_names.index(driver)}
                       | {plant.state_names.index(s) for s in (state_limits or {})})  # fmt: skip
-    rows = {j: np.zeros((J + 1, nz)) for j in weighted}
-    offs = {j: np.zeros(J + 1) for j in weighted}
-    P = np.zeros((n, nz))  # x_g = P z + p, z = [x0; knots]
-    P[:, :n] = np.eye(n)
-    p = np.zeros(n)
-    for g in range(J + 1):
-        for j in weighted:
-            rows[j][g] = P[j]
-            offs[j][g] = p[j]
-        if g == J:
-            break
-        P = Ad @ P
-        P[:, n:] += np.outer(b0, CL[g]) + np.outer(b1, CR[g])
-        p = Ad @ p + b0 * r_sat[g] + b1 * r_sat[g + 1] + gv
+    rows, P, p = _propagate((Ad, b0, b1, gv), CL, CR, r_sat, n, weighted)
     if periodic:
-        I_Phi = np.eye(n) - P[:, :n]
-        if np.linalg.cond(I_Phi) > 1e12:
-            raise ConfigError(
-                "the loop's orbit over a period is not unique (a mode that does not decay "
-                "over the period): the limit front needs a stable production loop"
-            )
-        T = np.vstack([np.linalg.solve(I_Phi, P[:, n:]), np.eye(M)])
-        z0 = np.concatenate([np.linalg.solve(I_Phi, p), np.zeros(M)])
+        T, z0 = _orbit(P, p, n, M)
         knot_of_y = np.eye(M)
-        # a period's mean on the run's grid: trapezoids of a periodic signal (continuous),
-        # the mean of the window's samples with both ends (discrete)
-        if continuous:
-            w = np.full(J + 1, 1.0 / J)
-            w[J] = 0.0
-        else:  # the mean of a window of whole periods counts its first sample once more
-            k = max(1, round((t_to - t_from) / span))
-            w = np.full(J + 1, k / (k * J + 1))
-            w[0], w[J] = (k + 1) / (k * J + 1), 0.0
-    else:
-        T, z0 = np.eye(nz), np.zeros(nz)
+    else:  # the window's first state free
+        T, z0 = np.eye(n + M), np.zeros(n + M)
         knot_of_y = np.hstack([np.zeros((M, n)), np.eye(M)])
-        if continuous:
-            w = np.full(J + 1, 1.0 / J)
-            w[[0, J]] = 0.5 / J
-        else:
-            w = np.full(J + 1, 1.0 / (J + 1))
+    w = _weights(J, continuous, periodic, max(1, round((t_to - t_from) / span)))
     return LimitFront(
         periodic=periodic,
         hold=h,
@@ -610,8 +561,87 @@ def limit_front(
             knot_of_y=knot_of_y,
             CL=CL,
             CR=CR,
-            rows={j: (rows[j], offs[j]) for j in weighted},
+            rows=rows,
             w=w,
             steps=(Ad, b0, b1, gv),
         ),
     )
+
+
+def _adjustment_maps(
+    J: int, M: int, q: int, hold: Hold, periodic: bool
+) -> tuple[FloatArray, FloatArray]:
+    """The adjustment at the ``J + 1`` grid points from the ``M`` knots (``q`` grid steps
+    per knot interval), as each step's start (CL) and end (CR) see it: linear between knots
+    (foh), or held over each one (zoh: a step's end keeps its own knot's value)."""
+    CL, CR = np.zeros((J + 1, M)), np.zeros((J + 1, M))
+
+    def knot(i: int) -> int:
+        return i % M if periodic else min(i, M - 1)
+
+    for g in range(J + 1):
+        if hold is Hold.ZOH:
+            CL[g, knot(g // q)] = CR[g, knot(g // q)] = 1.0
+            continue
+        for point, C in ((g, CL), (g + 1, CR)):
+            i, rem = divmod(point, q)
+            C[g, knot(i)] += 1.0 - rem / q
+            C[g, knot(i + 1)] += rem / q
+    return CL, CR
+
+
+def _propagate(
+    steps: tuple[FloatArray, FloatArray, FloatArray, FloatArray], CL: FloatArray,
+    CR: FloatArray, r_sat: FloatArray, n: int, states: Sequence[int],
+) -> tuple[dict[int, tuple[FloatArray, FloatArray]], FloatArray, FloatArray]:  # fmt: skip
+    """``x_g = P_g z + p_g`` over the grid, ``z = [x0; knots]``: each of ``states``' rows of
+    ``P_g`` and ``p_g`` at every grid point, and the map to the window's end."""
+    Ad, b0, b1, gv = steps
+    J1, M = CL.shape
+    rows: dict[int, tuple[FloatArray, FloatArray]] = {
+        j: (np.zeros((J1, n + M)), np.zeros(J1)) for j in states
+    }
+    P: FloatArray = np.zeros((n, n + M))
+    P[:, :n] = np.eye(n)
+    p: FloatArray = np.zeros(n)
+    for g in range(J1):
+        for j in states:
+            rows[j][0][g], rows[j][1][g] = P[j], p[j]
+        if g == J1 - 1:
+            break
+        P = Ad @ P
+        P[:, n:] += np.outer(b0, CL[g]) + np.outer(b1, CR[g])
+        p = Ad @ p + b0 * r_sat[g] + b1 * r_sat[g + 1] + gv
+    return rows, P, p
+
+
+def _orbit(P: FloatArray, p: FloatArray, n: int, M: int) -> tuple[FloatArray, FloatArray]:
+    """``z = T knots + z0`` on the periodic orbit: ``x0`` solves ``x_J = x0``."""
+    I_Phi = np.eye(n) - P[:, :n]
+    if np.linalg.cond(I_Phi) > 1e12:
+        raise ConfigError(
+            "the loop's orbit over a period is not unique (a mode that does not decay over "
+            "the period): the limit front needs a stable production loop"
+        )
+    T = np.vstack([np.linalg.solve(I_Phi, P[:, n:]), np.eye(M)])
+    return T, np.concatenate([np.linalg.solve(I_Phi, p), np.zeros(M)])
+
+
+def _weights(J: int, continuous: bool, periodic: bool, orbits: int) -> FloatArray:
+    """The run's mean over the window as weights on its ``J + 1`` grid points: trapezoids
+    (continuous; of a periodic signal, the first point stands for the last), the samples'
+    mean with both ends (discrete; over ``orbits`` orbits the first sample counts once
+    more)."""
+    if continuous:
+        w = np.full(J + 1, 1.0 / J)
+        if periodic:
+            w[J] = 0.0
+        else:
+            w[[0, J]] = 0.5 / J
+        return w
+    if not periodic:
+        return np.full(J + 1, 1.0 / (J + 1))
+    k = orbits
+    w = np.full(J + 1, k / (k * J + 1))
+    w[0], w[J] = (k + 1) / (k * J + 1), 0.0
+    return w
