@@ -133,6 +133,18 @@ def _between(low: int, high: int | None = None) -> Any:
     return check
 
 
+WorkersOption = Annotated[
+    int,
+    typer.Option(
+        "--workers",
+        callback=_between(1, os.cpu_count() or 1),
+        help="Local Dask worker processes (at most the CPUs here).",
+    ),
+]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option("--scheduler", help="Address of a running Dask scheduler (tcp://...)."),
+]
 QuietFlag = Annotated[
     bool, typer.Option("--quiet", "-q", help="No progress bar (none is shown on a pipe either).")
 ]
@@ -584,18 +596,8 @@ def mission(
     seed: Annotated[
         int, typer.Option("--seed", callback=_between(0), help="Seed of the draws.")
     ] = 0,
-    workers: Annotated[
-        int,
-        typer.Option(
-            "--workers",
-            callback=_between(1, os.cpu_count() or 1),
-            help="Local Dask worker processes (at most the CPUs here).",
-        ),
-    ] = 1,
-    scheduler: Annotated[
-        str | None,
-        typer.Option("--scheduler", help="Address of a running Dask scheduler (tcp://...)."),
-    ] = None,
+    workers: WorkersOption = 1,
+    scheduler: SchedulerOption = None,
     out: Annotated[
         str, typer.Option("--out", help="Folder for mission.json, missions.nc and the plots.")
     ] = "prolong-mission",
@@ -738,18 +740,8 @@ def compare(
     out: Annotated[
         str, typer.Option("--out", help="Folder for compare.json and front.png.")
     ] = "prolong-compare",
-    workers: Annotated[
-        int,
-        typer.Option(
-            "--workers",
-            callback=_between(1, os.cpu_count() or 1),
-            help="Local Dask worker processes for the points (at most the CPUs here).",
-        ),
-    ] = 1,
-    scheduler: Annotated[
-        str | None,
-        typer.Option("--scheduler", help="Address of a running Dask scheduler (tcp://...)."),
-    ] = None,
+    workers: WorkersOption = 1,
+    scheduler: SchedulerOption = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write the figure.")] = True,
     quiet: QuietFlag = False,
     missions: Annotated[
@@ -997,10 +989,7 @@ def sweep(
     out: Annotated[
         str, typer.Option("--out", help="Folder for points/, sweep.nc and the plots.")
     ] = "prolong-sweep",
-    scheduler: Annotated[
-        str | None,
-        typer.Option("--scheduler", help="Address of a running Dask scheduler (tcp://...)."),
-    ] = None,
+    scheduler: SchedulerOption = None,
     workers: Annotated[
         int | None,
         typer.Option(

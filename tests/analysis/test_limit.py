@@ -18,25 +18,12 @@ from prolong.control import SetpointLimits
 from prolong.control.builder import setpoint_mpc
 from prolong.errors import ConfigError
 from prolong.simulation import Aperiodic, Sine, run_closed_loop
-from prolong.systems import LinearPlant, PlantRoles, System
+from tests._plants import pd_motor
 
 TS = 0.01
 
 
-def _motor() -> System:
-    """A DC motor position loop (PD on the armature voltage), a textbook plant."""
-    J, b, K, R, L, Kp, Kd = 0.01, 0.1, 0.01, 1.0, 0.5, 5.0, 0.5
-    plant = LinearPlant(
-        A=[[0, 1, 0], [0, -b / J, K / J], [-Kp / L, -(K + Kd) / L, -R / L]],
-        B_r=[[0], [0], [Kp / L]],
-        B_v=[[0], [-1 / J], [0]],
-        C=np.eye(3),
-        D_v=np.zeros((3, 1)),
-        state_names=("theta", "omega", "i"),
-        reference_names=("r",),
-        disturbance_names=("T_load",),
-    )
-    return System(name="motor", plant=plant, roles=PlantRoles(tracked="theta"))
+_motor = pd_motor
 
 
 LIMITS = SetpointLimits.symmetric(0.35, 0.05, 0.01)

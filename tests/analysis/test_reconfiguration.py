@@ -16,22 +16,10 @@ from prolong.errors import ConfigError
 from prolong.plants import ema_plant
 from prolong.prognostics import ArrheniusThermal, FaultPHM, PowerLawWear, insulation_class
 from prolong.simulation import Sine, run_closed_loop
-from prolong.systems import LinearPlant, PlantRoles, System
+from prolong.systems import PlantRoles, System
+from tests._plants import pd_motor
 
-
-def _motor() -> System:
-    J, b, K, R, L, Kp, Kd = 0.01, 0.1, 0.01, 1.0, 0.5, 5.0, 0.5
-    plant = LinearPlant(
-        A=[[0, 1, 0], [0, -b / J, K / J], [-Kp / L, -(K + Kd) / L, -R / L]],
-        B_r=[[0], [0], [Kp / L]],
-        B_v=[[0], [-1 / J], [0]],
-        C=np.eye(3),
-        D_v=np.zeros((3, 1)),
-        state_names=("theta", "omega", "i"),
-        reference_names=("r",),
-        disturbance_names=("T_load",),
-    )
-    return System(name="motor", plant=plant, roles=PlantRoles(tracked="theta"))
+_motor = pd_motor
 
 
 def _winding() -> ArrheniusThermal:

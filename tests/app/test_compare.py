@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 
 import jsonschema
+import numpy as np
 import pytest
 
 from prolong.app.compare import compare_scenario
@@ -17,6 +18,7 @@ from prolong.app.records import CompareRecord, schema
 from prolong.app.runner import run_scenario
 from prolong.app.scenario import default_scenario, load_scenario, parse_scenario
 from prolong.errors import ConfigError
+from prolong.simulation import run_closed_loop
 
 ROOT = Path(__file__).resolve().parents[2]
 CASES = {
@@ -104,15 +106,41 @@ def test_the_mildest_derating_meets_and_a_milder_one_does_not(case):
 
 def test_no_causal_point_within_the_limits_beats_the_limit(case):
     """Every point of every causal method that holds the limits lies on or above the limit
-    front at its driver RMS (within the stated tolerance); the limit itself holds them."""
+    front at its driver RMS (within the stated tolerance), and the front's value there is
+    itself a simulated figure: its plan, run through the production loop alone from rest
+    (the simulator, not the QP), tracks as well with no more driver."""
+    from prolong.analysis.limit import limit_front
+    from prolong.app import build
+
     name, s, out = case
     assert out.below_limit == ()
     assert all(p.limits_held for p in out.method("limit").points)
     held = [p for m in out.methods if m.causal for p in m.points if p.limits_held]
     assert len(held) >= 15
-    lim = out.method("limit").points
-    least = min(p.tracking_rms for p in lim)
-    assert all(p.tracking_rms >= least * (1 - out.limit_tolerance) for p in held)
+    b = build(s)
+    c = s.config
+    front = limit_front(
+        b.system, b.reference, b.limits, driver=b.phm.modes[0].driver, Ts=c.mpc.Ts,
+        t_from=b.steady_from_s, t_to=c.simulation.duration_s, hold=b.controller.mpc.hold,
+        mode=c.plant.mode, substeps=c.plant.substeps, load=b.load,
+        state_limits=dict(c.constraints.state_max),
+    )  # fmt: skip
+    driver = b.system.index(b.phm.modes[0].driver)
+    for p in held:
+        lim = front.at_driver_rms(p.rms_driver)
+        run = run_closed_loop(
+            b.system, front.command(lim, b.reference), duration=c.simulation.duration_s,
+            Ts=c.mpc.Ts, mode=c.plant.mode, substeps=c.plant.substeps, load=b.load,
+            hold=b.controller.mpc.hold,
+        )  # fmt: skip
+        track = math.sqrt(
+            np.trapezoid((run.state(s.system.roles.tracked) - b.reference(run.t))[
+                run.t >= b.steady_from_s - 1e-12] ** 2, run.t[run.t >= b.steady_from_s - 1e-12])
+            / (c.simulation.duration_s - b.steady_from_s)
+        )  # fmt: skip
+        assert math.sqrt(run.mean_square(driver, b.steady_from_s)) <= max(
+            p.rms_driver, lim.driver_rms) * (1 + 1e-3)  # fmt: skip
+        assert p.tracking_rms >= track * (1 - out.limit_tolerance)
 
 
 # a voice-coil positioner's closed loop nobody else in the tests uses, its coil insulation an

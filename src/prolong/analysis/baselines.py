@@ -291,7 +291,8 @@ def mission_survives(args: tuple[MissionCount, MethodBench, str, float, int]) ->
     count, bench, method, knob, i = args
     setup = count.setup
     T = setup.t_mission_h
-    rng = np.random.default_rng(np.random.SeedSequence(count.seed).spawn(i + 1)[i])
+    # the seed's i-th child (what default_rng(seed).spawn(n)[i] is), without spawning i + 1
+    rng = np.random.default_rng(np.random.SeedSequence(count.seed, spawn_key=(i,)))
     truth = setup.population.draw(rng)
     end = setup.horizon_factor * T
     if method in PRODUCTION_LOOP:

@@ -13,6 +13,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -127,18 +128,28 @@ class Built:
             What :func:`~prolong.app.runner.run_scenario` reports, without the scenario's
             warnings.
         """
-        s = self.scenario
-        c = s.config
         return compare_reconfiguration(
             self.system,
             self.reference,
             self.controller,
             self.phm,
+            rho=self.scenario.config.mpc.rho,
+            supervisor=self.supervisor(),
+            **self.run_conditions(),
+        )
+
+    def run_conditions(self) -> dict[str, Any]:
+        """The conditions every run of the scenario is made under, as keywords of
+        :func:`~prolong.analysis.reconfiguration.compare_reconfiguration` (and of
+        :func:`~prolong.analysis.comparison.compare_methods`): the mission, the duration,
+        the steady window, the load, the plant's mode, substeps and hold, the fine grid kept,
+        the state limits, the initial damage."""
+        s = self.scenario
+        c = s.config
+        return dict(
             t_mission_h=c.mission.t_mission_h,
             duration_s=c.simulation.duration_s,
             steady_from_s=self.steady_from_s,
-            rho=c.mpc.rho,
-            supervisor=self.supervisor(),
             load=self.load,  # constant, one per disturbance
             mode=c.plant.mode,
             substeps=c.plant.substeps,

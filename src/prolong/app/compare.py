@@ -83,13 +83,9 @@ def compare_scenario(
 
         count = MissionCount(mission_setup(s), int(missions), int(seed))
     run = lambda mapper: compare_methods(  # noqa: E731
-        b.system, b.reference, b.controller, b.phm,
-        t_mission_h=c.mission.t_mission_h, duration_s=c.simulation.duration_s,
-        steady_from_s=b.steady_from_s, supervisors=supervisors, knobs=knobs, load=b.load,
-        mode=c.plant.mode, substeps=c.plant.substeps, hold=s.hold,
-        record_from_s=c.simulation.steady_from_s, state_limits=dict(c.constraints.state_max),
-        initial_damage=c.prognostics.initial_damage, map_points=mapper, progress=progress,
-        rho=None if c.supervisor.law != "off" else c.mpc.rho, missions=count,
+        b.system, b.reference, b.controller, b.phm, supervisors=supervisors, knobs=knobs,
+        map_points=mapper, progress=progress, missions=count,
+        rho=None if c.supervisor.law != "off" else c.mpc.rho, **b.run_conditions(),
     )  # fmt: skip
     if workers <= 1 and scheduler is None:
         out = run(None)
