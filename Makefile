@@ -5,6 +5,9 @@
 # runs `uv sync --locked`, which makes .venv exactly the lock (in well under a second when it
 # already is) and fails if the lock is stale against pyproject.toml. No Python is downloaded:
 # the machine's `python3` is used.
+# --compile-bytecode: the .pyc files are written once, at install; where the environment
+# sets PYTHONDONTWRITEBYTECODE (as this workplace's does), every `prolong` process would
+# otherwise compile some 2,000 modules again (9 of the 17 s of a 3 s `prolong run`).
 PYTHON     ?= python3
 UV_VERSION := 0.13.15
 TOOLS      := .tools
@@ -13,7 +16,7 @@ UV_STAMP   := $(TOOLS)/.uv-$(UV_VERSION)
 VENV       := .venv
 BIN        := $(VENV)/bin
 EXTRAS     := --extra test --extra bench
-SYNC       := $(UV) sync --locked $(EXTRAS) --python $(PYTHON) --quiet
+SYNC       := $(UV) sync --locked $(EXTRAS) --python $(PYTHON) --quiet --compile-bytecode
 LATEST     := .venv-latest
 PYTEST     := -q -n auto --durations=15
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -142,6 +143,38 @@ class KernelData:
             raise ValueError(f"fault must be one of {sorted(FAULTS)}; got {fault!r}")
         o = self.L[_W_FAULT]
         self.W[o], self.W[o + 1] = FAULTS[fault], max(0, int(steps))
+
+    def constants(self) -> dict[str, Any]:
+        """The constant data by name, as the kernel reads them (copies): ``Hq``, ``F2``,
+        ``E_x``, ``x_lo``, ``x_hi``, ``M`` (the rows ``[I; rate; state]`` at unit norm),
+        ``scale`` (1 / each row's norm), ``R``, and the sizes ``horizon``, ``n_x``,
+        ``n_theta``, ``n_state_rows``, ``n_v_knots``, ``foh``, ``max_iterations``
+        (:mod:`prolong.codegen` exports them)."""
+        C, L = self.C, self.L
+        p, nth, ms = int(L[_P]), int(L[_NTH]), int(L[_MS])
+        m = 2 * p + ms
+
+        def part(k: int, *shape: int) -> FloatArray:
+            size = int(np.prod(shape))
+            return C[L[k] : L[k] + size].reshape(shape).copy()
+
+        return {
+            "Hq": part(_HQ, p, p),
+            "F2": part(_F2, p, nth),
+            "E_x": part(_EX, ms, nth),
+            "x_lo": part(_XLO, ms),
+            "x_hi": part(_XHI, ms),
+            "M": part(_M, m, p),
+            "scale": part(_SCALE, m),
+            "R": float(C[L[_RW]]),
+            "horizon": p,
+            "n_x": int(L[_NX]),
+            "n_theta": nth,
+            "n_state_rows": ms,
+            "n_v_knots": int(L[_NVK]),
+            "foh": int(L[_HOLD]),
+            "max_iterations": int(L[_MAXIT]),
+        }
 
     @property
     def faults_pending(self) -> int:

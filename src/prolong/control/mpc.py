@@ -39,6 +39,7 @@ from prolong.control import _kernel, _rules
 from prolong.control.constraints import SetpointLimits, rate_matrix, stack_constraints
 from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
+from prolong.control.soft import relaxed_problem
 from prolong.errors import ConfigError, ProlongError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant, Hold
 
@@ -261,8 +262,9 @@ class SetpointMPC:
         Lower and upper limits of the predicted states at the knots (``±inf`` where
         free), e.g. Table 7.1's motor current. They are soft: when the plant would exceed
         them whatever the adjustment (a reference too fast for the actuator), the MPC
-        still reduces the excess as far as it can, and the step says so
-        (``state_limit_relaxed``); the set-point limits are always hard.
+        solves the relaxed problem of :mod:`prolong.control.soft` (the squared excess at
+        a high weight), and the step says so (``state_limit_relaxed``); the set-point
+        limits are always hard.
     intersample : int
         State limits apply at this many evenly spaced points of every sample interval
         (its end included), from the exact response between samples.
@@ -326,7 +328,9 @@ class SetpointMPC:
         self._E_x, G, self._x_lo, self._x_hi = self._state_rows(state_limits, intersample)
         self._A = np.ascontiguousarray(np.vstack([rate_matrix(p), G]))
         self._rho = 0.0
-        soft = np.concatenate([np.zeros(p, dtype=bool), np.ones(G.shape[0], dtype=bool)])
+        # every row hard: when the state rows cannot hold, the relaxed problem of
+        # prolong.control.soft is solved instead (one definition with the exported C code)
+        soft = np.zeros(p + G.shape[0], dtype=bool)
         self._factory: SolverFactory = solver_factory or DaqpSolver
         self._soft = soft
         self._solver = self._factory(self.hessian(0.0), self._A, soft)
@@ -670,6 +674,8 @@ class SetpointMPC:
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INPUT)
         self._sync_hessian(float(rho), qp.H)
         sol = self._solver.solve(qp.f, qp.lb, qp.ub, qp.A_lb, qp.A_ub)
+        if sol.status is QPStatus.INFEASIBLE and self._x_lo.size:
+            sol = self._solve_relaxed(qp)
         if sol.status not in (QPStatus.OPTIMAL, QPStatus.SOFT_OPTIMAL):
             status = (
                 StepStatus.FALLBACK_INFEASIBLE
@@ -685,6 +691,22 @@ class SetpointMPC:
         if sol.status is QPStatus.SOFT_OPTIMAL:
             ok = StepStatus.STATE_LIMIT_RELAXED
         return MPCStep(du, sol.z, ok, sol.iterations)
+
+    def _solve_relaxed(self, qp: QPProblem) -> QPSolution:
+        """The relaxed problem of :mod:`prolong.control.soft` (the state rows give way, at
+        the cost of their squared excess); SOFT_OPTIMAL when it is solved, its plan ``z``."""
+        p = self.horizon
+        rp = relaxed_problem(
+            qp.H, qp.f, qp.lb, qp.ub, qp.A[:p], qp.A_lb[:p], qp.A_ub[:p], qp.A[p:],
+            qp.A_lb[p:], qp.A_ub[p:],
+        )  # fmt: skip
+        if not np.isfinite(rp.H).all():
+            return QPSolution(np.zeros(p), QPStatus.FAILED, 0, -100)
+        solver = self._factory(rp.H, rp.A, np.zeros(rp.A.shape[0], dtype=bool))
+        sol = solver.solve(rp.f, rp.lb, rp.ub, rp.A_lb, rp.A_ub)
+        if sol.status is not QPStatus.OPTIMAL:
+            return QPSolution(np.zeros(p), sol.status, sol.iterations, sol.exitflag)
+        return QPSolution(sol.z[:p].copy(), QPStatus.SOFT_OPTIMAL, sol.iterations, 2)
 
     def _sync_hessian(self, rho: float, H: FloatArray | None = None) -> None:
         """Give the solver the Hessian of ``rho`` (``H`` if already formed) when ρ changed."""

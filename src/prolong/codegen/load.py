@@ -1,0 +1,222 @@
+"""The exported C controller, built with the system's C compiler and called from Python.
+
+:func:`load` compiles an export (:func:`prolong.codegen.export_c`) into a shared library
+and returns a :class:`CController`, whose :meth:`~CController.step` has the signature of
+:meth:`GuardedController.step <prolong.control.guard.GuardedController.step>` and returns
+the same :class:`~prolong.control.guard.GuardedStep`: every test of the guarded
+controller can run on the C code too.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from prolong.control.constraints import SetpointLimits
+from prolong.control.guard import GuardedStep, _check_shapes
+from prolong.control.mpc import MPCStep, StepStatus, real_number
+from prolong.errors import ConfigError, ShapeError
+
+__all__ = ["WARNINGS", "CController", "build_shared", "load"]
+
+# the flags the export is held to (tests build with them; -Werror: a warning fails)
+WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+_STATUSES = tuple(StepStatus)  # pl_status is StepStatus's order
+
+
+class _Output(ctypes.Structure):
+    _fields_ = [  # noqa: RUF012 - ctypes' own declaration
+        ("delta_u", ctypes.c_double),
+        ("u_command", ctypes.c_double),
+        ("status", ctypes.c_int),
+        ("clipped", ctypes.c_int),
+        ("iterations", ctypes.c_int),
+        ("solved", ctypes.c_int),
+    ]
+
+
+def _compiler() -> str:
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        raise ConfigError("no C compiler found (cc, gcc); set CC to one")
+    return cc
+
+
+def build_shared(directory: str | Path, *, flags: tuple[str, ...] = ("-O2",)) -> Path:
+    """Compile the export in ``directory`` into ``directory/.build/libprolong_mpc.so``
+    (warnings are errors: :data:`WARNINGS`); returns its path.
+
+    Raises
+    ------
+    ConfigError
+        If ``directory`` holds no export, no compiler is found, or compilation fails
+        (its messages attached).
+    """
+    d = Path(directory)
+    sources = [d / "prolong_mpc.c", d / "prolong_gi.c"]
+    if not all(s.is_file() for s in sources) or not (d / "prolong_data.h").is_file():
+        raise ConfigError(f"{d} holds no exported controller (run `prolong export` into it)")
+    out = d / ".build"
+    out.mkdir(exist_ok=True)
+    digest = hashlib.sha256()
+    for name in ("prolong_mpc.c", "prolong_gi.c", "prolong_mpc.h", "prolong_gi.h",
+                 "prolong_dims.h", "prolong_data.h"):  # fmt: skip
+        digest.update((d / name).read_bytes())
+    # a new name for new code: a process cannot load two libraries from one path
+    lib = out / f"libprolong_mpc-{digest.hexdigest()[:16]}.so"
+    if lib.is_file():
+        return lib
+    cmd = [_compiler(), *WARNINGS, *flags, "-fPIC", "-shared", "-o", str(lib),
+           *map(str, sources), "-lm"]  # fmt: skip
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise ConfigError(f"the exported C code did not compile:\n{done.stderr.strip()[:4000]}")
+    return lib
+
+
+def _ptr(a: np.ndarray | None) -> int | None:
+    return None if a is None else a.ctypes.data
+
+
+class CController:
+    """The exported guarded step, in C, behind the Python controller's interface.
+
+    Made by :func:`load`. The C controller keeps its own state (the last adjustment, the
+    counters of missing and frozen samples, the prediction, the solver's active set).
+    """
+
+    def __init__(self, lib: ctypes.CDLL, path: Path) -> None:
+        self._lib, self.path = lib, path
+        lib.pl_controller_bytes.restype = ctypes.c_int
+        lib.pl_set_rho.argtypes = [ctypes.c_void_p, ctypes.c_double]
+        lib.pl_set_rho.restype = ctypes.c_int
+        lib.pl_set_limits.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        lib.pl_set_limits.restype = ctypes.c_int
+        lib.pl_step.argtypes = [ctypes.c_void_p] * 7
+        lib.pl_step.restype = None
+        lib.pl_exported_limits.restype = ctypes.POINTER(ctypes.c_double)
+        dims = (ctypes.c_int * 6)()
+        lib.pl_dims(dims)
+        self.horizon, self.n_x, self.n_v, self._nvk, self.n_state_rows, foh = list(dims)
+        self.foh = bool(foh)
+        self._buf = ctypes.create_string_buffer(lib.pl_controller_bytes())
+        self._c = ctypes.addressof(self._buf)
+        self._out = _Output()
+        self._outp = ctypes.addressof(self._out)
+        lib.pl_init(ctypes.c_void_p(self._c))
+        exported = lib.pl_exported_limits()
+        self.exported_limits = np.array([exported[i] for i in range(7)])
+        p = self.horizon
+        # the layout of pl_controller's first fields (prolong_mpc.h): lim[7], rho, du_prev
+        self._doubles = np.frombuffer(self._buf, dtype=np.float64, count=9)
+        lib.pl_plan.argtypes = [ctypes.c_void_p]
+        lib.pl_plan.restype = ctypes.POINTER(ctypes.c_double * p)
+        lib.pl_target.argtypes = [ctypes.c_void_p]
+        lib.pl_target.restype = ctypes.c_double
+        self._plan = np.frombuffer(lib.pl_plan(ctypes.c_void_p(self._c)).contents, dtype=np.float64)
+
+    @property
+    def du_prev(self) -> float:
+        """The adjustment applied last."""
+        return float(self._doubles[8])
+
+    @property
+    def limits_vector(self) -> np.ndarray:
+        """The limits in force (layout of :data:`prolong.control._rules.LIMIT_FIELDS`)."""
+        return self._doubles[:7].copy()
+
+    def reset(self) -> None:
+        """Back to the initial state (the limits and ρ in force are kept)."""
+        self._lib.pl_reset(ctypes.c_void_p(self._c))
+
+    def set_limits(self, limits: SetpointLimits) -> None:
+        """New limits from the next step on, inside the exported ones.
+
+        Raises
+        ------
+        ConfigError
+            If they leave the limits the controller was exported with.
+        """
+        if not isinstance(limits, SetpointLimits):
+            raise ConfigError(f"limits must be SetpointLimits; got {type(limits).__name__}")
+        vec = np.ascontiguousarray(limits.vector()[:6])
+        if self._lib.pl_set_limits(ctypes.c_void_p(self._c), vec.ctypes.data) != 0:
+            e = self.exported_limits
+            raise ConfigError(
+                f"limits {tuple(float(x) for x in vec)} leave the exported envelope "
+                f"u [{e[0]:.6g}, {e[1]:.6g}], du [{e[2]:.6g}, {e[3]:.6g}], delta "
+                f"[{e[4]:.6g}, {e[5]:.6g}]: export again with the wider limits"
+            )
+
+    def step(
+        self,
+        y: ArrayLike | None,
+        r_knots: ArrayLike,
+        v_knots: ArrayLike | None = None,
+        *,
+        rho: float,
+        r_interval_max: ArrayLike | None = None,
+        r_interval_min: ArrayLike | None = None,
+    ) -> GuardedStep:
+        """One sample, as :meth:`GuardedController.step
+        <prolong.control.guard.GuardedController.step>` (same arguments, same checks,
+        same result type; ``mpc`` holds the plan when a QP was solved)."""
+        rho = real_number("rho", rho)
+        p, n = self.horizon, self.n_x
+        _check_shapes(n, p, y, r_knots, r_interval_max, r_interval_min)
+        ya = None if y is None else np.ascontiguousarray(y, dtype=np.float64).reshape(-1)
+        r = np.ascontiguousarray(r_knots, dtype=np.float64).reshape(-1)
+        v = None
+        if v_knots is not None and self._nvk > 0:
+            v = np.ascontiguousarray(v_knots, dtype=np.float64).reshape(-1)
+            if v.size != self._nvk:
+                raise ShapeError(
+                    f"v_knots has {v.size} values; expected {self._nvk} ((p+1) x n_v)"
+                )
+        hi = None if r_interval_max is None else np.ascontiguousarray(r_interval_max, float)
+        lo = None if r_interval_min is None else np.ascontiguousarray(r_interval_min, float)
+        lib, c = self._lib, ctypes.c_void_p(self._c)
+        lib.pl_set_rho(c, rho)
+        lib.pl_step(c, _ptr(ya), _ptr(r), _ptr(v), _ptr(hi), _ptr(lo), self._outp)
+        o = self._out
+        status = _STATUSES[o.status]
+        raw = None
+        if o.solved:
+            target = float(lib.pl_target(c))
+            raw = MPCStep(target, self._plan.copy(), status, int(o.iterations))
+        return GuardedStep(
+            delta_u=float(o.delta_u),
+            u_command=float(o.u_command),
+            status=status,
+            clipped=bool(o.clipped),
+            mpc=raw,
+        )
+
+
+def load(directory: str | Path) -> CController:
+    """Build the export in ``directory`` with the system's C compiler and load it.
+
+    Parameters
+    ----------
+    directory : str or Path
+        A folder written by :func:`prolong.codegen.export_c` (or ``prolong export``).
+
+    Returns
+    -------
+    CController
+        The C step with the Python controller's step signature.
+
+    Raises
+    ------
+    ConfigError
+        If the folder holds no export, or it does not compile.
+    """
+    lib_path = build_shared(directory)
+    return CController(ctypes.CDLL(str(lib_path)), lib_path)
