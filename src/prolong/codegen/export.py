@@ -75,18 +75,17 @@ def _array(name: str, values: FloatArray, size: str, comment: str) -> str:
 
 
 def _relaxed_rows(M: FloatArray, p: int, ms: int) -> tuple[FloatArray, FloatArray]:
-    """The rows of the relaxed problem over ``[z, s]`` at unit norm, and 1 / their norms:
-    ``[I (z box); I (s >= 0); rate; [g, I]; [g, -I]]`` with ``g`` the state rows at unit
-    norm (:mod:`prolong.control.soft`)."""
+    """The rows of the relaxed problem over ``[z, ε]`` at unit norm, and 1 / their norms:
+    ``[I (z box, ε >= 0); rate; [g, 1]; [g, -1]]`` with ``g`` the state rows at unit norm
+    (:mod:`prolong.control.soft`)."""
     rate, G = M[p : 2 * p], M[2 * p :]
-    n = p + ms
-    eye = np.eye(ms)
+    one = np.ones((ms, 1))
     A = np.vstack(
         [
-            np.eye(n),
-            np.hstack([rate, np.zeros((p, ms))]),
-            np.hstack([G, eye]),
-            np.hstack([G, -eye]),
+            np.eye(p + 1),
+            np.hstack([rate, np.zeros((p, 1))]),
+            np.hstack([G, one]),
+            np.hstack([G, -one]),
         ]
     )
     norms = np.linalg.norm(A, axis=1)
@@ -96,7 +95,7 @@ def _relaxed_rows(M: FloatArray, p: int, ms: int) -> tuple[FloatArray, FloatArra
 
 def _dims(k: dict, n_v: int, guard: GuardedController, has_ylim: bool) -> str:
     p, ms = k["horizon"], k["n_state_rows"]
-    ns, ma = p + ms, (p + ms) + p + 2 * ms
+    ns, ma = p + 1, (p + 1) + p + 2 * ms
     lines = {
         "PL_P": (p, "prediction horizon"),
         "PL_NX": (k["n_x"], "states (all measured)"),

@@ -702,7 +702,14 @@ class SetpointMPC:
         )  # fmt: skip
         if not np.isfinite(rp.H).all():
             return QPSolution(np.zeros(p), QPStatus.FAILED, 0, -100)
-        solver = self._factory(rp.H, rp.A, np.zeros(rp.A.shape[0], dtype=bool))
+        hard = np.zeros(rp.A.shape[0], dtype=bool)
+        # the relaxed problem is the worst conditioned (w = W_SOFT max H_ii): at daqp's
+        # default tolerance (1e-6) its plans stopped up to 1e-9 short of the rows they touch
+        solver = (
+            DaqpSolver(rp.H, rp.A, hard, primal_tol=1e-10)
+            if self._factory is DaqpSolver
+            else self._factory(rp.H, rp.A, hard)
+        )
         sol = solver.solve(rp.f, rp.lb, rp.ub, rp.A_lb, rp.A_ub)
         if sol.status is not QPStatus.OPTIMAL:
             return QPSolution(np.zeros(p), sol.status, sol.iterations, sol.exitflag)

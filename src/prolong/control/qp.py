@@ -94,6 +94,9 @@ class DaqpSolver:
     soft : ndarray of bool, shape (m,), optional
         Rows that may be violated, at a high cost, when they cannot all hold (daqp's
         soft constraints); the bounds on ``z`` and the other rows are always hard.
+    primal_tol : float, optional
+        daqp's ``primal_tol`` (how far a row may be broken and still count as held);
+        default daqp's (1e-6).
 
     Examples
     --------
@@ -106,7 +109,15 @@ class DaqpSolver:
     (array([-1.,  1.]), <QPStatus.OPTIMAL: 'optimal'>)
     """
 
-    def __init__(self, H: FloatArray, A: FloatArray, soft: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        H: FloatArray,
+        A: FloatArray,
+        soft: np.ndarray | None = None,
+        *,
+        primal_tol: float | None = None,
+    ) -> None:
+        self._primal_tol = primal_tol
         self._n = H.shape[0]
         self._m = A.shape[0]
         self._H = _c(H)
@@ -199,6 +210,8 @@ class DaqpSolver:
             flag, _ = self._model.setup(self._H, fc, self._A, bu, bl, self._sense)
             if flag < 0:
                 return QPSolution(np.zeros(n), QPStatus.FAILED, 0, int(flag))
+            if self._primal_tol is not None:
+                self._model.settings = dict(self._model.settings, primal_tol=self._primal_tol)
             self._ready = True
         else:
             flag = self._model.update(f=fc, bupper=bu, blower=bl)

@@ -5,16 +5,17 @@ of every interval) are soft: when no adjustment inside the hard set-point box an
 limits keeps the predicted states inside them (a reference faster than the actuator),
 the MPC solves this problem instead, and its step says ``state_limit_relaxed``:
 
-.. math:: \\min_{z, s \\ge 0} \\tfrac12 z'Hz + f'z + \\tfrac{w}{2} s's
-   \\quad\\text{s.t.}\\quad \\hat g_i z + s_i \\ge \\hat l_i,\\;
-   \\hat g_i z - s_i \\le \\hat h_i,
+.. math:: \\min_{z,\\, \\varepsilon \\ge 0} \\tfrac12 z'Hz + f'z + \\tfrac{w}{2} \\varepsilon^2
+   \\quad\\text{s.t.}\\quad \\hat l_i - \\varepsilon \\le \\hat g_i z \\le \\hat h_i + \\varepsilon,
 
 the box and rate rows unchanged (hard). ``ĝ_i = g_i / |g_i|`` is state row ``i`` scaled
-to unit norm and ``l̂_i, ĥ_i`` its bounds in the same units, so ``s_i`` is the excess of
-row ``i`` over its limit divided by ``|g_i|``; the weight ``w = W_SOFT · max_i H_ii``
-makes a unit of excess cost ``W_SOFT`` times the dearest unit of adjustment. Its
-solution is unique (the Hessian ``blkdiag(H, w I)`` is positive definite), so any exact
-QP solver gives it: daqp on the reference path, the dual method of the exported C code
+to unit norm and ``l̂_i, ĥ_i`` its bounds in the same units, so ``ε`` is the largest
+excess of any row over its limit (divided by the row's norm): one slack for all the soft
+rows, as in MATLAB's MPC Toolbox (its ``ECR`` form), which keeps the problem small (one
+variable more, whatever the number of state rows). The weight ``w = W_SOFT · max_i H_ii``
+makes a unit of excess cost ``W_SOFT`` times the dearest unit of adjustment. The
+solution is unique (the Hessian ``blkdiag(H, w)`` is positive definite), so any exact QP
+solver gives it: daqp on the reference path, the dual method of the exported C code
 (:mod:`prolong.codegen`), whose tests compare the two. One definition, here, for both.
 """
 
@@ -45,7 +46,7 @@ def unit_rows(G: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 @dataclass(frozen=True, eq=False)
 class RelaxedProblem:
-    """The relaxed QP over ``[z, s]``: ``min ½ y'Hy + f'y``, ``lb <= y <= ub``,
+    """The relaxed QP over ``[z, ε]``: ``min ½ y'Hy + f'y``, ``lb <= y <= ub``,
     ``A_lb <= A y <= A_ub`` (rows: rate, lower state rows, upper state rows)."""
 
     H: FloatArray
@@ -84,15 +85,15 @@ def relaxed_problem(
     """
     p, ms = H.shape[0], G.shape[0]
     Gn, inv = unit_rows(G)
-    Ha = np.zeros((p + ms, p + ms))
+    Ha = np.zeros((p + 1, p + 1))
     Ha[:p, :p] = H
-    Ha[p:, p:] = soft_weight(H) * np.eye(ms)
-    eye = np.eye(ms)
+    Ha[p, p] = soft_weight(H)
+    one = np.ones((ms, 1))
     A = np.block(
         [
-            [A_rate, np.zeros((A_rate.shape[0], ms))],
-            [Gn, eye],
-            [Gn, -eye],
+            [A_rate, np.zeros((A_rate.shape[0], 1))],
+            [Gn, one],
+            [Gn, -one],
         ]
     )
     inf = np.full(ms, np.inf)
@@ -100,9 +101,9 @@ def relaxed_problem(
         lo_s, hi_s = x_lb * inv, x_ub * inv
     return RelaxedProblem(
         H=Ha,
-        f=np.concatenate([f, np.zeros(ms)]),
-        lb=np.concatenate([lb, np.zeros(ms)]),
-        ub=np.concatenate([ub, inf]),
+        f=np.concatenate([f, [0.0]]),
+        lb=np.concatenate([lb, [0.0]]),
+        ub=np.concatenate([ub, [np.inf]]),
         A=A,
         A_lb=np.concatenate([rate_lb, lo_s, -inf]),
         A_ub=np.concatenate([rate_ub, inf, hi_s]),

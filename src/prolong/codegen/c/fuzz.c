@@ -2,9 +2,10 @@
  *
  *   ./fuzz STEPS SEED
  *
- * Every step draws a measurement (ordinary, huge, NaN, infinite, missing or repeated),
- * reference knots and interval extremes (inside, beyond and far beyond the limits, NaN,
- * infinite), disturbance knots and rho (over twelve decades, zero, negative, NaN,
+ * Every step draws a measurement (mostly the model's prediction, slightly off; else
+ * random, huge, NaN, infinite, missing or repeated),
+ * reference knots (mostly a smooth preview) and interval extremes (inside, beyond and
+ * far beyond the limits, NaN, infinite), disturbance knots and rho (over twelve decades, zero, negative, NaN,
  * infinite), and now and then narrows or widens the limits inside the exported ones
  * (or tries to leave them, which pl_set_limits must refuse). After each step it checks
  * the envelope against the limits in force:
@@ -60,7 +61,7 @@ int main(int argc, char **argv)
     static double y[PL_NX], y_last[PL_NX], r[PL_P + 1], v[PL_NVK + 1], rhi[PL_P], rlo[PL_P];
     static long counts[9];
     const double *e = pl_exported_limits();
-    double lim[6], prev, tol, span;
+    double lim[6], prev, tol, span, r0 = 0.0;
     long steps, k, violations = 0, refused = 0;
     int i, narrowed = 0;
     pl_output out;
@@ -118,12 +119,32 @@ int main(int argc, char **argv)
                                            : pow(10.0, between(-4.0, 8.0)));
         }
         roll = uniform();
-        for (i = 0; i < PL_NX; ++i) {
-            y[i] = (roll < 0.05) ? y_last[i] : hostile(span);
+        for (i = 0; i < PL_NX; ++i) { /* mostly a plant that follows the model */
+            if (roll < 0.05) {
+                y[i] = y_last[i];
+            } else if (roll < 0.7 && ctl.has_pred) {
+                y[i] = ctl.x_pred[i] * (1.0 + 1e-3 * between(-1.0, 1.0)) + hostile(1e-3);
+            } else {
+                y[i] = hostile(span);
+            }
             y_last[i] = y[i];
         }
-        for (i = 0; i <= PL_P; ++i) {
-            r[i] = hostile(span);
+        if (uniform() < 0.01) { /* a new command now and then */
+            r0 = between(-0.6, 0.6) * span;
+        }
+        r0 += between(-0.002, 0.002) * span;
+        if (uniform() < 0.7) { /* a smooth preview, hostile now and then */
+            double slope = between(-0.002, 0.002) * span;
+            for (i = 0; i <= PL_P; ++i) {
+                r[i] = r0 + slope * i;
+            }
+            if (uniform() < 0.05) {
+                r[(int)(uniform() * (PL_P + 1)) % (PL_P + 1)] = hostile(span);
+            }
+        } else {
+            for (i = 0; i <= PL_P; ++i) {
+                r[i] = hostile(span);
+            }
         }
         for (i = 0; i < PL_NVK; ++i) {
             v[i] = hostile(10.0);

@@ -132,7 +132,7 @@ static int accept_plan(pl_controller *c, const double *z, int status)
 }
 
 #if PL_MS > 0
-/* the relaxed problem of prolong.control.soft over y = [z, s], from the step's QP (whose
+/* the relaxed problem of prolong.control.soft over y = [z, eps], from the step's QP (whose
  * bounds are already in row-normalized units) */
 static int relaxed(pl_controller *c, double rho, int *iterations)
 {
@@ -169,7 +169,7 @@ static int relaxed(pl_controller *c, double rho, int *iterations)
         c->slo[i] = c->lo[i];
         c->shi[i] = c->hi[i];
     }
-    for (i = PL_P; i < PL_NS; ++i) { /* s >= 0 */
+    for (i = PL_P; i < PL_NS; ++i) { /* eps >= 0 */
         c->slo[i] = 0.0;
         c->shi[i] = HUGE_VAL;
     }
@@ -177,7 +177,7 @@ static int relaxed(pl_controller *c, double rho, int *iterations)
         c->slo[PL_NS + i] = c->lo[PL_P + i];
         c->shi[PL_NS + i] = c->hi[PL_P + i];
     }
-    for (i = 0; i < PL_MS; ++i) { /* g z + s >= lo, g z - s <= hi */
+    for (i = 0; i < PL_MS; ++i) { /* g z + eps >= lo, g z - eps <= hi */
         c->slo[PL_NS + PL_P + i] = c->lo[2 * PL_P + i] * pl_sscale[PL_NS + PL_P + i];
         c->shi[PL_NS + PL_P + i] = HUGE_VAL;
         c->slo[PL_NS + PL_P + PL_MS + i] = -HUGE_VAL;
