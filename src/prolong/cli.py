@@ -869,6 +869,65 @@ def _hours(v: float | None) -> str:
     return "inf" if v is None else f"{v:,.0f} h"
 
 
+@app.command(name="export")
+def export_(
+    scenario: ScenarioArg = None,
+    target: Annotated[
+        str, typer.Option("--target", help="What to generate: c (C99, no dependencies).")
+    ] = "c",
+    out: Annotated[
+        str, typer.Option("--out", help="Folder for the sources, headers and Makefile.")
+    ] = "prolong-export",
+    as_json: JsonFlag = False,
+) -> None:
+    """The guarded set-point MPC as dependency-free C99 for a flight computer: the step,
+    its data, a Makefile, a replay and a fuzz program (docs/embedded.md)."""
+    from prolong._io import OutputFolder
+    from prolong.app.export import export_scenario
+    from prolong.codegen.load import code_size
+
+    sc = _scenario(scenario)
+    folder = OutputFolder(out)
+    with folder as outdir:
+        exported = export_scenario(sc, outdir, target=target)
+        sizes = code_size(outdir)  # compiles it, warnings as errors
+        import shutil
+
+        shutil.rmtree(outdir / ".build", ignore_errors=True)
+        written = [str(outdir / name) for name in exported.files]
+        folder.seal(written, scenario=sc.as_dict(), seeds={})
+    files = folder.final(written)
+    for note in exported.notes:
+        typer.echo(f"prolong: warning: {note}", err=True)
+    rep = {
+        "target": target,
+        "horizon": exported.horizon,
+        "n_x": exported.n_x,
+        "n_v": exported.n_v,
+        "text_bytes": sizes["text"],
+        "data_bytes": sizes["data"],
+        "ram_bytes": sizes["ram"],
+        "folder": str(folder.given),
+        "files": files,
+    }
+    if as_json:
+        typer.echo(json.dumps(rep, indent=2))
+        return
+    con = _console()
+    con.print(
+        f"Scenario {sc.source}: the guarded step as C99, p = {exported.horizon}, "
+        f"{exported.n_x} states, {exported.n_v} disturbances",
+        soft_wrap=True,
+    )
+    con.print(
+        f"compiled here (-O2, warnings as errors): {sizes['text']:,} bytes of code, "
+        f"{sizes['data']:,} of data, {sizes['ram']:,} of RAM per controller",
+        soft_wrap=True,
+    )
+    con.print(f"wrote {folder.given}/ ({len(files)} files): make -C {folder.given} builds "
+              "libprolong_mpc.a, replay and fuzz", soft_wrap=True)  # fmt: skip
+
+
 @app.command()
 def feasibility(
     scenario: ScenarioArg = None,

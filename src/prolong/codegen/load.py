@@ -24,7 +24,7 @@ from prolong.control.guard import GuardedStep, _check_shapes
 from prolong.control.mpc import MPCStep, StepStatus, real_number
 from prolong.errors import ConfigError, ShapeError
 
-__all__ = ["WARNINGS", "CController", "build_shared", "load"]
+__all__ = ["WARNINGS", "CController", "build_shared", "code_size", "load"]
 
 # the flags the export is held to (tests build with them; -Werror: a warning fails)
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -220,3 +220,42 @@ def load(directory: str | Path) -> CController:
     """
     lib_path = build_shared(directory)
     return CController(ctypes.CDLL(str(lib_path)), lib_path)
+
+
+def code_size(directory: str | Path, *, flags: tuple[str, ...] = ("-O2",)) -> dict[str, int]:
+    """Bytes of the exported step compiled with ``flags`` for this machine: ``text`` (the
+    machine code of ``prolong_mpc.o`` and ``prolong_gi.o``), ``data`` (their constant
+    and initialized data: the matrices and limits) and ``ram`` (one ``pl_controller``).
+
+    Raises
+    ------
+    ConfigError
+        If it does not compile, or binutils' ``size`` is missing.
+    """
+    import tempfile
+
+    d = Path(directory)
+    tool = shutil.which("size")
+    if tool is None:
+        raise ConfigError("binutils' `size` is not installed: no code size to report")
+    text = data = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in ("prolong_mpc.c", "prolong_gi.c"):
+            obj = Path(tmp) / (name[:-2] + ".o")
+            cmd = [_compiler(), *WARNINGS, *flags, "-c", "-o", str(obj), str(d / name)]
+            done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+            if done.returncode != 0:
+                raise ConfigError(f"the exported C code did not compile:\n{done.stderr[:4000]}")
+            listing = subprocess.run([tool, "-A", "-d", str(obj)], capture_output=True,
+                                     text=True, check=True).stdout  # fmt: skip
+            for line in listing.splitlines():
+                parts = line.split()
+                if len(parts) < 2 or not parts[1].isdigit():
+                    continue
+                section, size = parts[0], int(parts[1])
+                if section == ".text" or section.startswith(".text."):
+                    text += size
+                elif section.startswith((".rodata", ".data", ".bss")):
+                    data += size
+    ram = load(d)._lib.pl_controller_bytes()
+    return {"text": text, "data": data, "ram": int(ram)}
