@@ -172,7 +172,7 @@ def test_the_run_time_interface(exports):
 
 
 def test_a_controller_of_a_solver_of_ones_own_is_not_exported(tmp_path):
-    from prolong.control import GuardedController
+    from prolong.control.guard import GuardedController
     from prolong.control.qp import DaqpSolver
 
     g = build(default_scenario()).controller
