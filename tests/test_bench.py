@@ -31,3 +31,15 @@ def test_hierarchy_bench_reports_its_keys():
     assert rep["hierarchy_decision_s"] > 0 and rep["hierarchy_run_over_single"] > 1
     assert rep["hierarchy_level"] in ("none", "reconfiguration", "redistribution",
                                       "mission_adaptation", "infeasible")  # fmt: skip
+
+
+def test_the_c_export_bench_reports_its_keys():
+    """The keys of the exported C step (docs/embedded.md), measured on the same steps as
+    the numba step (speed itself is not asserted: benchmarks/ compares it)."""
+    from prolong.codegen.bench import bench_c
+
+    rep = bench_c(steps=300, repeats=1)
+    for key in ("c_step_us_p5", "numba_step_us_p5", "c_over_numba_p5", "daqp_c_solve_us_p5",
+                "c_over_daqp_p5", "c_text_bytes", "c_data_bytes", "c_ram_bytes"):  # fmt: skip
+        assert rep[key] > 0, key
+    assert 0 < rep["c_worst_iterations_p5"] < 100

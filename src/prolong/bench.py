@@ -7,7 +7,9 @@
   ``scipy.optimize.minimize`` (SLSQP);
 * Monte Carlo RUL to failure for 1000 uncertain actuators, with its error against
   step-by-step integration;
-* closed-loop throughput on the continuous plant (simulated seconds per wall second).
+* closed-loop throughput on the continuous plant (simulated seconds per wall second);
+* the exported C step (:mod:`prolong.codegen.bench`) beside the numba step and DAQP's C
+  solve, and its code size.
 
 Numbers are medians on this machine; ratios compare peers measured in the same run.
 """
@@ -549,6 +551,12 @@ _TWO_RUDDERS: dict[str, Any] = {
 }  # fmt: skip
 
 
+def _bench_c(quick: bool) -> dict[str, Any]:
+    from prolong.codegen.bench import bench_c
+
+    return bench_c(2000 if quick else 10_000, 2 if quick else 5)
+
+
 def run_bench(
     quick: bool = False, progress: Callable[[str, int, int], None] | None = None
 ) -> dict[str, Any]:
@@ -567,6 +575,7 @@ def run_bench(
             ),
         ),
         ("guarded step", lambda: bench_guarded(steps=2000 if quick else 10_000)),
+        ("C export", lambda: _bench_c(quick)),
         ("RUL Monte Carlo", lambda: bench_rul(repeats=2 if quick else 5)),
         ("ProgPy", lambda: bench_progpy(100 if quick else 1000)),
         ("closed loop", lambda: bench_throughput(2.0 if quick else 10.0)),

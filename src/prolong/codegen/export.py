@@ -114,7 +114,7 @@ def _dims(k: dict, n_v: int, guard: GuardedController, has_ylim: bool) -> str:
         "PL_MAX_FROZEN": (guard.config.max_frozen, "identical samples before frozen"),
         "PL_HAS_YLIM": (1 if has_ylim else 0, "measurements checked against limits"),
     }
-    body = "".join(f"#define {name} {value} /* {what} */\n" for name, (value, what) in lines.items())
+    body = "".join(f"#define {k} {value} /* {what} */\n" for k, (value, what) in lines.items())
     body += f"#define PL_W_SOFT {_literal(W_SOFT)} /* weight of the squared state excess */\n"
     return (
         f"/* The sizes of the exported controller. */\n{_STAMP}#ifndef PROLONG_DIMS_H\n"
@@ -123,7 +123,7 @@ def _dims(k: dict, n_v: int, guard: GuardedController, has_ylim: bool) -> str:
 
 
 def _data(k: dict, guard: GuardedController, ylim: tuple[FloatArray, FloatArray]) -> str:
-    p, ms, nx = k["horizon"], k["n_state_rows"], k["n_x"]
+    p, ms = k["horizon"], k["n_state_rows"]
     m = guard.mpc.model
     B_all = np.hstack([m.Br0, m.Br1, m.Bv0, m.Bv1])
     Ma, sscale = _relaxed_rows(k["M"], p, ms)
@@ -141,11 +141,14 @@ def _data(k: dict, guard: GuardedController, ylim: tuple[FloatArray, FloatArray]
         _array("pl_Ball", B_all, "PL_NX * PL_NW", "[Br0 Br1 Bv0 Bv1]"),
         _array("pl_ylo", ylim[0], "PL_NX", "plausible measurement, low"),
         _array("pl_yhi", ylim[1], "PL_NX", "plausible measurement, high"),
-        _array("pl_limits", guard.mpc.limits_vector, "7",
-               "exported limits: u, du, delta (min, max), garbage tolerance"),  # fmt: skip
+        _array(
+            "pl_limits",
+            guard.mpc.limits_vector,
+            "7",
+            "exported limits: u, du, delta (min, max), garbage tolerance",
+        ),
     ]
     r = f"/* adjustment weight R */\nstatic const double pl_R = {_literal(k['R'])};\n"
-    _ = nx
     return (
         f"/* The data of the exported controller (only prolong_mpc.c includes this). */\n"
         f"{_STAMP}#ifndef PROLONG_DATA_H\n#define PROLONG_DATA_H\n\n#include <math.h>\n\n"

@@ -32,7 +32,7 @@ _STATUSES = tuple(StepStatus)  # pl_status is StepStatus's order
 
 
 class _Output(ctypes.Structure):
-    _fields_ = [  # noqa: RUF012 - ctypes' own declaration
+    _fields_ = [
         ("delta_u", ctypes.c_double),
         ("u_command", ctypes.c_double),
         ("status", ctypes.c_int),
@@ -115,7 +115,7 @@ class CController:
         self.exported_limits = np.array([exported[i] for i in range(7)])
         p = self.horizon
         # the layout of pl_controller's first fields (prolong_mpc.h): lim[7], rho, du_prev
-        self._doubles = np.frombuffer(self._buf, dtype=np.float64, count=9)
+        self._doubles = np.frombuffer(memoryview(self._buf), dtype=np.float64, count=9)
         lib.pl_plan.argtypes = [ctypes.c_void_p]
         lib.pl_plan.restype = ctypes.POINTER(ctypes.c_double * p)
         lib.pl_target.argtypes = [ctypes.c_void_p]
@@ -177,9 +177,7 @@ class CController:
         if v_knots is not None and self._nvk > 0:
             v = np.ascontiguousarray(v_knots, dtype=np.float64).reshape(-1)
             if v.size != self._nvk:
-                raise ShapeError(
-                    f"v_knots has {v.size} values; expected {self._nvk} ((p+1) x n_v)"
-                )
+                raise ShapeError(f"v_knots has {v.size} values; expected {self._nvk} ((p+1) x n_v)")
         hi = None if r_interval_max is None else np.ascontiguousarray(r_interval_max, float)
         lo = None if r_interval_min is None else np.ascontiguousarray(r_interval_min, float)
         lib, c = self._lib, ctypes.c_void_p(self._c)
