@@ -20,6 +20,7 @@ PACKAGES = (
     "prolong.simulation",
     "prolong.analysis",
     "prolong.plants",
+    "prolong.codegen",
 )
 _SECTION = re.compile(
     r"^\s*(Parameters|Returns|Yields|Raises|Examples|Attributes)\s*\n\s*-{3,}", re.M

@@ -7,19 +7,6 @@ state, the dual active-set solve warm-started from the last step, the relaxed pr
 with the scenario's matrices and limits as ``static const`` data; :func:`load` builds
 them with the system's C compiler and returns a :class:`CController` with the Python
 controller's step signature. docs/embedded.md says what runs where.
-
-Examples
---------
->>> import tempfile
->>> from prolong.app.builder import build
->>> from prolong.app.scenario import default_scenario
->>> guard = build(default_scenario()).controller
->>> with tempfile.TemporaryDirectory() as out:
-...     exported = export_c(guard, out)
-...     c = load(out)
-...     step = c.step(np.zeros(5), np.zeros(6), rho=1.0)
->>> exported.horizon, step.status.value, step.delta_u == 0.0
-(5, 'ok', True)
 """
 
 from prolong.codegen.export import ExportedC, export_c

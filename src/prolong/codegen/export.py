@@ -45,6 +45,10 @@ class ExportedC:
     notes : tuple of str
         What the C step does not do that the Python controller was set to (a deadline:
         the target's watchdog's job).
+
+    Examples
+    --------
+    See :func:`export_c`.
     """
 
     directory: Path
@@ -179,6 +183,22 @@ def export_c(controller: GuardedController, out: str | Path) -> ExportedC:
     ------
     ConfigError
         If the controller has no compiled kernel, or ``out`` is a file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import numpy as np
+    >>> from prolong.control import SetpointLimits, SetpointMPC
+    >>> from prolong.control.guard import GuardedController
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> mpc = SetpointMPC(discretize(plant, 0.1), 5, [[1.0]], 1.0,
+    ...                   SetpointLimits.symmetric(1, 0.1, 0.05))
+    >>> guard = GuardedController(mpc)
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     exported = export_c(guard, out)
+    >>> exported.horizon, exported.n_x, "prolong_mpc.c" in exported.files
+    (5, 1, True)
     """
     if not isinstance(controller, GuardedController):
         raise ConfigError(f"export_c needs a GuardedController; got {type(controller).__name__}")

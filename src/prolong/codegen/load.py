@@ -90,6 +90,21 @@ class CController:
 
     Made by :func:`load`. The C controller keeps its own state (the last adjustment, the
     counters of missing and frozen samples, the prediction, the solver's active set).
+
+    Attributes
+    ----------
+    horizon, n_x, n_v, n_state_rows : int
+        The sizes it was exported with.
+    foh : bool
+        Whether the adjustment is held first-order (else zero-order).
+    exported_limits : ndarray, shape (7,)
+        The limits it was exported with (``set_limits`` stays inside them).
+    path : Path
+        The shared library loaded.
+
+    Examples
+    --------
+    See :func:`load`.
     """
 
     def __init__(self, lib: ctypes.CDLL, path: Path) -> None:
@@ -215,6 +230,27 @@ def load(directory: str | Path) -> CController:
     ------
     ConfigError
         If the folder holds no export, or it does not compile.
+
+    Examples
+    --------
+    The first-order lag of :class:`~prolong.control.SetpointMPC`'s example, in C:
+
+    >>> import tempfile
+    >>> import numpy as np
+    >>> from prolong.control import SetpointLimits, SetpointMPC
+    >>> from prolong.control.guard import GuardedController
+    >>> from prolong.systems import LinearPlant, discretize
+    >>> plant = LinearPlant(A=[[-1.0]], B_r=[[1.0]], B_v=[], C=[[1.0]], D_v=0.0)
+    >>> mpc = SetpointMPC(discretize(plant, 0.1), 5, [[1.0]], 1.0,
+    ...                   SetpointLimits.symmetric(1, 0.1, 0.05))
+    >>> guard = GuardedController(mpc)
+    >>> from prolong.codegen import export_c
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     _ = export_c(guard, out)
+    ...     c = load(out)
+    >>> a, b = guard.step([0.5], np.zeros(6), rho=1.0), c.step([0.5], np.zeros(6), rho=1.0)
+    >>> round(b.delta_u, 6), b.status.value, abs(a.delta_u - b.delta_u) < 1e-12
+    (-0.05, 'ok', True)
     """
     lib_path = build_shared(directory)
     return CController(ctypes.CDLL(str(lib_path)), lib_path)
