@@ -255,7 +255,7 @@ def test_every_command_has_one_shape():
         for name, cmd in group.commands.items()
         if not cmd.hidden
     }
-    writes = {"run", "mission", "sweep", "reproduce", "feasibility", "compare"}
+    writes = {"run", "mission", "sweep", "reproduce", "feasibility", "compare", "export"}
     progress = {"mission", "sweep", "reproduce", "feasibility", "inject", "bench", "compare"}
     for name, opts in options.items():
         assert "--json" in opts, name

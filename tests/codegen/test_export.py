@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from prolong.app.builder import build
 from prolong.app.scenario import default_scenario, load_scenario
@@ -103,8 +105,12 @@ def test_the_replay_program_answers_as_the_python_step(exports, name):
     assert bad.returncode == 2 and "line 1" in bad.stderr
 
 
-@pytest.mark.parametrize(("name", "steps"), [("x38", 100_000), ("dc_motor", 100_000),
-                                             ("ball_screw", 10_000)])  # fmt: skip
+# the step counts docs/embedded.md and the README state (a test below holds them equal)
+PROOF_STEPS = {"x38": 100_000, "dc_motor": 100_000, "ball_screw": 10_000}
+FUZZ_STEPS = {"x38": 1_000_000, "dc_motor": 200_000, "ball_screw": 100_000}
+
+
+@pytest.mark.parametrize(("name", "steps"), list(PROOF_STEPS.items()))
 def test_the_c_step_equals_the_python_step_over_hostile_closed_loops(exports, name, steps):
     """The continuous plant in closed loop with lost, NaN, implausible and frozen samples,
     previews with NaN and absurd values and references beyond the limits, rho changed at
@@ -122,8 +128,7 @@ def test_the_c_step_equals_the_python_step_over_hostile_closed_loops(exports, na
     assert len(met) >= 7, eq.statuses
 
 
-@pytest.mark.parametrize(("name", "steps"), [("x38", 1_000_000), ("dc_motor", 200_000),
-                                             ("ball_screw", 100_000)])  # fmt: skip
+@pytest.mark.parametrize(("name", "steps"), list(FUZZ_STEPS.items()))
 def test_fuzzed_steps_never_leave_the_envelope(exports, name, steps):
     """The fuzz program (random and hostile measurements, previews, rho; limits narrowed,
     widened and refused): the set-point inside [u_min, u_max], the rate limit exact,
@@ -202,3 +207,73 @@ def test_prolong_export_writes_a_folder_that_builds(tmp_path):
     two = prolong("export", str(ROOT / "examples" / "two_rudders" / "reconfiguration.toml"),
                   "--out", str(tmp_path / "e"))  # fmt: skip
     assert two.returncode == 2 and "one loop's controller" in two.stderr
+
+
+def test_the_figures_of_the_embedded_page_are_what_export_reports(exports):
+    """docs/embedded.md's sizes of the X-38 default's step: the RAM exactly, the code and
+    data within 25 % (they depend on the compiler)."""
+    import re
+
+    from prolong.codegen.load import code_size
+
+    _, out, _ = exports["x38"]
+    text = (ROOT / "docs" / "embedded.md").read_text()
+    m = re.search(r"about (\d+) kB of code and (\d+) kB of constant data, and one controller "
+                  r"takes ([\d,]+) bytes of RAM", " ".join(text.split()))  # fmt: skip
+    assert m, "the sizes sentence of docs/embedded.md"
+    sizes = code_size(out)
+    assert sizes["ram"] == int(m.group(3).replace(",", ""))
+    assert abs(sizes["text"] / 1e3 - int(m.group(1))) <= 0.25 * int(m.group(1))
+    assert abs(sizes["data"] / 1e3 - int(m.group(2))) <= 0.25 * int(m.group(2))
+
+
+_floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
+_wild = st.one_of(_floats, st.floats(-1e3, 1e3), st.floats(-1.0, 1.0), st.just(0.0))
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+          HealthCheck.function_scoped_fixture])  # fmt: skip
+@given(
+    data=st.lists(
+        st.tuples(
+            st.one_of(st.none(), st.lists(_wild, min_size=5, max_size=5)),  # measurement
+            st.lists(_wild, min_size=6, max_size=6),  # reference preview
+            st.one_of(st.none(), st.lists(_wild, min_size=6, max_size=6)),  # load preview
+            st.one_of(_floats, st.floats(0, 1e6)),  # rho
+        ),
+        min_size=1,
+        max_size=25,
+    )
+)
+def test_any_input_sequence_gets_the_same_answer_from_c(exports, data):
+    """tests/control/test_guard.py's envelope property on the C step, which answers as
+    Python for any sequence of inputs (NaN, infinities, 1e308, missing samples)."""
+    b, _, c = exports["x38"]
+    c.reset()
+    c.set_limits(b.limits)
+    g = b.controller.fresh()
+    lim = b.limits
+    for y, r, v, rho in data:
+        prev = c.du_prev
+        args = (None if y is None else np.array(y), np.array(r), None if v is None else np.array(v))
+        a, s = g.step(*args, rho=rho), c.step(*args, rho=rho)
+        assert a.status is s.status
+        assert abs(a.delta_u - s.delta_u) <= 1e-9 and abs(a.u_command - s.u_command) <= 1e-9
+        assert a.clipped == s.clipped
+        assert lim.du_min <= s.delta_u <= lim.du_max
+        assert lim.delta_min - 1e-15 <= s.delta_u - prev <= lim.delta_max + 1e-15
+        assert lim.u_min <= s.u_command <= lim.u_max
+
+
+def test_the_docs_state_the_step_counts_the_tests_run():
+    """The counts of steps docs/embedded.md and the README give are this file's."""
+    page = " ".join((ROOT / "docs" / "embedded.md").read_text().split())
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    p, f = PROOF_STEPS, FUZZ_STEPS
+    assert f"Over {p['x38']:,} steps of the X-38 and of the DC motor" in page
+    assert p["x38"] == p["dc_motor"]
+    assert f"({p['ball_screw']:,} of the ball screw)" in page
+    assert f"fuzz program's {f['x38']:,} steps on the X-38 ({f['dc_motor']:,} on" in page
+    assert f"the DC motor, {f['ball_screw']:,} on the ball screw)" in page
+    assert f"over {p['x38']:,} hostile closed-loop steps of the X-38 and of the DC motor" in readme
+    assert "a million fuzzed steps" in readme and f["x38"] == 1_000_000

@@ -19,7 +19,7 @@ import numpy as np
 
 from prolong._validation import FloatArray
 from prolong.control.guard import GuardedController
-from prolong.control.soft import W_SOFT
+from prolong.control.soft import EPS_HELD, W_SOFT
 from prolong.errors import ConfigError
 
 __all__ = ["SOURCES", "ExportedC", "export_c"]
@@ -78,28 +78,10 @@ def _array(name: str, values: FloatArray, size: str, comment: str) -> str:
     return f"/* {comment} */\nstatic const double {name}[{size}] = {{\n    {body}\n}};\n"
 
 
-def _relaxed_rows(M: FloatArray, p: int, ms: int) -> tuple[FloatArray, FloatArray]:
-    """The rows of the relaxed problem over ``[z, ε]`` at unit norm, and 1 / their norms:
-    ``[I (z box, ε >= 0); rate; [g, 1]; [g, -1]]`` with ``g`` the state rows at unit norm
-    (:mod:`prolong.control.soft`)."""
-    rate, G = M[p : 2 * p], M[2 * p :]
-    one = np.ones((ms, 1))
-    A = np.vstack(
-        [
-            np.eye(p + 1),
-            np.hstack([rate, np.zeros((p, 1))]),
-            np.hstack([G, one]),
-            np.hstack([G, -one]),
-        ]
-    )
-    norms = np.linalg.norm(A, axis=1)
-    norms[norms == 0.0] = 1.0
-    return A / norms[:, None], 1.0 / norms
-
-
 def _dims(k: dict, n_v: int, guard: GuardedController, has_ylim: bool) -> str:
     p, ms = k["horizon"], k["n_state_rows"]
-    ns, ma = p + 1, (p + 1) + p + 2 * ms
+    relaxed = guard.mpc.relaxed_solver()
+    ns, ma = relaxed.M.shape[1], relaxed.M.shape[0]
     lines = {
         "PL_P": (p, "prediction horizon"),
         "PL_NX": (k["n_x"], "states (all measured)"),
@@ -113,13 +95,14 @@ def _dims(k: dict, n_v: int, guard: GuardedController, has_ylim: bool) -> str:
         "PL_NW": (2 + 2 * n_v, "inputs of one interval: u_k, u_k+1, v_k, v_k+1"),
         "PL_FOH": (k["foh"], "1: first-order hold of the adjustment; 0: zero-order"),
         "PL_MAXIT": (k["max_iterations"], "iteration cap of the QP"),
-        "PL_MAXIT_SOFT": (5 * (ma + ns) + 50, "iteration cap of the relaxed QP"),
+        "PL_MAXIT_SOFT": (relaxed.max_iterations, "iteration cap of the relaxed QP"),
         "PL_MAX_MISSING": (guard.config.max_missing, "samples a prediction may replace"),
         "PL_MAX_FROZEN": (guard.config.max_frozen, "identical samples before frozen"),
         "PL_HAS_YLIM": (1 if has_ylim else 0, "measurements checked against limits"),
     }
     body = "".join(f"#define {k} {value} /* {what} */\n" for k, (value, what) in lines.items())
     body += f"#define PL_W_SOFT {_literal(W_SOFT)} /* weight of the squared state excess */\n"
+    body += f"#define PL_EPS_HELD {_literal(EPS_HELD)} /* an excess this small is none */\n"
     return (
         f"/* The sizes of the exported controller. */\n{_STAMP}#ifndef PROLONG_DIMS_H\n"
         f"#define PROLONG_DIMS_H\n\n{body}\n#endif\n"
@@ -127,10 +110,11 @@ def _dims(k: dict, n_v: int, guard: GuardedController, has_ylim: bool) -> str:
 
 
 def _data(k: dict, guard: GuardedController, ylim: tuple[FloatArray, FloatArray]) -> str:
-    p, ms = k["horizon"], k["n_state_rows"]
+    ms = k["n_state_rows"]
     m = guard.mpc.model
     B_all = np.hstack([m.Br0, m.Br1, m.Bv0, m.Bv1])
-    Ma, sscale = _relaxed_rows(k["M"], p, ms)
+    relaxed = guard.mpc.relaxed_solver()  # the very rows the Python step solves with
+    Ma, sscale = relaxed.M, relaxed.inv
     parts = [
         _array("pl_Hq", k["Hq"], "PL_P * PL_P", "state-cost Hessian term: H = 2 (rho Hq + R I)"),
         _array("pl_F2", k["F2"], "PL_P * PL_NTH", "linear term: f = rho F2 theta (C.8)"),

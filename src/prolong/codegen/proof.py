@@ -5,7 +5,7 @@ default) while a tee hands every step's inputs to the Python controller and to t
 (:class:`~prolong.codegen.load.CController`) and records both answers. The inputs are
 made hostile on purpose: lost, NaN, implausible and frozen measurements, previews with
 NaN, infinite and absurd values and references beyond the set-point limits, ρ changed at
-random over nine decades (and sometimes to a value that is not one), the limits
+random over twelve decades (and sometimes to a value that is not one), the limits
 narrowed and widened inside the exported envelope; every change moves the solver's
 active set, so the warm starts start from whatever the last step left.
 """
@@ -127,7 +127,7 @@ class _Tee(GuardedController):
                 delta_min=e.delta_min * f[2],
                 delta_max=e.delta_max * f[2],
             )
-        elif roll < 0.004:
+        elif roll < 0.012:  # (narrowed a sixth of the time)
             lim = e
         else:
             return
@@ -194,7 +194,7 @@ def prove_equal(
     mode: str = "continuous",
     substeps: int = 10,
     load: Any = None,
-    rho_range: tuple[float, float] = (1e-3, 1e6),
+    rho_range: tuple[float, float] = (1e-4, 1e8),
 ) -> Equality:
     """Run ``guard`` and ``c`` side by side in closed loop over ``steps`` hostile steps.
 
@@ -217,9 +217,7 @@ def prove_equal(
         As for :func:`~prolong.simulation.closed_loop.run_closed_loop`.
     rho_range : (float, float)
         ρ is drawn log-uniformly from this range (and now and then 0, or a value that is
-        no ρ). Far beyond a supervisor's range a stiff plant's problem is so
-        ill-conditioned that daqp (the reference path's solver) and the dual method part
-        ways on the relaxed problem (the ball screw at ρ = 1e8).
+        no ρ).
 
     Returns
     -------

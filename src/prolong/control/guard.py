@@ -21,6 +21,7 @@ falls back.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -219,8 +220,11 @@ class GuardedController:
             if fast is not None:
                 return fast
         tried = code != _kernel.GUARD_PATH
+        relax = code == _kernel.GI_INFEASIBLE
         try:
-            return self._step_own(y, r_knots, v_knots, rho, r_interval_max, r_interval_min, tried)
+            return self._step_own(
+                y, r_knots, v_knots, rho, r_interval_max, r_interval_min, tried, relax=relax
+            )
         except ProlongError:
             raise
         except (TypeError, ValueError):
@@ -255,11 +259,17 @@ class GuardedController:
         r_interval_max: ArrayLike | None,
         r_interval_min: ArrayLike | None,
         kernel_tried: bool,
+        *,
+        relax: bool = False,
     ) -> GuardedStep:
         """The guard's own path. ``kernel_tried``: the compiled step already ran the MPC
         kernel on this very problem and it could not answer, so the MPC's reference path
-        is called directly rather than through the kernel a second time."""
-        solve = self.mpc.step_reference if kernel_tried else self.mpc.step
+        is called directly rather than through the kernel a second time; ``relax``: the
+        kernel found the hard problem infeasible (the relaxed problem is solved at once,
+        :meth:`SetpointMPC.step_reference <prolong.control.mpc.SetpointMPC.step_reference>`)."""
+        solve: Callable[..., MPCStep] = self.mpc.step
+        if kernel_tried:
+            solve = functools.partial(self.mpc.step_reference, relax=relax)
         lim = self.mpc.limits
         _check_shapes(self.mpc.pred.n_x, self.mpc.horizon, y, r_knots, r_interval_max,
                       r_interval_min)  # fmt: skip

@@ -39,7 +39,7 @@ from prolong.control import _kernel, _rules
 from prolong.control.constraints import SetpointLimits, rate_matrix, stack_constraints
 from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
-from prolong.control.soft import relaxed_problem
+from prolong.control.soft import RelaxedSolver, relaxed_problem, relaxed_rows
 from prolong.errors import ConfigError, ProlongError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant, Hold
 
@@ -336,6 +336,7 @@ class SetpointMPC:
         self._solver = self._factory(self.hessian(0.0), self._A, soft)
         self._lim = limits.vector(_garbage_tol(limits))
         self._kernel = None if solver_factory is not None else self._pack_kernel()
+        self._relaxed_gi: RelaxedSolver | None = None  # made when first needed
 
     def fresh(self) -> SetpointMPC:
         """An independent controller with the same set-up: it shares the constant
@@ -344,6 +345,7 @@ class SetpointMPC:
         new._solver = self._factory(self.hessian(0.0), self._A, self._soft)
         new._rho = 0.0
         new._kernel = None if self._kernel is None else self._kernel.fresh()
+        new._relaxed_gi = None
         return new
 
     def set_limits(self, limits: SetpointLimits) -> None:
@@ -563,6 +565,7 @@ class SetpointMPC:
 
         rho, du_prev = real_number("rho", rho), real_number("du_prev", du_prev)
         k = self._kernel
+        relax = False
         if k is not None:
             try:
                 code, du, iters = _kernel.mpc_step(
@@ -585,6 +588,7 @@ class SetpointMPC:
                 code, du, iters = self._solve_prepared(k, float(du_prev), float(rho))
             if code == 0:
                 return MPCStep(du, k.plan.copy(), StepStatus.solved(rho), iters)
+            relax = code == _kernel.GI_INFEASIBLE
         return self.step_reference(
             x0,
             r_knots,
@@ -593,6 +597,7 @@ class SetpointMPC:
             rho=rho,
             r_interval_max=r_interval_max,
             r_interval_min=r_interval_min,
+            relax=relax,
         )
 
     def _solve_prepared(
@@ -623,13 +628,18 @@ class SetpointMPC:
         rho: float,
         r_interval_max: ArrayLike | None = None,
         r_interval_min: ArrayLike | None = None,
+        relax: bool = False,
     ) -> MPCStep:
         """Solve the MPC problem at one sample: the straightforward implementation.
 
         :meth:`step` computes the same result in one compiled call (tests compare the two
         on random, infeasible and non-finite inputs); this one builds the
         :class:`QPProblem` with numpy, solves it with daqp and is the reference; every
-        step the compiled path does not handle ends here. Parameters as for :meth:`step`.
+        step the compiled path does not handle ends here. Parameters as for :meth:`step`;
+        ``relax``: the compiled step found the hard problem infeasible, so the relaxed
+        problem of :mod:`prolong.control.soft` is solved without asking daqp again (the
+        rule the exported C code follows: on an ill-conditioned problem, a huge ρ on a
+        stiff plant, daqp may fail where the dual method finds it infeasible).
         Arguments that are not numbers of the right shape raise a ConfigError or ShapeError
         naming them.
         """
@@ -673,9 +683,12 @@ class SetpointMPC:
             # finite but absurd inputs (1e300 A, ρ = 1e308) overflow the problem data
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INPUT)
         self._sync_hessian(float(rho), qp.H)
-        sol = self._solver.solve(qp.f, qp.lb, qp.ub, qp.A_lb, qp.A_ub)
+        if relax and self._x_lo.size:
+            sol = QPSolution(np.zeros(self.horizon), QPStatus.INFEASIBLE, 0, -1)
+        else:
+            sol = self._solver.solve(qp.f, qp.lb, qp.ub, qp.A_lb, qp.A_ub)
         if sol.status is QPStatus.INFEASIBLE and self._x_lo.size:
-            sol = self._solve_relaxed(qp)
+            sol = self._solve_relaxed(qp, float(rho))
         if sol.status not in (QPStatus.OPTIMAL, QPStatus.SOFT_OPTIMAL):
             status = (
                 StepStatus.FALLBACK_INFEASIBLE
@@ -692,24 +705,25 @@ class SetpointMPC:
             ok = StepStatus.STATE_LIMIT_RELAXED
         return MPCStep(du, sol.z, ok, sol.iterations)
 
-    def _solve_relaxed(self, qp: QPProblem) -> QPSolution:
+    def relaxed_solver(self) -> RelaxedSolver:
+        """The solver of this controller's relaxed problem (:mod:`prolong.control.soft`),
+        made when first needed; :mod:`prolong.codegen` exports its rows."""
+        if self._relaxed_gi is None:
+            p = self.horizon
+            self._relaxed_gi = RelaxedSolver(relaxed_rows(self._A[:p], self._A[p:]), p)
+        return self._relaxed_gi
+
+    def _solve_relaxed(self, qp: QPProblem, rho: float) -> QPSolution:
         """The relaxed problem of :mod:`prolong.control.soft` (the state rows give way, at
-        the cost of their squared excess); SOFT_OPTIMAL when it is solved, its plan ``z``."""
+        the cost of their largest squared excess); SOFT_OPTIMAL when it is solved, its
+        plan ``z``. With a solver factory of the caller's, that solver solves it."""
         p = self.horizon
-        rp = relaxed_problem(
-            qp.H, qp.f, qp.lb, qp.ub, qp.A[:p], qp.A_lb[:p], qp.A_ub[:p], qp.A[p:],
-            qp.A_lb[p:], qp.A_ub[p:],
-        )  # fmt: skip
-        if not np.isfinite(rp.H).all():
-            return QPSolution(np.zeros(p), QPStatus.FAILED, 0, -100)
-        hard = np.zeros(rp.A.shape[0], dtype=bool)
-        # the relaxed problem is the worst conditioned (w = W_SOFT max H_ii): at daqp's
-        # default tolerance (1e-6) its plans stopped up to 1e-9 short of the rows they touch
-        solver = (
-            DaqpSolver(rp.H, rp.A, hard, primal_tol=1e-10)
-            if self._factory is DaqpSolver
-            else self._factory(rp.H, rp.A, hard)
-        )
+        gi = self.relaxed_solver()
+        rp = relaxed_problem(qp.H, qp.f, qp.lb, qp.ub, gi.rows, qp.A_lb[:p], qp.A_ub[:p],
+                             qp.A_lb[p:], qp.A_ub[p:])  # fmt: skip
+        if self._kernel is not None:
+            return gi.solve(rp, rho)
+        solver = self._factory(rp.H, rp.A, np.zeros(rp.A.shape[0], dtype=bool))
         sol = solver.solve(rp.f, rp.lb, rp.ub, rp.A_lb, rp.A_ub)
         if sol.status is not QPStatus.OPTIMAL:
             return QPSolution(np.zeros(p), sol.status, sol.iterations, sol.exitflag)

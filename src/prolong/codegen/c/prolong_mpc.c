@@ -201,6 +201,9 @@ static int relaxed(pl_controller *c, double rho, int *iterations)
     if (code != PL_GI_OPTIMAL) {
         return PL_FALLBACK_SOLVER;
     }
+    if (c->sy[PL_P] <= PL_EPS_HELD) { /* no row had to give way: the hard problem's plan */
+        return accept_plan(c, c->sy, rho > 0.0 ? PL_OK : PL_NOMINAL);
+    }
     return accept_plan(c, c->sy, PL_STATE_LIMIT_RELAXED);
 }
 #endif
