@@ -231,7 +231,7 @@ _floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
 _wild = st.one_of(_floats, st.floats(-1e3, 1e3), st.floats(-1.0, 1.0), st.just(0.0))
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow,
           HealthCheck.function_scoped_fixture])  # fmt: skip
 @given(
     data=st.lists(

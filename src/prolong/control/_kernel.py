@@ -176,6 +176,14 @@ class KernelData:
             "max_iterations": int(L[_MAXIT]),
         }
 
+    def scaled_qp(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The last solve's ``H`` (``2 ρ Hq + 2 R I``), linear term and bounds ``[box,
+        rate, state]`` in row-normalized units (copies), as the solve left them: the data
+        of the relaxed problem when the solve found the QP infeasible."""
+        p = int(self.L[_P])
+        H = self.W[self.L[_W_H] : self.L[_W_H] + p * p].reshape(p, p).copy()
+        return H, self.f.copy(), self.lower.copy(), self.upper.copy()
+
     @property
     def faults_pending(self) -> int:
         """Injected faults not yet met by a compiled solve."""
@@ -338,10 +346,6 @@ def mpc_step(x, r, v, rhi, rlo, du_prev, rho, C, L, W, IW, solve):  # type: igno
 @njit()
 def _solve(du_prev, rho, C, L, W, IW):  # type: ignore[no-untyped-def]
     """Solve the QP :func:`_form` left in ``W``; ``(code, Δu, iterations)`` as ``mpc_step``."""
-    fo = L[_W_FAULT]
-    if W[fo + 1] > 0.0:  # an injected fault (KernelData.inject)
-        W[fo + 1] -= 1.0
-        return int(W[fo]), 0.0, 0
     factored = _factor(rho, C, L, W)
     if factored < 0:
         return NOT_PD, 0.0, 0
@@ -352,6 +356,10 @@ def _solve(du_prev, rho, C, L, W, IW):  # type: ignore[no-untyped-def]
     for i in range(m):
         lo[i] *= scale[i]
         hi[i] *= scale[i]
+    fo = L[_W_FAULT]
+    if W[fo + 1] > 0.0:  # an injected fault (KernelData.inject), the QP formed and scaled
+        W[fo + 1] -= 1.0
+        return int(W[fo]), 0.0, 0
     z = W[L[_W_Z] : L[_W_Z] + p]
     # keep the last solve's basis while H is unchanged, rebuilt every _REFRESH steps
     # (bounds the round-off that Givens updates accumulate over many steps)

@@ -29,6 +29,7 @@ __all__ = [
     "LIMIT_FIELDS",
     "U_MAX",
     "U_MIN",
+    "advance_state",
     "box_bounds",
     "boxes",
     "envelope",
@@ -141,3 +142,18 @@ def stack_theta(x, r, v, du_prev, th):  # type: ignore[no-untyped-def]
     for j in range(nvk):
         th[n + p1 + j] = v[j] if v.size else 0.0
     th[th.size - 1] = du_prev
+
+
+@njit()
+def advance_state(Ad, B, x, w, out):  # type: ignore[no-untyped-def]
+    """``out = Ad x + B w``, row by row, each row summed over ``x`` then ``w`` in column
+    order: the guard's prediction of the next sample, in the order the exported C code
+    sums it (a BLAS product sums in its own order, and on absurd but finite inputs, 1e17,
+    the two predictions parted by more than the QP could absorb)."""
+    for i in range(out.size):
+        s = 0.0
+        for k in range(x.size):
+            s += Ad[i, k] * x[k]
+        for k in range(w.size):
+            s += B[i, k] * w[k]
+        out[i] = s

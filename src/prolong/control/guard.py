@@ -474,7 +474,8 @@ class GuardedController:
         ):
             self._x_pred = None
             return
-        nxt = m.Ad @ x + self._B_all @ w
+        nxt = np.empty(x.size)
+        _rules.advance_state(self._Ad, self._B_all, np.ascontiguousarray(x, dtype=float), w, nxt)
         self._x_pred = nxt if np.isfinite(nxt).all() else None
 
     def __post_init__(self) -> None:
@@ -510,6 +511,7 @@ class GuardedController:
         m = self.mpc.model
         # x[k+1] = Ad x + [Br0 Br1 Bv0 Bv1] [u_k, u_k+1, v_k, v_k+1]
         self._B_all = np.ascontiguousarray(np.hstack([m.Br0, m.Br1, m.Bv0, m.Bv1]))
+        self._Ad = np.ascontiguousarray(m.Ad)
         self._w = np.zeros(2 + 2 * m.plant.n_v)
         k = self.mpc._kernel
         self._layout = _kernel.guard_layout(m.plant.n_x, self.mpc.horizon)

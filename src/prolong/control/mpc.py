@@ -39,7 +39,13 @@ from prolong.control import _kernel, _rules
 from prolong.control.constraints import SetpointLimits, rate_matrix, stack_constraints
 from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
-from prolong.control.soft import RelaxedSolver, relaxed_problem, relaxed_rows
+from prolong.control.soft import (
+    RelaxedProblem,
+    RelaxedSolver,
+    relaxed_hessian,
+    relaxed_problem,
+    relaxed_rows,
+)
 from prolong.errors import ConfigError, ProlongError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant, Hold
 
@@ -683,8 +689,12 @@ class SetpointMPC:
             # finite but absurd inputs (1e300 A, ρ = 1e308) overflow the problem data
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INPUT)
         self._sync_hessian(float(rho), qp.H)
-        if relax and self._x_lo.size:
-            sol = QPSolution(np.zeros(self.horizon), QPStatus.INFEASIBLE, 0, -1)
+        if relax and self._x_lo.size and self._kernel is not None:
+            # the compiled step found this very problem infeasible: the relaxed problem on
+            # the data it formed (the exported C code's numbers)
+            sol = self.relaxed_solver().from_kernel(*self._kernel.scaled_qp(), float(rho))
+            if sol.status is QPStatus.INFEASIBLE:
+                return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INFEASIBLE)
         else:
             sol = self._solver.solve(qp.f, qp.lb, qp.ub, qp.A_lb, qp.A_ub)
         if sol.status is QPStatus.INFEASIBLE and self._x_lo.size:
@@ -722,6 +732,9 @@ class SetpointMPC:
         rp = relaxed_problem(qp.H, qp.f, qp.lb, qp.ub, gi.rows, qp.A_lb[:p], qp.A_ub[:p],
                              qp.A_lb[p:], qp.A_ub[p:])  # fmt: skip
         if self._kernel is not None:
+            H = 2.0 * rho * self.Hq  # the compiled step's Hessian, as it forms it
+            H[np.diag_indices(p)] += 2.0 * self.R
+            rp = RelaxedProblem(relaxed_hessian(H), rp.f, rp.lb, rp.ub, rp.A, rp.A_lb, rp.A_ub)
             return gi.solve(rp, rho)
         solver = self._factory(rp.H, rp.A, np.zeros(rp.A.shape[0], dtype=bool))
         sol = solver.solve(rp.f, rp.lb, rp.ub, rp.A_lb, rp.A_ub)

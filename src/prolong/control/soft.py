@@ -205,17 +205,40 @@ class RelaxedSolver:
         most :data:`EPS_HELD` (the state rows held after all); ``INFEASIBLE`` when even the hard
         rows cannot hold, ``FAILED`` on a Hessian that is not positive definite or the
         iteration cap. The factor of ``rp.H`` is kept while ``rho`` stays."""
-        n = self.M.shape[1]
-        if rho != self._rho:
-            if not (np.isfinite(rp.H).all() and factor_inverse(rp.H, self._J0)):
-                self._rho = math.nan
-                return QPSolution(np.zeros(n - 1), QPStatus.FAILED, 0, -100)
-            self._rho = rho
         with np.errstate(invalid="ignore"):
             lo = np.concatenate([rp.lb, rp.A_lb]) * self.inv
             hi = np.concatenate([rp.ub, rp.A_ub]) * self.inv
+        return self.solve_scaled(rp.H, rp.f, lo, hi, rho)
+
+    def from_kernel(
+        self, H: FloatArray, f: FloatArray, lo: FloatArray, hi: FloatArray, rho: float
+    ) -> QPSolution:
+        """:meth:`solve` on the data the compiled step left (``H`` of ``ρ``, the linear
+        term, the bounds ``[box, rate, state]`` already in row-normalized units:
+        :meth:`KernelData.scaled_qp <prolong.control._kernel.KernelData.scaled_qp>`),
+        laid out as the exported C code lays them, so both compute the same numbers."""
+        p, ms = f.size, lo.size - 2 * f.size
+        n = p + 1
+        s = self.inv[n + p :]
+        inf = np.full(ms, np.inf)
+        with np.errstate(invalid="ignore"):
+            slo = np.concatenate([lo[:p], [0.0], lo[p : 2 * p], lo[2 * p :] * s[:ms], -inf])
+            shi = np.concatenate([hi[:p], [np.inf], hi[p : 2 * p], inf, hi[2 * p :] * s[ms:]])
+        return self.solve_scaled(relaxed_hessian(H), np.concatenate([f, [0.0]]), slo, shi, rho)
+
+    def solve_scaled(
+        self, H: FloatArray, f: FloatArray, lo: FloatArray, hi: FloatArray, rho: float
+    ) -> QPSolution:
+        """The relaxed problem of Hessian ``H`` (of ``ρ``: its factor is kept while ρ
+        stays) and linear term ``f`` with the bounds of :attr:`M`'s rows ``lo``, ``hi``."""
+        n = self.M.shape[1]
+        if rho != self._rho:
+            if not (np.isfinite(H).all() and factor_inverse(H, self._J0)):
+                self._rho = math.nan
+                return QPSolution(np.zeros(n - 1), QPStatus.FAILED, 0, -100)
+            self._rho = rho
         z = np.zeros(n)
-        code, it, _ = gi_solve(self._J0, np.ascontiguousarray(rp.f), self.M, lo, hi, z,
+        code, it, _ = gi_solve(self._J0, np.ascontiguousarray(f), self.M, lo, hi, z,
                                self._W, self._IW, self.max_iterations, 0, False)  # fmt: skip
         if code == GI_OPTIMAL and np.isfinite(z).all():
             held = z[-1] <= EPS_HELD  # no row had to give way: the hard problem's own plan
