@@ -163,17 +163,13 @@ class GuardedBatch:
         r_interval_max: FloatArray | None,
         r_interval_min: FloatArray | None,
         kernel_tried: bool,
-        relax: bool = False,
     ) -> GuardedStep:
         """Controller ``s`` takes its guard's own step (the compiled attempt already failed
-        when ``kernel_tried``; ``relax``: it found the hard problem infeasible); its last
-        sample is kept in the rows, Δu_prev is not."""
+        when ``kernel_tried``); its last sample is kept in the rows, Δu_prev is not."""
         if self._stale[s]:
             self._sync(s)
         g = self._guard(s)
-        st = g._step_own(
-            y, r_knots, v_knots, rho, r_interval_max, r_interval_min, kernel_tried, relax=relax
-        )
+        st = g._step_own(y, r_knots, v_knots, rho, r_interval_max, r_interval_min, kernel_tried)
         self._has_last[s] = g._y_last is not None
         if g._y_last is not None:
             self._Y_last[s] = g._y_last
@@ -264,10 +260,7 @@ class GuardedBatch:
                 )
             else:  # the batch already made the compiled attempt: the guard's own path
                 tried = codes[s] != _kernel.GUARD_PATH
-                relax = codes[s] == _kernel.GI_INFEASIBLE
-                st = g._step_own(
-                    Ya[s], r, v, rho, r_interval_max, r_interval_min, tried, relax=relax
-                )
+                st = g._step_own(Ya[s], r, v, rho, r_interval_max, r_interval_min, tried)
             du[s], u[s], clipped[s], status[s] = st.delta_u, st.u_command, st.clipped, st.status
             counts[st.status.value] += 1
             self._has_last[s] = g._y_last is not None

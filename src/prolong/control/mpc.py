@@ -689,10 +689,12 @@ class SetpointMPC:
             # finite but absurd inputs (1e300 A, ρ = 1e308) overflow the problem data
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INPUT)
         self._sync_hessian(float(rho), qp.H)
-        if relax and self._x_lo.size and self._kernel is not None:
+        kernel_qp = self._kernel_qp(qp) if relax and self._x_lo.size else None
+        if kernel_qp is not None:
             # the compiled step found this very problem infeasible: the relaxed problem on
             # the data it formed (the exported C code's numbers)
-            sol = self.relaxed_solver().from_kernel(*self._kernel.scaled_qp(), float(rho))
+            H, f, lo, hi = kernel_qp
+            sol = self.relaxed_solver().from_kernel(H, f, lo, hi, float(rho))
             if sol.status is QPStatus.INFEASIBLE:
                 return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INFEASIBLE)
         else:
@@ -714,6 +716,23 @@ class SetpointMPC:
         if sol.status is QPStatus.SOFT_OPTIMAL:
             ok = StepStatus.STATE_LIMIT_RELAXED
         return MPCStep(du, sol.z, ok, sol.iterations)
+
+    def _kernel_qp(self, qp: QPProblem) -> tuple[FloatArray, ...] | None:
+        """The QP the compiled step last formed (:meth:`KernelData.scaled_qp`), if it is
+        ``qp``'s (the same linear term, box and rate bounds, to 1e-9): a batch of
+        controllers forms its QPs in work arrays of its own, and then this one's are stale."""
+        if self._kernel is None:
+            return None
+        H, f, lo, hi = self._kernel.scaled_qp()
+        p = self.horizon
+        scale = self._kernel.constants()["scale"][: 2 * p]
+        mine = np.concatenate([f, lo[: 2 * p], hi[: 2 * p]])
+        with np.errstate(invalid="ignore", over="ignore"):
+            want = np.concatenate([qp.f, np.concatenate([qp.lb, qp.A_lb[:p]]) * scale,
+                                   np.concatenate([qp.ub, qp.A_ub[:p]]) * scale])  # fmt: skip
+        tol = 1e-9 * (1.0 + np.abs(want[np.isfinite(want)]).max(initial=0.0))
+        same = mine.shape == want.shape and bool(np.all(np.abs(mine - want) <= tol))
+        return (H, f, lo, hi) if same else None
 
     def relaxed_solver(self) -> RelaxedSolver:
         """The solver of this controller's relaxed problem (:mod:`prolong.control.soft`),

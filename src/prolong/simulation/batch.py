@@ -27,7 +27,7 @@ import numpy as np
 
 from prolong._memory import check_budget
 from prolong._validation import FloatArray
-from prolong.control._kernel import GI_INFEASIBLE, GUARD_PATH
+from prolong.control._kernel import GUARD_PATH
 from prolong.control.guard import GuardedController
 from prolong.control.guard_batch import GuardedBatch
 from prolong.control.mpc import StepStatus
@@ -125,7 +125,6 @@ def _run_chunk(args: tuple) -> BatchResult:
             st = ctrls.step_one(
                 int(s), X[s].copy(), r_kn, v_kn, rho=float(rho), r_interval_max=r_hi,
                 r_interval_min=r_lo, kernel_tried=code_out[s] != GUARD_PATH,
-                relax=code_out[s] == GI_INFEASIBLE,
             )  # fmt: skip
             counts[st.status.value] += 1
             n_clip += int(st.clipped)
