@@ -156,14 +156,23 @@ def _is_prolong_folder(folder: Path) -> bool:
     return _manifest_files(folder) is not None
 
 
-def _unlisted(folder: Path) -> list[str]:
+def _unlisted(folder: Path, products: tuple[str, ...] = ()) -> list[str]:
     """What ``folder`` holds beyond the files its prolong manifest lists (everything, when it
-    has none): what replacing it as a whole would destroy."""
+    has none) and the ``products`` (glob patterns: what its own files make, such as an
+    export's build outputs): what replacing it as a whole would destroy."""
+    import fnmatch
+
     listed = _manifest_files(folder)
     names = sorted(p.name for p in folder.iterdir())
     if listed is None:
         return names
-    return [n for n in names if n not in listed and n != "manifest.json"]
+    return [
+        n
+        for n in names
+        if n not in listed
+        and n != "manifest.json"
+        and not any(fnmatch.fnmatch(n, pat) for pat in products)
+    ]
 
 
 def _exchange(a: Path, b: Path) -> bool:
@@ -238,7 +247,10 @@ class OutputFolder:
     ``manifest.json``): it is replaced as a whole, so a folder of other files is refused.
     """
 
-    def __init__(self, out: str | Path, option: str = "--out") -> None:
+    def __init__(
+        self, out: str | Path, option: str = "--out", products: tuple[str, ...] = ()
+    ) -> None:
+        self.products = products  # what the folder's own files make (may be replaced)
         self.given = Path(out)
         self.out = Path(os.path.abspath(out))
         self.option = option
@@ -270,7 +282,7 @@ class OutputFolder:
                 )
         if out.is_dir() and (out / "sweep.json").is_file():
             self._refuse("holds a sweep (sweep.json, points/); give a folder of its own")
-        extra = _unlisted(out) if out.is_dir() else []
+        extra = _unlisted(out, self.products) if out.is_dir() else []
         if extra:
             self._refuse(
                 f"holds {extra[0][:80]!r}, which prolong did not write (its manifest.json "

@@ -884,16 +884,20 @@ def export_(
     its data, a Makefile, a replay and a fuzz program (docs/embedded.md)."""
     from prolong._io import OutputFolder
     from prolong.app.export import export_scenario
+    from prolong.codegen.export import PRODUCTS
     from prolong.codegen.load import code_size
 
     sc = _scenario(scenario)
-    folder = OutputFolder(out)
+    folder = OutputFolder(out, products=PRODUCTS)  # (a make's outputs may be replaced)
     with folder as outdir:
         exported = export_scenario(sc, outdir, target=target)
-        sizes = code_size(outdir)  # compiles it, warnings as errors
-        import shutil
-
-        shutil.rmtree(outdir / ".build", ignore_errors=True)
+        try:
+            sizes: dict[str, Any] = code_size(outdir)  # compiles it, warnings as errors
+        except ConfigError as exc:
+            if "did not compile" in str(exc):
+                raise
+            sizes = {"text": None, "data": None, "ram": None}
+            typer.echo(f"prolong: warning: not compiled here: {exc}", err=True)
         written = [str(outdir / name) for name in exported.files]
         folder.seal(written, scenario=sc.as_dict(), seeds={})
     files = folder.final(written)
@@ -919,11 +923,12 @@ def export_(
         f"{exported.n_x} states, {exported.n_v} disturbances",
         soft_wrap=True,
     )
-    con.print(
-        f"compiled here (-O2, warnings as errors): {sizes['text']:,} bytes of code, "
-        f"{sizes['data']:,} of data, {sizes['ram']:,} of RAM per controller",
-        soft_wrap=True,
-    )
+    if sizes["text"] is not None:
+        con.print(
+            f"compiled here (-O2, warnings as errors): {sizes['text']:,} bytes of code, "
+            f"{sizes['data']:,} of data, {sizes['ram']:,} of RAM per controller",
+            soft_wrap=True,
+        )
     con.print(f"wrote {folder.given}/ ({len(files)} files): make -C {folder.given} builds "
               "libprolong_mpc.a, replay and fuzz", soft_wrap=True)  # fmt: skip
 

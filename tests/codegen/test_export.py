@@ -201,6 +201,11 @@ def test_prolong_export_writes_a_folder_that_builds(tmp_path):
     names = {Path(f).name for f in rep["files"]}
     assert {"prolong_mpc.c", "prolong_data.h", "Makefile", "manifest.json"} <= names
     assert subprocess.run(["make", "-C", str(out), "-s"], capture_output=True).returncode == 0
+    again = prolong("export", "--out", str(out))  # what make built is the export's own
+    assert again.returncode == 0, again.stderr
+    (out / "notes.txt").write_text("mine")
+    mine = prolong("export", "--out", str(out))
+    assert mine.returncode == 2 and "notes.txt" in mine.stderr
     bad = prolong("export", "--target", "vhdl", "--out", str(tmp_path / "d"))
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
     assert "--target must be one of c" in bad.stderr
@@ -277,3 +282,20 @@ def test_the_docs_state_the_step_counts_the_tests_run():
     assert f"the DC motor, {f['ball_screw']:,} on the ball screw)" in page
     assert f"over {p['x38']:,} hostile closed-loop steps of the X-38 and of the DC motor" in readme
     assert "a million fuzzed steps" in readme and f["x38"] == 1_000_000
+
+
+def test_export_c_replaces_only_an_exports_own_files(tmp_path):
+    """The Python API refuses a folder holding a file of the user's; a horizon beyond the
+    Python controller's compiled solve (p > 40: daqp there) is said to agree only to
+    daqp's tolerance."""
+    g = build(default_scenario()).controller
+    (tmp_path / "Makefile").write_text("mine")
+    with pytest.raises(ConfigError, match="not part of an export"):
+        export_c(g, tmp_path)
+    assert (tmp_path / "Makefile").read_text() == "mine"
+    text = SCENARIOS["dc_motor"].read_text()
+    assert "\nhorizon = 20" in text
+    (tmp_path / "p41.toml").write_text(text.replace("\nhorizon = 20", "\nhorizon = 41"))
+    long = load_scenario(tmp_path / "p41.toml")
+    exported = export_c(build(long).controller, tmp_path / "p41")
+    assert any("daqp" in n and "horizon 41" in n for n in exported.notes), exported.notes

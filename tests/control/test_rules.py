@@ -118,8 +118,11 @@ def test_new_limits_hold_on_both_paths_and_stay_with_one_controller():
 @pytest.mark.parametrize("fault", ["infeasible", "iteration_limit", "not_positive_definite"])
 def test_a_fault_injected_into_the_compiled_solve_is_taken_over_by_the_reference(fault):
     """The compiled step fails (as the dual method would); the step the caller gets is the
-    reference path's, and the kernel's fault count is used up: the fault reached it."""
-    a, b = mpc("foh", 5), mpc("foh", 5)
+    reference path's, and the kernel's fault count is used up: the fault reached it. An
+    "infeasible" verdict goes to the relaxed problem (there are current rows), whose
+    excess is none here: the hard plan, ok."""
+    rows = fault == "infeasible"
+    a, b = mpc("foh", 5, current_limit=rows), mpc("foh", 5, current_limit=rows)
     x, r = PLANT.steady_state([0.0]), sine()(TS * np.arange(6))
     a.inject_compiled_fault(fault, steps=3)
     for _ in range(3):
@@ -129,6 +132,17 @@ def test_a_fault_injected_into_the_compiled_solve_is_taken_over_by_the_reference
     assert a._kernel.faults_pending == 0
     with pytest.raises(ConfigError, match="fault must be one of"):
         a.inject_compiled_fault("nonsense")
+
+
+def test_an_infeasible_verdict_without_state_rows_stands():
+    """No state row to relax: when the compiled step finds the problem infeasible, the
+    step falls back (the exported C code's rule), rather than asking daqp, whose
+    tolerance would accept a problem infeasible by 1e-6."""
+    a = mpc("foh", 5)
+    x, r = PLANT.steady_state([0.0]), sine()(TS * np.arange(6))
+    a.inject_compiled_fault("infeasible", steps=1)
+    assert a.step(x, r, rho=50.0).status is StepStatus.FALLBACK_INFEASIBLE
+    assert a.step(x, r, rho=50.0).status is StepStatus.OK
 
 
 def test_faults_injected_into_the_compiled_closed_loop_leave_the_run_unchanged():

@@ -158,7 +158,7 @@ def bench_c(steps: int = 10_000, repeats: int = 5) -> dict[str, Any]:
         export_c(guard, d)
         (d / "time_steps.c").write_text(_HARNESS)
         exe = d / "time_steps"
-        subprocess.run([_compiler(), *WARNINGS, "-O2", "-o", str(exe), "time_steps.c",
+        subprocess.run([*_compiler(), *WARNINGS, "-O2", "-o", str(exe), "time_steps.c",
                         "prolong_mpc.c", "prolong_gi.c", "-lm"], cwd=d, check=True,
                        capture_output=True)  # fmt: skip
         (d / "rows.bin").write_bytes(np.ascontiguousarray(rows, dtype="<f8").tobytes())

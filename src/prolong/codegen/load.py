@@ -12,6 +12,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import shlex
 import shutil
 import subprocess
 from pathlib import Path
@@ -21,13 +22,14 @@ from numpy.typing import ArrayLike
 
 from prolong.control.constraints import SetpointLimits
 from prolong.control.guard import GuardedStep, _check_shapes
-from prolong.control.mpc import MPCStep, StepStatus, real_number
+from prolong.control.mpc import MPCStep, StepStatus, check_argument, real_number
 from prolong.errors import ConfigError, ShapeError
 
 __all__ = ["WARNINGS", "CController", "build_shared", "code_size", "load"]
 
-# the flags the export is held to (tests build with them; -Werror: a warning fails)
-WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+# the flags the export is held to (tests build with them; -Werror: a warning fails), and no
+# fused multiply-adds, which would part the C step from the Python one (the Makefile's STRICT)
+WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-ffp-contract=off")
 _STATUSES = tuple(StepStatus)  # pl_status is StepStatus's order
 
 
@@ -42,16 +44,47 @@ class _Output(ctypes.Structure):
     ]
 
 
-def _compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if not cc:
-        raise ConfigError("no C compiler found (cc, gcc); set CC to one")
+def _compiler() -> list[str]:
+    """The C compiler to call: ``$CC`` (split as a shell would: ``ccache gcc``), else
+    ``cc`` or ``gcc``."""
+    given = os.environ.get("CC", "").strip()
+    cc = shlex.split(given) if given else [shutil.which("cc") or shutil.which("gcc") or ""]
+    if not cc[0] or shutil.which(cc[0]) is None:
+        raise ConfigError(
+            f"no C compiler found ({'CC=' + given if given else 'cc, gcc'}); install one or "
+            "set CC to one"
+        )
     return cc
 
 
+def _compile(cmd: list[str]) -> None:
+    """Run a compiler command; a ConfigError with its messages when it fails."""
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        why = done.stderr.strip()[:4000] or f"(no message; exit status {done.returncode})"
+        raise ConfigError(f"the exported C code did not compile: {' '.join(cmd[:1])}:\n{why}")
+
+
+def _cache() -> Path:
+    """Where built libraries are kept: a folder of this user's under the system's
+    temporary folder (the export's own folder may be read-only)."""
+    import tempfile
+
+    uid = os.getuid() if hasattr(os, "getuid") else 0
+    d = Path(tempfile.gettempdir()) / f"prolong-codegen-{uid}"
+    try:
+        d.mkdir(mode=0o700, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot make the build folder {str(d)!r}: {exc.strerror}") from None
+    if not d.is_dir():
+        raise ConfigError(f"the build folder {str(d)!r} is not a folder")
+    return d
+
+
 def build_shared(directory: str | Path, *, flags: tuple[str, ...] = ("-O2",)) -> Path:
-    """Compile the export in ``directory`` into ``directory/.build/libprolong_mpc.so``
-    (warnings are errors: :data:`WARNINGS`); returns its path.
+    """Compile the export in ``directory`` into a shared library (warnings are errors:
+    :data:`WARNINGS`), kept by the hash of its sources in a build folder of this user's
+    (the export's folder is only read); returns its path.
 
     Raises
     ------
@@ -63,21 +96,19 @@ def build_shared(directory: str | Path, *, flags: tuple[str, ...] = ("-O2",)) ->
     sources = [d / "prolong_mpc.c", d / "prolong_gi.c"]
     if not all(s.is_file() for s in sources) or not (d / "prolong_data.h").is_file():
         raise ConfigError(f"{d} holds no exported controller (run `prolong export` into it)")
-    out = d / ".build"
-    out.mkdir(exist_ok=True)
     digest = hashlib.sha256()
     for name in ("prolong_mpc.c", "prolong_gi.c", "prolong_mpc.h", "prolong_gi.h",
                  "prolong_dims.h", "prolong_data.h"):  # fmt: skip
         digest.update((d / name).read_bytes())
     # a new name for new code: a process cannot load two libraries from one path
-    lib = out / f"libprolong_mpc-{digest.hexdigest()[:16]}.so"
+    digest.update(" ".join(flags).encode())
+    lib = _cache() / f"libprolong_mpc-{digest.hexdigest()[:16]}.so"
     if lib.is_file():
         return lib
-    cmd = [_compiler(), *WARNINGS, *flags, "-fPIC", "-shared", "-o", str(lib),
-           *map(str, sources), "-lm"]  # fmt: skip
-    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    if done.returncode != 0:
-        raise ConfigError(f"the exported C code did not compile:\n{done.stderr.strip()[:4000]}")
+    part = lib.with_suffix(f".{os.getpid()}.part")  # (two processes may build at once)
+    _compile([*_compiler(), *WARNINGS, *flags, "-fPIC", "-shared", "-o", str(part),
+              *map(str, sources), "-lm"])  # fmt: skip
+    os.replace(part, lib)
     return lib
 
 
@@ -189,10 +220,15 @@ class CController:
         ya = None if y is None else np.ascontiguousarray(y, dtype=np.float64).reshape(-1)
         r = np.ascontiguousarray(r_knots, dtype=np.float64).reshape(-1)
         v = None
-        if v_knots is not None and self._nvk > 0:
+        if v_knots is not None:
+            check_argument("v_knots", v_knots)
             v = np.ascontiguousarray(v_knots, dtype=np.float64).reshape(-1)
             if v.size != self._nvk:
-                raise ShapeError(f"v_knots has {v.size} values; expected {self._nvk} ((p+1) x n_v)")
+                raise ShapeError(
+                    f"v_knots has {v.size} values; expected {self._nvk} ((p+1) x n_v, knot-major)"
+                )
+            if self._nvk == 0:
+                v = None
         hi = None if r_interval_max is None else np.ascontiguousarray(r_interval_max, float)
         lo = None if r_interval_min is None else np.ascontiguousarray(r_interval_min, float)
         lib, c = self._lib, ctypes.c_void_p(self._c)
@@ -276,10 +312,7 @@ def code_size(directory: str | Path, *, flags: tuple[str, ...] = ("-O2",)) -> di
     with tempfile.TemporaryDirectory() as tmp:
         for name in ("prolong_mpc.c", "prolong_gi.c"):
             obj = Path(tmp) / (name[:-2] + ".o")
-            cmd = [_compiler(), *WARNINGS, *flags, "-c", "-o", str(obj), str(d / name)]
-            done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-            if done.returncode != 0:
-                raise ConfigError(f"the exported C code did not compile:\n{done.stderr[:4000]}")
+            _compile([*_compiler(), *WARNINGS, *flags, "-c", "-o", str(obj), str(d / name)])
             listing = subprocess.run([tool, "-A", "-d", str(obj)], capture_output=True,
                                      text=True, check=True).stdout  # fmt: skip
             for line in listing.splitlines():

@@ -643,9 +643,11 @@ class SetpointMPC:
         :class:`QPProblem` with numpy, solves it with daqp and is the reference; every
         step the compiled path does not handle ends here. Parameters as for :meth:`step`;
         ``relax``: the compiled step found the hard problem infeasible, so the relaxed
-        problem of :mod:`prolong.control.soft` is solved without asking daqp again (the
-        rule the exported C code follows: on an ill-conditioned problem, a huge ρ on a
-        stiff plant, daqp may fail where the dual method finds it infeasible).
+        problem of :mod:`prolong.control.soft` is solved without asking daqp again, or,
+        with no state rows, the step falls back (``fallback_infeasible``): the rule the
+        exported C code follows (on an ill-conditioned problem, a huge ρ on a stiff plant,
+        daqp may fail where the dual method finds it infeasible, and its tolerance accepts
+        a problem infeasible by 1e-6).
         Arguments that are not numbers of the right shape raise a ConfigError or ShapeError
         naming them.
         """
@@ -689,6 +691,10 @@ class SetpointMPC:
             # finite but absurd inputs (1e300 A, ρ = 1e308) overflow the problem data
             return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INPUT)
         self._sync_hessian(float(rho), qp.H)
+        if relax and not self._x_lo.size and self._kernel_qp(qp) is not None:
+            # no state row to relax: the compiled step's verdict stands (daqp's tolerance
+            # would accept a problem infeasible by 1e-6; the exported C code does not)
+            return self._fallback(du_prev, qp.r_hi, qp.r_lo, StepStatus.FALLBACK_INFEASIBLE)
         kernel_qp = self._kernel_qp(qp) if relax and self._x_lo.size else None
         if kernel_qp is not None:
             # the compiled step found this very problem infeasible: the relaxed problem on

@@ -63,14 +63,25 @@ int main(int argc, char **argv)
     const double *e = pl_exported_limits();
     double lim[6], prev, tol, span, r0 = 0.0;
     long steps, k, violations = 0, refused = 0;
-    int i, narrowed = 0;
+    unsigned long long seed;
+    char *end;
+    int i;
     pl_output out;
     if (argc != 3) {
         fprintf(stderr, "usage: fuzz STEPS SEED\n");
         return 2;
     }
-    steps = strtol(argv[1], 0, 10);
-    state ^= (unsigned long long)strtoull(argv[2], 0, 10) * 0x9E3779B97F4A7C15ULL;
+    steps = strtol(argv[1], &end, 10);
+    if (*end != '\0' || steps < 1 || steps > 1000000000L) {
+        fprintf(stderr, "fuzz: STEPS must be a whole number in [1, 1e9]; got %s\n", argv[1]);
+        return 2;
+    }
+    seed = strtoull(argv[2], &end, 10);
+    if (*end != '\0' || argv[2][0] == '-' || argv[2][0] == '\0') {
+        fprintf(stderr, "fuzz: SEED must be a whole number >= 0; got %s\n", argv[2]);
+        return 2;
+    }
+    state ^= seed * 0x9E3779B97F4A7C15ULL;
     if (state == 0) {
         state = 1;
     }
@@ -97,7 +108,6 @@ int main(int argc, char **argv)
                 fprintf(stderr, "fuzz: narrowed limits refused\n");
                 return 1;
             }
-            narrowed = 1;
         } else if (roll < 0.006) { /* back to the exported ones */
             for (i = 0; i < 6; ++i) {
                 lim[i] = e[i];
@@ -165,11 +175,14 @@ int main(int argc, char **argv)
             out.delta_u - prev > ctl.lim[PL_DELTA_MAX] + tol) {
             ++violations;
         } else if (out.delta_u < ctl.lim[PL_DU_MIN] || out.delta_u > ctl.lim[PL_DU_MAX]) {
-            /* outside the box only while moving into it at the rate limit */
+            /* outside the box only when the last adjustment was (a box just narrowed), and
+             * only while moving into it at the full rate limit */
             int toward = (out.delta_u < ctl.lim[PL_DU_MIN])
-                             ? fabs(out.delta_u - prev - ctl.lim[PL_DELTA_MAX]) <= tol
-                             : fabs(out.delta_u - prev - ctl.lim[PL_DELTA_MIN]) <= tol;
-            if (!narrowed || !toward) {
+                             ? prev < ctl.lim[PL_DU_MIN] &&
+                                   fabs(out.delta_u - prev - ctl.lim[PL_DELTA_MAX]) <= tol
+                             : prev > ctl.lim[PL_DU_MAX] &&
+                                   fabs(out.delta_u - prev - ctl.lim[PL_DELTA_MIN]) <= tol;
+            if (!toward) {
                 ++violations;
             }
         }

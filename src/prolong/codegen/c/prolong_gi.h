@@ -3,6 +3,10 @@
 #ifndef PROLONG_GI_H
 #define PROLONG_GI_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define PL_GI_OPTIMAL 0
 #define PL_GI_INFEASIBLE 1
 #define PL_GI_LIMIT 2 /* iteration cap or a numerical breakdown */
@@ -29,5 +33,9 @@ int pl_factor_inverse(int n, const double *H, double *J, double *Lf);
 int pl_gi_solve(int n, int m, const double *J0, const double *f, const double *M,
                 const double *lo, const double *hi, double *z, pl_gi_work *w, int maxit,
                 int q_warm, int reuse, int *iterations, int *active);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -14,6 +14,10 @@
 #include "prolong_dims.h"
 #include "prolong_gi.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* the statuses of prolong.control.StepStatus, in its order */
 typedef enum {
     PL_OK = 0,
@@ -126,5 +130,9 @@ const double *pl_plan(const pl_controller *c);
 double pl_target(const pl_controller *c);
 /* PL_P, PL_NX, PL_NV, PL_NVK, PL_MS, PL_FOH into out[0..5] */
 void pl_dims(int *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
