@@ -215,8 +215,8 @@ def export_c(controller: GuardedController, out: str | Path) -> ExportedC:
             for p in sorted(directory.iterdir())
             if p.name not in own and not any(fnmatch.fnmatch(p.name, pat) for pat in PRODUCTS)
         ]
-        data = directory / "prolong_data.h"
-        if not other and not (data.is_file() and _STAMP.encode() in data.read_bytes()[:400]):
+        header = directory / "prolong_data.h"
+        if not other and not (header.is_file() and _STAMP.encode() in header.read_bytes()[:400]):
             other = [next(p.name for p in sorted(directory.iterdir()))]  # no export's folder
         if other:
             raise ConfigError(

@@ -81,6 +81,21 @@ static void reference_extremes(const double *r, const double *rhi, const double 
 static int ordinary(double v) { return fabs(v) < PL_ABSURD; } /* NaN fails this too */
 
 /* ------------------------------------------------------------------ the MPC */
+/* the work of one solve: its arrays in the controller */
+static void wire(pl_gi_work *w, double *J, double *R, double *d, double *zd, double *rd,
+                 double *u, double *Mx, int *act, int *isact)
+{
+    w->J = J;
+    w->R = R;
+    w->d = d;
+    w->zd = zd;
+    w->rd = rd;
+    w->u = u;
+    w->Mx = Mx;
+    w->act = act;
+    w->isact = isact;
+}
+
 static void fallback_plan(pl_controller *c)
 {
     int j;
@@ -184,15 +199,7 @@ static int relaxed(pl_controller *c, double rho, int *iterations)
         c->shi[PL_NS + PL_P + PL_MS + i] =
             c->hi[2 * PL_P + i] * pl_sscale[PL_NS + PL_P + PL_MS + i];
     }
-    w.J = c->sJ;
-    w.R = c->sR;
-    w.d = c->sd;
-    w.zd = c->szd;
-    w.rd = c->srd;
-    w.u = c->su;
-    w.Mx = c->sMx;
-    w.act = c->sact;
-    w.isact = c->sisact;
+    wire(&w, c->sJ, c->sR, c->sd, c->szd, c->srd, c->su, c->sMx, c->sact, c->sisact);
     code = pl_gi_solve(PL_NS, PL_MA, c->sJ0, c->sf, pl_Ma, c->slo, c->shi, c->sy, &w,
                        PL_MAXIT_SOFT, 0, 0, iterations, &active);
     if (code == PL_GI_INFEASIBLE) {
@@ -301,15 +308,7 @@ static int mpc_step(pl_controller *c, const double *x, const double *r, const do
     }
     reuse = factored == 0 && c->since_basis < PL_REFRESH;
     c->since_basis = reuse ? c->since_basis + 1 : 0;
-    w.J = c->J;
-    w.R = c->R;
-    w.d = c->d;
-    w.zd = c->zd;
-    w.rd = c->rd;
-    w.u = c->u;
-    w.Mx = c->Mx;
-    w.act = c->act;
-    w.isact = c->isact;
+    wire(&w, c->J, c->R, c->d, c->zd, c->rd, c->u, c->Mx, c->act, c->isact);
     code = pl_gi_solve(PL_P, PL_M, c->J0, c->f, pl_Mn, c->lo, c->hi, z, &w, PL_MAXIT, c->q,
                        reuse, iterations, &active);
     c->q = active; /* the next step starts from this active set */
