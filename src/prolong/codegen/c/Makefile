@@ -15,7 +15,7 @@ SAN     := $(STRICT) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=a
 OBJS    := prolong_mpc.o prolong_gi.o
 HEADERS := prolong_mpc.h prolong_gi.h prolong_dims.h prolong_data.h
 
-.PHONY: all sanitize check embedded clean
+.PHONY: all sanitize check embedded embedded-fuzz clean
 
 all: libprolong_mpc.a replay fuzz
 
@@ -49,5 +49,21 @@ embedded: $(HEADERS) prolong_mpc.c prolong_gi.c
 	$(ARM_CC) $(STRICT) -O2 $(ARM) -c -o arm_prolong_gi.o prolong_gi.c
 	$(ARM_CC:gcc=size) -A -d arm_prolong_mpc.o arm_prolong_gi.o
 
+# the fuzz program on an emulated Cortex-M4F board (qemu's mps2-an386, semihosting; apt
+# install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm): the envelope checked
+# with the target's own arithmetic (double in software)
+EMBEDDED_STEPS ?= 20000
+# (the vector table casts the stack's address to a vector: startup code, not -pedantic)
+fuzz-m4.elf: fuzz.c m4_vectors.c m4.ld prolong_mpc.c prolong_gi.c $(HEADERS)
+	$(ARM_CC) -std=c99 -Wall -Wextra -Werror -O2 $(ARM) -c -o arm_m4_vectors.o m4_vectors.c
+	$(ARM_CC) $(STRICT) -O2 $(ARM) --specs=rdimon.specs -T m4.ld -o $@ arm_m4_vectors.o \
+		fuzz.c prolong_mpc.c prolong_gi.c -lm
+
+embedded-fuzz: fuzz-m4.elf
+	qemu-system-arm -M mps2-an386 -nographic -semihosting \
+		-semihosting-config enable=on,target=native,arg=fuzz,arg=$(EMBEDDED_STEPS),arg=1 \
+		-kernel fuzz-m4.elf
+
 clean:
-	rm -f $(OBJS) libprolong_mpc.a replay fuzz replay-sanitized fuzz-sanitized arm_*.o
+	rm -f $(OBJS) libprolong_mpc.a replay fuzz replay-sanitized fuzz-sanitized arm_*.o \
+		fuzz-m4.elf
