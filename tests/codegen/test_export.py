@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from prolong.app.builder import build
 from prolong.app.scenario import default_scenario, load_scenario
@@ -19,6 +18,7 @@ from prolong.control import SetpointLimits
 from prolong.control.mpc import StepStatus
 from prolong.errors import ConfigError, ShapeError
 from tests._cli import prolong
+from tests.control.test_guard import input_sequences
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = {
@@ -232,24 +232,9 @@ def test_the_figures_of_the_embedded_page_are_what_export_reports(exports):
     assert abs(sizes["data"] / 1e3 - int(m.group(2))) <= 0.25 * int(m.group(2))
 
 
-_floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
-_wild = st.one_of(_floats, st.floats(-1e3, 1e3), st.floats(-1.0, 1.0), st.just(0.0))
-
-
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow,
           HealthCheck.function_scoped_fixture])  # fmt: skip
-@given(
-    data=st.lists(
-        st.tuples(
-            st.one_of(st.none(), st.lists(_wild, min_size=5, max_size=5)),  # measurement
-            st.lists(_wild, min_size=6, max_size=6),  # reference preview
-            st.one_of(st.none(), st.lists(_wild, min_size=6, max_size=6)),  # load preview
-            st.one_of(_floats, st.floats(0, 1e6)),  # rho
-        ),
-        min_size=1,
-        max_size=25,
-    )
-)
+@given(data=input_sequences)
 def test_any_input_sequence_gets_the_same_answer_from_c(exports, data):
     """tests/control/test_guard.py's envelope property on the C step, which answers as
     Python for any sequence of inputs (NaN, infinities, 1e308, missing samples)."""

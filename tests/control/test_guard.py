@@ -38,20 +38,22 @@ def _assert_envelope(step, du_prev, limits):
     assert math.isfinite(step.u_command)
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    data=st.lists(
-        st.tuples(
-            st.one_of(st.none(), st.lists(wild, min_size=5, max_size=5)),  # measurement
-            st.lists(wild, min_size=6, max_size=6),  # reference preview
-            st.one_of(st.none(), st.lists(wild, min_size=6, max_size=6)),  # load preview
-            st.one_of(floats, st.floats(0, 1e6)),  # rho
-        ),
-        min_size=1,
-        max_size=25,
+# sequences of (measurement, reference preview, load preview, rho) for a 5-state, p = 5
+# controller: NaN, infinities, huge values, missing samples (tests/codegen uses them too)
+input_sequences = st.lists(
+    st.tuples(
+        st.one_of(st.none(), st.lists(wild, min_size=5, max_size=5)),  # measurement
+        st.lists(wild, min_size=6, max_size=6),  # reference preview
+        st.one_of(st.none(), st.lists(wild, min_size=6, max_size=6)),  # load preview
+        st.one_of(floats, st.floats(0, 1e6)),  # rho
     ),
-    hold=st.sampled_from(["zoh", "foh"]),
+    min_size=1,
+    max_size=25,
 )
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=input_sequences, hold=st.sampled_from(["zoh", "foh"]))
 def test_envelope_holds_for_any_input_sequence(plant, weights, limits, data, hold):
     guard = _guard(plant, weights, limits, hold)
     for y, r, v, rho in data:
