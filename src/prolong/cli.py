@@ -920,7 +920,8 @@ def export_(
     con = _console()
     con.print(
         f"Scenario {sc.source}: the guarded step as C99, p = {exported.horizon}, "
-        f"{exported.n_x} states, {exported.n_v} disturbances",
+        f"{exported.n_x} state{'s' * (exported.n_x != 1)}, {exported.n_v} "
+        f"disturbance{'s' * (exported.n_v != 1)}",
         soft_wrap=True,
     )
     if sizes["text"] is not None:
