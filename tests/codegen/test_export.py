@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 
 from prolong.app.builder import build
 from prolong.app.scenario import default_scenario, load_scenario
-from prolong.codegen import CController, export_c, load
+from prolong.codegen import export_c, load
 from prolong.codegen.proof import prove_equal
 from prolong.control import SetpointLimits
 from prolong.control.mpc import StepStatus
@@ -188,7 +188,6 @@ def test_a_controller_of_a_solver_of_ones_own_is_not_exported(tmp_path):
         export_c(GuardedController(mpc), tmp_path / "out")
     with pytest.raises(ConfigError, match="holds no exported controller"):
         load(tmp_path)
-    assert isinstance(load, object) and CController  # the public names
 
 
 def test_prolong_export_writes_a_folder_that_builds(tmp_path):

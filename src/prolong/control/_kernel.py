@@ -165,7 +165,7 @@ class KernelData:
             "x_lo": part(_XLO, ms),
             "x_hi": part(_XHI, ms),
             "M": part(_M, m, p),
-            "scale": part(_SCALE, m),
+            "scale": self.row_scale.copy(),
             "R": float(C[L[_RW]]),
             "horizon": p,
             "n_x": int(L[_NX]),
@@ -175,6 +175,12 @@ class KernelData:
             "foh": int(L[_HOLD]),
             "max_iterations": int(L[_MAXIT]),
         }
+
+    @property
+    def row_scale(self) -> FloatArray:
+        """1 / the norm of each QP row ``[box, rate, state]`` (a view of the constants)."""
+        m = 2 * int(self.L[_P]) + int(self.L[_MS])
+        return self.C[self.L[_SCALE] : self.L[_SCALE] + m]
 
     def scaled_qp(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """The last solve's ``H`` (``2 ρ Hq + 2 R I``), linear term and bounds ``[box,

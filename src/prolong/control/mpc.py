@@ -39,13 +39,7 @@ from prolong.control import _kernel, _rules
 from prolong.control.constraints import SetpointLimits, rate_matrix, stack_constraints
 from prolong.control.prediction import Prediction, build_prediction, interval_cost_matrix
 from prolong.control.qp import DaqpSolver, QPSolution, QPStatus
-from prolong.control.soft import (
-    RelaxedProblem,
-    RelaxedSolver,
-    relaxed_hessian,
-    relaxed_problem,
-    relaxed_rows,
-)
+from prolong.control.soft import RelaxedSolver, relaxed_problem, relaxed_rows
 from prolong.errors import ConfigError, ProlongError, ShapeError
 from prolong.systems.discretize import DiscreteLinearPlant, Hold
 
@@ -731,7 +725,7 @@ class SetpointMPC:
             return None
         H, f, lo, hi = self._kernel.scaled_qp()
         p = self.horizon
-        scale = self._kernel.constants()["scale"][: 2 * p]
+        scale = self._kernel.row_scale[: 2 * p]
         mine = np.concatenate([f, lo[: 2 * p], hi[: 2 * p]])
         with np.errstate(invalid="ignore", over="ignore"):
             want = np.concatenate([qp.f, np.concatenate([qp.lb, qp.A_lb[:p]]) * scale,
@@ -754,12 +748,13 @@ class SetpointMPC:
         plan ``z``. With a solver factory of the caller's, that solver solves it."""
         p = self.horizon
         gi = self.relaxed_solver()
-        rp = relaxed_problem(qp.H, qp.f, qp.lb, qp.ub, gi.rows, qp.A_lb[:p], qp.A_ub[:p],
+        H = qp.H
+        if self._kernel is not None:  # the compiled step's Hessian, formed as it forms it
+            H = 2.0 * rho * self.Hq
+            H[np.diag_indices(p)] += 2.0 * self.R
+        rp = relaxed_problem(H, qp.f, qp.lb, qp.ub, gi.rows, qp.A_lb[:p], qp.A_ub[:p],
                              qp.A_lb[p:], qp.A_ub[p:])  # fmt: skip
         if self._kernel is not None:
-            H = 2.0 * rho * self.Hq  # the compiled step's Hessian, as it forms it
-            H[np.diag_indices(p)] += 2.0 * self.R
-            rp = RelaxedProblem(relaxed_hessian(H), rp.f, rp.lb, rp.ub, rp.A, rp.A_lb, rp.A_ub)
             return gi.solve(rp, rho)
         solver = self._factory(rp.H, rp.A, np.zeros(rp.A.shape[0], dtype=bool))
         sol = solver.solve(rp.f, rp.lb, rp.ub, rp.A_lb, rp.A_ub)

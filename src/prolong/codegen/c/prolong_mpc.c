@@ -415,9 +415,11 @@ void pl_step(pl_controller *c, const double *y, const double *r_in, const double
         r[j] = pl_min(pl_max(r_in[j], lim[PL_U_MIN]), lim[PL_U_MAX]);
         finite_ref = finite_ref && isfinite(r[j]);
     }
-    for (j = 0; j < PL_P; ++j) {
-        hi[j] = r_hi ? pl_min(pl_max(r_hi[j], lim[PL_U_MIN]), lim[PL_U_MAX]) : 0.0;
-        lo[j] = r_lo ? pl_min(pl_max(r_lo[j], lim[PL_U_MIN]), lim[PL_U_MAX]) : 0.0;
+    for (j = 0; r_hi && j < PL_P; ++j) {
+        hi[j] = pl_min(pl_max(r_hi[j], lim[PL_U_MIN]), lim[PL_U_MAX]);
+    }
+    for (j = 0; r_lo && j < PL_P; ++j) {
+        lo[j] = pl_min(pl_max(r_lo[j], lim[PL_U_MIN]), lim[PL_U_MAX]);
     }
     meas = plausible(c, y);
     if (meas) {
